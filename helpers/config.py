@@ -1,0 +1,58 @@
+"""The one switch between fast mode and full mode, read in one place.
+
+``PG_MODE=fast`` (CI, a first look) or ``PG_MODE=full`` (class, the report).
+Unset means full; the test suite sets fast (see ``conftest.py``). Notebooks take
+every budget from here, e.g. ``episodes = budget(fast=60, full=1000)``, so
+switching modes never means editing cells.
+
+``PG_STRICT=1`` turns a failed exercise check into an error instead of a
+fallback to the reference (the test suite sets it for the solved notebooks).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Literal, TypeVar
+
+MODE_VAR = "PG_MODE"
+STRICT_VAR = "PG_STRICT"
+CACHE_VAR = "PG_CACHE_DIR"
+
+T = TypeVar("T")
+
+
+def mode() -> Literal["fast", "full"]:
+    """The current mode, from ``$PG_MODE`` (default ``full``)."""
+    value = os.environ.get(MODE_VAR, "full").strip().lower()
+    if value not in ("fast", "full"):
+        raise ValueError(f"{MODE_VAR} must be 'fast' or 'full', got {value!r}")
+    return value  # type: ignore[return-value]
+
+
+def is_fast() -> bool:
+    return mode() == "fast"
+
+
+def budget(fast: T, full: T) -> T:
+    """``fast`` in fast mode, ``full`` in full mode."""
+    return fast if is_fast() else full
+
+
+def strict() -> bool:
+    """True when failed exercise checks must raise (solved notebooks under test)."""
+    return os.environ.get(STRICT_VAR, "") not in ("", "0", "false", "False")
+
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def cache_dir() -> Path:
+    """Where experiment results are cached (``$PG_CACHE_DIR``, default ``<repo>/.cache``)."""
+    return Path(os.environ.get(CACHE_VAR, REPO_ROOT / ".cache"))
+
+
+def describe() -> str:
+    """One line for the top of a notebook: the mode and how to change it."""
+    other = "full" if is_fast() else "fast"
+    return f"Mode: {mode()} (set {MODE_VAR}={other} before starting Jupyter for the {other} run)"
