@@ -1,0 +1,177 @@
+"""The multi-seed runner: (config, seed) jobs across cores, cached on disk as JSON.
+
+* Jobs run through joblib (``n_jobs`` processes; ``backend`` can be any joblib
+  backend, so a Ray or Dask cluster can take over, see the README), with a
+  progress bar over finished jobs.
+* Each result is cached in its own file ``<cache>/<name>/<key>.json``, where
+  the key is the SHA-256 of the job's full description (the function's name,
+  the config as plain data, the seed and ``CACHE_VERSION``). Files are written
+  atomically (a temporary file, then ``os.replace``), by the worker that
+  computed them, so an interrupted sweep keeps every finished job and resumes
+  with the rest.
+* A cache file is trusted only if it parses, names the same job, and its
+  checksum matches its result; otherwise it is reported, recomputed and
+  overwritten, never plotted. Plain data only: never pickle.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from joblib import Parallel, delayed
+from tqdm.auto import tqdm
+
+from helpers.config import cache_dir
+
+CACHE_VERSION = 1
+"""Bump to invalidate every cached result (e.g. after a change of the trainers)."""
+
+JobFn = Callable[..., dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run: ``fn(config, seed)``; ``fn`` must be importable (module-level)."""
+
+    fn: JobFn
+    config: Any
+    seed: int
+
+    def description(self) -> dict[str, Any]:
+        cfg = self.config.to_dict() if hasattr(self.config, "to_dict") else self.config
+        return {
+            "fn": f"{self.fn.__module__}:{self.fn.__qualname__}",
+            "config": cfg,
+            "seed": self.seed,
+            "version": CACHE_VERSION,
+        }
+
+    def key(self) -> str:
+        return hashlib.sha256(_canonical(self.description()).encode()).hexdigest()[:24]
+
+
+def _canonical(obj: Any) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True, default=_jsonable)
+
+
+def _jsonable(obj: Any) -> Any:
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    if isinstance(obj, tuple):
+        return list(obj)
+    raise TypeError(f"cannot store a {type(obj).__name__} in the cache (plain data only)")
+
+
+def _checksum(result: Any) -> str:
+    return hashlib.sha256(_canonical(result).encode()).hexdigest()
+
+
+class DamagedCache(ValueError):
+    """A cache file that cannot be trusted."""
+
+
+def cache_path(job: Job, name: str, root: Path | None = None) -> Path:
+    return (root or cache_dir()) / name / f"{job.key()}.json"
+
+
+def load(path: Path, job: Job) -> dict[str, Any]:
+    """The cached result of ``job`` at ``path``; ``DamagedCache`` if it is not sound."""
+    try:
+        blob = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DamagedCache(f"{path.name}: not readable JSON ({exc})") from exc
+    if not isinstance(blob, dict) or not {"job", "result", "checksum"} <= blob.keys():
+        raise DamagedCache(f"{path.name}: missing fields")
+    if blob["job"] != json.loads(_canonical(job.description())):
+        raise DamagedCache(f"{path.name}: describes another job")
+    if _checksum(blob["result"]) != blob["checksum"]:
+        raise DamagedCache(f"{path.name}: checksum mismatch (edited or truncated)")
+    return blob["result"]
+
+
+def store(path: Path, job: Job, result: dict[str, Any]) -> None:
+    """Write ``result`` atomically: a reader sees the old file or the whole new one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    plain = json.loads(_canonical(result))
+    blob = {"job": json.loads(_canonical(job.description())), "result": plain, "checksum": _checksum(plain)}
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(blob, f, allow_nan=True)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _run_and_store(job: Job, path: Path | None) -> dict[str, Any]:
+    result = job.fn(job.config, job.seed)
+    if path is not None:
+        store(path, job, result)
+    return json.loads(_canonical(result))
+
+
+def run(
+    fn: JobFn,
+    configs: Sequence[Any] | Any,
+    seeds: Sequence[int],
+    name: str = "runs",
+    n_jobs: int = -1,
+    backend: str | None = None,
+    cache: bool = True,
+    root: Path | None = None,
+    progress: bool = True,
+) -> list[list[dict[str, Any]]]:
+    """Run ``fn(config, seed)`` for every config and seed; results[i][j] is config i, seed j.
+
+    Cached results are loaded, damaged ones recomputed, missing ones computed
+    in parallel. ``configs`` may be a single config (then the outer list has
+    one element).
+    """
+    single = not isinstance(configs, (list, tuple))
+    configs = [configs] if single else list(configs)
+    jobs = [Job(fn, c, int(s)) for c in configs for s in seeds]
+    results: dict[int, dict[str, Any]] = {}
+    todo: list[int] = []
+    for i, job in enumerate(jobs):
+        path = cache_path(job, name, root)
+        if cache and path.exists():
+            try:
+                results[i] = load(path, job)
+                continue
+            except DamagedCache as exc:
+                warnings.warn(f"recomputing a damaged cache file: {exc}", stacklevel=2)
+        todo.append(i)
+
+    if todo:
+        paths = [cache_path(jobs[i], name, root) if cache else None for i in todo]
+        workers = 1 if len(todo) == 1 else n_jobs
+        parallel = Parallel(n_jobs=workers, backend=backend, return_as="generator")
+        outputs = parallel(delayed(_run_and_store)(jobs[i], p) for i, p in zip(todo, paths, strict=True))
+        bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=name, disable=not progress)
+        for i, out in zip(todo, outputs, strict=True):
+            results[i] = out
+            bar.update(1)
+        bar.close()
+    n = len(seeds)
+    grid = [[results[k * n + j] for j in range(n)] for k in range(len(configs))]
+    return grid
+
+
+def mean_and_spread(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and sample standard deviation (0 for one value)."""
+    vals = [float(v) for v in values]
+    m = sum(vals) / len(vals)
+    s = math.sqrt(sum((v - m) ** 2 for v in vals) / (len(vals) - 1)) if len(vals) > 1 else 0.0
+    return m, s

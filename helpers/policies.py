@@ -1,0 +1,147 @@
+"""Policies: a torch module for the gradient, a numpy copy for acting fast.
+
+Collecting an episode step by step through torch (one forward pass, one
+distribution object and one autograd graph per step) costs far more than the
+environment itself. A policy here therefore acts with a numpy copy of its
+weights and numpy's random generator (no graph), records what it sampled, and
+computes the log-probabilities of the whole episode in one batched torch
+call afterwards, which is where the gradient comes from.
+
+Interface (shapes for one episode of T steps, observation size n):
+
+* ``sample(obs (n,), rng) -> (z (d,), action)``: ``z`` is what the
+  distribution produced (kept for ``log_prob``), ``action`` what the env gets;
+* ``log_prob(obs (T, n), z (T, d)) -> (T,)``: log pi(z_t | s_t), with grad;
+* ``deterministic(obs (n,)) -> action``: the course's test action (the mean);
+* ``sync()``: refresh the numpy copy after an optimiser step.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import torch
+from torch import nn
+
+
+class NumpyMLP:
+    """A numpy copy of an ``nn.Sequential`` of ``Linear``/``ReLU``/``Tanh`` layers (float64)."""
+
+    def __init__(self, net: nn.Sequential) -> None:
+        self.layers: list[tuple[np.ndarray, np.ndarray] | Callable[[np.ndarray], np.ndarray]] = []
+        for layer in net:
+            if isinstance(layer, nn.Linear):
+                w = layer.weight.detach().cpu().numpy().astype(np.float64)
+                b = layer.bias.detach().cpu().numpy().astype(np.float64)
+                self.layers.append((w, b))
+            elif isinstance(layer, nn.ReLU):
+                self.layers.append(lambda h: np.maximum(h, 0.0))
+            elif isinstance(layer, nn.Tanh):
+                self.layers.append(np.tanh)
+            else:
+                raise TypeError(f"NumpyMLP cannot copy a {type(layer).__name__} layer")
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        for layer in self.layers:
+            if isinstance(layer, tuple):
+                x = layer[0] @ x + layer[1]
+            else:
+                x = layer(x)
+        return x
+
+
+def mlp(n_in: int, hidden: int, n_out: int, init: str = "normal") -> nn.Sequential:
+    """Linear(n_in, hidden) - ReLU - Linear(hidden, n_out).
+
+    ``init="normal"`` is the course template's initialisation: weights from
+    N(0, 1), biases zero. ``init="default"`` keeps PyTorch's (Kaiming-uniform).
+    """
+    net = nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, n_out))
+    if init == "normal":
+        for layer in net:
+            if isinstance(layer, nn.Linear):
+                nn.init.normal_(layer.weight, 0.0, 1.0)
+                nn.init.zeros_(layer.bias)
+    elif init != "default":
+        raise ValueError(f"init must be 'normal' or 'default', got {init!r}")
+    return net
+
+
+class Policy(nn.Module):
+    """Base class: see the module docstring for the interface."""
+
+    def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def log_prob(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
+
+    def deterministic(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def sync(self) -> None:
+        """Refresh the numpy copy of the weights (call after every optimiser step)."""
+
+
+class GaussianPolicy(Policy):
+    """a ~ N(mu_theta(s), sigma^2): the course's policy, unbounded.
+
+    mu_theta is ``mlp(n_obs, hidden, 1)``; sigma is fixed (``sigma2``, the
+    course's 5) unless ``learn_sigma``, when log sigma is a learned parameter.
+    log N(a; mu, sigma) = -(a - mu)^2 / (2 sigma^2) - log sigma - log(2 pi) / 2.
+    """
+
+    def __init__(
+        self, n_obs: int = 4, hidden: int = 64, sigma2: float = 5.0, init: str = "normal", learn_sigma: bool = False
+    ) -> None:
+        super().__init__()
+        if not sigma2 > 0:
+            raise ValueError(f"sigma2 must be positive, got {sigma2}")
+        self.mean_net = mlp(n_obs, hidden, 1, init)
+        log_sigma = torch.tensor([0.5 * math.log(sigma2)])
+        if learn_sigma:
+            self.log_sigma = nn.Parameter(log_sigma)
+        else:
+            self.register_buffer("log_sigma", log_sigma)
+        self.sync()
+
+    def sync(self) -> None:
+        self._mean_np = NumpyMLP(self.mean_net)
+        self._sigma_np = float(self.log_sigma.detach().exp())
+
+    def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        a = self._mean_np(obs) + self._sigma_np * rng.standard_normal(1)
+        return a, a
+
+    def log_prob(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        mu = self.mean_net(obs)  # (T, 1)
+        log_sigma = self.log_sigma
+        lp = -0.5 * ((z - mu) / log_sigma.exp()) ** 2 - log_sigma - 0.5 * math.log(2 * math.pi)
+        return lp.sum(-1)  # (T,)
+
+    def deterministic(self, obs: np.ndarray) -> np.ndarray:
+        return self._mean_np(obs)
+
+
+class ValueBaseline(nn.Module):
+    """V_w(s), a learned state-value baseline, ``mlp(n_obs, hidden, 1)`` with PyTorch's init."""
+
+    def __init__(self, n_obs: int = 4, hidden: int = 64) -> None:
+        super().__init__()
+        self.net = mlp(n_obs, hidden, 1, init="default")
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs).squeeze(-1)
+
+
+PolicyFactory = Callable[..., Policy]
+POLICIES: dict[str, PolicyFactory] = {"gaussian": GaussianPolicy}
+"""Policies by name, so that a config (plain data) can choose one."""
+
+
+def make_policy(name: str, **kwargs: object) -> Policy:
+    if name not in POLICIES:
+        raise ValueError(f"unknown policy {name!r}; known: {sorted(POLICIES)}")
+    return POLICIES[name](**kwargs)

@@ -1,0 +1,209 @@
+"""REINFORCE (Williams, 1992), the Monte-Carlo policy gradient.
+
+Sutton & Barto's box (section 13.3), in the course's variant:
+
+    for each episode:
+        generate S_0, A_0, R_1, ..., S_{T-1}, A_{T-1}, R_T following pi_theta
+        G_t = sum_{k=t}^{T-1} gamma^(k-t) R_{k+1}              (return-to-go)
+        w_t = G_t                                              (a) no baseline
+            = G_t - b                                          (b) constant baseline
+            = (G_t - mean G) / std G                           (c) normalised returns
+            = G_t - V_w(S_t)                                   (d) learned value baseline
+        loss(theta) = -(1/T) sum_t w_t log pi_theta(A_t | S_t)  (the course: mean over steps)
+        one Adam step on theta (and, for (d), on w with (G_t - V_w(S_t))^2)
+
+As in the course template, the gamma^t factor of the policy-gradient theorem
+is left out (notebook 01 discusses this).
+
+The episode is collected with the policy's numpy copy (no autograd graph per
+step) and the log-probabilities of all T steps are computed in one batch:
+``obs (T, n)``, ``z (T, d)``, ``log_prob (T,)``, ``w (T,)``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from helpers.policies import Policy, ValueBaseline, make_policy
+from helpers.returns import discounted_returns, normalise
+from helpers.wrappers import make_env
+
+BASELINES = ("none", "constant", "normalised", "value")
+
+
+@dataclass(frozen=True)
+class ReinforceConfig:
+    """REINFORCE settings. The defaults are the course template's (COURSE_FACTS.md)."""
+
+    baseline: str = "none"
+    """'none', 'constant' (w = G - baseline_value), 'normalised' or 'value' (learned V(s))."""
+    baseline_value: float = 20.0
+    """b of the constant baseline."""
+    episodes: int = 1000
+    """Training episodes, one update each."""
+    gamma: float = 0.98
+    """Discount factor of the return-to-go."""
+    lr: float = 5e-3
+    """Adam learning rate of the policy."""
+    value_lr: float = 5e-3
+    """Adam learning rate of the value baseline (baseline='value')."""
+    policy: str = "gaussian"
+    """Name in ``helpers.policies.POLICIES``."""
+    policy_kwargs: dict[str, Any] = field(default_factory=lambda: {"hidden": 64, "sigma2": 5.0, "init": "normal"})
+    """Keyword arguments of the policy (the template: 4-64-1 ReLU, N(0,1) weights, sigma^2 = 5)."""
+    env_id: str = "ContinuousCartPole-v0"
+    """Gymnasium id of the environment."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Keyword arguments of ``gymnasium.make`` (e.g. ``{"force_bound": 10.0}``)."""
+    wrappers: tuple[Any, ...] = ()
+    """``(name, kwargs)`` pairs from ``helpers.wrappers.WRAPPERS``, applied in order."""
+    test_episodes: int = 100
+    """Deterministic test episodes after training (the course: 100)."""
+
+    def __post_init__(self) -> None:
+        if self.baseline not in BASELINES:
+            raise ValueError(f"baseline must be one of {BASELINES}, got {self.baseline!r}")
+        if self.episodes < 1 or self.test_episodes < 0:
+            raise ValueError("episodes must be >= 1 and test_episodes >= 0")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {self.gamma}")
+        if not self.lr > 0:
+            raise ValueError(f"lr must be positive, got {self.lr}")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["wrappers"] = [list(w) if not isinstance(w, str) else w for w in self.wrappers]
+        return d
+
+
+def episode_weights(
+    returns: np.ndarray, baseline: str, b: float = 20.0, values: np.ndarray | None = None
+) -> np.ndarray:
+    """The weight w_t of log pi(A_t|S_t) for each baseline variant (module docstring)."""
+    if baseline == "none":
+        return returns
+    if baseline == "constant":
+        return returns - b
+    if baseline == "normalised":
+        return normalise(returns)
+    if baseline == "value":
+        if values is None:
+            raise ValueError("baseline='value' needs the values V(S_t)")
+        return returns - values
+    raise ValueError(f"unknown baseline {baseline!r}")
+
+
+def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, episodes: int, seed: int) -> np.ndarray:
+    """Returns of ``episodes`` deterministic episodes (action = the policy's mean), the course's test."""
+    env = make_env(env_id, env_kwargs, wrappers)
+    out = np.empty(episodes)
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        total, done = 0.0, False
+        while not done:
+            obs, r, terminated, truncated, _ = env.step(policy.deterministic(obs))
+            total += float(r)
+            done = terminated or truncated
+        out[i] = total
+    env.close()
+    return out
+
+
+def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
+          on_episode: Callable[[int, dict[str, float]], None] | None = None) -> dict[str, Any]:
+    """Train REINFORCE with ``config`` from ``seed``; return plain data (JSON-ready).
+
+    Per training episode: ``returns`` (undiscounted, the course's 'reward'),
+    ``lengths``, ``grad_norms`` (L2 norm of the policy gradient before the
+    step), ``mean_abs_requested_force`` / ``mean_abs_applied_force`` and
+    ``clip_fraction`` (continuous env only). After training: ``test_returns``
+    (``test_episodes`` deterministic episodes), ``test_return`` (their mean),
+    ``train_seconds``. Same seed, same machine: the same numbers.
+    """
+    torch.set_num_threads(1)
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    env = make_env(config.env_id, config.env_kwargs, config.wrappers)
+    env.action_space.seed(seed)
+    n_obs = int(np.prod(env.observation_space.shape))
+    policy = make_policy(config.policy, n_obs=n_obs, **config.policy_kwargs)
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    value = value_opt = None
+    if config.baseline == "value":
+        value = ValueBaseline(n_obs)
+        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
+
+    log: dict[str, list[float]] = {k: [] for k in (
+        "returns", "lengths", "grad_norms", "mean_abs_requested_force", "mean_abs_applied_force", "clip_fraction")}
+    t0 = time.perf_counter()
+    obs, _ = env.reset(seed=seed)
+    for episode in tqdm(range(config.episodes), disable=not progress, desc=f"REINFORCE {config.baseline}"):
+        if episode > 0:
+            obs, _ = env.reset()
+        # --- collect one episode with the numpy copy of the policy (no graph)
+        states, samples, rewards, requested, applied = [], [], [], [], []
+        done = False
+        while not done:
+            z, action = policy.sample(obs, rng)
+            states.append(obs)
+            samples.append(z)
+            obs, r, terminated, truncated, info = env.step(action)
+            rewards.append(r)
+            if "force" in info:
+                requested.append(info["requested_force"])
+                applied.append(info["force"])
+            done = terminated or truncated
+
+        # --- returns-to-go and weights, shapes (T,)
+        G = discounted_returns(rewards, config.gamma)
+        obs_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)  # (T, n)
+        z_t = torch.as_tensor(np.asarray(samples), dtype=torch.float32)  # (T, d)
+        values = None
+        if value is not None:
+            v = value(obs_t)  # (T,)
+            value_loss = ((torch.as_tensor(G, dtype=torch.float32) - v) ** 2).mean()
+            value_opt.zero_grad()
+            value_loss.backward()
+            value_opt.step()
+            values = v.detach().numpy().astype(np.float64)
+        w = torch.as_tensor(episode_weights(G, config.baseline, config.baseline_value, values), dtype=torch.float32)
+
+        # --- one policy-gradient step on loss = -mean_t w_t log pi(A_t|S_t)
+        loss = -(policy.log_prob(obs_t, z_t) * w).mean()
+        opt.zero_grad()
+        loss.backward()
+        grad_norm = torch.sqrt(sum((p.grad**2).sum() for p in policy.parameters() if p.grad is not None))
+        opt.step()
+        policy.sync()
+
+        ret = float(np.sum(rewards))
+        log["returns"].append(ret)
+        log["lengths"].append(len(rewards))
+        log["grad_norms"].append(float(grad_norm))
+        if applied:
+            req = np.abs(requested)
+            app = np.abs(applied)
+            log["mean_abs_requested_force"].append(float(req.mean()))
+            log["mean_abs_applied_force"].append(float(app.mean()))
+            log["clip_fraction"].append(float(np.mean(req != app)))
+        if on_episode is not None:
+            on_episode(episode, {"return": ret, "length": len(rewards), "grad_norm": float(grad_norm)})
+    train_seconds = time.perf_counter() - t0
+    env.close()
+
+    test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
+                       seed=10_000 + 1000 * seed) if config.test_episodes else np.array([])
+    return {
+        **log,
+        "test_returns": test.tolist(),
+        "test_return": float(test.mean()) if len(test) else float("nan"),
+        "train_seconds": train_seconds,
+        "steps": int(np.sum(log["lengths"])),
+    }

@@ -1,0 +1,125 @@
+"""The cached multi-seed runner: caching, resuming, damaged files, reproducibility."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from helpers.experiments import DamagedCache, Job, cache_path, load, mean_and_spread, run, store
+
+CALLS: list = []
+
+
+class Interrupted(Exception):
+    """Stands for a sweep stopped by hand."""
+
+
+INTERRUPT_AT: dict = {"seed": None}
+
+
+def fake_train(config: dict, seed: int) -> dict:
+    """A cheap deterministic job."""
+    if INTERRUPT_AT["seed"] == seed:
+        raise Interrupted("interrupted")
+    return {"returns": [config["a"] * seed + i for i in range(3)], "seed": seed}
+
+
+def counting_train(config: dict, seed: int) -> dict:
+    CALLS.append((config["a"], seed))
+    return fake_train(config, seed)
+
+
+def test_results_grid_and_cache_files(tmp_path: Path):
+    res = run(fake_train, [{"a": 1}, {"a": 2}], seeds=[0, 1, 2], root=tmp_path, n_jobs=1, progress=False)
+    assert [[r["seed"] for r in row] for row in res] == [[0, 1, 2]] * 2
+    assert res[1][2]["returns"] == [4, 5, 6]
+    files = sorted((tmp_path / "runs").glob("*.json"))
+    assert len(files) == 6
+    blob = json.loads(files[0].read_text())
+    assert {"job", "result", "checksum"} <= blob.keys()
+
+
+def test_second_run_reads_the_cache(tmp_path: Path):
+    CALLS.clear()
+    run(counting_train, [{"a": 1}], seeds=[0, 1], root=tmp_path, n_jobs=1, progress=False)
+    assert len(CALLS) == 2
+    again = run(counting_train, [{"a": 1}], seeds=[0, 1], root=tmp_path, n_jobs=1, progress=False)
+    assert len(CALLS) == 2 and again[0][1]["seed"] == 1
+
+
+def test_key_depends_on_config_seed_and_function():
+    j = Job(fake_train, {"a": 1}, 0)
+    assert j.key() == Job(fake_train, {"a": 1}, 0).key()
+    assert j.key() != Job(fake_train, {"a": 2}, 0).key()
+    assert j.key() != Job(fake_train, {"a": 1}, 1).key()
+    assert j.key() != Job(counting_train, {"a": 1}, 0).key()
+
+
+def test_interrupted_sweep_resumes_with_only_the_unfinished_jobs(tmp_path: Path):
+    CALLS.clear()
+    cfg = {"a": 3}
+    INTERRUPT_AT["seed"] = 2
+    try:
+        with pytest.raises(Interrupted):
+            run(counting_train, [cfg], seeds=[0, 1, 2, 3], root=tmp_path, n_jobs=1, progress=False)
+    finally:
+        INTERRUPT_AT["seed"] = None
+    assert CALLS == [(3, 0), (3, 1), (3, 2)]  # seed 2 was interrupted, seed 3 never started
+    assert len(list((tmp_path / "runs").glob("*.json"))) == 2
+    assert not list((tmp_path / "runs").glob(".tmp-*"))  # no half-written file left
+    CALLS.clear()
+    res = run(counting_train, [cfg], seeds=[0, 1, 2, 3], root=tmp_path, n_jobs=1, progress=False)
+    assert CALLS == [(3, 2), (3, 3)]  # only the unfinished jobs
+    assert [r["seed"] for r in res[0]] == [0, 1, 2, 3]
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        lambda t: t[: len(t) // 2],  # truncated
+        lambda t: t.replace('"returns": [0', '"returns": [7', 1),  # edited: checksum mismatch
+        lambda t: "not json at all",
+        lambda t: json.dumps({"hello": 1}),
+        lambda t: "",
+    ],
+)
+def test_damaged_cache_file_is_recomputed_never_used(tmp_path: Path, damage):
+    CALLS.clear()
+    run(counting_train, [{"a": 0}], seeds=[5], root=tmp_path, n_jobs=1, progress=False)
+    path = next((tmp_path / "runs").glob("*.json"))
+    good = path.read_text()
+    path.write_text(damage(good))
+    with pytest.warns(UserWarning, match="damaged cache"):
+        res = run(counting_train, [{"a": 0}], seeds=[5], root=tmp_path, n_jobs=1, progress=False)
+    assert res[0][0]["returns"] == [0, 1, 2]
+    assert len(CALLS) == 2
+    assert json.loads(path.read_text()) == json.loads(good)  # rewritten whole
+
+
+def test_load_rejects_a_file_of_another_job(tmp_path: Path):
+    a, b = Job(fake_train, {"a": 1}, 0), Job(fake_train, {"a": 1}, 1)
+    p = cache_path(a, "x", tmp_path)
+    store(p, a, fake_train({"a": 1}, 0))
+    assert load(p, a)["seed"] == 0
+    with pytest.raises(DamagedCache, match="another job"):
+        load(p, b)
+
+
+def test_pickle_free_plain_data_only(tmp_path: Path):
+    with pytest.raises(TypeError, match="plain data"):
+        store(tmp_path / "a.json", Job(fake_train, {"a": 1}, 0), {"x": object()})
+
+
+def test_parallel_runs_give_the_same_results_as_inline(tmp_path: Path):
+    from helpers.reinforce import ReinforceConfig, train
+
+    cfg = ReinforceConfig(episodes=8, test_episodes=2)
+    par = run(train, [cfg], seeds=[0, 1], root=tmp_path, n_jobs=2, progress=False)
+    assert par[0][1]["returns"] == train(cfg, 1)["returns"]
+
+
+def test_mean_and_spread():
+    assert mean_and_spread([1.0, 3.0]) == (2.0, pytest.approx(2**0.5))
+    assert mean_and_spread([4.0]) == (4.0, 0.0)

@@ -1,0 +1,135 @@
+"""REINFORCE's pieces: returns, weights, policy log-probs, the trainer, the numpy fast path."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from torch.distributions import Normal
+
+from helpers.policies import GaussianPolicy, NumpyMLP, make_policy, mlp
+from helpers.reinforce import ReinforceConfig, episode_weights, train
+from helpers.returns import discounted_returns, normalise
+
+
+def test_discounted_returns_by_hand():
+    np.testing.assert_allclose(discounted_returns([1, 1, 1], 0.5), [1.75, 1.5, 1.0])
+    np.testing.assert_allclose(discounted_returns([0, 0, 2], 0.9), [2 * 0.81, 1.8, 2.0])
+    assert discounted_returns([], 0.9).shape == (0,)
+
+
+def test_discounted_returns_bad_input():
+    with pytest.raises(ValueError, match="gamma"):
+        discounted_returns([1.0], 1.5)
+    with pytest.raises(ValueError, match="shape"):
+        discounted_returns(np.ones((2, 2)), 0.9)
+
+
+def test_normalised_returns_are_standardised_but_not_bounded():
+    g = discounted_returns(np.ones(200), 0.98)
+    n = normalise(g)
+    assert abs(n.mean()) < 1e-9 and abs(n.std() - 1) < 1e-6
+    assert n.min() < -1.0  # not confined to [-1, 1]
+
+
+def test_episode_weights_variants():
+    g = np.array([3.0, 2.0, 1.0])
+    np.testing.assert_array_equal(episode_weights(g, "none"), g)
+    np.testing.assert_array_equal(episode_weights(g, "constant", 20.0), g - 20)
+    np.testing.assert_allclose(episode_weights(g, "normalised"), (g - 2) / np.std(g), rtol=1e-6)
+    np.testing.assert_array_equal(episode_weights(g, "value", values=np.ones(3)), g - 1)
+    with pytest.raises(ValueError):
+        episode_weights(g, "value")
+
+
+def test_template_policy_shape_and_init():
+    torch.manual_seed(0)
+    p = GaussianPolicy()
+    l1, l2 = p.mean_net[0], p.mean_net[2]
+    assert (l1.in_features, l1.out_features, l2.out_features) == (4, 64, 1)
+    assert torch.all(l1.bias == 0) and torch.all(l2.bias == 0)
+    assert 0.8 < l1.weight.std().item() < 1.3  # N(0, 1), not PyTorch's default (std 0.29 here)
+    assert math.isclose(p.log_sigma.exp().item() ** 2, 5.0, rel_tol=1e-6)
+    assert list(p.parameters()) == list(p.mean_net.parameters())  # sigma is not learned
+
+
+def test_log_prob_matches_torch_normal():
+    torch.manual_seed(1)
+    p = GaussianPolicy(sigma2=2.0)
+    obs = torch.randn(7, 4)
+    z = torch.randn(7, 1) * 3
+    want = Normal(p.mean_net(obs), math.sqrt(2.0)).log_prob(z).sum(-1)
+    torch.testing.assert_close(p.log_prob(obs, z), want)
+
+
+def test_numpy_copy_matches_torch():
+    torch.manual_seed(2)
+    net = mlp(4, 64, 1)
+    x = np.random.default_rng(0).normal(size=4)
+    want = net(torch.as_tensor(x, dtype=torch.float32)).detach().numpy()
+    np.testing.assert_allclose(NumpyMLP(net)(x), want, rtol=1e-4, atol=1e-4)
+
+
+def test_sync_after_step_refreshes_numpy_copy():
+    torch.manual_seed(3)
+    p = GaussianPolicy()
+    x = np.ones(4)
+    before = p.deterministic(x).copy()
+    with torch.no_grad():
+        p.mean_net[2].bias += 1.0
+    np.testing.assert_array_equal(p.deterministic(x), before)  # stale until sync
+    p.sync()
+    np.testing.assert_allclose(p.deterministic(x), before + 1.0, rtol=1e-6)
+
+
+def test_bad_config_and_policy():
+    with pytest.raises(ValueError, match="baseline"):
+        ReinforceConfig(baseline="mean")
+    with pytest.raises(ValueError, match="gamma"):
+        ReinforceConfig(gamma=2.0)
+    with pytest.raises(ValueError, match="unknown policy"):
+        make_policy("laplace")
+    with pytest.raises(ValueError, match="sigma2"):
+        GaussianPolicy(sigma2=0.0)
+
+
+@pytest.mark.parametrize("baseline", ["none", "constant", "normalised", "value"])
+def test_train_tiny_budget(baseline):
+    r = train(ReinforceConfig(baseline=baseline, episodes=5, test_episodes=3), seed=0)
+    assert len(r["returns"]) == len(r["lengths"]) == len(r["grad_norms"]) == 5
+    assert r["returns"] == r["lengths"]  # reward 1 per step
+    assert r["steps"] == sum(r["lengths"])
+    assert len(r["test_returns"]) == 3 and r["test_return"] == np.mean(r["test_returns"])
+    assert all(0 <= c <= 1 for c in r["clip_fraction"])
+    assert all(a <= q + 1e-12 for a, q in zip(r["mean_abs_applied_force"], r["mean_abs_requested_force"], strict=True))
+
+
+def test_same_seed_same_curve_other_seed_other_curve():
+    cfg = ReinforceConfig(baseline="constant", episodes=20, test_episodes=2)
+    a, b, c = train(cfg, 4), train(cfg, 4), train(cfg, 5)
+    for key in ("returns", "grad_norms", "test_returns"):
+        assert a[key] == b[key]
+    assert a["returns"] != c["returns"]
+
+
+def test_learning_happens():
+    """300 episodes with a value baseline beat the barely trained policy on every seed tried."""
+    for seed in range(3):
+        trained = train(ReinforceConfig(baseline="value", episodes=300, test_episodes=10), seed=seed)
+        untrained = train(ReinforceConfig(baseline="value", episodes=1, test_episodes=10), seed=seed)
+        assert trained["test_return"] > 2 * untrained["test_return"]
+
+
+def test_descending_the_loss_raises_the_log_prob_of_good_actions():
+    torch.manual_seed(0)
+    p = GaussianPolicy()
+    obs = torch.zeros(1, 4)
+    z = torch.tensor([[1.0]])
+    before = p.log_prob(obs, z).item()
+    opt = torch.optim.SGD(p.parameters(), lr=1e-3)
+    loss = -(p.log_prob(obs, z) * torch.tensor([5.0])).mean()
+    loss.backward()
+    opt.step()
+    assert p.log_prob(obs, z).item() > before
