@@ -1,0 +1,127 @@
+"""One plotting style for the notebooks and the report figures.
+
+Readable in print and in grayscale: every series has a line style and a
+marker as well as a colour; axes carry units. Curves over seeds are drawn as
+the mean with a band (mean +- one standard deviation across seeds) and the
+single seeds as thin lines.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+from IPython.display import Markdown
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+COLORS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"]
+"""Okabe-Ito colours (colour-blind safe)."""
+LINESTYLES = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), (0, (1, 1)), (0, (8, 2))]
+MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
+
+plt.rcParams.update(
+    {
+        "figure.dpi": 100,
+        "savefig.dpi": 150,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "axes.spines.top": False,
+        "axes.spines.right": False,
+        "legend.frameon": False,
+        "font.size": 10,
+    }
+)
+
+
+def style(i: int) -> dict:
+    """Colour, line style and marker of the i-th series."""
+    return {
+        "color": COLORS[i % len(COLORS)],
+        "linestyle": LINESTYLES[i % len(LINESTYLES)],
+        "marker": MARKERS[i % len(MARKERS)],
+    }
+
+
+def running_mean(x: Sequence[float], window: int = 100) -> np.ndarray:
+    """Mean of the last ``window`` values at each index (fewer at the start), as the course plots."""
+    x = np.asarray(x, dtype=np.float64)
+    c = np.cumsum(np.insert(x, 0, 0.0))
+    idx = np.arange(1, len(x) + 1)
+    lo = np.maximum(idx - window, 0)
+    return (c[idx] - c[lo]) / (idx - lo)
+
+
+def band(
+    ax: Axes,
+    x: np.ndarray,
+    ys: np.ndarray,
+    label: str,
+    i: int = 0,
+    seeds: bool = True,
+    n_markers: int = 8,
+) -> None:
+    """Mean of ``ys (n_seeds, len(x))`` with a +- 1 std band, and each seed thinly."""
+    ys = np.asarray(ys, dtype=np.float64)
+    s = style(i)
+    mean, std = ys.mean(0), ys.std(0)
+    if seeds and len(ys) > 1:
+        for y in ys:
+            ax.plot(x, y, color=s["color"], lw=0.5, alpha=0.35)
+    every = max(len(x) // n_markers, 1)
+    ax.plot(x, mean, color=s["color"], ls=s["linestyle"], marker=s["marker"], markevery=every, ms=4, lw=1.8,
+            label=f"{label} (n={len(ys)})")
+    ax.fill_between(x, mean - std, mean + std, color=s["color"], alpha=0.18, lw=0)
+
+
+def learning_curves(
+    ax: Axes,
+    curves: Mapping[str, Sequence[Sequence[float]]],
+    window: int = 100,
+    ylabel: str = "return (100-episode running mean)",
+) -> Axes:
+    """Per-episode returns of several seeds per label, smoothed as in the course."""
+    for i, (label, runs) in enumerate(curves.items()):
+        n = min(len(r) for r in runs)
+        ys = np.array([running_mean(r[:n], window) for r in runs])
+        band(ax, np.arange(1, n + 1), ys, label, i)
+    ax.set(xlabel="training episode", ylabel=ylabel)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def on_grid(
+    xs: Sequence[Sequence[float]], ys: Sequence[Sequence[float]], n: int = 200
+) -> tuple[np.ndarray, np.ndarray]:
+    """Resample curves with different x (steps, seconds) onto one grid up to the shortest run's end."""
+    end = min(float(x[-1]) for x in xs)
+    grid = np.linspace(0.0, end, n)
+    return grid, np.array([np.interp(grid, x, y) for x, y in zip(xs, ys, strict=True)])
+
+
+def save(fig: Figure, name: str, out: str | Path = "figures") -> list[Path]:
+    """Save ``fig`` as ``name.png`` (README) and ``name.svg`` (report) under ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{name}.png", out / f"{name}.svg"]
+    for p in paths:
+        fig.savefig(p, bbox_inches="tight")
+    return paths
+
+
+def table(rows: Sequence[Mapping[str, object]], floatfmt: str = ".1f") -> Markdown:
+    """A markdown table of ``rows`` (dicts with the same keys), for display in a notebook."""
+    if not rows:
+        return Markdown("(no rows)")
+    keys = list(rows[0].keys())
+
+    def fmt(v: object) -> str:
+        return format(v, floatfmt) if isinstance(v, float) else str(v)
+
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join(fmt(r.get(k, "")) for k in keys) + " |" for r in rows]
+    return Markdown("\n".join(lines))
+
+
