@@ -125,3 +125,21 @@ def table(rows: Sequence[Mapping[str, object]], floatfmt: str = ".1f") -> Markdo
     return Markdown("\n".join(lines))
 
 
+
+
+def show_full_run(name: str) -> object:
+    """The committed full-mode figure ``figures/<name>.png``, to set beside a fast-mode run.
+
+    Returns an image to display (or a note if the figure has not been generated
+    yet: ``python -m helpers.report`` writes it).
+    """
+    from IPython.display import Image
+
+    from helpers.config import REPO_ROOT, is_fast
+
+    path = REPO_ROOT / "figures" / f"{name}.png"
+    if not path.exists():
+        return Markdown(f"*(figures/{name}.png is not there yet: `python -m helpers.report` makes it)*")
+    if not is_fast():
+        return Markdown(f"*(this was the full run; figures/{name}.png holds the committed copy)*")
+    return Image(filename=str(path))
