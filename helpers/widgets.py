@@ -1,22 +1,25 @@
 """Interactive controls that degrade to a static picture.
 
-A widget is displayed as one output with two representations: the live
-ipywidgets view, and a PNG of its initial state. JupyterLab (with the widget
-manager) renders the widget; a viewer without a widget frontend (nbconvert,
-a static HTML export, GitHub) shows the picture instead of an error.
+A control is displayed as one output with two representations: the live
+ipywidgets view (``application/vnd.jupyter.widget-view+json``) and a PNG of
+its initial state (``image/png``). JupyterLab with the widget manager renders
+the widget; a viewer without a widget frontend (nbconvert without saved
+widget state, a static HTML export, GitHub) shows the picture instead.
 """
 
 from __future__ import annotations
 
 import base64
 import io
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import ipywidgets as W
 import matplotlib.pyplot as plt
-import numpy as np
+from IPython.display import display
 from matplotlib.figure import Figure
+
+WIDGET_VIEW_MIME = "application/vnd.jupyter.widget-view+json"
 
 
 def figure_png(fig: Figure) -> str:
@@ -27,9 +30,16 @@ def figure_png(fig: Figure) -> str:
 
 
 class WithStaticFallback:
-    """Displays ``widget`` where widgets work, and ``fallback`` (a figure) elsewhere."""
+    """Displays ``widget`` where widgets work, and ``fallback`` (a figure) elsewhere.
+
+    ``fallback`` is rendered to PNG once and closed.
+    """
 
     def __init__(self, widget: W.Widget, fallback: Figure) -> None:
+        if not isinstance(widget, W.Widget):
+            raise ValueError(f"widget must be an ipywidgets widget, got {type(widget).__name__}")
+        if not isinstance(fallback, Figure):
+            raise ValueError(f"fallback must be a matplotlib Figure, got {type(fallback).__name__}")
         self.widget = widget
         self.png = figure_png(fallback)
         plt.close(fallback)
@@ -37,68 +47,81 @@ class WithStaticFallback:
     def _repr_mimebundle_(self, **kwargs: Any) -> dict[str, Any]:
         bundle = self.widget._repr_mimebundle_(**kwargs)
         data = bundle[0] if isinstance(bundle, tuple) else bundle
-        data = dict(data)
+        data = dict(data or {})
         data["image/png"] = self.png
         data["text/plain"] = "(interactive control; a static picture is shown where widgets cannot run)"
         return data
 
 
-def interactive_plot(
-    draw: Callable[..., Figure], controls: dict[str, W.ValueWidget]
-) -> WithStaticFallback:
-    """Sliders (``controls``) that redraw ``draw(**values)`` into an output area.
+def interactive_plot(draw: Callable[..., Figure], controls: dict[str, W.ValueWidget]) -> WithStaticFallback:
+    """Controls that redraw ``draw(**values)`` into an output area on every change.
 
-    ``draw`` returns a matplotlib figure; it is called once for the static
-    fallback and again on every change of a control.
+    ``draw`` returns a matplotlib figure. It is called once at the start, for
+    both the output area and the static fallback, then again whenever a
+    control's value changes.
     """
+    if not controls:
+        raise ValueError("controls is empty: give at least one widget")
     out = W.Output()
 
-    def redraw(**values: Any) -> None:
+    def show(fig: Figure) -> None:
         with out:
             out.clear_output(wait=True)
-            fig = draw(**values)
-            plt.show(fig) if fig is not None else None
+            display(fig)
+        plt.close(fig)
 
-    W.interactive_output(redraw, controls)
+    def redraw(_change: Any = None) -> None:
+        show(draw(**{name: c.value for name, c in controls.items()}))
+
+    for c in controls.values():
+        c.observe(redraw, names="value")
+    first = draw(**{name: c.value for name, c in controls.items()})
     box = W.VBox([W.HBox(list(controls.values()), layout=W.Layout(flex_flow="row wrap")), out])
-    initial = {name: c.value for name, c in controls.items()}
-    return WithStaticFallback(box, draw(**initial))
+    fallback = WithStaticFallback(box, first)  # renders the PNG before show() closes the figure
+    show(first)
+    return fallback
 
 
-def controller_tuner(seed: int = 0) -> WithStaticFallback:
-    """Tune the hand-written controller's gains and see the episode it gives."""
+def controller_tuner(
+    seed: int = 0,
+    force_bound: float | None = 1.0,
+    start_state: Sequence[float] | None = None,
+) -> WithStaticFallback:
+    """Sliders for the gains of F = k . s that redraw the episode they give.
+
+    ``seed`` picks the start state (or ``start_state`` sets it), ``force_bound``
+    is the env's bound in newtons (the course: 1.0). Releasing a slider rolls
+    out a whole episode (at most 500 steps) and redraws
+    :func:`helpers.render.plot_episodes`.
+    """
     from helpers.envs import make
-    from helpers.rollout import linear_controller, rollout
+    from helpers.render import plot_episodes
+    from helpers.rollout import DEFAULT_GAINS, linear_controller, rollout
 
-    env = make()
+    env = make(force_bound=force_bound)
+    options = None if start_state is None else {"state": list(start_state)}
+    env.reset(seed=seed, options=options)  # a bad start state fails here, with the env's message
 
     def draw(k_x: float, k_xdot: float, k_theta: float, k_thetadot: float) -> Figure:
-        ep = rollout(env, linear_controller((k_x, k_xdot, k_theta, k_thetadot)), seed=seed)
-        t = np.arange(len(ep.states)) * 0.02
-        fig, axes = plt.subplots(1, 3, figsize=(11, 2.8))
-        axes[0].plot(t, ep.states[:, 0], label="x (m)")
-        axes[0].axhline(2.4, ls=":", c="k")
-        axes[0].axhline(-2.4, ls=":", c="k")
-        axes[0].set(xlabel="time (s)", ylabel="cart position x (m)")
-        axes[1].plot(t, np.degrees(ep.states[:, 2]), c="C1")
-        for lim in (12, -12):
-            axes[1].axhline(lim, ls=":", c="k")
-        axes[1].set(xlabel="time (s)", ylabel="pole angle (deg)")
-        axes[2].plot(t[1:], ep.actions, c="C2", ls="--", label="requested")
-        axes[2].plot(t[1:], ep.forces, c="C3", label="applied")
-        axes[2].set(xlabel="time (s)", ylabel="force (N)")
-        axes[2].legend(fontsize=8)
-        fig.suptitle(f"return {ep.ret:.0f} ({'fell' if ep.terminated else 'survived'})", fontsize=10)
-        fig.tight_layout()
-        return fig
+        gains = (k_x, k_xdot, k_theta, k_thetadot)
+        ep = rollout(env, linear_controller(gains), seed=seed, options=options)
+        clipped = int(ep.clipped.sum())
+        return plot_episodes(
+            ep,
+            title=f"k = {gains}: return {ep.ret:.0f} ({'fell' if ep.terminated else 'did not fall'}), "
+            f"force clipped on {clipped} of {ep.length} steps",
+        )
 
     def slider(value: float, hi: float, name: str) -> W.FloatSlider:
-        return W.FloatSlider(value=value, min=-hi, max=hi, step=0.1, description=name, continuous_update=False)
+        return W.FloatSlider(
+            value=value, min=-hi, max=hi, step=0.5, description=name, continuous_update=False, readout_format=".1f"
+        )
 
+    k = DEFAULT_GAINS
     controls = {
-        "k_x": slider(1.0, 5.0, "k_x"),
-        "k_xdot": slider(2.0, 10.0, "k_xdot"),
-        "k_theta": slider(30.0, 60.0, "k_theta"),
-        "k_thetadot": slider(5.0, 20.0, "k_thetadot"),
+        "k_x": slider(k[0], 10.0, "k_x"),
+        "k_xdot": slider(k[1], 20.0, "k_xdot"),
+        "k_theta": slider(k[2], 80.0, "k_theta"),
+        "k_thetadot": slider(k[3], 30.0, "k_thetadot"),
     }
     return interactive_plot(draw, controls)
