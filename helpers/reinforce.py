@@ -117,7 +117,8 @@ def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, 
 
 
 def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
-          on_episode: Callable[[int, dict[str, float]], None] | None = None) -> dict[str, Any]:
+          on_episode: Callable[[int, dict[str, float]], None] | None = None,
+          on_update: Callable[[int, Policy], None] | None = None) -> dict[str, Any]:
     """Train REINFORCE with ``config`` from ``seed``; return plain data (JSON-ready).
 
     Per training episode: ``returns`` (undiscounted, the course's 'reward'),
@@ -126,6 +127,11 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     ``clip_fraction`` (continuous env only). After training: ``test_returns``
     (``test_episodes`` deterministic episodes), ``test_return`` (their mean),
     ``train_seconds``. Same seed, same machine: the same numbers.
+
+    ``on_update(steps, policy)``, if given, is called after every update with
+    the env steps taken so far and the updated policy (e.g. to evaluate it
+    during training); the time spent in it is left out of ``train_seconds``
+    and it must not draw from the training's random streams.
     """
     torch.set_num_threads(1)
     torch.manual_seed(seed)
@@ -143,6 +149,7 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     log: dict[str, list[float]] = {k: [] for k in (
         "returns", "lengths", "grad_norms", "mean_abs_requested_force", "mean_abs_applied_force", "clip_fraction")}
     t0 = time.perf_counter()
+    hook_seconds, steps = 0.0, 0
     obs, _ = env.reset(seed=seed)
     for episode in tqdm(range(config.episodes), disable=not progress, desc=f"REINFORCE {config.baseline}"):
         if episode > 0:
@@ -195,7 +202,12 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
             log["clip_fraction"].append(float(np.mean(req != app)))
         if on_episode is not None:
             on_episode(episode, {"return": ret, "length": len(rewards), "grad_norm": float(grad_norm)})
-    train_seconds = time.perf_counter() - t0
+        steps += len(rewards)
+        if on_update is not None:
+            h0 = time.perf_counter()
+            on_update(steps, policy)
+            hook_seconds += time.perf_counter() - h0
+    train_seconds = time.perf_counter() - t0 - hook_seconds
     env.close()
 
     test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
