@@ -124,7 +124,10 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     Per training episode: ``returns`` (undiscounted, the course's 'reward'),
     ``lengths``, ``grad_norms`` (L2 norm of the policy gradient before the
     step), ``mean_abs_requested_force`` / ``mean_abs_applied_force`` and
-    ``clip_fraction`` (continuous env only). After training: ``test_returns``
+    ``clip_fraction`` (continuous env only), and whatever the policy's optional
+    ``diagnostics(obs, z) -> dict`` reports (e.g. ``entropy``). A policy with
+    ``importance_weights(obs, z) -> (T,)`` (off-policy behaviour) has them
+    multiplied into w_t. After training: ``test_returns``
     (``test_episodes`` deterministic episodes), ``test_return`` (their mean),
     ``train_seconds``. Same seed, same machine: the same numbers.
 
@@ -181,6 +184,12 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
             value_opt.step()
             values = v.detach().numpy().astype(np.float64)
         w = torch.as_tensor(episode_weights(G, config.baseline, config.baseline_value, values), dtype=torch.float32)
+        if hasattr(policy, "importance_weights"):  # off-policy behaviour (e.g. epsilon-greedy): w_t <- rho_t w_t
+            w = w * policy.importance_weights(obs_t, z_t)
+
+        if hasattr(policy, "diagnostics"):  # optional records of the policy that acted (e.g. its entropy)
+            for key, val in policy.diagnostics(obs_t, z_t).items():
+                log.setdefault(key, []).append(val)
 
         # --- one policy-gradient step on loss = -mean_t w_t log pi(A_t|S_t)
         loss = -(policy.log_prob(obs_t, z_t) * w).mean()

@@ -1,0 +1,224 @@
+"""Discrete actions: a softmax policy over action preferences, and epsilon-greedy behaviour.
+
+Registers ``"softmax"`` and ``"egreedy"`` in ``helpers.policies.POLICIES`` (import
+this module before naming them in a config; ``helpers.studies.nb04`` does).
+
+Softmax in action preferences (Sutton & Barto, eq. 13.2), with a temperature T::
+
+    pi(a|s) = exp(h(s, a, theta) / T) / sum_b exp(h(s, b, theta) / T)
+    log pi(a|s) = h_a / T - logsumexp_b(h_b / T)              (computed stably)
+    grad_h log pi(a|s) = (onehot(a) - pi(.|s)) / T
+
+``h`` is ``mlp(n_obs, hidden, n_actions)`` (4-64-2 on CartPole-v1). The test
+action is the most preferred one, ``argmax_a h(s, a)`` (T does not change it).
+
+Epsilon-greedy behaviour over the same preferences::
+
+    b(a|s) = eps / |A| + (1 - eps) 1[a = argmax_b h(s, b)]
+
+is piecewise constant in theta: its gradient is zero wherever the argmax does
+not change (almost everywhere), so ``-w log b`` gives no learning signal.
+``EpsilonGreedyPolicy`` therefore acts with ``b`` but trains the softmax ``pi``
+with per-step importance weights ``rho_t = pi(a_t|s_t) / b(a_t|s_t)``
+(``correction="importance"``, held constant in the gradient), or with
+``rho_t = 1`` (``correction="none"``, which ignores the mismatch and is biased:
+``E_b[grad log pi] != 0``). The per-step weight corrects the choice of a_t only,
+not the later actions of the return nor the distribution of states (the usual
+off-policy policy-gradient approximation, Degris, White & Sutton 2012); the
+full correction, the product of all ratios of the episode, is unbiased but its
+variance explodes over hundreds of steps (notebook 04 measures it).
+
+Shapes, one episode of T steps: ``obs (T, n)``, ``z (T, 2)`` = (action index,
+b(a|s) at sampling time; the softmax stores pi(a|s)), ``log_prob (T,)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from torch import nn
+
+from helpers.policies import POLICIES, NumpyMLP, Policy, mlp
+
+CORRECTIONS = ("importance", "none")
+
+
+# ------------------------------------------------------------ numpy reference maths
+def log_softmax(h: np.ndarray, temperature: float = 1.0) -> np.ndarray:
+    """log pi = h/T - max(h/T) - log sum exp(h/T - max(h/T)), over the last axis (float64).
+
+    Subtracting the max keeps every exp() in (0, 1]: no overflow for large
+    preferences, and the log is taken of a sum >= 1, so no log(0) either.
+    """
+    if not temperature > 0:
+        raise ValueError(f"temperature must be positive, got {temperature}")
+    x = np.asarray(h, dtype=np.float64) / temperature
+    x = x - x.max(axis=-1, keepdims=True)
+    return x - np.log(np.exp(x).sum(axis=-1, keepdims=True))
+
+
+def softmax(h: np.ndarray, temperature: float = 1.0) -> np.ndarray:
+    """pi(.|s) = exp(log_softmax(h, T)), over the last axis."""
+    return np.exp(log_softmax(h, temperature))
+
+
+def entropy(h: np.ndarray, temperature: float = 1.0) -> np.ndarray:
+    """H(pi(.|s)) = -sum_a pi(a|s) log pi(a|s) in nats, over the last axis (max log |A|)."""
+    lp = log_softmax(h, temperature)
+    return -(np.exp(lp) * lp).sum(axis=-1)
+
+
+def categorical_log_prob(h: np.ndarray, actions: np.ndarray, temperature: float = 1.0) -> np.ndarray:
+    """log pi(a_i | s_i) for preferences ``h (B, A)`` and integer ``actions (B,)``: shape ``(B,)``."""
+    h = np.asarray(h, dtype=np.float64)
+    actions = np.asarray(actions)
+    if h.ndim != 2 or actions.shape != (h.shape[0],):
+        raise ValueError(f"expected h (B, A) and actions (B,), got {h.shape} and {actions.shape}")
+    if not np.issubdtype(actions.dtype, np.integer):
+        raise ValueError(f"actions must be integers, got dtype {actions.dtype}")
+    if actions.size and (actions.min() < 0 or actions.max() >= h.shape[1]):
+        raise ValueError(f"actions must be in [0, {h.shape[1] - 1}]")
+    return log_softmax(h, temperature)[np.arange(len(actions)), actions]
+
+
+def egreedy_probs(h: np.ndarray, epsilon: float) -> np.ndarray:
+    """b(.|s) = eps/|A| + (1 - eps) onehot(argmax h), over the last axis (ties: the first index)."""
+    if not 0.0 <= epsilon <= 1.0:
+        raise ValueError(f"epsilon must be in [0, 1], got {epsilon}")
+    h = np.asarray(h, dtype=np.float64)
+    n = h.shape[-1]
+    greedy = np.eye(n)[h.argmax(axis=-1)]
+    return epsilon / n + (1.0 - epsilon) * greedy
+
+
+def bernoulli_entropy(p: float) -> float:
+    """-p log p - (1 - p) log(1 - p) in nats (0 at p in {0, 1})."""
+    return -sum(q * math.log(q) for q in (p, 1.0 - p) if q > 0)
+
+
+# ------------------------------------------------------------ policies
+class SoftmaxPolicy(Policy):
+    """a ~ softmax(h_theta(s) / T): the on-policy discrete policy (module docstring).
+
+    ``init="normal"`` is the course template's N(0, 1) weights; ``"default"``
+    PyTorch's, which start the preferences near zero (pi near uniform).
+    """
+
+    def __init__(
+        self, n_obs: int = 4, n_actions: int = 2, hidden: int = 64, temperature: float = 1.0, init: str = "default"
+    ) -> None:
+        super().__init__()
+        if not temperature > 0:
+            raise ValueError(f"temperature must be positive, got {temperature}")
+        if n_actions < 2:
+            raise ValueError(f"n_actions must be >= 2, got {n_actions}")
+        self.n_actions = n_actions
+        self.temperature = float(temperature)
+        self.pref_net = mlp(n_obs, hidden, n_actions, init)
+        self.sync()
+
+    # --- numpy side (acting)
+    def sync(self) -> None:
+        self._pref_np = NumpyMLP(self.pref_net)
+
+    def preferences(self, obs: np.ndarray) -> np.ndarray:
+        """h(s, .) for one observation, shape ``(A,)`` (numpy copy)."""
+        return self._pref_np(obs)
+
+    def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+        x = self.preferences(obs) / self.temperature
+        e = np.exp(x - x.max())  # the stable softmax, unnormalised: pi = e / sum(e)
+        c = np.cumsum(e)
+        a = min(int(np.searchsorted(c, rng.random() * c[-1], side="right")), self.n_actions - 1)  # inverse CDF
+        return np.array([a, e[a] / c[-1]]), a
+
+    def deterministic(self, obs: np.ndarray) -> int:
+        return int(np.argmax(self.preferences(obs)))
+
+    # --- torch side (the gradient)
+    def logits(self, obs: torch.Tensor) -> torch.Tensor:
+        """h(s, .) / T, shape ``(T, A)``."""
+        return self.pref_net(obs) / self.temperature
+
+    def log_prob(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        lp = torch.log_softmax(self.logits(obs), dim=-1)  # (T, A)
+        return lp.gather(-1, z[:, :1].long()).squeeze(-1)  # (T,)
+
+    def entropy(self, obs: torch.Tensor) -> torch.Tensor:
+        """H(pi(.|s_t)) for each row of ``obs``, shape ``(T,)``."""
+        lp = torch.log_softmax(self.logits(obs), dim=-1)
+        return -(lp.exp() * lp).sum(-1)
+
+    def diagnostics(self, obs: torch.Tensor, z: torch.Tensor) -> dict[str, float]:
+        """Per-episode record for the trainer: the mean entropy of pi over the visited states."""
+        with torch.no_grad():
+            return {"entropy": float(self.entropy(obs).mean())}
+
+
+class EpsilonGreedyPolicy(SoftmaxPolicy):
+    """Acts epsilon-greedily on h; trains the softmax with ``correction`` (module docstring).
+
+    ``z`` stores (a, b(a|s)); ``importance_weights`` gives rho_t = pi(a_t|s_t) /
+    b(a_t|s_t) (or ones), which the trainer multiplies into the weights w_t.
+    """
+
+    def __init__(
+        self,
+        n_obs: int = 4,
+        n_actions: int = 2,
+        hidden: int = 64,
+        temperature: float = 1.0,
+        init: str = "default",
+        epsilon: float = 0.1,
+        correction: str = "importance",
+    ) -> None:
+        if not 0.0 < epsilon <= 1.0:
+            raise ValueError(f"epsilon must be in (0, 1] (eps = 0 never explores and rho is undefined), got {epsilon}")
+        if correction not in CORRECTIONS:
+            raise ValueError(f"correction must be one of {CORRECTIONS}, got {correction!r}")
+        super().__init__(n_obs, n_actions, hidden, temperature, init)
+        self.epsilon = float(epsilon)
+        self.correction = correction
+
+    def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+        h = self.preferences(obs)
+        greedy = int(np.argmax(h))
+        a = int(rng.integers(self.n_actions)) if rng.random() < self.epsilon else greedy
+        b = self.epsilon / self.n_actions + (1.0 - self.epsilon) * (a == greedy)
+        return np.array([a, b]), a
+
+    def importance_weights(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """rho_t = pi(a_t|s_t) / b(a_t|s_t), shape ``(T,)``, no gradient (ones if correction='none')."""
+        if self.correction == "none":
+            return torch.ones(len(z))
+        with torch.no_grad():
+            return self.log_prob(obs, z).exp() / z[:, 1]
+
+    def behaviour_entropy(self) -> float:
+        """H(b(.|s)) without ties: -(1-eps+eps/|A|) log(...) - (|A|-1) eps/|A| log(eps/|A|)."""
+        n, e = self.n_actions, self.epsilon
+        top, rest = 1.0 - e + e / n, e / n
+        return -(top * math.log(top) + (n - 1) * rest * math.log(rest))
+
+    def diagnostics(self, obs: torch.Tensor, z: torch.Tensor) -> dict[str, float]:
+        """Entropy of the acting distribution b, of the softmax pi it trains, and the mean rho."""
+        with torch.no_grad():
+            rho = self.log_prob(obs, z).exp() / z[:, 1]
+            return {
+                "entropy": self.behaviour_entropy(),
+                "softmax_entropy": float(self.entropy(obs).mean()),
+                "mean_rho": float(rho.mean()),
+            }
+
+
+def egreedy_log_prob(h: torch.Tensor, actions: torch.Tensor, epsilon: float) -> torch.Tensor:
+    """log b(a|s) in torch, to show that autograd finds no gradient through the argmax."""
+    greedy = nn.functional.one_hot(h.argmax(-1), h.shape[-1]).to(h.dtype)
+    probs = epsilon / h.shape[-1] + (1.0 - epsilon) * greedy
+    return probs.gather(-1, actions[:, None]).squeeze(-1).log()
+
+
+POLICIES["softmax"] = SoftmaxPolicy
+POLICIES["egreedy"] = EpsilonGreedyPolicy
