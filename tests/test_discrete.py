@@ -1,0 +1,156 @@
+"""Discrete actions: the softmax policy, epsilon-greedy behaviour and its importance weights, on CartPole-v1."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from torch.distributions import Categorical
+
+from helpers import discrete as D
+from helpers.discrete import EpsilonGreedyPolicy, SoftmaxPolicy
+from helpers.policies import POLICIES, make_policy
+from helpers.reinforce import ReinforceConfig, train
+
+
+def test_registered_in_the_policy_registry():
+    assert POLICIES["softmax"] is SoftmaxPolicy and POLICIES["egreedy"] is EpsilonGreedyPolicy
+    assert isinstance(make_policy("softmax", n_obs=4), SoftmaxPolicy)
+
+
+def test_log_softmax_is_stable_and_matches_torch():
+    rng = np.random.default_rng(0)
+    h = rng.normal(size=(5, 3)) * 4
+    for t in (0.3, 1.0, 7.0):
+        want = torch.log_softmax(torch.as_tensor(h) / t, -1).numpy()
+        np.testing.assert_allclose(D.log_softmax(h, t), want, atol=1e-12)
+    big = D.log_softmax(np.array([1000.0, 1001.0, 999.0]))
+    assert np.all(np.isfinite(big)) and math.isclose(np.exp(big).sum(), 1.0)
+    far = D.log_softmax(np.array([0.0, -800.0]))
+    assert far[1] == pytest.approx(-800.0)  # log(softmax) would give -inf here
+    with pytest.raises(ValueError, match="temperature"):
+        D.log_softmax(h, 0.0)
+
+
+def test_entropy_limits_and_temperature():
+    h = np.array([2.0, -1.0])
+    assert D.entropy(h, 1e3) == pytest.approx(math.log(2), abs=1e-5)  # hot: uniform
+    assert D.entropy(h, 1e-3) == pytest.approx(0.0, abs=1e-9)  # cold: greedy
+    assert D.entropy(h, 0.5) < D.entropy(h, 1.0) < D.entropy(h, 2.0)
+    p = D.softmax(h)[0]
+    assert D.entropy(h) == pytest.approx(D.bernoulli_entropy(p))
+
+
+def test_categorical_log_prob_and_bad_input():
+    h = np.array([[0.0, 1.0, 2.0], [3.0, 0.0, -1.0]])
+    got = D.categorical_log_prob(h, np.array([2, 0]), 2.0)
+    want = Categorical(logits=torch.as_tensor(h) / 2.0).log_prob(torch.tensor([2, 0])).numpy()
+    np.testing.assert_allclose(got, want, atol=1e-12)
+    with pytest.raises(ValueError, match=r"\(B, A\)"):
+        D.categorical_log_prob(h[0], np.array([1]))
+    with pytest.raises(ValueError, match="integers"):
+        D.categorical_log_prob(h, np.array([1.0, 0.0]))
+    with pytest.raises(ValueError, match=r"in \[0, 2\]"):
+        D.categorical_log_prob(h, np.array([3, 0]))
+
+
+def test_policy_log_prob_matches_categorical_and_numpy_copy():
+    torch.manual_seed(0)
+    p = SoftmaxPolicy(temperature=0.7)
+    obs = torch.randn(9, 4)
+    z = torch.tensor([[i % 2, 0.0] for i in range(9)], dtype=torch.float32)
+    want = Categorical(logits=p.pref_net(obs) / 0.7).log_prob(z[:, 0].long())
+    torch.testing.assert_close(p.log_prob(obs, z), want)
+    torch.testing.assert_close(p.entropy(obs), Categorical(logits=p.pref_net(obs) / 0.7).entropy())
+    h_np = np.array([p.preferences(o.numpy().astype(np.float64)) for o in obs])
+    np.testing.assert_allclose(h_np, p.pref_net(obs).detach().numpy(), atol=1e-5)
+
+
+def test_sampling_frequencies_and_recorded_probability():
+    p = SoftmaxPolicy(temperature=2.0)
+    with torch.no_grad():
+        p.pref_net[2].weight.zero_()
+        p.pref_net[2].bias.copy_(torch.tensor([0.0, 2.0]))  # pi(1) = sigmoid(2 / 2) = 0.731
+    p.sync()
+    rng = np.random.default_rng(1)
+    draws = [p.sample(np.zeros(4), rng) for _ in range(20_000)]
+    freq = np.mean([a for _, a in draws])
+    assert freq == pytest.approx(1 / (1 + math.exp(-1.0)), abs=0.01)
+    z, a = draws[0]
+    assert isinstance(a, int) and z[0] == a and z[1] == pytest.approx(D.softmax(np.array([0.0, 2.0]), 2.0)[a])
+    assert p.deterministic(np.zeros(4)) == 1
+
+
+def test_egreedy_behaviour_frequencies_and_weights():
+    p = EpsilonGreedyPolicy(epsilon=0.2)
+    with torch.no_grad():
+        p.pref_net[2].weight.zero_()
+        p.pref_net[2].bias.copy_(torch.tensor([1.0, 0.0]))  # greedy action 0, pi(0) = sigmoid(1)
+    p.sync()
+    rng = np.random.default_rng(2)
+    draws = [p.sample(np.zeros(4), rng) for _ in range(20_000)]
+    acts = np.array([a for _, a in draws])
+    assert np.mean(acts == 0) == pytest.approx(0.9, abs=0.01)  # 1 - eps + eps/2
+    z = torch.as_tensor(np.array([draws[i][0] for i in range(50)]), dtype=torch.float32)
+    obs = torch.zeros(50, 4)
+    rho = p.importance_weights(obs, z)
+    pi0 = 1 / (1 + math.exp(-1.0))
+    want = np.where(z[:, 0].numpy() == 0, pi0 / 0.9, (1 - pi0) / 0.1)
+    np.testing.assert_allclose(rho.numpy(), want, rtol=1e-5)
+    assert not rho.requires_grad
+    # the weights make the behaviour's expectation of the score that of the softmax: sum_a b(a) rho(a) (e_a - pi) = 0
+    b = D.egreedy_probs(np.array([1.0, 0.0]), 0.2)
+    pi = D.softmax(np.array([1.0, 0.0]))
+    score = np.eye(2) - pi
+    np.testing.assert_allclose((b[:, None] * (pi / b)[:, None] * score).sum(0), 0.0, atol=1e-12)
+    assert np.abs((b[:, None] * score).sum(0)).max() > 0.1  # without them: biased towards the greedy action
+    nocorr = EpsilonGreedyPolicy(epsilon=0.2, correction="none")
+    torch.testing.assert_close(nocorr.importance_weights(obs, z), torch.ones(50))
+
+
+def test_egreedy_log_prob_has_no_gradient():
+    h = torch.tensor([[0.3, -0.2], [0.1, 0.4]], requires_grad=True)
+    lp = D.egreedy_log_prob(h, torch.tensor([0, 0]), 0.1)
+    np.testing.assert_allclose(lp.detach().numpy(), np.log([0.95, 0.05]), rtol=1e-6)
+    assert not lp.requires_grad  # argmax cuts the graph: the gradient is zero (almost everywhere)
+
+
+def test_bad_policy_arguments():
+    with pytest.raises(ValueError, match="temperature"):
+        SoftmaxPolicy(temperature=-1.0)
+    with pytest.raises(ValueError, match="n_actions"):
+        SoftmaxPolicy(n_actions=1)
+    with pytest.raises(ValueError, match="epsilon"):
+        EpsilonGreedyPolicy(epsilon=0.0)
+    with pytest.raises(ValueError, match="correction"):
+        EpsilonGreedyPolicy(correction="clip")
+    with pytest.raises(ValueError, match="epsilon"):
+        D.egreedy_probs(np.zeros(2), 1.5)
+
+
+def test_train_on_cartpole_v1_records_entropy():
+    cfg = ReinforceConfig(env_id="CartPole-v1", policy="softmax", policy_kwargs={"temperature": 1.0},
+                          baseline="normalised", episodes=6, test_episodes=2)
+    r = train(cfg, seed=0)
+    assert len(r["entropy"]) == 6 and all(0 <= e <= math.log(2) + 1e-6 for e in r["entropy"])
+    assert r["mean_abs_requested_force"] == []  # CartPole-v1 reports no force
+    eg = train(ReinforceConfig(env_id="CartPole-v1", policy="egreedy", policy_kwargs={"epsilon": 0.2},
+                               baseline="normalised", episodes=4, test_episodes=1), seed=0)
+    assert {"entropy", "softmax_entropy", "mean_rho"} <= eg.keys()
+    assert eg["entropy"][0] == pytest.approx(D.bernoulli_entropy(0.9))
+
+
+def test_gaussian_runs_record_nothing_new():
+    r = train(ReinforceConfig(episodes=3, test_episodes=1), seed=0)
+    assert "entropy" not in r and "mean_rho" not in r
+
+
+def test_softmax_learns_cartpole_v1():
+    """150 episodes at T = 1: the last 30 training returns triple the first 30 (seeds 0 and 2; seed 1 collapses)."""
+    for seed in (0, 2):
+        cfg = ReinforceConfig(env_id="CartPole-v1", policy="softmax", policy_kwargs={}, baseline="normalised",
+                              episodes=150, test_episodes=0)
+        returns = np.array(train(cfg, seed=seed)["returns"])
+        assert returns[-30:].mean() > 3 * returns[:30].mean()
