@@ -1,0 +1,193 @@
+"""The checks of notebook 01 accept the right answers and name the usual wrong ones."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from helpers.checks import ExerciseFailed, evaluate, exercise, nb01
+
+LOG_2PI = math.log(2 * math.pi)
+
+
+def not_done(*args):
+    raise NotImplementedError()
+
+
+# ------------------------------------------------------------------ log-density
+def log_prob_right_other_form(a, mu, sigma):
+    return -0.5 * torch.log(2 * math.pi * sigma**2) - (a - mu) ** 2 / (2 * sigma**2)
+
+
+def log_prob_by_torch(a, mu, sigma):
+    return torch.distributions.Normal(mu, sigma).log_prob(a)
+
+
+WRONG_LOG_PROBS = {
+    "missing 0.5 log(2 pi)": (lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s), "0.5*log(2*pi)"),
+    "sigma for sigma^2": (
+        lambda a, mu, s: -0.5 * (a - mu) ** 2 / s - torch.log(s) - 0.5 * LOG_2PI,
+        "not by sigma",
+    ),
+    "sigma used as the variance": (
+        lambda a, mu, s: -0.5 * (a - mu) ** 2 / s - 0.5 * torch.log(s) - 0.5 * LOG_2PI,
+        "used it as the variance",
+    ),
+    "sign error in the quadratic": (
+        lambda a, mu, s: 0.5 * ((a - mu) / s) ** 2 - torch.log(s) - 0.5 * LOG_2PI,
+        "sign error",
+    ),
+    "whole sign flipped": (
+        lambda a, mu, s: 0.5 * ((a - mu) / s) ** 2 + torch.log(s) + 0.5 * LOG_2PI,
+        "wrong sign",
+    ),
+    "the density": (
+        lambda a, mu, s: torch.exp(-0.5 * ((a - mu) / s) ** 2) / (s * math.sqrt(2 * math.pi)),
+        "not its logarithm",
+    ),
+    "no 1/2 on the quadratic": (
+        lambda a, mu, s: -(((a - mu) / s) ** 2) - torch.log(s) - 0.5 * LOG_2PI,
+        "factor 1/2",
+    ),
+    "missing -log sigma": (lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - 0.5 * LOG_2PI, "-log(sigma) term"),
+    "log sigma^2": (
+        lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s**2) - 0.5 * LOG_2PI,
+        "not -log(sigma**2)",
+    ),
+    "no broadcasting (sum over the batch)": (
+        lambda a, mu, s: nb01.reference_log_prob(a, mu, s).sum(),
+        "has shape ()",
+    ),
+    "numpy breaks autograd": (
+        lambda a, mu, s: torch.as_tensor(
+            -0.5 * ((a.detach().numpy() - mu.detach().numpy()) / s.detach().numpy()) ** 2
+            - np.log(s.detach().numpy())
+            - 0.5 * LOG_2PI
+        ),
+        "autograd cannot differentiate",
+    ),
+}
+
+
+@pytest.mark.parametrize("fn", [nb01.reference_log_prob, log_prob_right_other_form, log_prob_by_torch])
+def test_log_prob_accepts_right_answers(fn):
+    verdict = evaluate("gaussian_log_prob", fn, nb01.LOG_PROB_CASES)
+    assert verdict.passed, verdict.message
+
+
+@pytest.mark.parametrize("name", list(WRONG_LOG_PROBS))
+def test_log_prob_rejects_wrong_answers_with_the_right_hint(name):
+    fn, hint = WRONG_LOG_PROBS[name]
+    verdict = evaluate("gaussian_log_prob", fn, nb01.LOG_PROB_CASES)
+    assert not verdict.passed
+    assert hint in verdict.message, verdict.message
+
+
+def test_log_prob_reference_matches_torch_on_a_grid():
+    a = torch.linspace(-5, 5, 41, dtype=torch.float64)[:, None]
+    mu = torch.tensor([-1.0, 0.0, 2.0], dtype=torch.float64)
+    sigma = torch.tensor([0.3, 1.0, 4.0], dtype=torch.float64)
+    want = torch.distributions.Normal(mu, sigma).log_prob(a)
+    torch.testing.assert_close(nb01.reference_log_prob(a, mu, sigma), want)
+
+
+# ------------------------------------------------------------------ the score
+def score_by_autograd(a, mu, sigma):
+    mu = mu.detach().expand(torch.broadcast_shapes(a.shape, mu.shape, sigma.shape)).clone().requires_grad_(True)
+    (g,) = torch.autograd.grad(nb01.reference_log_prob(a, mu, sigma).sum(), mu)
+    return g
+
+
+WRONG_SCORES = {
+    "missing 1/sigma^2": (lambda a, mu, s: a - mu, "1/sigma**2 factor is missing"),
+    "sign flipped": (lambda a, mu, s: (mu - a) / s**2, "sign flipped"),
+    "divided by sigma": (lambda a, mu, s: (a - mu) / s, "not by sigma"),
+    "the log-density": (nb01.reference_log_prob, "log-density itself"),
+    "the log-sigma score": (lambda a, mu, s: ((a - mu) / s) ** 2 - 1, "d/d(log sigma)"),
+    "a stray 1/2": (lambda a, mu, s: 0.5 * (a - mu) / s**2, "cancels the 1/2"),
+    "a string, not numbers": (lambda a, mu, s: "(a - mu) / sigma**2", "array of numbers"),
+}
+
+
+@pytest.mark.parametrize("fn", [nb01.reference_score_mu, score_by_autograd])
+def test_score_accepts_right_answers(fn):
+    verdict = evaluate("gaussian_score_mu", fn, nb01.SCORE_CASES)
+    assert verdict.passed, verdict.message
+
+
+@pytest.mark.parametrize("name", list(WRONG_SCORES))
+def test_score_rejects_wrong_answers_with_the_right_hint(name):
+    fn, hint = WRONG_SCORES[name]
+    verdict = evaluate("gaussian_score_mu", fn, nb01.SCORE_CASES)
+    assert not verdict.passed
+    assert hint in verdict.message, verdict.message
+
+
+# ------------------------------------------------------------ optimal baseline
+def baseline_as_float(s, r):
+    return float(((s**2) * r).mean() / (s**2).mean())
+
+
+def baseline_numpy(s, r):
+    s, r = s.numpy(), r.numpy()
+    return np.average(r, weights=s**2)
+
+
+WRONG_BASELINES = {
+    "E[r]": (lambda s, r: r.mean(), "plain average reward"),
+    "unsquared scores": (lambda s, r: (s * r).sum() / s.sum(), "square the scores"),
+    "no denominator (mean)": (lambda s, r: (s**2 * r).mean(), "normalise by the sum (or mean)"),
+    "no denominator (sum)": (lambda s, r: (s**2 * r).sum(), "normalise by the sum of s**2"),
+    "absolute scores": (lambda s, r: (s.abs() * r).sum() / s.abs().sum(), "not |s|"),
+    "swapped fraction": (lambda s, r: (s**2).sum() / (s**2 * r).sum(), "swapped"),
+    "one per sample": (lambda s, r: s**2 * r / s**2, "not one per sample"),
+}
+
+
+@pytest.mark.parametrize("fn", [nb01.reference_optimal_baseline, baseline_as_float, baseline_numpy])
+def test_baseline_accepts_right_answers(fn):
+    verdict = evaluate("optimal_baseline", fn, nb01.BASELINE_CASES)
+    assert verdict.passed, verdict.message
+
+
+@pytest.mark.parametrize("name", list(WRONG_BASELINES))
+def test_baseline_rejects_wrong_answers_with_the_right_hint(name):
+    fn, hint = WRONG_BASELINES[name]
+    verdict = evaluate("optimal_baseline", fn, nb01.BASELINE_CASES)
+    assert not verdict.passed
+    assert hint in verdict.message, verdict.message
+
+
+def test_baseline_cases_tell_b_star_from_mean_reward():
+    """The hidden inputs must make b* and E[r] clearly different, or the first slip could pass."""
+    for seed, n in [(20, 50), (21, 400)]:
+        s, r = nb01._baseline_inputs(seed, n)
+        assert abs(float(nb01.reference_optimal_baseline(s, r)) - float(r.mean())) > 0.1
+
+
+# ------------------------------------------------------------------ the machinery
+@pytest.mark.parametrize(
+    "cases", [nb01.LOG_PROB_CASES, nb01.SCORE_CASES, nb01.BASELINE_CASES], ids=["log_prob", "score", "baseline"]
+)
+def test_unfinished_exercises_say_not_done_and_fall_back(cases, monkeypatch, capsys):
+    monkeypatch.delenv("PG_STRICT", raising=False)
+    assert "not done yet" in evaluate("x", not_done, cases).message
+    reference = object()
+    assert exercise("x", not_done, reference, cases) is reference
+    assert "uses the reference" in capsys.readouterr().out
+
+
+def test_strict_mode_raises_on_a_wrong_answer(monkeypatch):
+    monkeypatch.setenv("PG_STRICT", "1")
+    with pytest.raises(ExerciseFailed, match="plain average reward"):
+        exercise("optimal_baseline", lambda s, r: r.mean(), nb01.reference_optimal_baseline, nb01.BASELINE_CASES)
+
+
+def test_hidden_sigmas_are_never_one():
+    """sigma == 1 would hide sigma-for-sigma**2 slips."""
+    for seed, shape_a, shape_p in [(0, (8,), ()), (1, (5, 1), (3,)), (3, (6,), ()), (10, (8,), ()), (11, (4, 1), (3,))]:
+        _, _, sigma = nb01._inputs(seed, shape_a, shape_p)
+        assert torch.all((sigma - 1).abs() > 0.05)
