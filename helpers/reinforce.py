@@ -12,6 +12,13 @@ Sutton & Barto's box (section 13.3), in the course's variant:
         loss(theta) = -(1/T) sum_t w_t log pi_theta(A_t | S_t)  (the course: mean over steps)
         one Adam step on theta (and, for (d), on w with (G_t - V_w(S_t))^2)
 
+Three more weights take normalisation apart into its two steps, centring and
+scaling, for notebook 02's fair comparison (std over the episode's steps):
+
+        w_t = G_t - mean G                                     'centred'
+            = G_t / std G                                      'scaled'
+            = (G_t - b) / std G                                'constant_scaled'
+
 As in the course template, the gamma^t factor of the policy-gradient theorem
 is left out (notebook 01 discusses this).
 
@@ -35,7 +42,7 @@ from helpers.policies import Policy, ValueBaseline, make_policy
 from helpers.returns import discounted_returns, normalise
 from helpers.wrappers import make_env
 
-BASELINES = ("none", "constant", "normalised", "value")
+BASELINES = ("none", "constant", "normalised", "value", "centred", "scaled", "constant_scaled")
 
 
 @dataclass(frozen=True)
@@ -43,9 +50,10 @@ class ReinforceConfig:
     """REINFORCE settings. The defaults are the course template's (COURSE_FACTS.md)."""
 
     baseline: str = "none"
-    """'none', 'constant' (w = G - baseline_value), 'normalised' or 'value' (learned V(s))."""
+    """'none', 'constant' (w = G - baseline_value), 'normalised' or 'value' (learned V(s)); or one of
+    normalisation's two halves, 'centred', 'scaled', 'constant_scaled' (module docstring)."""
     baseline_value: float = 20.0
-    """b of the constant baseline."""
+    """b of the constant baseline ('constant' and 'constant_scaled')."""
     episodes: int = 1000
     """Training episodes, one update each."""
     gamma: float = 0.98
@@ -97,7 +105,38 @@ def episode_weights(
         if values is None:
             raise ValueError("baseline='value' needs the values V(S_t)")
         return returns - values
+    if baseline == "centred":
+        return returns - returns.mean()
+    if baseline in ("scaled", "constant_scaled"):
+        shifted = returns - b if baseline == "constant_scaled" else returns
+        std = float(np.std(returns))
+        return shifted / std if std > 1e-8 else shifted
     raise ValueError(f"unknown baseline {baseline!r}")
+
+
+def reinforce_loss(
+    log_probs: torch.Tensor,
+    returns: torch.Tensor | np.ndarray,
+    baseline: str,
+    b: float = 20.0,
+    values: torch.Tensor | np.ndarray | None = None,
+) -> torch.Tensor:
+    """REINFORCE's loss for one episode, -(1/T) sum_t w_t log pi(A_t|S_t), a 0-d tensor (the course's mean).
+
+    ``log_probs (T,)`` carries the policy's gradient; ``returns (T,)`` are the
+    G_t; w_t = ``episode_weights(G, baseline, b, values)`` is a constant: the
+    values ``V(S_t) (T,)`` of the 'value' baseline are detached, so this loss
+    moves only the policy (the critic has its own loss, (G_t - V(S_t))^2).
+    The reference of notebook 02's exercise; ``train`` computes the same.
+    """
+    def plain(x: torch.Tensor | np.ndarray) -> np.ndarray:
+        return np.asarray(x.detach().cpu().numpy() if isinstance(x, torch.Tensor) else x, dtype=np.float64)
+
+    G = plain(returns)
+    if log_probs.shape != G.shape:
+        raise ValueError(f"log_probs {tuple(log_probs.shape)} and returns {G.shape} must both have shape (T,)")
+    w = episode_weights(G, baseline, b, None if values is None else plain(values))
+    return -(log_probs * torch.as_tensor(w, dtype=log_probs.dtype)).mean()
 
 
 def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, episodes: int, seed: int) -> np.ndarray:

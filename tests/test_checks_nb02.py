@@ -1,0 +1,286 @@
+"""The checks of notebook 02's exercises accept right answers and reject the usual slips with the right hint."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from helpers.checks import evaluate
+from helpers.checks.nb02 import (
+    DISCOUNTED_RETURNS_CASES,
+    REINFORCE_LOSS_CASES,
+    reference_discounted_returns,
+    reference_reinforce_loss,
+)
+from helpers.reinforce import episode_weights
+from helpers.returns import discounted_returns
+
+
+def verdict_returns(fn):
+    return evaluate("discounted_returns", fn, DISCOUNTED_RETURNS_CASES)
+
+
+def verdict_loss(fn):
+    return evaluate("reinforce_loss", fn, REINFORCE_LOSS_CASES)
+
+
+# ------------------------------------------------------------ discounted returns
+def backward_loop(rewards, gamma):
+    """A student's right answer: the backward recursion G_t = r_t + gamma G_{t+1}."""
+    G = np.zeros(len(rewards))
+    g = 0.0
+    for t in reversed(range(len(rewards))):
+        g = rewards[t] + gamma * g
+        G[t] = g
+    return G
+
+
+def vectorised(rewards, gamma):
+    """Another right answer: discount matrix times rewards, in float32."""
+    r = np.asarray(rewards, dtype=np.float32)
+    t = np.arange(len(r))
+    d = np.where(t[None, :] >= t[:, None], gamma ** (t[None, :] - t[:, None]).clip(0), 0.0)
+    return (d @ r).astype(np.float32)
+
+
+def list_answer(rewards, gamma):
+    return list(backward_loop(rewards, gamma))
+
+
+def off_by_one(rewards, gamma):
+    G, g = np.zeros(len(rewards)), 0.0
+    for t in reversed(range(len(rewards))):
+        g = gamma * (rewards[t] + g)
+        G[t] = g
+    return G
+
+
+def forward_sum(rewards, gamma):
+    """Forgot to go backwards: accumulates from the start of the episode."""
+    G, g = np.zeros(len(rewards)), 0.0
+    for t in range(len(rewards)):
+        g = rewards[t] + gamma * g
+        G[t] = g
+    return G
+
+
+def not_reversed(rewards, gamma):
+    """Appends while walking backwards and returns the list's order."""
+    out, g = [], 0.0
+    for r in reversed(rewards):
+        g = r + gamma * g
+        out.append(g)
+    return np.array(out)
+
+
+def no_discount(rewards, gamma):
+    return np.cumsum(np.asarray(rewards, dtype=float)[::-1])[::-1].copy()
+
+
+def gamma_on_reward(rewards, gamma):
+    G, g = np.zeros(len(rewards)), 0.0
+    for t in reversed(range(len(rewards))):
+        g = gamma * rewards[t] + g
+        G[t] = g
+    return G
+
+
+def discount_from_start(rewards, gamma):
+    r = np.asarray(rewards, dtype=float)
+    return np.cumsum((gamma ** np.arange(len(r)) * r)[::-1])[::-1].copy()
+
+
+def only_g0(rewards, gamma):
+    return float(sum(gamma**k * r for k, r in enumerate(rewards)))
+
+
+def zeros_like_int(rewards, gamma):
+    G, g = np.zeros_like(rewards), 0.0
+    for t in reversed(range(len(rewards))):
+        g = rewards[t] + gamma * g
+        G[t] = g
+    return G
+
+
+def hard_coded_gamma(rewards, gamma):
+    return backward_loop(rewards, 0.98)
+
+
+def in_place(rewards, gamma):
+    if isinstance(rewards, np.ndarray):
+        for t in reversed(range(len(rewards) - 1)):
+            rewards[t] += gamma * rewards[t + 1]
+        return rewards.astype(float)
+    return backward_loop(rewards, gamma)
+
+
+def as_tensor(rewards, gamma):
+    return torch.as_tensor(backward_loop(rewards, gamma))
+
+
+def column(rewards, gamma):
+    return backward_loop(rewards, gamma)[:, None]
+
+
+@pytest.mark.parametrize("fn", [reference_discounted_returns, discounted_returns, backward_loop, vectorised])
+def test_right_returns_pass(fn):
+    v = verdict_returns(fn)
+    assert v.passed, v.message
+
+
+@pytest.mark.parametrize(
+    "wrong, expected",
+    [
+        (off_by_one, "off by one in the discount"),
+        (forward_sum, "from the START of the episode"),
+        (not_reversed, "reverse order"),
+        (no_discount, "no discount"),
+        (gamma_on_reward, "gamma multiplies the reward"),
+        (discount_from_start, "counted from the start of the episode (gamma^k)"),
+        (only_g0, "only G_0"),
+        (zeros_like_int, "rounded to whole numbers"),
+        (hard_coded_gamma, "ignores the gamma argument"),
+        (in_place, "changed the rewards it was given"),
+        (list_answer, "not a Python list"),
+        (as_tensor, "not a torch tensor"),
+        (column, "shape (3, 1)"),
+        (lambda r, g: None, "returned None"),
+    ],
+    ids=lambda x: getattr(x, "__name__", str(x))[:30],
+)
+def test_wrong_returns_get_the_right_hint(wrong, expected):
+    v = verdict_returns(wrong)
+    assert not v.passed, "the check accepted a wrong answer"
+    assert expected in v.message, v.message
+
+
+def test_not_done_yet():
+    def stub(rewards, gamma):
+        raise NotImplementedError()
+
+    assert "not done yet" in verdict_returns(stub).message
+
+
+# ------------------------------------------------------------------- the loss
+def student_loss(log_probs, returns, baseline, b=20.0, values=None, *, sign=1.0, reduce="mean", norm="full",
+                 detach=True, unbiased=False, hard_b=None, add=False, in_place=False):
+    """A student's loss with switches for the usual slips."""
+    b = hard_b if hard_b is not None else b
+    if baseline == "none":
+        w = returns
+    elif baseline == "constant":
+        if in_place:
+            returns -= b
+            w = returns
+        else:
+            w = returns + b if add else returns - b
+    elif baseline == "normalised":
+        if norm == "full":
+            w = (returns - returns.mean()) / (returns.std(unbiased=unbiased) + 1e-8)
+        elif norm == "std only":
+            w = returns / returns.std()
+        elif norm == "mean only":
+            w = returns - returns.mean()
+        else:
+            w = returns
+    elif baseline == "value":
+        v = values.detach() if detach else values
+        w = returns - v
+    else:
+        raise ValueError(baseline)
+    terms = -sign * log_probs * w
+    return terms.mean() if reduce == "mean" else terms.sum() if reduce == "sum" else terms
+
+
+def float32_loss(log_probs, returns, baseline, b=20.0, values=None):
+    """Right, with the weights cast to float32 before the product."""
+    return student_loss(log_probs, returns.float(), baseline, b, values)
+
+
+def dict_dispatch(log_probs, returns, baseline, b=20.0, values=None):
+    """Right, written another way (a dict of weight functions, a KeyError for unknown names)."""
+    weights = {
+        "none": lambda: returns,
+        "constant": lambda: returns - b,
+        "normalised": lambda: (returns - returns.mean()) / returns.std(),
+        "value": lambda: returns - values.detach(),
+    }[baseline]()
+    return -torch.mean(log_probs * weights)
+
+
+def via_reference_weights(log_probs, returns, baseline, b=20.0, values=None):
+    v = None if values is None else values.detach().numpy()
+    w = torch.as_tensor(episode_weights(returns.numpy(), baseline, b, v), dtype=log_probs.dtype)
+    return -(log_probs * w).mean()
+
+
+def _with(**kw):
+    def fn(log_probs, returns, baseline, b=20.0, values=None):
+        return student_loss(log_probs, returns, baseline, b, values, **kw)
+
+    fn.__name__ = "_".join(f"{k}={v}" for k, v in kw.items())
+    return fn
+
+
+@pytest.mark.parametrize(
+    "fn",
+    [reference_reinforce_loss, _with(), _with(unbiased=True), float32_loss, dict_dispatch, via_reference_weights],
+    ids=lambda f: f.__name__,
+)
+def test_right_losses_pass(fn):
+    v = verdict_loss(fn)
+    assert v.passed, v.message
+
+
+@pytest.mark.parametrize(
+    "wrong, expected",
+    [
+        (_with(sign=-1.0), "sign is flipped"),
+        (_with(reduce="sum"), "you summed over the steps"),
+        (_with(reduce="none"), "reduce it to one number"),
+        (_with(norm="none"), "not normalised"),
+        (_with(norm="std only"), "did not subtract the mean"),
+        (_with(norm="mean only"), "did not divide by the std"),
+        (_with(detach=False), "values.detach()"),
+        (_with(hard_b=20.0), "not the argument b"),
+        (_with(add=True), "you added the baseline"),
+        (_with(in_place=True), "changed the returns it was given"),
+        (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, baseline, b, values).item(), "no .item()"),
+        (lambda lp, G, baseline, b=20.0, values=None: _with()(lp.detach(), G, baseline, b, values),
+         "no gradient reaches log_probs"),
+        (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, "constant" if baseline == "none" else baseline,
+                                                              b, values), "nothing is subtracted"),
+        (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, "constant" if baseline == "value" else baseline,
+                                                              b, values), "not the constant b"),
+        (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, "value" if baseline == "normalized" else
+                                                              baseline, b, values) if baseline != "normalized"
+         else -(lp * G).mean(), "raise a ValueError"),
+    ],
+    ids=lambda x: getattr(x, "__name__", str(x))[:30],
+)
+def test_wrong_losses_get_the_right_hint(wrong, expected):
+    v = verdict_loss(wrong)
+    assert not v.passed, "the check accepted a wrong answer"
+    assert expected in v.message, v.message
+
+
+def test_reference_loss_is_the_trainers_formula():
+    """reinforce_loss equals train()'s -(log_prob * w).mean() with w from episode_weights, for every variant."""
+    torch.manual_seed(0)
+    lp = torch.randn(30, requires_grad=True)
+    G = discounted_returns(np.ones(30), 0.98)
+    v = torch.randn(30) + 20
+    for baseline in ("none", "constant", "normalised", "value", "centred", "scaled", "constant_scaled"):
+        values = v.numpy().astype(np.float64) if baseline == "value" else None
+        w = torch.as_tensor(episode_weights(G, baseline, 20.0, values), dtype=torch.float32)
+        torch.testing.assert_close(reference_reinforce_loss(lp, G, baseline, 20.0, v), -(lp * w).mean())
+
+
+def test_reference_loss_bad_input():
+    with pytest.raises(ValueError, match="shape"):
+        reference_reinforce_loss(torch.zeros(3), np.zeros(4), "none")
+    with pytest.raises(ValueError, match="unknown baseline"):
+        reference_reinforce_loss(torch.zeros(3), np.zeros(3), "normalized")
+    with pytest.raises(ValueError, match="values"):
+        reference_reinforce_loss(torch.zeros(3), np.zeros(3), "value")
