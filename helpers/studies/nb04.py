@@ -1,0 +1,316 @@
+"""Notebook 04's experiments: softmax over action preferences on CartPole-v1, against epsilon-greedy.
+
+Every run is ``helpers.reinforce.train`` (the same REINFORCE as notebook 02)
+with a discrete policy from ``helpers.discrete``:
+
+* the softmax policy at three fixed temperatures T (0.1, 1, 10);
+* epsilon-greedy behaviour over the same preferences, eps in (0.05, 0.2), training
+  the softmax with per-step importance weights rho = pi / b, and eps = 0.2
+  without them (the biased update that ignores the mismatch).
+
+The course's settings otherwise (Adam, lr 5e-3, gamma 0.98, one update per
+episode, 100 deterministic test episodes with the argmax action); weights w_t
+are the normalised returns (the course's variant (c)); PyTorch's default
+initialisation, so that pi starts near uniform. Budgets: fast 40 episodes x 2
+seeds, full 500 episodes x 5 seeds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from matplotlib.figure import Figure
+
+from helpers import discrete as D
+from helpers.config import budget
+from helpers.experiments import mean_and_spread, run
+from helpers.plotting import learning_curves, style
+from helpers.reinforce import ReinforceConfig, train
+from helpers.studies import figure, table
+from helpers.wrappers import make_env
+
+ENV_ID = "CartPole-v1"
+TEMPERATURES = (0.1, 1.0, 10.0)
+EPSILONS = (0.05, 0.2)
+EPS_UNCORRECTED = 0.2
+CACHE_NAME = "04_discrete"
+SOFTMAX_T1 = "softmax, T = 1"
+LN2 = float(np.log(2.0))
+
+
+def train_discrete(config: ReinforceConfig, seed: int) -> dict[str, Any]:
+    """``helpers.reinforce.train``; importable from a worker process with the discrete policies registered."""
+    return train(config, seed)
+
+
+def seeds() -> list[int]:
+    return list(range(budget(fast=2, full=5)))
+
+
+def window() -> int:
+    """Running-mean window of the curves (episodes)."""
+    return budget(fast=10, full=50)
+
+
+def config(policy: str = "softmax", **policy_kwargs: Any) -> ReinforceConfig:
+    """The notebook's REINFORCE settings with a discrete ``policy`` (module docstring)."""
+    kwargs = {"hidden": 64, "init": "default", "temperature": 1.0, **policy_kwargs}
+    return ReinforceConfig(
+        env_id=ENV_ID,
+        policy=policy,
+        policy_kwargs=kwargs,
+        baseline="normalised",
+        episodes=budget(fast=40, full=500),
+        test_episodes=budget(fast=10, full=100),
+    )
+
+
+def methods() -> dict[str, ReinforceConfig]:
+    """Every configuration of the notebook, by label."""
+    out = {f"softmax, T = {t:g}": config(temperature=t) for t in TEMPERATURES}
+    for eps in EPSILONS:
+        out[f"eps-greedy, eps = {eps:g}, rho-weighted"] = config("egreedy", epsilon=eps, correction="importance")
+    out[f"eps-greedy, eps = {EPS_UNCORRECTED:g}, uncorrected"] = config(
+        "egreedy", epsilon=EPS_UNCORRECTED, correction="none")
+    return out
+
+
+def study(progress: bool = True) -> dict[str, list[dict[str, Any]]]:
+    """Run (or load from the cache) every method on every seed: ``{label: [result per seed]}``."""
+    ms = methods()
+    grid = run(train_discrete, list(ms.values()), seeds(), name=CACHE_NAME, progress=progress,
+               n_jobs=budget(fast=1, full=-1))  # fast runs are shorter than starting worker processes
+    return dict(zip(ms, grid, strict=True))
+
+
+def temperature_labels() -> list[str]:
+    return [f"softmax, T = {t:g}" for t in TEMPERATURES]
+
+
+def comparison_labels() -> list[str]:
+    return [SOFTMAX_T1] + [k for k in methods() if k.startswith("eps-greedy")]
+
+
+def trained_entropy(result: dict[str, Any]) -> list[float]:
+    """Per-episode mean entropy of the softmax pi being trained, over the visited states (nats)."""
+    return result.get("softmax_entropy", result["entropy"])
+
+
+# ------------------------------------------------------------------ pictures of the softmax
+def temperature_figure(
+    temperatures: Sequence[float] = (0.25, 1.0, 4.0), prefs: Sequence[float] = (2.0, 1.0, 0.5, -1.0)
+) -> Figure:
+    """pi(a) = softmax(h / T) for fixed preferences h at each T; its entropy against T; pi(right) on CartPole.
+
+    (a) bars of pi(a) per T; (b) H(pi) = -sum pi log pi against T (log axis,
+    max log |A|), the given T marked; (c) the two-action case: pi(right) =
+    sigmoid((h_R - h_L) / T) against the preference gap.
+    """
+    h = np.asarray(prefs, dtype=np.float64)
+    n = len(h)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    ax = axes[0]
+    width = 0.8 / len(temperatures)
+    for i, t in enumerate(temperatures):
+        s = style(i)
+        x = np.arange(n) + (i - (len(temperatures) - 1) / 2) * width
+        ax.bar(x, D.softmax(h, t), width, color=s["color"], hatch=["", "//", "..", "xx"][i % 4], edgecolor="k",
+               lw=0.5, label=f"T = {t:g}")
+    ax.set_xticks(range(n), [f"a{k}\nh={v:g}" for k, v in enumerate(h)])
+    ax.set(ylabel="pi(a|s)", ylim=(0, 1), title="(a) softmax(h / T)")
+    ax.legend(fontsize=8)
+
+    ax = axes[1]
+    grid = np.logspace(-2, 2, 200)
+    ax.plot(grid, [D.entropy(h, t) for t in grid], color="k", lw=1.5, label="H(pi)")
+    ax.axhline(np.log(n), color="gray", ls=":", label=f"log |A| = {np.log(n):.2f} (uniform)")
+    for i, t in enumerate(temperatures):
+        s = style(i)
+        ax.plot([t], [D.entropy(h, t)], marker=s["marker"], color=s["color"], ms=8, ls="none", label=f"T = {t:g}")
+    ax.set(xscale="log", xlabel="temperature T", ylabel="entropy (nats)", title="(b) cold = greedy, hot = uniform")
+    ax.legend(fontsize=8)
+
+    ax = axes[2]
+    gap = np.linspace(-6, 6, 200)
+    for i, t in enumerate(temperatures):
+        s = style(i)
+        ax.plot(gap, 1 / (1 + np.exp(-gap / t)), color=s["color"], ls=s["linestyle"], marker=s["marker"],
+                markevery=25, ms=4, label=f"T = {t:g}")
+    ax.set(xlabel="preference gap h(s, right) - h(s, left)", ylabel="pi(right|s)",
+           title="(c) two actions: a sigmoid of the gap / T")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def egreedy_gradient_figure(epsilon: float = 0.2, seed: int = 0, span: float = 3.0) -> Figure:
+    """log pi(a|s) and log b(a|s) along a line theta + t d in parameter space, one state, both actions.
+
+    The softmax's log-probability is smooth in t; epsilon-greedy's is a step
+    function (log(1 - eps + eps/2) or log(eps/2)): zero slope wherever the
+    argmax does not change, undefined where it does.
+    """
+    torch.manual_seed(seed)
+    policy = D.SoftmaxPolicy()
+    obs = torch.tensor([[0.02, 0.3, -0.04, -0.5]])
+    params = list(policy.parameters())
+    base = [p.detach().clone() for p in params]
+    direction = [torch.randn_like(p) * 0.1 for p in params]
+    ts = np.linspace(-span, span, 401)
+    logits = []
+    with torch.no_grad():
+        for t in ts:
+            for p, b0, d in zip(params, base, direction, strict=True):
+                p.copy_(b0 + float(t) * d)
+            logits.append(policy.pref_net(obs)[0].numpy().astype(np.float64))
+    h = np.array(logits)  # (len(ts), 2)
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for a, name in enumerate(("left", "right")):
+        s = style(a)
+        ax.plot(ts, D.log_softmax(h)[:, a], color=s["color"], ls="-", marker=s["marker"], markevery=50, ms=4,
+                label=f"softmax: log pi({name}|s)")
+        ax.plot(ts, np.log(D.egreedy_probs(h, epsilon)[:, a]), color=s["color"], ls="--", lw=2.2,
+                label=f"eps-greedy (eps = {epsilon:g}): log b({name}|s)")
+    ax.set(xlabel="t, position along a random direction d in parameter space (theta + t d)",
+           ylabel="log-probability (nats)", title="Gradient of log b is zero almost everywhere")
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig
+
+
+# ------------------------------------------------------------------ full importance weights
+def trained_policy(cfg: ReinforceConfig, seed: int = 0) -> D.SoftmaxPolicy:
+    """The policy at the end of ``train(cfg, seed)`` (caught through train's ``on_update`` hook)."""
+    caught: dict[str, D.SoftmaxPolicy] = {}
+
+    def keep(_steps: int, policy: Any) -> None:
+        caught["policy"] = policy
+
+    train(dataclasses.replace(cfg, test_episodes=0), seed, on_update=keep)
+    return caught["policy"]
+
+
+def episode_log_ratios(
+    policy: D.EpsilonGreedyPolicy, episodes: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(log_weights, lengths)``: sum_t log(pi(a_t|s_t) / b(a_t|s_t)) and T of ``episodes`` eps-greedy episodes.
+
+    The log of the whole-episode importance weight, the unbiased off-policy
+    correction; its spread across episodes, which grows with T, is what makes
+    that correction useless.
+    """
+    rng = np.random.default_rng(seed)
+    env = make_env(ENV_ID)
+    out, lengths = np.empty(episodes), np.empty(episodes, dtype=int)
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed * 100_000 + i)
+        total, done, t = 0.0, False, 0
+        while not done:
+            z, a = policy.sample(obs, rng)
+            total += float(D.log_softmax(policy.preferences(obs), policy.temperature)[a] - np.log(z[1]))
+            obs, _, terminated, truncated, _ = env.step(a)
+            done, t = terminated or truncated, t + 1
+        out[i], lengths[i] = total, t
+    env.close()
+    return out, lengths
+
+
+def effective_sample_size(log_weights: np.ndarray) -> float:
+    """(sum w)^2 / sum w^2 for w = exp(log_weights): how many of the samples the weighted mean really uses."""
+    lw = np.asarray(log_weights, dtype=np.float64)
+    w = np.exp(lw - lw.max())
+    return float(w.sum() ** 2 / (w**2).sum())
+
+
+# ------------------------------------------------------------------ report figures
+@figure("04_temperature")
+def figure_temperature() -> Figure:
+    return temperature_figure()
+
+
+@figure("04_egreedy_gradient")
+def figure_egreedy_gradient() -> Figure:
+    return egreedy_gradient_figure()
+
+
+def _curves(results: dict[str, list[dict[str, Any]]], labels: Sequence[str], key: str) -> dict[str, list[list]]:
+    return {k: [key(r) if callable(key) else r[key] for r in results[k]] for k in labels}
+
+
+@figure("04_entropy")
+def figure_entropy(results: dict[str, list[dict[str, Any]]] | None = None) -> Figure:
+    """Entropy of pi over the visited states, and the return, over training at T = 0.1, 1, 10."""
+    results = results or study()
+    labels = temperature_labels()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    learning_curves(axes[0], _curves(results, labels, trained_entropy), window(),
+                    ylabel=f"entropy of pi over visited states (nats, {window()}-episode mean)")
+    axes[0].axhline(LN2, color="gray", ls=":", label="log 2 (uniform)")
+    axes[0].set_ylim(bottom=0)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("(a) from exploration to exploitation")
+    learning_curves(axes[1], _curves(results, labels, "returns"), window(),
+                    ylabel=f"return ({window()}-episode running mean)")
+    axes[1].set_title("(b) return, CartPole-v1 (max 500)")
+    fig.tight_layout()
+    return fig
+
+
+@figure("04_softmax_vs_egreedy")
+def figure_softmax_vs_egreedy(results: dict[str, list[dict[str, Any]]] | None = None) -> Figure:
+    """Learning curves, entropy of the trained softmax, and test reward: softmax vs epsilon-greedy."""
+    results = results or study()
+    labels = comparison_labels()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), gridspec_kw={"width_ratios": [1.2, 1.2, 1]})
+    learning_curves(axes[0], _curves(results, labels, "returns"), window(),
+                    ylabel=f"return ({window()}-episode running mean)")
+    axes[0].set_title("(a) training return (behaviour policy)")
+    learning_curves(axes[1], _curves(results, labels, trained_entropy), window(),
+                    ylabel=f"entropy of softmax pi (nats, {window()}-episode mean)")
+    for i, eps in enumerate(EPSILONS):
+        axes[1].axhline(D.EpsilonGreedyPolicy(epsilon=eps).behaviour_entropy(), color="gray",
+                        ls=["--", ":"][i % 2], lw=1, label=f"acting entropy of eps-greedy, eps = {eps:g}")
+    axes[1].set_ylim(bottom=0)
+    axes[1].legend(fontsize=7)
+    axes[1].set_title("(b) entropy of the softmax being trained")
+    ax = axes[2]
+    for i, k in enumerate(labels):
+        s = style(i)
+        tests = [r["test_return"] for r in results[k]]
+        jitter = np.linspace(-0.15, 0.15, len(tests)) if len(tests) > 1 else [0.0]
+        ax.plot(i + np.asarray(jitter), tests, ls="none", marker=s["marker"], color=s["color"], alpha=0.7)
+        m, sd = mean_and_spread(tests)
+        ax.errorbar(i + 0.3, m, yerr=sd, color=s["color"], marker="_", ms=14, capsize=4, lw=1.5)
+    ax.set_xticks(range(len(labels)), [k.replace(", ", "\n", 1) for k in labels], fontsize=7)
+    ax.set(ylabel="test reward (mean of deterministic episodes)", ylim=(0, 520),
+           title="(c) test: argmax h, each seed + mean +- std")
+    fig.tight_layout()
+    return fig
+
+
+@table("04_discrete")
+def table_discrete(results: dict[str, list[dict[str, Any]]] | None = None) -> list[dict[str, Any]]:
+    """Test reward (argmax action) per method: mean, std over seeds, n; the late entropy and return."""
+    results = results or study()
+    rows = []
+    last = window()
+    for k, rs in results.items():
+        m, s = mean_and_spread([r["test_return"] for r in rs])
+        late_ret = mean_and_spread([float(np.mean(r["returns"][-last:])) for r in rs])[0]
+        late_ent = mean_and_spread([float(np.mean(trained_entropy(r)[-last:])) for r in rs])[0]
+        rows.append({
+            "method": k,
+            "test reward mean": m,
+            "test reward std": s,
+            "n seeds": len(rs),
+            f"training return, last {last} ep.": late_ret,
+            f"entropy of pi, last {last} ep. (nats)": late_ent,
+            "seeds at 500": sum(r["test_return"] >= 499.5 for r in rs),
+            "train s per seed": mean_and_spread([r["train_seconds"] for r in rs])[0],
+        })
+    return rows
