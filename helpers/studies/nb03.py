@@ -1,0 +1,425 @@
+"""Notebook 03's experiments: bounded and unbounded continuous actions, side by side.
+
+Every method is REINFORCE with the learned value baseline (variant (d) of
+``helpers.reinforce``) and the course's network, on the same seeds; only the
+way the force is bounded changes:
+
+=============  ==========================================================  =========
+method         policy and env                                              bound
+=============  ==========================================================  =========
+clip_1N        Gaussian N(mu, 5), the env clips (the course)               1 N hard
+tanh_1N        a = B tanh(u), u ~ N(mu, 5) (eq. 3.1)                       1 N hard
+beta_1N        a = B (2x - 1), x ~ Beta(alpha, beta) (eq. 3.2)             1 N hard
+clip_10N       Gaussian N(mu, 5), the env clips                            10 N hard
+penalty_10N    Gaussian, reward - c F^2 (eq. 3.3)                          10 N hard
+power_10N      Gaussian, reward - c |F x_dot| (eq. 3.4)                    10 N hard
+curriculum     Gaussian, bound widened 1 N -> 10 N over the first half     10 N hard
+no_limit       Gaussian, no bound at all                                   none
+=============  ==========================================================  =========
+
+The test is the course's (100 deterministic episodes; tanh: B tanh(mu), Beta:
+its mean) on the env WITHOUT training wrappers, so the test reward is the number
+of steps survived (the unpenalised return) and the curriculum is tested at its
+final 10 N. Each test episode also reports the mean |F| and the mechanical work
+sum |F x_dot| tau (``helpers.bounds.evaluate_forces``).
+
+Every ``record_every`` updates a sampled episode of the current policy is kept
+(requested force, applied force, the policy's mean in each visited state), the
+data of the requested-versus-applied figures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from matplotlib.figure import Figure
+
+import helpers.bounds  # noqa: F401  (registers the wrappers in worker processes too)
+import helpers.distributions  # noqa: F401  (registers the policies in worker processes too)
+from helpers import plotting
+from helpers.bounds import episode_forces, evaluate_forces
+from helpers.config import budget
+from helpers.distributions import scaled_beta_density, squashed_density
+from helpers.experiments import mean_and_spread, run
+from helpers.reinforce import ReinforceConfig, train
+from helpers.studies import figure, table
+from helpers.wrappers import make_env
+
+SIGMA2 = 5.0
+"""The course's fixed variance, for every Gaussian (before the squash for tanh)."""
+PENALTY_COEF = 0.02
+"""c of r - c F^2 (per N^2). The exploration noise alone costs c sigma^2 = 0.1 per step."""
+PENALTY_SWEEP = (0.05, 0.2)
+"""Larger c, run as well: at c = 0.2, c sigma^2 = 1 cancels the survival reward."""
+POWER_COEF = 0.1
+"""c of r - c |F x_dot| (per W)."""
+
+
+def episodes() -> int:
+    return budget(fast=30, full=1000)
+
+
+def seeds() -> list[int]:
+    return budget(fast=[0, 1], full=[0, 1, 2, 3])
+
+
+@dataclass(frozen=True)
+class BoundsRun:
+    """One method of notebook 03: a REINFORCE config and what to measure about its forces."""
+
+    reinforce: ReinforceConfig
+    """What to train (policy, env bound, training wrappers)."""
+    test_env_kwargs: dict[str, Any] | None = None
+    """``gymnasium.make`` kwargs of the test env (no wrappers); None: the training env's kwargs."""
+    test_episodes: int = 100
+    """Deterministic test episodes (the course: 100)."""
+    record_every: int = 0
+    """Keep a sampled episode of the current policy after update 1 and every ``record_every`` updates (0: none)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["reinforce"] = self.reinforce.to_dict()
+        return d
+
+
+def run_bounds(spec: BoundsRun, seed: int) -> dict[str, Any]:
+    """Train ``spec.reinforce`` from ``seed``; add snapshots and the force-aware test (plain data).
+
+    Adds to ``train``'s result: ``snapshots`` (list of dicts with ``episode``,
+    ``requested``, ``applied``, ``mean_action``), and ``test_returns`` (steps
+    survived), ``test_return``, ``test_mean_abs_force`` (N) and ``test_work`` (J),
+    per test episode.
+    """
+    cfg = spec.reinforce
+    test_kwargs = cfg.env_kwargs if spec.test_env_kwargs is None else spec.test_env_kwargs
+    probe_env = make_env(cfg.env_id, test_kwargs, ())
+    snapshots: list[dict[str, Any]] = []
+    trained: list[Any] = []
+    n_updates = [0]
+
+    def on_update(steps: int, policy: Any) -> None:
+        if not trained:
+            trained.append(policy)
+        n_updates[0] += 1
+        k = n_updates[0]
+        if spec.record_every and (k == 1 or k % spec.record_every == 0):
+            rng = np.random.default_rng([seed, 3, k])  # its own stream: training's is untouched
+            ep = episode_forces(policy, probe_env, seed=50_000 + k, deterministic=False, rng=rng)
+            snapshots.append({"episode": k, **{key: np.round(ep[key], 4).tolist()
+                                               for key in ("requested", "applied", "mean_action")}})
+
+    result = train(replace(cfg, test_episodes=0), seed, on_update=on_update)
+    test = evaluate_forces(trained[0], probe_env, spec.test_episodes, seed=10_000 + 1000 * seed)
+    probe_env.close()
+    result.update(
+        snapshots=snapshots,
+        test_returns=test["lengths"],
+        test_return=float(np.mean(test["lengths"])),
+        test_mean_abs_force=test["mean_abs_force"],
+        test_work=test["work"],
+    )
+    return result
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str
+    label: str
+    spec: BoundsRun
+    group: str = "1 N"
+
+
+def methods(n_episodes: int | None = None) -> list[Method]:
+    """The methods compared in notebook 03, all on the same seeds (module docstring)."""
+    n = n_episodes or episodes()
+    record = max(n // 20, 1)
+    test = budget(fast=5, full=100)
+    g = {"hidden": 64, "sigma2": SIGMA2, "init": "normal"}
+
+    def rc(**kw: Any) -> ReinforceConfig:
+        return ReinforceConfig(baseline="value", episodes=n, policy_kwargs=dict(g), **kw)
+
+    def spec(cfg: ReinforceConfig, **kw: Any) -> BoundsRun:
+        return BoundsRun(cfg, test_episodes=test, record_every=record, **kw)
+
+    ten = {"force_bound": 10.0}
+    return [
+        Method("clip_1N", "Gaussian, clipped at 1 N (course)", spec(rc())),
+        Method("tanh_1N", "tanh-squashed Gaussian, 1 N",
+               spec(replace(rc(), policy="tanh_gaussian", policy_kwargs={**g, "bound": 1.0}))),
+        Method("beta_1N", "scaled Beta, 1 N",
+               spec(replace(rc(), policy="beta", policy_kwargs={"hidden": 64, "bound": 1.0, "init": "normal"}))),
+        Method("clip_10N", "Gaussian, clipped at 10 N", spec(rc(env_kwargs=ten)), group="10 N"),
+        Method("penalty_10N", f"Gaussian, 10 N, r - {PENALTY_COEF:g} F^2",
+               spec(rc(env_kwargs=ten, wrappers=(("action_penalty", {"coef": PENALTY_COEF}),))), group="10 N"),
+        Method("power_10N", f"Gaussian, 10 N, r - {POWER_COEF:g} abs(F x_dot)",
+               spec(rc(env_kwargs=ten, wrappers=(("action_penalty", {"coef": POWER_COEF, "kind": "power"}),))),
+               group="10 N"),
+        Method("curriculum", "Gaussian, bound 1 -> 10 N (curriculum)",
+               spec(rc(env_kwargs=ten, wrappers=(("force_curriculum",
+                                                  {"start": 1.0, "end": 10.0, "episodes": max(n // 2, 1)}),))),
+               group="10 N"),
+        Method("no_limit", "Gaussian, no limit", spec(rc(env_kwargs={"force_bound": None})), group="10 N"),
+    ] + [
+        Method(f"penalty_10N_c{c:g}", f"Gaussian, 10 N, r - {c:g} F^2",
+               spec(rc(env_kwargs=ten, wrappers=(("action_penalty", {"coef": c}),))), group="penalty sweep")
+        for c in PENALTY_SWEEP
+    ]
+
+
+def study(only: list[str] | None = None, n_episodes: int | None = None) -> dict[str, list[dict[str, Any]]]:
+    """Run (or load from the cache) every method on every seed: ``{name: [result per seed]}``."""
+    ms = [m for m in methods(n_episodes) if only is None or m.name in only]
+    grid = run(run_bounds, [m.spec for m in ms], seeds(), name="nb03_bounds")
+    return {m.name: row for m, row in zip(ms, grid, strict=True)}
+
+
+def method_labels() -> dict[str, str]:
+    return {m.name: m.label for m in methods(1)}
+
+
+# ------------------------------------------------------------------ analysis
+def _log_ndtr(x: np.ndarray) -> np.ndarray:
+    return torch.special.log_ndtr(torch.as_tensor(x, dtype=torch.float64)).numpy()
+
+
+def outside_mass(mu: np.ndarray, sigma: float, bound: float) -> np.ndarray:
+    """P(|a| > B) for a ~ N(mu, sigma^2), elementwise: the chance the env clips the sample."""
+    mu = np.asarray(mu, dtype=np.float64)
+    return np.exp(_log_ndtr((-bound - mu) / sigma)) + np.exp(_log_ndtr((mu - bound) / sigma))
+
+
+def invisible_score_fraction(mu: np.ndarray, sigma: float, bound: float) -> float:
+    """Share of Var[d log pi / d mu] that the env cannot see, averaged over states with means ``mu``.
+
+    The score is (a - mu) / sigma^2, of variance 1 / sigma^2. When a is clipped,
+    every a beyond the bound gives the same next state, so the spread of the
+    score within the clipped tails, E[Var(score | applied force)], is noise that
+    no reward can explain. With h = (B - mu)/sigma, l = (-B - mu)/sigma, and the
+    truncated-normal variances sigma^2 (1 + h r_h - r_h^2), r_h = phi(h)/(1 - Phi(h)),
+    and sigma^2 (1 - l r_l - r_l^2), r_l = phi(l)/Phi(l), the share is
+    mean_s [P_hi Var_hi + P_lo Var_lo] / sigma^2.
+    """
+    mu = np.asarray(mu, dtype=np.float64)
+    h, low = (bound - mu) / sigma, (-bound - mu) / sigma
+    log_phi = lambda z: -0.5 * z**2 - 0.5 * math.log(2 * math.pi)  # noqa: E731
+    log_p_hi, log_p_lo = _log_ndtr(-h), _log_ndtr(low)
+    r_h, r_l = np.exp(log_phi(h) - log_p_hi), np.exp(log_phi(low) - log_p_lo)
+    var_hi = np.clip(1.0 + h * r_h - r_h**2, 0.0, 1.0)
+    var_lo = np.clip(1.0 - low * r_l - r_l**2, 0.0, 1.0)
+    return float(np.mean(np.exp(log_p_hi) * var_hi + np.exp(log_p_lo) * var_lo))
+
+
+def saturation_over_training(results: list[dict[str, Any]], sigma: float = math.sqrt(SIGMA2),
+                             bound: float = 1.0) -> dict[str, np.ndarray]:
+    """Per snapshot and seed: ``episode``, P(|a| > B) and the invisible score share (Gaussian policies)."""
+    eps = np.array([s["episode"] for s in results[0]["snapshots"]])
+    mass = np.array([[float(np.mean(outside_mass(s["mean_action"], sigma, bound))) for s in r["snapshots"]]
+                     for r in results])
+    noise = np.array([[invisible_score_fraction(s["mean_action"], sigma, bound) for s in r["snapshots"]]
+                      for r in results])
+    return {"episode": eps, "outside_mass": mass, "invisible_score": noise}
+
+
+def summary_rows(results: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """One row per method: test reward, mean |F|, work and power of the final policy (mean, std, n)."""
+    labels = {m.name: (m.label, m.group) for m in methods(1)}
+    tau = 0.02
+    rows = []
+    for name, runs in results.items():
+        test = [r["test_return"] for r in runs]
+        force = [float(np.mean(r["test_mean_abs_force"])) for r in runs]
+        work = [float(np.mean(r["test_work"])) for r in runs]
+        power = [float(np.sum(r["test_work"]) / (np.sum(r["test_returns"]) * tau)) for r in runs]
+        clip = [float(np.mean(r["clip_fraction"])) for r in runs]
+        (tm, ts), (fm, fs), (wm, ws), (pm, ps) = (mean_and_spread(v) for v in (test, force, work, power))
+        rows.append({
+            "method": labels.get(name, (name, ""))[0],
+            "group": labels.get(name, (name, ""))[1],
+            "test reward": tm, "test reward std": ts,
+            "mean abs(F) (N)": fm, "mean abs(F) std": fs,
+            "work per episode (J)": wm, "work std": ws,
+            "mean power (W)": pm, "power std": ps,
+            "clipped steps in training": float(np.mean(clip)),
+            "n seeds": len(runs),
+        })
+    return rows
+
+
+# ------------------------------------------------------------------- figures
+def plot_requested_vs_applied(results: list[dict[str, Any]], label: str, bound: float = 1.0,
+                              n_points: int = 3) -> Figure:
+    """Histograms of requested and applied force at a few points of training, and saturation over training."""
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    snaps = results[0]["snapshots"]
+    idx = np.unique(np.linspace(0, len(snaps) - 1, n_points).round().astype(int))
+    lim = 12.0
+    bins = np.linspace(-lim, lim, 61)
+    for j, i in enumerate(idx):
+        req = np.concatenate([r["snapshots"][i]["requested"] for r in results])
+        app = np.concatenate([r["snapshots"][i]["applied"] for r in results])
+        st = plotting.style(j)
+        ep = snaps[i]["episode"]
+        beyond = np.mean(np.abs(req) > lim)
+        axes[0].hist(req, bins=bins, weights=np.full(len(req), 1.0 / (len(req) * (bins[1] - bins[0]))),
+                     histtype="step", lw=1.6, color=st["color"], ls=st["linestyle"],
+                     label=f"after {ep} updates: {np.mean(np.abs(req) > bound):.0%} beyond +-{bound:g} N"
+                     + (f", {beyond:.0%} beyond +-{lim:g} N (not shown)" if beyond else ""))
+        at_bound = np.mean(np.abs(app) >= bound - 1e-9)
+        axes[1].hist(app, bins=np.linspace(-1.2 * bound, 1.2 * bound, 49), density=True, histtype="step", lw=1.6,
+                     color=st["color"], ls=st["linestyle"],
+                     label=f"after {ep} updates: {at_bound:.0%} at +-{bound:g} N")
+    for ax in axes[:2]:
+        ax.axvline(-bound, color="k", lw=0.8, ls=":")
+        ax.axvline(bound, color="k", lw=0.8, ls=":")
+        ax.set(ylabel="density (1/N)")
+        ax.legend(fontsize=8)
+    axes[0].set(xlabel="requested force (N)",
+                title=f"(a) what the policy asks for\n{label}, {len(results)} seeds pooled")
+    axes[1].set(xlabel="applied force (N)", title="(b) what the env applies")
+
+    sat = saturation_over_training(results, bound=bound)
+    plotting.band(axes[2], sat["episode"], sat["outside_mass"], "P(|a| > B) under N(mu(s), 5)", 0)
+    plotting.band(axes[2], sat["episode"], sat["invisible_score"], "share of score variance the env cannot see", 1)
+    clip = np.array([plotting.running_mean(r["clip_fraction"], 50) for r in results])
+    plotting.band(axes[2], np.arange(1, clip.shape[1] + 1), clip, "clipped steps (50-episode mean)", 2, seeds=False)
+    axes[2].set(xlabel="training episode", ylabel="fraction", ylim=(0, 1),
+                title="(c) saturation over training (visited states)")
+    axes[2].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_learning_curves(results: dict[str, list[dict[str, Any]]], groups: dict[str, list[str]]) -> Figure:
+    """Episode length (steps survived, the unpenalised return) over training, one panel per group."""
+    labels = method_labels()
+    fig, axes = plt.subplots(1, len(groups), figsize=(6.5 * len(groups), 4.2), squeeze=False)
+    n = len(next(iter(results.values()))[0]["lengths"])
+    window = max(min(100, n // 5), 1)
+    for ax, (title, names) in zip(axes[0], groups.items(), strict=True):
+        curves = {labels[k]: [r["lengths"] for r in results[k]] for k in names if k in results}
+        plotting.learning_curves(ax, curves, window=window,
+                                 ylabel=f"steps survived ({window}-episode running mean)")
+        ax.set(title=title, ylim=(0, 520))
+    fig.tight_layout()
+    return fig
+
+
+def plot_force_energy(results: dict[str, list[dict[str, Any]]]) -> Figure:
+    """Test reward, mean |F| and mean mechanical power of each method's final policy (seeds as dots)."""
+    labels = method_labels()
+    names = list(results)
+    tau = 0.02
+    metrics = [
+        ("test reward (steps, 100 deterministic episodes)", lambda r: r["test_return"]),
+        ("mean |F| in test (N)", lambda r: float(np.mean(r["test_mean_abs_force"]))),
+        ("mean mechanical power |F x_dot| in test (W)",
+         lambda r: float(np.sum(r["test_work"]) / (np.sum(r["test_returns"]) * tau))),
+    ]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 0.45 * len(names) + 1.8), sharey=True)
+    y = np.arange(len(names))
+    for ax, (xlabel, fn) in zip(axes, metrics, strict=True):
+        for i, name in enumerate(names):
+            vals = np.array([fn(r) for r in results[name]])
+            st = plotting.style(i)
+            ax.barh(i, vals.mean(), color=st["color"], alpha=0.35, edgecolor="k", lw=0.6,
+                    hatch=["", "//", "..", "xx", "\\\\", "++", "--", "oo", "**", "||"][i % 10])
+            ax.plot(vals, np.full(len(vals), i), ls="none", marker=st["marker"], color="k", ms=4)
+        ax.set(xlabel=xlabel)
+    axes[0].set_yticks(y, [labels.get(n, n) for n in names])
+    axes[0].invert_yaxis()
+    fig.suptitle("The final policies: bars are means over seeds, dots single seeds", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def squash_density_check(mu: float, sigma: float, bound: float, n_samples: int = 200_000,
+                         seed: int = 0) -> dict[str, Any]:
+    """The squashed density (eq. 3.1) on a grid dense near +-B, its integral, and samples to histogram.
+
+    The grid in a is geometric in the distance to the bound (down to 1e-15 B),
+    because for large sigma the density piles up within 1e-8 B of the bound.
+    """
+    d = np.geomspace(1e-15, 1.0, 40_000) * bound
+    a = np.unique(np.concatenate([-bound + d, bound - d[::-1]]))
+    dens = squashed_density(a, mu, sigma, bound)
+    y = a / bound
+    u = np.arctanh(y)
+    uncorrected = np.exp(-0.5 * ((u - mu) / sigma) ** 2) / (sigma * math.sqrt(2 * math.pi))
+    rng = np.random.default_rng(seed)
+    samples = bound * np.tanh(mu + sigma * rng.standard_normal(n_samples))
+    return {"a": a, "density": dens, "integral": float(np.trapezoid(dens, a)),
+            "uncorrected_integral": float(np.trapezoid(uncorrected, a)), "uncorrected": uncorrected,
+            "samples": samples}
+
+
+def beta_density_check(alpha: float, beta: float, bound: float, n_samples: int = 200_000,
+                       seed: int = 0) -> dict[str, Any]:
+    """The scaled Beta density (eq. 3.2) on a fine grid, its integral, and samples to histogram."""
+    a = np.linspace(-bound, bound, 200_001)
+    dens = scaled_beta_density(a, alpha, beta, bound)
+    rng = np.random.default_rng(seed)
+    samples = bound * (2.0 * rng.beta(alpha, beta, n_samples) - 1.0)
+    return {"a": a, "density": dens, "integral": float(np.trapezoid(dens, a)), "samples": samples}
+
+
+def plot_squash_density(n_samples: int | None = None) -> Figure:
+    """Eqs. 3.1-3.2 checked: the densities against histograms of samples, with their integrals."""
+    n = n_samples or budget(fast=20_000, full=400_000)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    cases = [("tanh: B = 2 N, u ~ N(0.5, 1)", squash_density_check(0.5, 1.0, 2.0, n), 2.0),
+             ("tanh: B = 1 N, u ~ N(0.5, 5) (the course's sigma)",
+              squash_density_check(0.5, math.sqrt(SIGMA2), 1.0, n), 1.0),
+             ("Beta: B = 2 N, x ~ Beta(2, 5)", beta_density_check(2.0, 5.0, 2.0, n), 2.0)]
+    for ax, (title, c, bound) in zip(axes, cases, strict=True):
+        ax.hist(c["samples"], bins=np.linspace(-bound, bound, 81), density=True, color="0.75",
+                label=f"{len(c['samples']):,} samples")
+        ax.plot(c["a"], c["density"], color=plotting.COLORS[0], lw=1.8,
+                label=f"density, integral {c['integral']:.4f}")
+        if "uncorrected" in c:
+            ax.plot(c["a"], c["uncorrected"], color=plotting.COLORS[1], ls="--", lw=1.4,
+                    label=f"N(atanh(a/B)) without the correction, integral {c['uncorrected_integral']:.3f}")
+        ax.set(xlabel="force a (N)", ylabel="density (1/N)", title=title, ylim=(0, None))
+        ax.legend(fontsize=8, loc="upper left")
+    axes[1].set_ylim(0, 3.0)
+    fig.tight_layout()
+    return fig
+
+
+# ----------------------------------------------------- registered for the report
+GROUPS = {
+    "hard bound of 1 N: clip, squash or Beta": ["clip_1N", "tanh_1N", "beta_1N"],
+    "10 N or no bound: penalties and a curriculum": ["clip_10N", "penalty_10N", "power_10N", "curriculum",
+                                                      "no_limit"],
+}
+
+
+@figure("03_requested_vs_applied")
+def figure_requested_vs_applied() -> Figure:
+    res = study(["clip_1N"])
+    return plot_requested_vs_applied(res["clip_1N"], method_labels()["clip_1N"])
+
+
+@figure("03_bounding_methods")
+def figure_bounding_methods() -> Figure:
+    return plot_learning_curves(study(), GROUPS)
+
+
+@figure("03_force_energy")
+def figure_force_energy() -> Figure:
+    return plot_force_energy(study())
+
+
+@figure("03_squash_density")
+def figure_squash_density() -> Figure:
+    return plot_squash_density()
+
+
+@table("03_bounding")
+def table_bounding() -> list[dict[str, Any]]:
+    return summary_rows(study())

@@ -1,0 +1,369 @@
+"""Bounded actions: the squashed and Beta distributions, the penalty wrapper, the curriculum, notebook 03's study."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from torch import distributions as D
+
+from helpers.bounds import (
+    ActionPenalty,
+    ForceCurriculum,
+    curriculum_bound,
+    episode_forces,
+    evaluate_forces,
+    penalised_reward,
+)
+from helpers.distributions import (
+    BetaPolicy,
+    TanhGaussianPolicy,
+    scaled_beta_density,
+    scaled_beta_log_prob,
+    squashed_density,
+    squashed_log_prob,
+    tanh_log_det,
+)
+from helpers.envs import make
+from helpers.policies import GaussianPolicy, make_policy
+from helpers.reinforce import ReinforceConfig, train
+from helpers.studies import nb03
+from helpers.wrappers import make_env
+
+f64 = torch.float64
+
+
+def tanh_affine(base, bound):
+    return D.TransformedDistribution(base, [D.transforms.TanhTransform(), D.transforms.AffineTransform(0.0, bound)])
+
+
+# ----------------------------------------------------------------- tanh squash
+@pytest.mark.parametrize("bound", [0.5, 1.0, 10.0])
+def test_squashed_log_prob_matches_torch_transformed_distribution(bound):
+    base = D.Normal(torch.tensor(-0.4, dtype=f64), torch.tensor(2.0, dtype=f64))
+    u = torch.linspace(-5, 5, 51, dtype=f64)
+    a = bound * torch.tanh(u)
+    torch.testing.assert_close(squashed_log_prob(u, base.log_prob(u), bound), tanh_affine(base, bound).log_prob(a))
+
+
+def test_tanh_log_det_is_stable_where_the_naive_form_is_not():
+    for dtype, big in ((torch.float32, 12.0), (f64, 25.0)):
+        u = torch.tensor([-big, big], dtype=dtype)
+        naive = torch.log(1 - torch.tanh(u) ** 2)
+        assert torch.isinf(naive).all()  # 1 - tanh^2 rounds to 0
+        stable = tanh_log_det(u, 1.0)
+        assert torch.isfinite(stable).all()
+        torch.testing.assert_close(stable.double(), torch.tensor([2 * math.log(2) - 2 * big] * 2, dtype=f64),
+                                   rtol=1e-6, atol=1e-5)
+    u = torch.linspace(-3, 3, 13, dtype=f64)
+    torch.testing.assert_close(tanh_log_det(u, 2.0), torch.log(2.0 * (1 - torch.tanh(u) ** 2)))
+
+
+def test_squashed_density_integrates_to_one_and_matches_samples():
+    for mu, sigma, bound in ((0.5, 1.0, 2.0), (0.5, math.sqrt(5.0), 1.0), (-2.0, 0.3, 1.0)):
+        c = nb03.squash_density_check(mu, sigma, bound, n_samples=100_000)
+        assert abs(c["integral"] - 1.0) < 1e-4, (mu, sigma, bound, c["integral"])
+        assert abs(c["uncorrected_integral"] - 1.0) > 0.05  # without the correction it is not a density
+        _assert_histogram_matches(c["samples"], c["a"], c["density"], bound)
+
+
+def _assert_histogram_matches(samples, grid, density, bound, n_bins=20):
+    """Bin probabilities from the density (quadrature) against sample frequencies, within 5 standard errors."""
+    edges = np.linspace(-bound, bound, n_bins + 1)
+    cdf = np.concatenate([[0.0], np.cumsum(np.diff(grid) * 0.5 * (density[1:] + density[:-1]))])
+    p = np.diff(np.interp(edges, grid, cdf))
+    freq = np.histogram(samples, bins=edges)[0] / len(samples)
+    se = np.sqrt(np.maximum(p * (1 - p), 1e-12) / len(samples))
+    assert np.all(np.abs(freq - p) < 5 * se + 1e-4), np.max(np.abs(freq - p) / se)
+
+
+def test_squashed_density_is_zero_outside_the_bound():
+    assert np.all(squashed_density(np.array([-2.0, -1.0, 1.0, 3.0]), 0.0, 1.0, 1.0) == 0.0)
+
+
+def test_tanh_policy_samples_inside_the_bound_and_tests_with_the_squashed_mean():
+    torch.manual_seed(0)
+    p = TanhGaussianPolicy(bound=2.0)
+    rng = np.random.default_rng(0)
+    obs = np.array([0.3, -1.0, 0.1, 2.0])
+    for _ in range(200):
+        u, a = p.sample(obs, rng)
+        assert abs(a[0]) <= 2.0 and math.isclose(a[0], 2.0 * math.tanh(u[0]))
+    mu = p.mean_net(torch.as_tensor(obs, dtype=torch.float32)).item()
+    np.testing.assert_allclose(p.deterministic(obs), [2.0 * math.tanh(mu)], rtol=1e-5)
+
+
+def test_tanh_policy_log_prob_and_its_reinforce_gradient():
+    """log pi is the transformed density; its gradient equals the Gaussian's on u (the correction has no theta)."""
+    torch.manual_seed(1)
+    tanh_p = TanhGaussianPolicy(bound=1.5, sigma2=2.0)
+    gauss_p = GaussianPolicy(sigma2=2.0)
+    gauss_p.mean_net.load_state_dict(tanh_p.mean_net.state_dict())
+    obs = torch.randn(9, 4)
+    u = 3 * torch.randn(9, 1)
+    mu = tanh_p.mean_net(obs).squeeze(-1)
+    want = tanh_affine(D.Normal(mu, math.sqrt(2.0)), 1.5).log_prob(1.5 * torch.tanh(u[:, 0]))
+    torch.testing.assert_close(tanh_p.log_prob(obs, u), want, rtol=1e-4, atol=1e-4)
+    w = torch.randn(9)
+    grads = []
+    for p in (tanh_p, gauss_p):
+        p.zero_grad()
+        (-(p.log_prob(obs, u) * w).mean()).backward()
+        grads.append(torch.cat([q.grad.reshape(-1) for q in p.mean_net.parameters()]))
+    torch.testing.assert_close(grads[0], grads[1])
+
+
+# ---------------------------------------------------------------- scaled Beta
+@pytest.mark.parametrize("alpha, beta, bound", [(2.0, 5.0, 2.0), (1.3, 1.1, 1.0), (8.0, 3.0, 10.0)])
+def test_scaled_beta_log_prob_matches_affine_transformed_beta(alpha, beta, bound):
+    base = D.Beta(torch.tensor(alpha, dtype=f64), torch.tensor(beta, dtype=f64))
+    dist = D.TransformedDistribution(base, [D.transforms.AffineTransform(-bound, 2 * bound)])
+    a = torch.linspace(-0.999 * bound, 0.999 * bound, 41, dtype=f64)
+    torch.testing.assert_close(scaled_beta_log_prob(a, base.concentration1, base.concentration0, bound),
+                               dist.log_prob(a))
+
+
+@pytest.mark.parametrize("alpha, beta, bound", [(2.0, 5.0, 2.0), (1.3, 1.1, 1.0)])
+def test_scaled_beta_density_is_the_derivative_of_its_cdf_and_matches_samples(alpha, beta, bound):
+    c = nb03.beta_density_check(alpha, beta, bound, n_samples=100_000)
+    assert abs(c["integral"] - 1.0) < 1e-6
+    # finite differences of the CDF (cumulative quadrature) give the density back
+    a, dens = c["a"], c["density"]
+    cdf = np.concatenate([[0.0], np.cumsum(np.diff(a) * 0.5 * (dens[1:] + dens[:-1]))])
+    mid = slice(1000, -1000, 997)
+    fd = (cdf[2:] - cdf[:-2]) / (a[2:] - a[:-2])
+    np.testing.assert_allclose(fd[mid], dens[1:-1][mid], rtol=1e-4)
+    # against the closed form in torch
+    torch.testing.assert_close(
+        torch.as_tensor(np.log(scaled_beta_density(a[mid], alpha, beta, bound))),
+        scaled_beta_log_prob(torch.as_tensor(a[mid]), torch.tensor(alpha, dtype=f64), torch.tensor(beta, dtype=f64),
+                             bound))
+    _assert_histogram_matches(c["samples"], a, dens, bound)
+
+
+def test_beta_policy_samples_log_prob_and_test_action():
+    torch.manual_seed(2)
+    p = BetaPolicy(bound=2.0)
+    rng = np.random.default_rng(0)
+    obs = np.array([0.1, 0.2, -0.05, 0.3])
+    xs = np.array([p.sample(obs, rng)[0][0] for _ in range(500)])
+    assert np.all((xs > 0) & (xs < 1))
+    alpha, beta = p.alpha_beta(torch.as_tensor(obs, dtype=torch.float32))
+    assert alpha.item() > 1 and beta.item() > 1
+    mean_a = 2.0 * (2 * alpha.item() / (alpha.item() + beta.item()) - 1)
+    np.testing.assert_allclose(p.deterministic(obs), [mean_a], rtol=1e-5)
+    mode = BetaPolicy(bound=2.0, test_action="mode")
+    mode.net.load_state_dict(p.net.state_dict())
+    mode.sync()
+    a_, b_ = alpha.item(), beta.item()
+    np.testing.assert_allclose(mode.deterministic(obs), [2.0 * (2 * (a_ - 1) / (a_ + b_ - 2) - 1)], rtol=1e-5)
+    z = torch.tensor([[0.3], [0.0], [1.0]])  # x = 0 and 1 (a float32 round-off of a sample) stay finite
+    obs_t = torch.as_tensor(np.tile(obs, (3, 1)), dtype=torch.float32)
+    lp = p.log_prob(obs_t, z)
+    assert torch.isfinite(lp).all()
+    torch.testing.assert_close(lp[0], D.Beta(alpha, beta).log_prob(torch.tensor(0.3)) - math.log(4.0))
+    lp.sum().backward()
+    assert all(torch.isfinite(q.grad).all() for q in p.parameters())
+
+
+def test_policies_are_registered_and_reject_bad_arguments():
+    assert isinstance(make_policy("tanh_gaussian", bound=3.0), TanhGaussianPolicy)
+    assert isinstance(make_policy("beta"), BetaPolicy)
+    with pytest.raises(ValueError, match="bound"):
+        TanhGaussianPolicy(bound=0.0)
+    with pytest.raises(ValueError, match="bound"):
+        BetaPolicy(bound=float("inf"))
+    with pytest.raises(ValueError, match="test_action"):
+        BetaPolicy(test_action="median")
+    with pytest.raises(ValueError, match="sigma2"):
+        TanhGaussianPolicy(sigma2=-1.0)
+
+
+@pytest.mark.parametrize("policy, kwargs", [("tanh_gaussian", {"bound": 1.0}), ("beta", {"bound": 1.0})])
+def test_bounded_policies_train_and_are_never_clipped(policy, kwargs):
+    cfg = ReinforceConfig(baseline="value", episodes=5, test_episodes=2, policy=policy,
+                          policy_kwargs={"hidden": 16, **kwargs})
+    r = train(cfg, seed=0)
+    assert len(r["returns"]) == 5 and all(c == 0.0 for c in r["clip_fraction"])
+    assert all(f <= 1.0 for f in r["mean_abs_requested_force"])
+
+
+# ------------------------------------------------------------- penalty wrapper
+def _env(force_bound=1.0, wrappers=()):
+    return make_env("ContinuousCartPole-v0", {"force_bound": force_bound}, wrappers)
+
+
+def test_penalised_reward_by_hand():
+    assert penalised_reward(1.0, {"force": -2.0, "requested_force": -5.0}, 0.1) == pytest.approx(0.6)
+    assert penalised_reward(1.0, {"force": 0.0, "requested_force": 0.0}, 0.1) == 1.0
+
+
+def test_action_penalty_uses_the_applied_force():
+    env = _env(1.0, [("action_penalty", {"coef": 0.1})])
+    env.reset(seed=0)
+    _, r, _, _, info = env.step(np.array([3.0]))
+    assert info["force"] == 1.0 and info["requested_force"] == 3.0
+    assert r == pytest.approx(1.0 - 0.1 * 1.0**2)
+    assert info["penalty"] == pytest.approx(0.1) and info["unpenalised_reward"] == 1.0
+    _, r, _, _, _ = env.step(np.array([-0.5]))
+    assert r == pytest.approx(1.0 - 0.1 * 0.25)
+
+
+def test_power_and_abs_penalties_by_hand():
+    env = _env(10.0, [("action_penalty", {"coef": 0.5, "kind": "power"})])
+    env.reset(options={"state": [0.0, 0.4, 0.0, 0.0]})
+    obs, r, _, _, info = env.step(np.array([2.0]))
+    assert r == pytest.approx(1.0 - 0.5 * abs(2.0 * 0.4))  # x_dot at the start of the step
+    _, r, _, _, _ = env.step(np.array([-3.0]))
+    assert r == pytest.approx(1.0 - 0.5 * abs(-3.0 * obs[1]))
+    env = _env(10.0, [("action_penalty", {"coef": 0.2, "kind": "abs_force"})])
+    env.reset(seed=0)
+    assert env.step(np.array([-4.0]))[1] == pytest.approx(1.0 - 0.2 * 4.0)
+
+
+class _NoForceInfo(gym.Env):
+    observation_space = gym.spaces.Box(-1, 1, (2,))
+    action_space = gym.spaces.Box(-1, 1, (1,))
+
+    def reset(self, *, seed=None, options=None):
+        return np.zeros(2), {}
+
+    def step(self, action):
+        return np.zeros(2), 1.0, False, False, {}
+
+
+def test_action_penalty_rejects_bad_arguments_and_envs():
+    with pytest.raises(ValueError, match="coef"):
+        ActionPenalty(make(), coef=-1.0)
+    with pytest.raises(ValueError, match="kind"):
+        ActionPenalty(make(), kind="energy")
+    env = ActionPenalty(_NoForceInfo())
+    env.reset()
+    with pytest.raises(ValueError, match="info\\['force'\\]"):
+        env.step(np.zeros(1))
+
+
+# ----------------------------------------------------------------- curriculum
+def test_curriculum_schedule_by_hand():
+    assert curriculum_bound(0, 1.0, 10.0, 100) == 1.0
+    assert curriculum_bound(50, 1.0, 10.0, 100) == pytest.approx(5.5)
+    assert curriculum_bound(100, 1.0, 10.0, 100) == 10.0
+    assert curriculum_bound(500, 1.0, 10.0, 100) == 10.0  # stays at the end
+    with pytest.raises(ValueError):
+        curriculum_bound(-1, 1.0, 10.0, 100)
+
+
+def test_curriculum_wrapper_counts_resets_and_clips_to_the_current_bound():
+    env = _env(10.0, [("force_curriculum", {"start": 1.0, "end": 10.0, "episodes": 4})])
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.array([0.0]))
+    seen = []
+    for k in range(6):
+        _, info = env.reset(seed=k)
+        assert info["episode"] == k and info["bound"] == curriculum_bound(k, 1.0, 10.0, 4)
+        _, _, _, _, info = env.step(np.array([20.0]))
+        seen.append(info["force"])
+        assert info["requested_force"] == 20.0 and info["clipped"]
+        assert info["bound"] == curriculum_bound(k, 1.0, 10.0, 4)
+    assert seen == pytest.approx([1.0, 3.25, 5.5, 7.75, 10.0, 10.0])
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([-0.5]))
+    assert info["force"] == -0.5 and not info["clipped"]
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.array([1.0, 2.0]))  # the env's own clear error
+
+
+def test_curriculum_rejects_bad_arguments():
+    with pytest.raises(ValueError, match="start and end"):
+        ForceCurriculum(make(), start=0.0)
+    with pytest.raises(ValueError, match="episodes"):
+        ForceCurriculum(make(), episodes=0)
+
+
+# ------------------------------------------------------------------- measuring
+class _Constant:
+    def __init__(self, force):
+        self.force = force
+
+    def deterministic(self, obs):
+        return np.array([self.force])
+
+    def sample(self, obs, rng):
+        a = np.array([self.force + rng.normal()])
+        return a, a
+
+
+def test_episode_forces_work_by_hand():
+    env = _env(1.0)
+    ep = episode_forces(_Constant(3.0), env, seed=0)
+    assert set(ep["applied"]) == {1.0} and set(ep["requested"]) == {3.0}
+    assert ep["length"] == len(ep["applied"]) and ep["mean_abs_force"] == 1.0
+    assert ep["work"] == pytest.approx(sum(abs(v) for v in ep["x_dot"]) * 0.02)
+    # the work is the force times the distance the cart moved (explicit Euler: x' = x + tau x_dot)
+    env.reset(seed=0)
+    xs = [env.unwrapped.state[0]]
+    for _ in range(ep["length"]):
+        obs, *_ = env.step(np.array([3.0]))
+        xs.append(obs[0])
+    assert ep["work"] == pytest.approx(np.sum(np.abs(np.diff(xs))) * 1.0)
+    with pytest.raises(ValueError, match="rng"):
+        episode_forces(_Constant(0.0), env, seed=0, deterministic=False)
+
+
+def test_evaluate_forces_reports_each_test_episode():
+    out = evaluate_forces(_Constant(-0.2), _env(1.0), episodes=3, seed=5)
+    assert len(out["lengths"]) == len(out["mean_abs_force"]) == len(out["work"]) == 3
+    assert all(f == pytest.approx(0.2) for f in out["mean_abs_force"])
+
+
+# ------------------------------------------------------------ notebook 03's study
+def test_outside_mass_against_monte_carlo():
+    rng = np.random.default_rng(0)
+    for mu in (0.0, 0.8, -3.0):
+        a = mu + math.sqrt(5) * rng.standard_normal(200_000)
+        want = np.mean(np.abs(a) > 1)
+        assert nb03.outside_mass(np.array([mu]), math.sqrt(5), 1.0)[0] == pytest.approx(want, abs=0.005)
+
+
+def test_invisible_score_fraction_against_monte_carlo():
+    """E[Var(score | applied force)] / Var(score), by simulation, for a few means."""
+    rng = np.random.default_rng(1)
+    sigma, bound = math.sqrt(5), 1.0
+    for mu in (0.0, 2.0, -4.0):
+        a = mu + sigma * rng.standard_normal(400_000)
+        score = (a - mu) / sigma**2
+        hi, lo = a > bound, a < -bound
+        within = (hi.mean() * score[hi].var() + lo.mean() * score[lo].var()) / score.var()
+        assert nb03.invisible_score_fraction(np.array([mu]), sigma, bound) == pytest.approx(within, abs=0.01)
+    assert nb03.invisible_score_fraction(np.array([0.0]), sigma, 1e3) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_run_bounds_tiny_budget_with_a_penalty():
+    spec = nb03.BoundsRun(
+        ReinforceConfig(baseline="value", episodes=6, env_kwargs={"force_bound": 10.0},
+                        wrappers=(("action_penalty", {"coef": 0.05}),), policy_kwargs={"hidden": 8}),
+        test_episodes=3, record_every=3)
+    r = nb03.run_bounds(spec, seed=0)
+    assert [s["episode"] for s in r["snapshots"]] == [1, 3, 6]
+    assert all(len(s["requested"]) == len(s["applied"]) == len(s["mean_action"]) for s in r["snapshots"])
+    assert len(r["test_returns"]) == 3 and all(float(x).is_integer() for x in r["test_returns"])  # steps survived
+    assert r["test_return"] == pytest.approx(np.mean(r["test_returns"]))
+    assert len(r["test_mean_abs_force"]) == len(r["test_work"]) == 3
+    assert all(ret < n for ret, n in zip(r["returns"], r["lengths"], strict=True))  # training reward penalised
+
+
+def test_run_bounds_is_reproducible_and_records_nothing_by_default():
+    spec = nb03.BoundsRun(ReinforceConfig(baseline="value", episodes=4, policy_kwargs={"hidden": 8}), test_episodes=2)
+    a, b = nb03.run_bounds(spec, 3), nb03.run_bounds(spec, 3)
+    assert a["snapshots"] == [] and a["returns"] == b["returns"] and a["test_returns"] == b["test_returns"]
+
+
+def test_methods_share_seeds_and_differ_only_in_the_bounding():
+    ms = nb03.methods(10)
+    assert len({m.name for m in ms}) == len(ms)
+    assert {m.spec.reinforce.baseline for m in ms} == {"value"}
+    assert {m.spec.reinforce.episodes for m in ms} == {10}
+    assert len({str(m.spec.to_dict()) for m in ms}) == len(ms)
