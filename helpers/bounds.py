@@ -175,6 +175,7 @@ def episode_forces(
         **out,
         "length": len(applied),
         "mean_abs_force": float(np.mean(np.abs(applied))),
+        "max_abs_force": float(np.max(np.abs(applied))),
         "work": float(np.sum(np.abs(applied * np.asarray(out["x_dot"]))) * tau),
     }
 
@@ -182,15 +183,17 @@ def episode_forces(
 def evaluate_forces(policy: Any, env: gym.Env, episodes: int = 100, seed: int = 0) -> dict[str, list[float]]:
     """The course's test (``episodes`` deterministic episodes), with the force and work of each.
 
-    Per episode: ``lengths`` (the unpenalised return: 1 per step), ``mean_abs_force`` (N), ``work`` (J).
+    Per episode: ``lengths`` (the unpenalised return: 1 per step), ``mean_abs_force`` and
+    ``max_abs_force`` (N), ``work`` (J).
     """
-    keys = ("length", "mean_abs_force", "work")
+    keys = ("length", "mean_abs_force", "max_abs_force", "work")
     out: dict[str, list[float]] = {k: [] for k in keys}
     for i in range(episodes):
         ep = episode_forces(policy, env, seed=seed + i)
         for k in keys:
             out[k].append(ep[k])
-    return {"lengths": out["length"], "mean_abs_force": out["mean_abs_force"], "work": out["work"]}
+    return {"lengths": out["length"], "mean_abs_force": out["mean_abs_force"], "max_abs_force": out["max_abs_force"],
+            "work": out["work"]}
 
 
 WRAPPERS["action_penalty"] = ActionPenalty

@@ -300,7 +300,7 @@ def test_episode_forces_work_by_hand():
     env = _env(1.0)
     ep = episode_forces(_Constant(3.0), env, seed=0)
     assert set(ep["applied"]) == {1.0} and set(ep["requested"]) == {3.0}
-    assert ep["length"] == len(ep["applied"]) and ep["mean_abs_force"] == 1.0
+    assert ep["length"] == len(ep["applied"]) and ep["mean_abs_force"] == ep["max_abs_force"] == 1.0
     assert ep["work"] == pytest.approx(sum(abs(v) for v in ep["x_dot"]) * 0.02)
     # the work is the force times the distance the cart moved (explicit Euler: x' = x + tau x_dot)
     env.reset(seed=0)
@@ -317,6 +317,7 @@ def test_evaluate_forces_reports_each_test_episode():
     out = evaluate_forces(_Constant(-0.2), _env(1.0), episodes=3, seed=5)
     assert len(out["lengths"]) == len(out["mean_abs_force"]) == len(out["work"]) == 3
     assert all(f == pytest.approx(0.2) for f in out["mean_abs_force"])
+    assert out["max_abs_force"] == pytest.approx(out["mean_abs_force"])
 
 
 # ------------------------------------------------------------ notebook 03's study

@@ -92,8 +92,8 @@ def run_bounds(spec: BoundsRun, seed: int) -> dict[str, Any]:
 
     Adds to ``train``'s result: ``snapshots`` (list of dicts with ``episode``,
     ``requested``, ``applied``, ``mean_action``), and ``test_returns`` (steps
-    survived), ``test_return``, ``test_mean_abs_force`` (N) and ``test_work`` (J),
-    per test episode.
+    survived), ``test_return``, ``test_mean_abs_force`` and ``test_max_abs_force`` (N)
+    and ``test_work`` (J), per test episode.
     """
     cfg = spec.reinforce
     test_kwargs = cfg.env_kwargs if spec.test_env_kwargs is None else spec.test_env_kwargs
@@ -121,6 +121,7 @@ def run_bounds(spec: BoundsRun, seed: int) -> dict[str, Any]:
         test_returns=test["lengths"],
         test_return=float(np.mean(test["lengths"])),
         test_mean_abs_force=test["mean_abs_force"],
+        test_max_abs_force=test["max_abs_force"],
         test_work=test["work"],
     )
     return result
@@ -237,6 +238,9 @@ def summary_rows(results: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any
         work = [float(np.mean(r["test_work"])) for r in runs]
         power = [float(np.sum(r["test_work"]) / (np.sum(r["test_returns"]) * tau)) for r in runs]
         clip = [float(np.mean(r["clip_fraction"])) for r in runs]
+        peak_req = [max(float(np.max(np.abs(sn["requested"]))) for sn in r["snapshots"]) if r["snapshots"] else math.nan
+                    for r in runs]
+        peak_test = [float(np.max(r["test_max_abs_force"])) for r in runs]
         (tm, ts), (fm, fs), (wm, ws), (pm, ps) = (mean_and_spread(v) for v in (test, force, work, power))
         rows.append({
             "method": labels.get(name, (name, ""))[0],
@@ -246,12 +250,18 @@ def summary_rows(results: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any
             "work per episode (J)": wm, "work std": ws,
             "mean power (W)": pm, "power std": ps,
             "clipped steps in training": float(np.mean(clip)),
+            "largest request in training (N)": float(np.mean(peak_req)),  # mean over seeds of each max
+            "largest test force (N)": float(np.mean(peak_test)),
             "n seeds": len(runs),
         })
     return rows
 
 
 # ------------------------------------------------------------------- figures
+def _after(updates: int) -> str:
+    return f"after {updates} update" + ("" if updates == 1 else "s")
+
+
 def plot_requested_vs_applied(results: list[dict[str, Any]], label: str, bound: float = 1.0,
                               n_points: int = 3) -> Figure:
     """Histograms of requested and applied force at a few points of training, and saturation over training."""
@@ -268,17 +278,17 @@ def plot_requested_vs_applied(results: list[dict[str, Any]], label: str, bound: 
         beyond = np.mean(np.abs(req) > lim)
         axes[0].hist(req, bins=bins, weights=np.full(len(req), 1.0 / (len(req) * (bins[1] - bins[0]))),
                      histtype="step", lw=1.6, color=st["color"], ls=st["linestyle"],
-                     label=f"after {ep} updates: {np.mean(np.abs(req) > bound):.0%} beyond +-{bound:g} N"
-                     + (f", {beyond:.0%} beyond +-{lim:g} N (not shown)" if beyond else ""))
+                     label=f"{_after(ep)}: {np.mean(np.abs(req) > bound):.0%} beyond +-{bound:g} N"
+                     + (f", {beyond:.0%} beyond +-{lim:g} N" if beyond else ""))
         at_bound = np.mean(np.abs(app) >= bound - 1e-9)
         axes[1].hist(app, bins=np.linspace(-1.2 * bound, 1.2 * bound, 49), density=True, histtype="step", lw=1.6,
                      color=st["color"], ls=st["linestyle"],
-                     label=f"after {ep} updates: {at_bound:.0%} at +-{bound:g} N")
+                     label=f"{_after(ep)}: {at_bound:.0%} at +-{bound:g} N")
     for ax in axes[:2]:
         ax.axvline(-bound, color="k", lw=0.8, ls=":")
         ax.axvline(bound, color="k", lw=0.8, ls=":")
-        ax.set(ylabel="density (1/N)")
-        ax.legend(fontsize=8)
+        ax.set(ylabel="density (1/N)", ylim=(0, 1.45 * ax.get_ylim()[1]))  # room for the legend
+        ax.legend(fontsize=8, loc="upper left")
     axes[0].set(xlabel="requested force (N)",
                 title=f"(a) what the policy asks for\n{label}, {len(results)} seeds pooled")
     axes[1].set(xlabel="applied force (N)", title="(b) what the env applies")
