@@ -1,0 +1,295 @@
+"""helpers.sb3 on tiny budgets: fields, JSON, seeding, early stop, settings, truncation, bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from helpers.envs import make
+from helpers.rollout import linear_controller
+from helpers.sb3 import (
+    SETTINGS,
+    PPOConfig,
+    SACConfig,
+    SB3Run,
+    field_docs,
+    format_table,
+    get_config,
+    make_model,
+    settings_table,
+    train,
+)
+
+# Small PPO rollouts so a few hundred steps hold several updates.
+SMALL_PPO = {"n_steps": 64, "batch_size": 32, "n_epochs": 2}
+
+
+def tiny(algo: str, seed: int = 0, **kwargs) -> SB3Run:
+    args = {
+        "settings": "default",
+        "seed": seed,
+        "total_timesteps": 256,
+        "eval_every": 64,
+        "n_eval_episodes": 2,
+        "n_test_episodes": 3,
+    }
+    if algo == "ppo":
+        args["overrides"] = SMALL_PPO
+    args.update(kwargs)
+    return train(algo, **args)
+
+
+@pytest.fixture(scope="module", params=["ppo", "sac"])
+def run(request) -> SB3Run:
+    return tiny(request.param)
+
+
+# ------------------------------------------------------------------------- fields
+def test_curve_fields_have_consistent_lengths(run: SB3Run):
+    n = len(run.eval_steps)
+    assert n >= 2
+    assert len(run.eval_seconds) == len(run.eval_mean) == len(run.eval_std) == n
+    assert run.eval_steps[0] == 0 and 0.0 <= run.eval_seconds[0] < 0.5
+    assert all(b > a for a, b in zip(run.eval_steps, run.eval_steps[1:], strict=False))
+    assert all(b >= a for a, b in zip(run.eval_seconds, run.eval_seconds[1:], strict=False))
+    assert run.eval_steps[-1] == run.train_steps
+    m = len(run.episode_returns)
+    assert m >= 1
+    assert len(run.episode_lengths) == len(run.episode_end_steps) == len(run.episode_end_seconds) == m
+    assert all(b >= a for a, b in zip(run.episode_end_steps, run.episode_end_steps[1:], strict=False))
+
+
+def test_evaluations_every_eval_every_steps(run: SB3Run):
+    # one env, so evaluations land exactly on multiples of eval_every
+    assert run.eval_steps == list(range(0, run.train_steps + 1, run.eval_every))
+
+
+def test_values_make_sense_for_this_env(run: SB3Run):
+    # reward 1 per step: a return is a length, the Monitor's and the test's alike
+    assert run.episode_returns == [float(n) for n in run.episode_lengths]
+    assert sum(run.episode_lengths) <= run.train_steps
+    assert all(1 <= n <= 500 for n in run.episode_lengths)
+    assert all(1 <= m <= 500 for m in run.eval_mean)
+    assert len(run.test_returns) == len(run.test_lengths) == 3
+    assert run.test_returns == [float(n) for n in run.test_lengths]
+    assert run.test_mean == pytest.approx(np.mean(run.test_returns))
+    assert run.train_seconds > 0 and run.eval_wall_seconds > 0
+    assert run.stop_reason == "budget" and run.solved_step is None and not run.solved
+    assert run.settings == ("custom" if run.algo == "ppo" else "default")
+    assert "Average test reward" in run.summary()
+
+
+def test_train_steps_match_the_budget():
+    assert tiny("sac").train_steps == 256
+    # PPO finishes its rollout: the budget rounded up to a multiple of n_steps * n_envs
+    assert tiny("ppo", overrides={**SMALL_PPO, "n_steps": 96}).train_steps == 288
+
+
+# ---------------------------------------------------------------------- plain data
+def test_json_round_trip(run: SB3Run):
+    text = json.dumps(run.to_dict())
+    back = SB3Run.from_dict(json.loads(text))
+    assert back == run
+    assert back.test_mean == run.test_mean
+
+
+def test_from_dict_rejects_damaged_data(run: SB3Run):
+    data = run.to_dict()
+    with pytest.raises(ValueError, match="missing"):
+        SB3Run.from_dict({k: v for k, v in data.items() if k != "eval_mean"})
+    with pytest.raises(ValueError, match="unknown"):
+        SB3Run.from_dict({**data, "extra": 1})
+    with pytest.raises(ValueError, match="different lengths"):
+        SB3Run.from_dict({**data, "eval_mean": data["eval_mean"][:-1]})
+    with pytest.raises(ValueError, match="needs a dict"):
+        SB3Run.from_dict([1, 2])  # type: ignore[arg-type]
+
+
+# -------------------------------------------------------------------------- seeding
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_same_seed_same_curve(algo: str):
+    a, b, c = tiny(algo, seed=3), tiny(algo, seed=3), tiny(algo, seed=4)
+    assert a.eval_mean == b.eval_mean and a.eval_std == b.eval_std
+    assert a.episode_returns == b.episode_returns
+    assert a.test_returns == b.test_returns
+    assert (a.episode_returns, a.eval_mean) != (c.episode_returns, c.eval_mean)
+
+
+def test_training_changes_the_policy():
+    """The evaluations after updates differ from the one before: training did something."""
+    r = tiny("sac", total_timesteps=400, eval_every=200)
+    assert len(set(r.eval_mean)) > 1
+
+
+# ----------------------------------------------------------------------- stopping
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_early_stop_at_a_low_target(algo: str):
+    r = tiny(algo, target=1.0, stop_on_target=True, total_timesteps=2000)
+    assert r.stop_reason == "target"
+    assert r.solved_step == 0 and r.solved_seconds is not None and r.solved_seconds < 0.5
+    assert r.train_steps < 2000
+    assert r.solved
+
+
+def test_no_stop_without_asking():
+    r = tiny("sac", target=1.0, stop_on_target=False)
+    assert r.solved_step == 0 and r.stop_reason == "budget" and r.train_steps == 256
+
+
+def test_unreachable_target_is_not_solved():
+    r = tiny("sac", target=501.0, stop_on_target=True)
+    assert r.stop_reason == "budget" and r.solved_step is None and r.solved_seconds is None
+
+
+def test_time_cap_stops_training():
+    r = tiny("sac", max_seconds=1e-9, total_timesteps=5000)
+    assert r.stop_reason == "time" and r.train_steps < 5000
+
+
+# ------------------------------------------------------------------------ settings
+def test_default_configs_are_sb3_defaults():
+    for cls, algo in ((PPOConfig, PPO), (SACConfig, SAC)):
+        params = inspect.signature(algo.__init__).parameters
+        config = cls()
+        for name, value in config.sb3_kwargs().items():
+            if name != "policy_kwargs":
+                assert params[name].default == value, (cls.__name__, name)
+
+
+@pytest.mark.parametrize("algo, cls", [("ppo", PPO), ("sac", SAC)])
+def test_default_networks_are_sb3_defaults(algo, cls):
+    ours = make_model(algo, get_config(algo, "default"), seed=0)
+    theirs = cls("MlpPolicy", make(), seed=0, device="cpu")
+    shapes = {k: v.shape for k, v in ours.policy.state_dict().items()}
+    assert shapes == {k: v.shape for k, v in theirs.policy.state_dict().items()}
+    act = {type(m) for m in ours.policy.modules() if isinstance(m, (torch.nn.Tanh, torch.nn.ReLU))}
+    assert act == {type(m) for m in theirs.policy.modules() if isinstance(m, (torch.nn.Tanh, torch.nn.ReLU))}
+    if algo == "ppo":
+        assert torch.equal(ours.policy.log_std, theirs.policy.log_std)
+
+
+def test_tuned_configs_build_as_asked():
+    ppo = make_model("ppo", SETTINGS["ppo"]["tuned"], seed=0)
+    assert ppo.n_envs == SETTINGS["ppo"]["tuned"].n_envs
+    sac = make_model("sac", SETTINGS["sac"]["tuned"], seed=0)
+    assert sac.replay_buffer.handle_timeout_termination
+    assert sac.policy.actor.latent_pi[0].out_features == SETTINGS["sac"]["tuned"].net_arch[0]
+
+
+def test_every_field_has_a_docstring_and_a_row():
+    for algo, cls in (("ppo", PPOConfig), ("sac", SACConfig)):
+        names = [f.name for f in dataclasses.fields(cls)]
+        docs = field_docs(cls)
+        assert set(docs) == set(names)
+        assert all(docs[n] for n in names)
+        rows = settings_table(algo)  # type: ignore[arg-type]
+        assert [r["setting"] for r in rows] == names
+        default, tuned = SETTINGS[algo]["default"], SETTINGS[algo]["tuned"]
+        changed = {n for n in names if getattr(default, n) != getattr(tuned, n)}
+        assert changed and {r["setting"] for r in rows if r["changed"]} == changed
+    assert len(settings_table()) == len(dataclasses.fields(PPOConfig)) + len(dataclasses.fields(SACConfig))
+    table = format_table(settings_table("sac"), columns=("setting", "default", "tuned"))
+    assert table.splitlines()[0] == "| setting | default | tuned |"
+    assert "| net_arch | [256, 256] | [64, 64] |" in table
+
+
+def test_overrides_and_custom_configs():
+    c = get_config("sac", "tuned", {"learning_rate": 5e-4, "net_arch": [32]})
+    assert c.learning_rate == 5e-4 and c.net_arch == (32,) and c.gamma == SETTINGS["sac"]["tuned"].gamma
+    assert get_config("ppo", PPOConfig(n_steps=128)).n_steps == 128
+    r = tiny("sac", settings=SACConfig(net_arch=(16,), learning_starts=50), total_timesteps=100, eval_every=50)
+    assert r.settings == "custom" and r.config["net_arch"] == [16]
+    json.dumps(r.config)
+
+
+# ---------------------------------------------------------------------- truncation
+def test_sb3_sees_step_500_as_a_time_limit_not_a_fall():
+    """DummyVecEnv keeps truncation apart from termination, as the module docstring says."""
+    env = DummyVecEnv([lambda: Monitor(make())])
+    env.seed(0)
+    obs = env.reset()
+    policy = linear_controller()
+    for t in range(1, 501):
+        obs, _, dones, infos = env.step(policy(obs[0])[None, :])
+        assert dones[0] == (t == 500)
+    assert infos[0]["TimeLimit.truncated"] is True
+    assert infos[0]["episode"]["l"] == 500
+    assert infos[0]["terminal_observation"].shape == (4,)
+    assert not np.array_equal(infos[0]["terminal_observation"], obs[0])  # obs is already the next reset
+
+
+@pytest.mark.parametrize("settings", ["default", "tuned"])  # one-step and n-step buffers
+def test_sac_buffer_bootstraps_after_truncation_only(settings):
+    model = make_model("sac", get_config("sac", settings), seed=0)
+    buf = model.replay_buffer
+    obs = np.zeros((1, 4))
+    act = np.zeros((1, 1), dtype=np.float32)
+    for truncated in (True, False):  # two one-step episodes: a time limit, then a fall
+        buf.add(obs, obs, act, np.ones(1), np.ones(1), [{"TimeLimit.truncated": truncated}])
+    samples = buf._get_samples(np.array([0, 1]))
+    assert samples.dones.flatten().tolist() == [0.0, 1.0]
+
+
+# ----------------------------------------------------------------------- bad input
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"algo": "a2c"}, "algo must be one of"),
+        ({"settings": "fast"}, "settings must be one of"),
+        ({"algo": "sac", "settings": PPOConfig()}, "needs a SACConfig"),
+        ({"seed": -1}, "seed must be"),
+        ({"seed": 1.5}, "seed must be"),
+        ({"total_timesteps": 0}, "total_timesteps must be a positive integer"),
+        ({"total_timesteps": 100.0}, "total_timesteps must be a positive integer"),
+        ({"eval_every": 0}, "eval_every must be a positive integer"),
+        ({"n_eval_episodes": 0}, "n_eval_episodes must be a positive integer"),
+        ({"n_test_episodes": -1}, "n_test_episodes must be"),
+        ({"target": math.nan}, "target must be a finite number"),
+        ({"max_seconds": 0}, "max_seconds must be a positive"),
+        ({"overrides": {"lr": 1e-3}}, r"unknown SACConfig field\(s\) \['lr'\]"),
+        ({"overrides": {"gamma": 1.5}}, "gamma must be in"),
+        ({"overrides": {"net_arch": (64, 0)}}, "net_arch must be a tuple of positive"),
+        ({"overrides": {"activation": "gelu"}}, "activation must be one of"),
+        ({"overrides": {"ent_coef": "automatic"}, "settings": "default"}, "ent_coef must be"),
+        ({"verbose": 3}, "verbose must be"),
+    ],
+)
+def test_bad_arguments_raise_clear_errors(kwargs, match):
+    args = {"algo": "sac", "settings": "tuned", "total_timesteps": 10}
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        train(args.pop("algo"), args.pop("settings"), **args)
+
+
+@pytest.mark.parametrize(
+    "cls, kwargs, match",
+    [
+        (PPOConfig, {"n_steps": 0}, "n_steps must be a positive integer"),
+        (PPOConfig, {"batch_size": True}, "batch_size must be a positive integer"),
+        (PPOConfig, {"learning_rate": -1.0}, "learning_rate must be a positive"),
+        (PPOConfig, {"gae_lambda": 1.1}, "gae_lambda must be in"),
+        (PPOConfig, {"net_arch": [64, 64]}, "net_arch must be a tuple"),
+        (SACConfig, {"learning_starts": -1}, "learning_starts must be a non-negative"),
+        (SACConfig, {"tau": 0.0}, "tau must be in"),
+        (SACConfig, {"ent_coef": -0.1}, "ent_coef must be a non-negative"),
+        (SACConfig, {"ent_coef": "auto_x"}, "ent_coef must be a number, 'auto'"),
+        (SACConfig, {"n_steps": 0}, "n_steps must be a positive integer"),
+    ],
+)
+def test_bad_config_values(cls, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        cls(**kwargs)
+
+
+def test_format_table_needs_rows():
+    with pytest.raises(ValueError, match="at least one row"):
+        format_table([])
