@@ -1,0 +1,584 @@
+"""Notebook 05's studies: a one-step actor-critic, REINFORCE, and SB3's PPO and SAC on the same env.
+
+Every method is trained on ``ContinuousCartPole-v0`` and evaluated the same
+way during training: every ``eval_every`` env steps, 10 episodes of the
+deterministic policy (the Gaussian's mean) on a separate env, with a clock
+that stops while it evaluates. So all curves are "mean deterministic return
+against env steps" and "against training seconds", and "solved" means the
+same thing for all: the first evaluation whose mean reaches 475. After
+training, the course's test: 100 deterministic episodes.
+
+* ``actor_critic``: ``helpers.actor_critic.train`` (the notebook's method), and
+  the same with the time limit treated as a fall (the slip it measures);
+* ``reinforce``: ``helpers.reinforce.train`` with notebook 02's settings
+  (the course template), b = 20 and the learned V(s) baseline, evaluated
+  through its ``on_update`` hook;
+* ``sb3``: ``helpers.sb3.train``, PPO and SAC with SB3's defaults and with
+  tuned settings (``helpers.sb3.SETTINGS``).
+
+Budgets (``helpers.config.budget``): full mode 5 seeds each; actor-critic
+100k env steps, REINFORCE 1000 episodes (the course's), PPO 100k (defaults)
+and 40k (tuned), SAC 25k (defaults, the course's budget; under 100 steps/s)
+and 20k (tuned). Fast mode: 2 seeds (1 for SB3) and tiny budgets.
+
+Seconds are wall-clock seconds of training on the machine that ran the study,
+two runs at a time on two cores: compare them with each other, not across machines.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from helpers import plotting
+from helpers import sb3 as sb3_module
+from helpers.actor_critic import SOLVED_RETURN, ActorCriticConfig, Evaluator
+from helpers.actor_critic import train as train_actor_critic
+from helpers.config import budget
+from helpers.experiments import mean_and_spread, run
+from helpers.reinforce import ReinforceConfig
+from helpers.reinforce import train as reinforce_train
+from helpers.studies import figure, table
+
+Runs = list[dict[str, Any]]
+CACHE_NAME = "nb05"
+
+METHODS: dict[str, str] = {
+    "ac": "actor-critic (one-step TD)",
+    "reinforce_b20": "REINFORCE, b = 20",
+    "reinforce_value": "REINFORCE, learned V(s)",
+    "ppo_default": "PPO, SB3 defaults",
+    "ppo_tuned": "PPO, tuned",
+    "sac_default": "SAC, SB3 defaults",
+    "sac_tuned": "SAC, tuned",
+}
+"""Every method of the comparison, with its label in figures and tables."""
+
+SHORT: dict[str, str] = {
+    "ac": "actor-critic", "reinforce_b20": "REINFORCE\nb = 20", "reinforce_value": "REINFORCE\nlearned V(s)",
+    "ppo_default": "PPO\ndefaults", "ppo_tuned": "PPO\ntuned",
+    "sac_default": "SAC\ndefaults", "sac_tuned": "SAC\ntuned",
+}
+"""Labels under the ticks of the time-to-solve figure."""
+
+
+def style_index(key: str) -> int:
+    """The same line style, marker and colour for a method in every figure."""
+    return list(METHODS).index(key) if key in METHODS else len(METHODS)
+
+SB3_METHODS: dict[str, tuple[str, str]] = {
+    "sac_default": ("sac", "default"),  # the longest runs first: they are dispatched first
+    "sac_tuned": ("sac", "tuned"),
+    "ppo_default": ("ppo", "default"),
+    "ppo_tuned": ("ppo", "tuned"),
+}
+
+EVAL_EPISODES = 10
+"""Deterministic episodes per evaluation during training (``helpers.sb3.train``'s default; SB3's EvalCallback: 5)."""
+
+COURSE_SB3: list[tuple[str, int, float, float]] = [
+    ("ppo", 25_000, 168.0, 65.0), ("sac", 25_000, 431.0, 48.0),
+    ("ppo", 100_000, 290.0, 88.0), ("sac", 100_000, 434.0, 53.0),
+    ("ppo", 100_000, 500.0, 0.0), ("sac", 100_000, 499.0, 5.0),
+    ("ppo", 50_000, 500.0, 0.0), ("sac", 50_000, 495.0, 27.0),
+]
+"""Students' PPO/SAC test rewards (COURSE_FACTS.md): (algo, steps, mean, std over test episodes), one run each."""
+
+
+# ------------------------------------------------------------------------ budgets
+@dataclass(frozen=True)
+class Budget:
+    """How much every run of the notebook trains."""
+
+    seeds: tuple[int, ...]
+    """Seeds of the actor-critic and REINFORCE runs."""
+    sb3_seeds: tuple[int, ...]
+    """Seeds of the PPO and SAC runs."""
+    ac_steps: int
+    """Env steps of an actor-critic run."""
+    reinforce_episodes: int
+    """Episodes of a REINFORCE run (the course's unit)."""
+    sb3_steps: dict[str, int]
+    """Env steps per SB3 method (keys of ``SB3_METHODS``)."""
+    sb3_eval_every: dict[str, int]
+    """Env steps between evaluations per SB3 method (PPO's policy changes once per rollout)."""
+    eval_every: int
+    """Env steps between evaluations of the actor-critic and REINFORCE."""
+    test_episodes: int
+    """Episodes of the final deterministic test (the course: 100)."""
+
+
+def default_budget() -> Budget:
+    """Full: 5 seeds, the budgets of the module docstring. Fast: 2 seeds (SB3: 1), tiny budgets, 20 tests."""
+    return budget(
+        fast=Budget(
+            seeds=(0, 1), sb3_seeds=(0,), ac_steps=10_000, reinforce_episodes=100,
+            sb3_steps={"sac_default": 300, "sac_tuned": 1500, "ppo_default": 2048, "ppo_tuned": 2048},
+            sb3_eval_every={"sac_default": 150, "sac_tuned": 500, "ppo_default": 2048, "ppo_tuned": 1024},
+            eval_every=2500, test_episodes=20,
+        ),
+        full=Budget(
+            seeds=(0, 1, 2, 3, 4), sb3_seeds=(0, 1, 2, 3, 4), ac_steps=100_000, reinforce_episodes=1000,
+            sb3_steps={"sac_default": 25_000, "sac_tuned": 20_000, "ppo_default": 100_000, "ppo_tuned": 40_000},
+            sb3_eval_every={"sac_default": 2500, "sac_tuned": 1000, "ppo_default": 4096, "ppo_tuned": 2048},
+            eval_every=2500, test_episodes=100,
+        ),
+    )
+
+
+# ---------------------------------------------------------------- the job functions
+@dataclass(frozen=True)
+class ReinforceEval:
+    """A REINFORCE run evaluated during training like the other methods."""
+
+    config: ReinforceConfig
+    """The REINFORCE settings (notebook 02's)."""
+    eval_every: int = 2500
+    """Env steps between evaluations (at the end of the episode that crosses the mark)."""
+    eval_episodes: int = EVAL_EPISODES
+    """Deterministic episodes per evaluation."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"reinforce": self.config.to_dict(), "eval_every": self.eval_every, "eval_episodes": self.eval_episodes}
+
+
+def train_reinforce(job: ReinforceEval, seed: int) -> dict[str, Any]:
+    """``helpers.reinforce.train`` plus the evaluation curve (``eval_steps``, ``eval_seconds``, ``eval_mean``...).
+
+    The evaluator runs in the ``on_update`` hook (its time is left out of both
+    clocks) on its own env and random stream, so the training itself is the
+    one notebook 02 runs. The first point is after the first episode, the
+    last after the last one.
+    """
+    cfg = job.config
+    ev = Evaluator(cfg.env_id, cfg.env_kwargs, cfg.wrappers, job.eval_every, job.eval_episodes, seed=10_000 + seed)
+    ends: dict[str, list[float]] = {"episode_end_steps": [], "episode_end_seconds": []}
+    n = 0
+
+    def on_update(steps: int, policy: Any) -> None:
+        nonlocal n
+        n += 1
+        ends["episode_end_steps"].append(steps)
+        ends["episode_end_seconds"].append(ev.seconds())
+        ev(steps, policy, force=n in (1, cfg.episodes))
+
+    ev.start()
+    out = reinforce_train(cfg, seed, on_update=on_update)
+    ev.close()
+    return {**out, **ends, **ev.record}
+
+
+@dataclass(frozen=True)
+class SB3Job:
+    """One ``helpers.sb3.train`` run, as plain data (the resolved settings are part of the cache key)."""
+
+    algo: str
+    """"ppo" or "sac"."""
+    settings: str
+    """"default" or "tuned" (``helpers.sb3.SETTINGS``)."""
+    total_timesteps: int
+    """Training budget in env steps."""
+    eval_every: int
+    """Env steps between evaluations."""
+    n_eval_episodes: int = EVAL_EPISODES
+    """Deterministic episodes per evaluation."""
+    n_test_episodes: int = 100
+    """Episodes of the final test (the course: 100)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["config"] = dataclasses.asdict(sb3_module.get_config(self.algo, self.settings))  # type: ignore[arg-type]
+        return d
+
+
+def train_sb3(job: SB3Job, seed: int) -> dict[str, Any]:
+    """``helpers.sb3.train(...).to_dict()`` (plain data) for the cached runner."""
+    result = sb3_module.train(
+        job.algo, job.settings, seed=seed, total_timesteps=job.total_timesteps,  # type: ignore[arg-type]
+        eval_every=job.eval_every, n_eval_episodes=job.n_eval_episodes, n_test_episodes=job.n_test_episodes,
+    )
+    return result.to_dict()
+
+
+# ------------------------------------------------------------------------ studies
+def ac_config(b: Budget | None = None, **changes: Any) -> ActorCriticConfig:
+    """The notebook's actor-critic (``ActorCriticConfig`` defaults) with the budget's steps and tests."""
+    b = b or default_budget()
+    return replace(ActorCriticConfig(), total_steps=b.ac_steps, eval_every=b.eval_every,
+                   eval_episodes=EVAL_EPISODES, test_episodes=b.test_episodes, **changes)
+
+
+def actor_critic(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
+    """{"bootstrap": the actor-critic, "truncation as a fall": the slip}, runs over the seeds."""
+    b = b or default_budget()
+    cfgs = {"bootstrap": ac_config(b), "truncation as a fall": ac_config(b, bootstrap_truncation=False)}
+    res = run(train_actor_critic, list(cfgs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress)
+    return dict(zip(cfgs, res, strict=True))
+
+
+def reinforce(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
+    """{"reinforce_b20", "reinforce_value"}: notebook 02's REINFORCE (the course template), with evaluation."""
+    b = b or default_budget()
+    base = replace(ReinforceConfig(), episodes=b.reinforce_episodes, test_episodes=b.test_episodes)
+    jobs = {
+        "reinforce_b20": ReinforceEval(replace(base, baseline="constant", baseline_value=20.0), b.eval_every),
+        "reinforce_value": ReinforceEval(replace(base, baseline="value"), b.eval_every),
+    }
+    res = run(train_reinforce, list(jobs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress)
+    return dict(zip(jobs, res, strict=True))
+
+
+def sb3(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
+    """PPO and SAC, SB3 defaults and tuned: {"ppo_default", "ppo_tuned", "sac_default", "sac_tuned"}."""
+    b = b or default_budget()
+    jobs = {k: SB3Job(algo, settings, b.sb3_steps[k], b.sb3_eval_every[k], n_test_episodes=b.test_episodes)
+            for k, (algo, settings) in SB3_METHODS.items()}
+    res = run(train_sb3, list(jobs.values()), seeds=list(b.sb3_seeds), name=CACHE_NAME, progress=progress)
+    return dict(zip(jobs, res, strict=True))
+
+
+def all_methods(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
+    """Every method of ``METHODS``: {method: runs over the seeds}."""
+    out = {"ac": actor_critic(b, progress)["bootstrap"], **reinforce(b, progress), **sb3(b, progress)}
+    return {k: out[k] for k in METHODS}
+
+
+# ---------------------------------------------------------------------- summaries
+def _ordered(results: Mapping[str, Runs]) -> dict[str, Runs]:
+    """``results`` in the order of ``METHODS`` (unknown keys last)."""
+    return {k: results[k] for k in sorted(results, key=style_index)}
+
+
+def total_steps(r: dict[str, Any]) -> int:
+    """Env steps a run trained for (the trainers name it differently)."""
+    return int(r["train_steps"] if "train_steps" in r else r["steps"])
+
+
+def test_reward(r: dict[str, Any]) -> float:
+    """The course's test reward of a run: the mean return of its deterministic test episodes."""
+    return float(np.mean(r["test_returns"])) if r["test_returns"] else float("nan")
+
+
+def stayed_solved(r: dict[str, Any], target: float = SOLVED_RETURN) -> float:
+    """Share of the evaluations after the first solved one that are still >= target (NaN if never solved)."""
+    if r["solved_step"] is None:
+        return float("nan")
+    means = np.asarray(r["eval_mean"])
+    i = int(np.argmax(means >= target))
+    return float(np.mean(means[i:] >= target))
+
+
+def curve(runs: Runs, x: str = "steps", n: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """Evaluation curves of the seeds on one grid: x = ``"steps"`` (env steps) or ``"seconds"`` (training)."""
+    if x not in ("steps", "seconds"):
+        raise ValueError(f"x must be 'steps' or 'seconds', got {x!r}")
+    xs = [np.asarray(r[f"eval_{x}"], dtype=float) for r in runs]
+    return plotting.on_grid(xs, [r["eval_mean"] for r in runs], n=n)
+
+
+def value_at(runs: Runs, point: float, x: str = "steps") -> np.ndarray:
+    """Each seed's evaluation return interpolated at ``point`` (NaN where the run ended before it)."""
+    out = []
+    for r in runs:
+        xs = np.asarray(r[f"eval_{x}"], dtype=float)
+        out.append(float(np.interp(point, xs, r["eval_mean"])) if point <= xs[-1] else float("nan"))
+    return np.array(out)
+
+
+def _fmt(m: float, s: float) -> str:
+    return "n/a" if not np.isfinite(m) else f"{m:.1f} ± {s:.1f}"
+
+
+def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
+    vals = [v for v in values if v is not None and np.isfinite(v)]
+    return mean_and_spread(vals) if vals else (float("nan"), float("nan"))
+
+
+def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str, Any]]:
+    """One row per method: test reward, steps and seconds to 475, how many seeds got there, stability."""
+    results = results if results is not None else all_methods(progress=False)
+    rows = []
+    for key, runs in _ordered(results).items():
+        tests = [test_reward(r) for r in runs]
+        solved = [r for r in runs if r["solved_step"] is not None]
+        t_m, t_s = _mean_sd(tests)
+        st_m, st_s = _mean_sd([r["solved_step"] for r in solved])
+        se_m, se_s = _mean_sd([r["solved_seconds"] for r in solved])
+        tr_m, _ = _mean_sd([r["train_seconds"] for r in runs])
+        stay = [stayed_solved(r) for r in solved]
+        rows.append({
+            "method": METHODS.get(key, key),
+            "n_seeds": len(runs),
+            "budget_steps": int(np.mean([total_steps(r) for r in runs])),
+            "train_seconds": round(tr_m, 1),
+            "test_mean": round(t_m, 1),
+            "test_std": round(t_s, 1),
+            "test_min": round(float(np.min(tests)), 1),
+            "seeds_solved": f"{len(solved)}/{len(runs)}",
+            "steps_to_475_mean": round(st_m) if np.isfinite(st_m) else "n/a",
+            "steps_to_475_std": round(st_s) if np.isfinite(st_s) else "n/a",
+            "seconds_to_475_mean": round(se_m, 1) if np.isfinite(se_m) else "n/a",
+            "seconds_to_475_std": round(se_s, 1) if np.isfinite(se_s) else "n/a",
+            "evals_still_solved": f"{100 * np.mean(stay):.0f}%" if stay else "n/a",
+        })
+    return rows
+
+
+def returns_at_rows(results: Mapping[str, Runs] | None = None, keys: Sequence[str] | None = None,
+                    steps: Sequence[int] | None = None, seconds: Sequence[float] | None = None) -> list[dict[str, Any]]:
+    """Mean ± std (over seeds) of the evaluation return at fixed env steps and fixed training seconds.
+
+    The evidence for the claims about PPO and SAC: who is ahead at a given
+    number of steps, and at a given wall time. ``n/a`` past a run's budget.
+    """
+    results = results if results is not None else all_methods(progress=False)
+    keys = keys or [k for k in ("ppo_default", "sac_default", "ppo_tuned", "sac_tuned") if k in results]
+    steps = steps or budget(fast=(1000, 2000, 4000), full=(5000, 10_000, 25_000, 50_000, 100_000))
+    seconds = seconds or budget(fast=(5.0, 10.0), full=(10.0, 30.0, 60.0, 120.0, 300.0))
+    rows = []
+    for k in keys:
+        runs = results[k]
+        row: dict[str, Any] = {"method": METHODS.get(k, k), "n_seeds": len(runs)}
+        for p in steps:
+            v = value_at(runs, p, "steps")
+            row[f"at {p // 1000}k steps"] = _fmt(*_mean_sd(v)) if np.all(np.isfinite(v)) else "n/a"
+        for p in seconds:
+            v = value_at(runs, p, "seconds")
+            row[f"at {p:g} s"] = _fmt(*_mean_sd(v)) if np.all(np.isfinite(v)) else "n/a"
+        rows.append(row)
+    return rows
+
+
+def catch_up_step(leader: Runs, follower: Runs) -> float | None:
+    """First env step at which ``follower``'s mean curve reaches ``leader``'s mean return at its last step.
+
+    With PPO as follower and SAC (defaults, 25k steps) as leader: where PPO
+    "catches up". None if it never does within its budget.
+    """
+    gl, yl = curve(leader, "steps")
+    level = float(yl.mean(0)[-1])
+    gf, yf = curve(follower, "steps")
+    mean = yf.mean(0)
+    idx = np.nonzero(mean >= level)[0]
+    return float(gf[idx[0]]) if len(idx) else None
+
+
+def _at(runs: Runs, point: float, x: str = "steps") -> str:
+    v = value_at(runs, point, x)
+    return _fmt(*_mean_sd(v)) if np.all(np.isfinite(v)) else "n/a (past the budget)"
+
+
+def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
+    """The course report's two claims about PPO and SAC (SB3 defaults), checked on these runs, one line each.
+
+    1. "SAC is faster at first, PPO catches up after about 50k steps";
+    2. "given enough time SAC would yield a better mean return".
+    Numbers are mean ± std over seeds of the evaluation return (10 deterministic
+    episodes) or of the final test (100), computed from ``results``.
+    """
+    results = results if results is not None else sb3(progress=False)
+    ppo, sac = results["ppo_default"], results["sac_default"]
+    sac_end = min(total_steps(r) for r in sac)
+    early = [p for p in (2_000, 5_000, 10_000, sac_end) if p <= sac_end]
+    lines = ["**Claim 1a, SAC is faster at first** (evaluation return at equal env steps, SAC vs PPO, both SB3 "
+             "defaults): " + "; ".join(f"{p:,} steps: SAC {_at(sac, p)} vs PPO {_at(ppo, p)}" for p in early) + "."]
+    catch = catch_up_step(sac, ppo)
+    level = float(curve(sac, "steps")[1].mean(0)[-1])
+    lines.append(
+        f"**Claim 1b, PPO catches up after about 50k steps**: SAC's mean return at the end of its {sac_end:,} steps "
+        f"is {level:.0f}; PPO's mean curve first reaches it at "
+        + (f"{catch:,.0f} steps" if catch is not None else f"no point of its {min(total_steps(r) for r in ppo):,} "
+           "steps") + ".")
+    t_ppo, t_sac = [test_reward(r) for r in ppo], [test_reward(r) for r in sac]
+    s_ppo, s_sac = _mean_sd([r["train_seconds"] for r in ppo]), _mean_sd([r["train_seconds"] for r in sac])
+    sac_seconds = s_sac[0]
+    lines.append(
+        "**Claim 2, given enough time SAC yields a better mean return**: final test reward "
+        f"({len(sac[0]['test_returns'])} deterministic episodes), SAC after {sac_end:,} steps "
+        f"{_fmt(*_mean_sd(t_sac))} in {s_sac[0]:.0f} ± {s_sac[1]:.0f} s, "
+        f"PPO after {min(total_steps(r) for r in ppo):,} steps {_fmt(*_mean_sd(t_ppo))} in "
+        f"{s_ppo[0]:.0f} ± {s_ppo[1]:.0f} s. At equal wall time ({sac_seconds:.0f} s, SAC's whole run) PPO's "
+        f"evaluation return is {_at(ppo, min(sac_seconds, min(r['eval_seconds'][-1] for r in ppo)), 'seconds')}"
+        + (" (PPO's runs ended earlier: its last point)" if sac_seconds > min(r["eval_seconds"][-1] for r in ppo)
+           else "") + ".")
+    return lines
+
+
+# ------------------------------------------------------------------------ figures
+def _solved_line(ax: Axes) -> None:
+    ax.axhline(SOLVED_RETURN, color="0.4", lw=0.8, ls=":")
+    ax.text(ax.get_xlim()[0], SOLVED_RETURN + 6, " solved (475)", fontsize=7, color="0.3", va="bottom")
+
+
+def curves_figure(results: Mapping[str, Runs], keys: Sequence[str], x: str, title: str,
+                  course: bool = False) -> Figure:
+    """Evaluation return (mean ± std over seeds, each seed thin) of ``keys`` against env steps or seconds."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for k in keys:
+        grid, ys = curve(results[k], x)
+        plotting.band(ax, grid, ys, METHODS.get(k, k), style_index(k))
+    if course and x == "steps":
+        for algo, marker, dx in (("ppo", "x", -600), ("sac", "^", 600)):
+            pts = [(st, m, sd) for a, st, m, sd in COURSE_SB3 if a == algo]
+            ax.errorbar([st + dx for st, _, _ in pts], [m for _, m, _ in pts], yerr=[sd for _, _, sd in pts],
+                        fmt=marker, color="0.35", mfc="none", ms=6, capsize=3, lw=1,
+                        label=f"course reports, {algo.upper()}: one run each (± over test episodes)")
+    if x == "seconds":
+        ax.set_xscale("log")
+        ax.set_xlim(left=0.5)
+    ax.set(xlabel="env steps" if x == "steps" else "training wall-clock seconds (log scale, evaluation excluded)",
+           ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)", ylim=(0, 520),
+           title=title)
+    _solved_line(ax)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def ac_vs_reinforce_figure(results: Mapping[str, Runs] | None = None) -> Figure:
+    """The actor-critic and REINFORCE (b = 20, learned V(s)): evaluation return over env steps and over seconds."""
+    results = results if results is not None else {
+        "ac": actor_critic(progress=False)["bootstrap"], **reinforce(progress=False)}
+    keys = ["ac", "reinforce_b20", "reinforce_value"]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    for ax, x in zip(axes, ("steps", "seconds"), strict=True):
+        for k in keys:
+            grid, ys = curve(results[k], x)
+            plotting.band(ax, grid, ys, METHODS[k], style_index(k))
+        ax.set(xlabel="env steps" if x == "steps" else "training wall-clock seconds (evaluation excluded)",
+               ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)", ylim=(0, 520))
+        _solved_line(ax)
+        ax.legend(fontsize=7, loc="lower right")
+    axes[0].set_title("against env steps", fontsize=10)
+    axes[1].set_title("against wall-clock time", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def truncation_figure(results: Mapping[str, Runs] | None = None) -> Figure:
+    """Bootstrapping at the time limit versus treating it as a fall: evaluation return, and the critic's mean V(s)."""
+    results = results if results is not None else actor_critic(progress=False)
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.0))
+    for i, (label, runs) in enumerate(results.items()):
+        grid, ys = curve(runs, "steps")
+        plotting.band(ax, grid, ys, label, i)
+        n = min(len(r["values"]) for r in runs)
+        n_steps = runs[0]["steps"] / len(runs[0]["values"])
+        x = (np.arange(n) + 1) * n_steps
+        ys2 = np.array([plotting.running_mean(r["values"][:n], 50) for r in runs])
+        plotting.band(ax2, x, ys2, label, i)
+    gamma = ActorCriticConfig().gamma
+    ax2.axhline(1 / (1 - gamma), color="0.4", lw=0.8, ls=":")
+    ax2.text(0, 1 / (1 - gamma) + 1, f" 1 / (1 - gamma) = {1 / (1 - gamma):.0f}: the value of balancing forever",
+             fontsize=7, color="0.3", va="bottom")
+    ax.set(xlabel="env steps", ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)",
+           ylim=(0, 520), title="evaluation return")
+    _solved_line(ax)
+    ax2.set(xlabel="env steps", ylabel="mean V_w(s) over the batch\n(50-update running mean)",
+            title="what the critic believes a state is worth")
+    for a in (ax, ax2):
+        a.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
+    """Env steps and seconds to the first evaluation >= 475, per seed; seeds that never got there hollow, on top."""
+    results = _ordered(results if results is not None else all_methods(progress=False))
+    keys = list(results)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
+    for ax, (field, unit) in zip(axes, (("solved_step", "env steps"), ("solved_seconds", "training seconds")),
+                                 strict=True):
+        budget_key = "steps" if field == "solved_step" else "seconds"
+        ceiling = max(max(total_steps(r) if budget_key == "steps" else r["train_seconds"] for r in runs)
+                      for runs in results.values()) * 1.6
+        for i, k in enumerate(keys):
+            s = plotting.style(style_index(k))
+            runs = results[k]
+            got = np.array([r[field] for r in runs if r[field] is not None], dtype=float)
+            missed = sum(r[field] is None for r in runs)
+            jitter = np.linspace(-0.15, 0.15, len(runs)) if len(runs) > 1 else np.zeros(1)
+            if len(got):
+                ax.scatter(i + jitter[: len(got)], got, color=s["color"], marker=s["marker"], s=22, alpha=0.8,
+                           zorder=3)
+                ax.plot([i - 0.25, i + 0.25], [np.median(got)] * 2, color=s["color"], lw=2)
+            if missed:
+                ax.scatter(i + jitter[len(got):], [ceiling] * missed, facecolors="none", edgecolors=s["color"],
+                           marker=s["marker"], s=30, zorder=3)
+            ax.text(i, ceiling * 1.25, f"{len(got)}/{len(runs)}", ha="center", fontsize=8)
+        ax.axhline(ceiling, color="0.6", lw=0.6, ls="--")
+        ax.set_yscale("log")
+        ax.set_xticks(range(len(keys)), [SHORT.get(k, k) for k in keys], fontsize=8)
+        ax.set(ylabel=f"{unit} to a mean return of 475 (log scale)",
+               title=f"{unit} to solve, per seed (bar: median; hollow on the dashed line: not within budget)")
+        ax.title.set_fontsize(8)
+    fig.tight_layout()
+    return fig
+
+
+@figure("05_ppo_sac_steps")
+def fig_ppo_sac_steps() -> Figure:
+    """PPO and SAC, SB3 defaults and tuned, against env steps (the course report's Figure 4, over seeds)."""
+    return curves_figure(sb3(progress=False), list(SB3_METHODS)[::-1], "steps",
+                         "PPO and SAC against env steps (mean ± std over seeds, thin: each seed)", course=True)
+
+
+@figure("05_ppo_sac_seconds")
+def fig_ppo_sac_seconds() -> Figure:
+    """The same runs against training wall-clock seconds (the course report's Figure 5, over seeds)."""
+    return curves_figure(sb3(progress=False), list(SB3_METHODS)[::-1], "seconds",
+                         "PPO and SAC against wall-clock time (mean ± std over seeds)")
+
+
+@figure("05_actor_critic_vs_reinforce")
+def fig_actor_critic_vs_reinforce() -> Figure:
+    """The one-step actor-critic against REINFORCE, over env steps and over seconds."""
+    return ac_vs_reinforce_figure()
+
+
+@figure("05_truncation")
+def fig_truncation() -> Figure:
+    """The actor-critic bootstrapping at the time limit versus treating it as a fall."""
+    return truncation_figure()
+
+
+@figure("05_time_to_solve")
+def fig_time_to_solve() -> Figure:
+    """Env steps and seconds to a mean return of 475 for every method, per seed."""
+    return time_to_solve_figure()
+
+
+# ------------------------------------------------------------------------- tables
+@table("05_comparison")
+def table_comparison() -> list[dict[str, Any]]:
+    """Every method: test reward (mean, std, min over seeds), steps and seconds to 475, seeds solved, stability."""
+    return comparison_rows()
+
+
+@table("05_settings")
+def table_settings() -> list[dict[str, Any]]:
+    """SB3's default and the tuned settings of PPO and SAC, and the budgets of this study."""
+    rows: list[dict[str, Any]] = [dict(r) for r in sb3_module.settings_table()]
+    b = default_budget()
+    for algo in ("ppo", "sac"):
+        d, t = b.sb3_steps[f"{algo}_default"], b.sb3_steps[f"{algo}_tuned"]
+        de, te = b.sb3_eval_every[f"{algo}_default"], b.sb3_eval_every[f"{algo}_tuned"]
+        rows.append({"algo": algo.upper(), "setting": "total_timesteps (this study)", "default": f"{d:,}",
+                     "tuned": f"{t:,}", "changed": "*" if d != t else "", "meaning": "training budget in env steps"})
+        rows.append({"algo": algo.upper(), "setting": "eval_every (this study)", "default": f"{de:,}",
+                     "tuned": f"{te:,}", "changed": "*" if de != te else "",
+                     "meaning": f"env steps between evaluations ({EVAL_EPISODES} deterministic episodes)"})
+    return rows
+
+
+@table("05_claims")
+def table_claims() -> list[dict[str, Any]]:
+    """Evaluation return of PPO and SAC at fixed env steps and at fixed training seconds (mean ± std over seeds)."""
+    return returns_at_rows()
