@@ -96,6 +96,13 @@ def comparison_labels() -> list[str]:
     return [SOFTMAX_T1] + [k for k in methods() if k.startswith("eps-greedy")]
 
 
+def short_label(label: str) -> str:
+    """Two short lines for a tick: 'softmax\nT = 1', 'eps = 0.2\nrho-weighted'..."""
+    if label.startswith("softmax"):
+        return "softmax\n" + label.split(", ", 1)[1]
+    return label.split(", ", 1)[1].replace(", ", "\n")
+
+
 def trained_entropy(result: dict[str, Any]) -> list[float]:
     """Per-episode mean entropy of the softmax pi being trained, over the visited states (nats)."""
     return result.get("softmax_entropy", result["entropy"])
@@ -169,7 +176,7 @@ def egreedy_gradient_figure(epsilon: float = 0.2, seed: int = 0, span: float = 3
                 p.copy_(b0 + float(t) * d)
             logits.append(policy.pref_net(obs)[0].numpy().astype(np.float64))
     h = np.array(logits)  # (len(ts), 2)
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    fig, ax = plt.subplots(figsize=(9.5, 3.8))
     for a, name in enumerate(("left", "right")):
         s = style(a)
         ax.plot(ts, D.log_softmax(h)[:, a], color=s["color"], ls="-", marker=s["marker"], markevery=50, ms=4,
@@ -178,7 +185,7 @@ def egreedy_gradient_figure(epsilon: float = 0.2, seed: int = 0, span: float = 3
                 label=f"eps-greedy (eps = {epsilon:g}): log b({name}|s)")
     ax.set(xlabel="t, position along a random direction d in parameter space (theta + t d)",
            ylabel="log-probability (nats)", title="Gradient of log b is zero almost everywhere")
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return fig
 
@@ -225,6 +232,25 @@ def effective_sample_size(log_weights: np.ndarray) -> float:
     lw = np.asarray(log_weights, dtype=np.float64)
     w = np.exp(lw - lw.max())
     return float(w.sum() ** 2 / (w**2).sum())
+
+
+def log_ratio_figure(log_weights: np.ndarray, lengths: np.ndarray, epsilon: float) -> Figure:
+    """Each episode's log importance weight against its length, and the weights' share of the total."""
+    lw = np.asarray(log_weights, dtype=np.float64)
+    w = np.exp(lw - lw.max())
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+    s = style(0)
+    axes[0].plot(lengths, lw / np.log(10), ls="none", marker=s["marker"], color=s["color"], alpha=0.6, ms=4)
+    axes[0].set(xlabel="episode length T (steps)", ylabel="log10 of prod_t pi(a_t|s_t) / b(a_t|s_t)",
+                title=f"(a) whole-episode importance weights, eps = {epsilon:g}")
+    share = np.sort(w / w.sum())[::-1]
+    axes[1].plot(np.arange(1, len(share) + 1), np.cumsum(share), color=s["color"], marker=s["marker"], ms=4,
+                 markevery=max(len(share) // 8, 1))
+    axes[1].set(xscale="log", xlabel="number of episodes (largest weights first)",
+                ylabel="share of the total weight", ylim=(0, 1.02),
+                title=f"(b) effective sample size {effective_sample_size(lw):.1f} of {len(lw)}")
+    fig.tight_layout()
+    return fig
 
 
 # ------------------------------------------------------------------ report figures
@@ -286,7 +312,7 @@ def figure_softmax_vs_egreedy(results: dict[str, list[dict[str, Any]]] | None = 
         ax.plot(i + np.asarray(jitter), tests, ls="none", marker=s["marker"], color=s["color"], alpha=0.7)
         m, sd = mean_and_spread(tests)
         ax.errorbar(i + 0.3, m, yerr=sd, color=s["color"], marker="_", ms=14, capsize=4, lw=1.5)
-    ax.set_xticks(range(len(labels)), [k.replace(", ", "\n", 1) for k in labels], fontsize=7)
+    ax.set_xticks(range(len(labels)), [short_label(k) for k in labels], fontsize=8)
     ax.set(ylabel="test reward (mean of deterministic episodes)", ylim=(0, 520),
            title="(c) test: argmax h, each seed + mean +- std")
     fig.tight_layout()
