@@ -154,3 +154,21 @@ def test_softmax_learns_cartpole_v1():
                               episodes=150, test_episodes=0)
         returns = np.array(train(cfg, seed=seed)["returns"])
         assert returns[-30:].mean() > 3 * returns[:30].mean()
+
+
+def test_effective_sample_size_and_episode_weights():
+    from helpers.studies import nb04
+
+    assert nb04.effective_sample_size(np.zeros(10)) == pytest.approx(10.0)
+    assert nb04.effective_sample_size(np.array([0.0, -50.0, -50.0])) == pytest.approx(1.0)
+    torch.manual_seed(0)
+    log_w, lengths = nb04.episode_log_ratios(EpsilonGreedyPolicy(epsilon=0.1), episodes=5, seed=0)
+    assert log_w.shape == lengths.shape == (5,) and np.all(lengths >= 1) and np.all(np.isfinite(log_w))
+
+
+def test_short_labels_of_the_methods():
+    from helpers.studies import nb04
+
+    assert nb04.short_label("softmax, T = 1") == "softmax\nT = 1"
+    assert nb04.short_label("eps-greedy, eps = 0.2, rho-weighted") == "eps = 0.2\nrho-weighted"
+    assert set(nb04.comparison_labels()) <= set(nb04.methods())
