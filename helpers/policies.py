@@ -142,6 +142,11 @@ POLICIES: dict[str, PolicyFactory] = {"gaussian": GaussianPolicy}
 
 
 def make_policy(name: str, **kwargs: object) -> Policy:
+    """The policy called ``name`` in ``POLICIES``, built with ``kwargs``."""
+    # the modules that define more policies register them on import
+    import helpers.discrete  # noqa: F401
+    import helpers.distributions  # noqa: F401
+
     if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}; known: {sorted(POLICIES)}")
     return POLICIES[name](**kwargs)

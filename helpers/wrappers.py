@@ -14,6 +14,7 @@ WRAPPERS: dict[str, Callable[..., gym.Wrapper]] = {}
 def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, wrappers: Sequence[Any] = ()) -> gym.Env:
     """``gymnasium.make(env_id, **env_kwargs)`` wrapped by each ``(name, kwargs)`` in turn."""
     import helpers  # noqa: F401  (registers ContinuousCartPole-v0)
+    import helpers.bounds  # noqa: F401  (registers its wrappers)
 
     env = gym.make(env_id, **(env_kwargs or {}))
     for item in wrappers:
