@@ -1,0 +1,155 @@
+"""Every student notebook, opened and run in JupyterLab as a student does.
+
+nbmake proves the cells run; these tests prove the student sees them work:
+no traceback, every widget rendered, the episode player with its frames and
+controls, every figure drawn. Plus a student's round trip through an
+exercise: a wrong answer gets its hint, the right one gets ``[ok]``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import nbformat
+import pytest
+from labdriver import RUN_ALL_S, rendered, require_browser
+
+require_browser()
+
+REPO = Path(__file__).resolve().parents[2]
+STUDENT_NOTEBOOKS = sorted(p.name for p in (REPO / "notebooks").glob("*.ipynb"))
+
+# What a notebook must show at least (its widgets, episode players and images), beyond "nothing broken".
+MUST_SHOW = {
+    "00_cartpole_environment.ipynb": {"widgets": 1, "animations": 1, "images": 1},
+}
+
+
+def _problem_report(name: str, problems: list, shot: Path) -> str:
+    lines = [f"{name} in JupyterLab shows {len(problems)} problem(s):"] + [f"  {p}" for p in problems]
+    return "\n".join(lines + [f"screenshot: {shot}"])
+
+
+@pytest.mark.parametrize(
+    "name",
+    STUDENT_NOTEBOOKS or [pytest.param("", marks=pytest.mark.skip(reason="no student notebooks in notebooks/ yet"))],
+    ids=lambda name: Path(name).stem,
+)
+def test_student_notebook_runs_and_renders(name: str, open_notebook, screenshot_path: Path):
+    nb = open_notebook(f"notebooks/{name}")
+    nb.run_all()
+    shot = nb.screenshot(screenshot_path)
+    problems = nb.problems()
+    assert not problems, _problem_report(name, problems, shot)
+    counts = rendered(nb.inspect())
+    short = {k: f"{counts[k]} < {v}" for k, v in MUST_SHOW.get(name, {}).items() if counts[k] < v}
+    assert not short, f"{name} should show more: {short} (screenshot: {shot})"
+
+
+# ----------------------------------------------------------------- round trip
+@dataclass(frozen=True)
+class RoundTrip:
+    """An exercise, a plausible wrong answer to it, and the hint that answer must get."""
+
+    notebook: str  # relative to the server root
+    name: str  # the function the exercise asks for, and the name its check prints
+    wrong: str  # a whole exercise cell with a typical mistake
+    hint: str  # a regular expression the hint for ``wrong`` must match
+    right: str | None = None  # the right cell; None: the solved notebook's cell
+
+    @property
+    def id(self) -> str:
+        return f"{Path(self.notebook).stem}-{self.name}"
+
+
+# Typical mistakes, written as a student would (self-contained, so they do not depend on the notebook's names).
+UNCLIPPED_EULER_STEP = """import numpy as np
+
+
+def euler_step(state, force):
+    # applies the requested force as it is: forgets the course's +-1 N clip
+    x, x_dot, theta, theta_dot = state
+    g, m_cart, m_pole, half_length, tau = 9.8, 1.0, 0.1, 0.5, 0.02
+    total = m_cart + m_pole
+    sin, cos = np.sin(theta), np.cos(theta)
+    temp = (force + m_pole * half_length * theta_dot**2 * sin) / total
+    theta_acc = (g * sin - cos * temp) / (half_length * (4 / 3 - m_pole * cos**2 / total))
+    x_acc = temp - m_pole * half_length * theta_acc * cos / total
+    return np.array([x + tau * x_dot, x_dot + tau * x_acc, theta + tau * theta_dot, theta_dot + tau * theta_acc])
+"""
+
+UNDISCOUNTED_RETURNS = """import numpy as np
+
+
+def discounted_returns(rewards, gamma):
+    # adds up the rewards to go, but forgets to discount them
+    return np.cumsum(np.asarray(rewards, dtype=np.float64)[::-1])[::-1].copy()
+"""
+
+ROUND_TRIPS = [
+    RoundTrip("notebooks/00_cartpole_environment.ipynb", "euler_step", UNCLIPPED_EULER_STEP,
+              hint=r"^the force was not clipped"),
+    RoundTrip("notebooks/02_reinforce.ipynb", "discounted_returns", UNDISCOUNTED_RETURNS, hint=r"^no discount"),
+]  # fmt: skip
+
+
+def _solved_cell(trip: RoundTrip, root: Path) -> str:
+    """The solved notebook's version of the exercise cell (solution markers are comments)."""
+    solved = root / Path(trip.notebook).parent / "solutions" / Path(trip.notebook).name
+    if not solved.exists():
+        pytest.skip(f"no solved notebook {solved.name} to take the right answer from")
+    for cell in nbformat.read(solved, as_version=4).cells:
+        if cell.cell_type == "code" and f"def {trip.name}(" in cell.source and "### BEGIN SOLUTION" in cell.source:
+            return cell.source
+    pytest.fail(f"{solved.name}: no solved cell defines {trip.name}")
+
+
+def _verdict(output: str, name: str) -> str:
+    """The check's line for ``name`` in a cell's output ('[ok] ...' or '[not yet] ...')."""
+    for line in output.splitlines():
+        if re.match(rf"^\[(ok|not yet)\] {re.escape(name)}:", line):
+            return line
+    raise AssertionError(f"the check printed no verdict for {name}; its output was:\n{output}")
+
+
+@pytest.mark.parametrize("trip", ROUND_TRIPS, ids=lambda t: t.id)
+def test_student_round_trip_through_an_exercise(trip: RoundTrip, open_notebook, lab_root: Path, screenshot_path):
+    if not (lab_root / trip.notebook).exists():
+        pytest.skip(f"{trip.notebook} does not exist yet")
+    right = trip.right or _solved_cell(trip, lab_root)
+    nb = open_notebook(trip.notebook)
+    exercise = nb.find_cell(rf"def {trip.name}\(", "NotImplementedError")
+    check = nb.find_cell(rf"exercise\(\s*[\"']{trip.name}[\"']")
+
+    # Everything above the exercise, as a student who reached it has run it.
+    nb.select(exercise)
+    nb.menu("Run", "notebook:run-all-above")
+    nb.wait_idle(timeout=RUN_ALL_S)
+    problems = [p for p in nb.problems() if 0 <= p.cell < exercise]
+    assert not problems, f"cells above the exercise are broken: {problems}"
+
+    # Not done yet: the check says so, in one line, and the notebook goes on with the reference.
+    nb.run_cell(exercise)
+    output = nb.run_cell(check)
+    first = _verdict(output, trip.name)
+    assert first.startswith(f"[not yet] {trip.name}: not done yet"), first
+    assert "uses the reference" in output, output
+
+    # A typical mistake gets its specific hint.
+    nb.type_into(exercise, trip.wrong)
+    assert nb.run_cell(exercise).strip() == "", "the wrong answer's cell itself should run silently"
+    wrong = _verdict(nb.run_cell(check), trip.name)
+    assert wrong.startswith(f"[not yet] {trip.name}: "), wrong
+    hint = wrong.removeprefix(f"[not yet] {trip.name}: ")
+    assert not hint.startswith(("not done yet", "your function raised")), f"a generic message, not a hint: {wrong}"
+    assert re.search(trip.hint, hint), f"the hint {hint!r} does not match {trip.hint!r}"
+
+    # The right answer passes.
+    nb.type_into(exercise, right)
+    nb.run_cell(exercise)
+    ok = _verdict(nb.run_cell(check), trip.name)
+    nb.screenshot(screenshot_path)
+    assert ok.startswith(f"[ok] {trip.name}: "), ok
+    assert not [p for p in nb.problems() if p.cell in (exercise, check)]
