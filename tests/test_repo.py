@@ -72,3 +72,32 @@ def test_ruff_clean():
     ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
     result = subprocess.run([ruff, "check", str(REPO_ROOT)], capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def _code_block_lines(markdown: str) -> list[str]:
+    lines, inside = [], False
+    for line in markdown.splitlines():
+        if line.startswith("```"):
+            inside = not inside
+            continue
+        if inside:
+            lines.append(line.strip())
+    return lines
+
+
+def test_ci_runs_exactly_the_readme_commands():
+    readme = _code_block_lines((REPO_ROOT / "README.md").read_text())
+    ci = (REPO_ROOT / ".ci" / "run").read_text().split("# --- the README's commands", 1)[1].splitlines()[1:]
+    ci_commands = [c.strip() for c in ci if c.strip() and not c.startswith("#")]
+    assert ci_commands == ["pip install -r requirements.txt", "pytest"]
+    for command in ci_commands:
+        assert command in readme, f"README.md does not show `{command}` in a code block"
+
+
+def test_requirements_pin_every_direct_dependency():
+    lines = [ln.split("#")[0].strip() for ln in (REPO_ROOT / "requirements.txt").read_text().splitlines()]
+    reqs = [ln for ln in lines if ln]
+    assert reqs[-1] == "-e ."
+    assert "torch==2.13.0" in reqs
+    for req in reqs[:-1]:
+        assert "==" in req, f"{req} is not pinned"
