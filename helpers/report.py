@@ -119,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
         "course's protocol, the mean return of 100 deterministic episodes.",
         "",
     ]
-    if sections:
+    if sections and not wanted:  # a subset (--only) leaves the whole report's results.md alone
         (out / "results.md").write_text("\n".join(header + sections))
     print(f"done: {len(timings)} items in {total:.1f} s -> {out}")
     return 0
