@@ -284,7 +284,20 @@ SETTINGS: dict[str, dict[str, Config]] = {
         ),
     },
 }
-"""SB3's defaults and our tuned settings, ``SETTINGS[algo][settings]``."""
+"""SB3's defaults and our tuned settings, ``SETTINGS[algo][settings]``.
+
+The tuned settings come from about a dozen short runs on this env (seed 0, then seeds
+1 and 2; 20k steps at most; stopped at a mean deterministic return of 475 over 5
+episodes). SAC, starting from small networks (2.3x SB3's default steps per second),
+lr 1e-3, gamma 0.98 and one gradient step per two env steps: seed 0 plateaued near
+450 (the cart drifts off the track); ``tau=0.02`` solved seed 0 at 11k steps but not
+seeds 1 and 2; ``gamma=0.995`` with 3-step returns solved seeds 1 and 2 at 4-5k
+steps but not seed 0 (``gamma=0.99``, ``0.998`` or 10-step returns were no better);
+one gradient step per env step then solved all three at 4-8k steps, at about half
+the steps per second. PPO: four envs and rollouts of 256 steps per env with lr 1e-3
+solved seeds 0-2 at 10-20k steps, against 39k for the defaults on seed 0.
+``benchmarks/time_to_solve.py`` measures the result.
+"""
 
 
 def _check_algo(algo: Any) -> str:
@@ -300,6 +313,7 @@ def get_config(
 
     ``overrides`` maps field names of :class:`PPOConfig`/:class:`SACConfig` to values,
     e.g. ``{"learning_rate": 1e-3}``; an unknown name raises a ``ValueError``.
+    ``get_config(run.algo, "default", run.config)`` rebuilds the config of an :class:`SB3Run`.
     """
     algo = _check_algo(algo)
     cls = _CONFIG_CLASSES[algo]

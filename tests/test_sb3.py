@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -122,6 +123,20 @@ def test_same_seed_same_curve(algo: str):
     assert a.episode_returns == b.episode_returns
     assert a.test_returns == b.test_returns
     assert (a.episode_returns, a.eval_mean) != (c.episode_returns, c.eval_mean)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_first_evaluation_is_the_deterministic_initial_policy(algo: str):
+    """Step 0 of the curve: evaluate_policy(deterministic=True) of the seeded model, eval env seeded seed + 10_000."""
+    r = tiny(algo, seed=5)
+    model = make_model(algo, get_config(algo, "default", r.config), seed=5)  # run.config rebuilds the config
+    env = DummyVecEnv([lambda: Monitor(make())])
+    env.seed(5 + 10_000)
+    mean, std = evaluate_policy(model, env, n_eval_episodes=r.n_eval_episodes, deterministic=True)
+    assert (r.eval_mean[0], r.eval_std[0]) == (mean, std)
+    env.seed(5 + 10_000)
+    stochastic = evaluate_policy(model, env, n_eval_episodes=r.n_eval_episodes, deterministic=False)
+    assert stochastic != (mean, std)
 
 
 def test_training_changes_the_policy():
