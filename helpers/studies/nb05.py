@@ -80,6 +80,9 @@ SB3_METHODS: dict[str, tuple[str, str]] = {
     "ppo_tuned": ("ppo", "tuned"),
 }
 
+SB3_ORDER = ["ppo_default", "ppo_tuned", "sac_default", "sac_tuned"]
+"""The order of the SB3 methods in figures and tables."""
+
 EVAL_EPISODES = 10
 """Deterministic episodes per evaluation during training (``helpers.sb3.train``'s default; SB3's EvalCallback: 5)."""
 
@@ -318,6 +321,7 @@ def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str,
             "n_seeds": len(runs),
             "budget_steps": int(np.mean([total_steps(r) for r in runs])),
             "train_seconds": round(tr_m, 1),
+            "steps_per_second": round(float(np.mean([total_steps(r) / r["train_seconds"] for r in runs]))),
             "test_mean": round(t_m, 1),
             "test_std": round(t_s, 1),
             "test_min": round(float(np.min(tests)), 1),
@@ -493,32 +497,35 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     """Env steps and seconds to the first evaluation >= 475, per seed; seeds that never got there hollow, on top."""
     results = _ordered(results if results is not None else all_methods(progress=False))
     keys = list(results)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
     for ax, (field, unit) in zip(axes, (("solved_step", "env steps"), ("solved_seconds", "training seconds")),
                                  strict=True):
         budget_key = "steps" if field == "solved_step" else "seconds"
         ceiling = max(max(total_steps(r) if budget_key == "steps" else r["train_seconds"] for r in runs)
                       for runs in results.values()) * 1.6
+        labels = []
         for i, k in enumerate(keys):
             s = plotting.style(style_index(k))
             runs = results[k]
             got = np.array([r[field] for r in runs if r[field] is not None], dtype=float)
             missed = sum(r[field] is None for r in runs)
-            jitter = np.linspace(-0.15, 0.15, len(runs)) if len(runs) > 1 else np.zeros(1)
+            jitter = np.linspace(-0.25, 0.25, len(runs)) if len(runs) > 1 else np.zeros(1)
             if len(got):
                 ax.scatter(i + jitter[: len(got)], got, color=s["color"], marker=s["marker"], s=22, alpha=0.8,
                            zorder=3)
-                ax.plot([i - 0.25, i + 0.25], [np.median(got)] * 2, color=s["color"], lw=2)
+                ax.plot([i - 0.3, i + 0.3], [np.median(got)] * 2, color=s["color"], lw=2)
             if missed:
                 ax.scatter(i + jitter[len(got):], [ceiling] * missed, facecolors="none", edgecolors=s["color"],
                            marker=s["marker"], s=30, zorder=3)
-            ax.text(i, ceiling * 1.25, f"{len(got)}/{len(runs)}", ha="center", fontsize=8)
+            labels.append(f"{SHORT.get(k, k)}\n{len(got)}/{len(runs)} seeds")
         ax.axhline(ceiling, color="0.6", lw=0.6, ls="--")
+        ax.text(len(keys) - 0.5, ceiling * 1.12, "not reached within the budget", ha="right", fontsize=7, color="0.35")
         ax.set_yscale("log")
-        ax.set_xticks(range(len(keys)), [SHORT.get(k, k) for k in keys], fontsize=8)
+        ax.set_ylim(top=ceiling * 1.6)
+        ax.set_xticks(range(len(keys)), labels, fontsize=7)
         ax.set(ylabel=f"{unit} to a mean return of 475 (log scale)",
-               title=f"{unit} to solve, per seed (bar: median; hollow on the dashed line: not within budget)")
-        ax.title.set_fontsize(8)
+               title=f"{unit} to solve, per seed (bar: median over the seeds that got there)")
+        ax.title.set_fontsize(9)
     fig.tight_layout()
     return fig
 
@@ -526,15 +533,15 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
 @figure("05_ppo_sac_steps")
 def fig_ppo_sac_steps() -> Figure:
     """PPO and SAC, SB3 defaults and tuned, against env steps (the course report's Figure 4, over seeds)."""
-    return curves_figure(sb3(progress=False), list(SB3_METHODS)[::-1], "steps",
+    return curves_figure(sb3(progress=False), SB3_ORDER, "steps",
                          "PPO and SAC against env steps (mean ± std over seeds, thin: each seed)", course=True)
 
 
 @figure("05_ppo_sac_seconds")
 def fig_ppo_sac_seconds() -> Figure:
     """The same runs against training wall-clock seconds (the course report's Figure 5, over seeds)."""
-    return curves_figure(sb3(progress=False), list(SB3_METHODS)[::-1], "seconds",
-                         "PPO and SAC against wall-clock time (mean ± std over seeds)")
+    return curves_figure(sb3(progress=False), SB3_ORDER, "seconds",
+                         "PPO and SAC against wall-clock time (mean ± std over seeds, up to the fastest seed's end)")
 
 
 @figure("05_actor_critic_vs_reinforce")
