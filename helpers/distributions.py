@@ -34,7 +34,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from helpers.policies import POLICIES, NumpyMLP, Policy, mlp
+from helpers.policies import POLICIES, GaussianPolicy, NumpyMLP, Policy, mlp
 
 LOG2 = math.log(2.0)
 
@@ -92,7 +92,7 @@ def scaled_beta_density(a: np.ndarray, alpha: float, beta: float, bound: float =
 
 
 # ------------------------------------------------------------------ policies
-class TanhGaussianPolicy(Policy):
+class TanhGaussianPolicy(GaussianPolicy):
     """a = B tanh(u), u ~ N(mu_theta(s), sigma^2): bounded by construction (eq. 3.1).
 
     Same network and (by default) the same fixed sigma^2 = 5 as the course's
@@ -113,30 +113,15 @@ class TanhGaussianPolicy(Policy):
         init: str = "normal",
         learn_sigma: bool = False,
     ) -> None:
-        super().__init__()
-        if not sigma2 > 0:
-            raise ValueError(f"sigma2 must be positive, got {sigma2}")
         self.bound = _check_bound(bound)
-        self.mean_net = mlp(n_obs, hidden, 1, init)
-        log_sigma = torch.tensor([0.5 * math.log(sigma2)])
-        if learn_sigma:
-            self.log_sigma = torch.nn.Parameter(log_sigma)
-        else:
-            self.register_buffer("log_sigma", log_sigma)
-        self.sync()
-
-    def sync(self) -> None:
-        self._mean_np = NumpyMLP(self.mean_net)
-        self._sigma_np = float(self.log_sigma.detach().exp())
+        super().__init__(n_obs=n_obs, hidden=hidden, sigma2=sigma2, init=init, learn_sigma=learn_sigma)
 
     def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         u = self._mean_np(obs) + self._sigma_np * rng.standard_normal(1)
         return u, self.bound * np.tanh(u)
 
     def log_prob(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-        mu = self.mean_net(obs)  # (T, 1)
-        log_n = -0.5 * ((z - mu) / self.log_sigma.exp()) ** 2 - self.log_sigma - 0.5 * math.log(2 * math.pi)
-        return squashed_log_prob(z, log_n, self.bound).sum(-1)  # (T,)
+        return squashed_log_prob(z, self.log_normal(obs, z), self.bound).sum(-1)  # (T,)
 
     def deterministic(self, obs: np.ndarray) -> np.ndarray:
         return self.bound * np.tanh(self._mean_np(obs))

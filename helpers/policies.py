@@ -115,11 +115,14 @@ class GaussianPolicy(Policy):
         a = self._mean_np(obs) + self._sigma_np * rng.standard_normal(1)
         return a, a
 
-    def log_prob(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+    def log_normal(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """log N(z; mu_theta(s), sigma^2) per action dimension, ``(T, 1)``."""
         mu = self.mean_net(obs)  # (T, 1)
         log_sigma = self.log_sigma
-        lp = -0.5 * ((z - mu) / log_sigma.exp()) ** 2 - log_sigma - 0.5 * math.log(2 * math.pi)
-        return lp.sum(-1)  # (T,)
+        return -0.5 * ((z - mu) / log_sigma.exp()) ** 2 - log_sigma - 0.5 * math.log(2 * math.pi)
+
+    def log_prob(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        return self.log_normal(obs, z).sum(-1)  # (T,)
 
     def deterministic(self, obs: np.ndarray) -> np.ndarray:
         return self._mean_np(obs)

@@ -80,13 +80,22 @@ def exercise(name: str, student_fn: F, reference: F, cases: Sequence[Case]) -> F
 
 
 # ----------------------------------------------------------------- case tools
+def as_array(x: object) -> np.ndarray | None:
+    """``x`` (a tensor, array, list or number) as a float64 array, or None if it is not numbers."""
+    try:
+        if hasattr(x, "detach"):
+            x = x.detach().cpu().numpy()  # type: ignore[union-attr]
+        return np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+
+
 def compare(
     got: Any, want: np.ndarray, what: str, atol: float = 1e-6, rtol: float = 1e-5
 ) -> str | None:
     """A hint if ``got`` differs from ``want`` in type, shape, finiteness or value."""
-    try:
-        arr = np.asarray(got.detach().cpu().numpy() if hasattr(got, "detach") else got, dtype=np.float64)
-    except (TypeError, ValueError):
+    arr = as_array(got)
+    if arr is None:
         return f"{what} should be an array of numbers, got {type(got).__name__}"
     want = np.asarray(want, dtype=np.float64)
     if arr.shape != want.shape:

@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from helpers.checks import Case, compare
+from helpers.checks import as_array as _array
 
 HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 
@@ -44,13 +45,6 @@ def reference_optimal_baseline(scores: torch.Tensor, rewards: torch.Tensor) -> t
 
 
 # ------------------------------------------------------------------ utilities
-def _array(x: object) -> np.ndarray | None:
-    try:
-        if isinstance(x, torch.Tensor):
-            x = x.detach().cpu().numpy()
-        return np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        return None
 
 
 def _diagnose(got: object, want: np.ndarray, slips: dict[str, np.ndarray], what: str) -> str | None:

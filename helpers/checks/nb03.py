@@ -27,6 +27,7 @@ import torch.nn.functional as F
 
 from helpers.bounds import penalised_reward as reference_penalised_reward
 from helpers.checks import Case, compare
+from helpers.checks import as_array as _array
 from helpers.distributions import squashed_log_prob as reference_squashed_log_prob
 
 __all__ = [
@@ -39,13 +40,6 @@ __all__ = [
 LOG2 = math.log(2.0)
 
 
-def _array(x: object) -> np.ndarray | None:
-    try:
-        if isinstance(x, torch.Tensor):
-            x = x.detach().cpu().numpy()
-        return np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        return None
 
 
 # ------------------------------------------------- 1. tanh log-prob correction

@@ -20,6 +20,7 @@ from collections.abc import Callable
 import numpy as np
 
 from helpers.checks import Case, compare
+from helpers.checks import as_array as _array
 from helpers.discrete import categorical_log_prob as reference_categorical_log_prob
 from helpers.discrete import log_softmax as reference_log_softmax
 
@@ -36,13 +37,6 @@ STABLE = (
 )
 
 
-def _array(x: object) -> np.ndarray | None:
-    try:
-        if hasattr(x, "detach"):
-            x = x.detach().cpu().numpy()  # type: ignore[union-attr]
-        return np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        return None
 
 
 def _matches(arr: np.ndarray | None, value: np.ndarray) -> bool:
