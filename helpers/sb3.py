@@ -90,7 +90,6 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from helpers.envs import ENV_ID, MAX_EPISODE_STEPS, make
@@ -102,6 +101,8 @@ ALGOS: tuple[str, ...] = ("ppo", "sac")
 SETTINGS_NAMES: tuple[str, ...] = ("default", "tuned")
 SOLVED_RETURN = 475.0
 """The usual "solved" threshold for 500-step CartPole: mean deterministic return >= 475."""
+EVAL_ENVS = 10
+"""Evaluation episodes run on up to this many copies of the env at once (one batched forward pass per step)."""
 
 _ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
 
@@ -419,7 +420,7 @@ class SB3Run:
     config: dict[str, Any]
     """The PPOConfig/SACConfig fields used (net_arch as a list)."""
     seed: int
-    """Seed of SB3 (python, numpy, torch) and of the training env; eval and test envs use seed + 10_000 / 20_000."""
+    """Seed of SB3 (python, numpy, torch) and of the training env; eval/test copy i uses seed + 10_000/20_000 + i."""
     total_timesteps: int
     """The training budget in env steps (training may stop earlier)."""
     eval_every: int
@@ -432,6 +433,8 @@ class SB3Run:
     """Whether training stopped at the first evaluation reaching ``target``."""
     max_seconds: float | None
     """Training-time cap in seconds, or None."""
+    eval_envs: int = 1
+    """Copies of the env each evaluation and the test ran on at once."""
     eval_steps: list[int] = field(default_factory=list)
     """Env steps done at each evaluation."""
     eval_seconds: list[float] = field(default_factory=list)
@@ -461,7 +464,7 @@ class SB3Run:
     eval_wall_seconds: float = 0.0
     """Seconds spent in the evaluations during training."""
     test_returns: list[float] = field(default_factory=list)
-    """Returns of the final test: n_test_episodes deterministic episodes on a fresh env."""
+    """Returns of the final test: n_test_episodes deterministic episodes on fresh envs."""
     test_lengths: list[int] = field(default_factory=list)
     """Lengths of the final test episodes."""
     versions: dict[str, str] = field(default_factory=dict)
@@ -589,11 +592,15 @@ class EvalCallback(BaseCallback):
 
 
 # ----------------------------------------------------------------------------- train
-def _eval_env(seed: int) -> VecEnv:
-    """One Monitor-wrapped env in a DummyVecEnv, seeded for its first reset only (then its RNG runs on)."""
-    env = DummyVecEnv([lambda: Monitor(make())])
-    env.seed(seed)
-    return env
+def _eval_env(seed: int, n_envs: int) -> VecEnv:
+    """``n_envs`` Monitor-wrapped copies of the env in a DummyVecEnv, for evaluation episodes.
+
+    Copy ``i`` is seeded ``seed + i`` for its first reset only (then its RNG runs on). SB3's
+    ``evaluate_policy`` gives each copy a fixed share of the episodes, so short episodes are
+    not over-represented, and asks the policy for all the copies' actions in one call: with
+    10 copies, several times less wall time than one env at a time.
+    """
+    return make_vec_env(make, n_envs=n_envs, seed=seed, vec_env_cls=DummyVecEnv)
 
 
 def make_model(algo: Algo, config: Config, seed: int, verbose: int = 0) -> BaseAlgorithm:
@@ -616,6 +623,7 @@ def train(
     stop_on_target: bool = False,
     max_seconds: float | None = None,
     n_test_episodes: int = 100,
+    eval_envs: int = EVAL_ENVS,
     overrides: dict[str, Any] | None = None,
     progress_bar: bool = False,
     verbose: int = 0,
@@ -631,7 +639,7 @@ def train(
         total_timesteps: training budget in env steps. PPO collects whole rollouts, so it
             may run up to ``n_steps * n_envs - 1`` steps past it.
         eval_every: env steps between evaluations of the deterministic policy (SB3's
-            ``evaluate_policy``, ``n_eval_episodes`` episodes on a separate Monitor-wrapped env).
+            ``evaluate_policy``, ``n_eval_episodes`` episodes on separate Monitor-wrapped envs).
             The curve also has a point at step 0 and one where training ended.
         target: mean deterministic return that counts as solved (475 by default).
         stop_on_target: stop training at the first evaluation that reaches ``target`` (one
@@ -639,6 +647,8 @@ def train(
         max_seconds: stop once training (evaluation excluded) has taken this many seconds.
         n_test_episodes: episodes of the final test by the course's protocol (100
             deterministic episodes with ``evaluate_policy`` on a fresh env); 0 skips it.
+        eval_envs: copies of the env that evaluations and the test run on at once (at most
+            one per episode). The episodes' start states depend on it, the policy does not.
         overrides: fields of the config to change, e.g. ``{"learning_rate": 1e-3}``.
         progress_bar: SB3's progress bar (tqdm + rich).
         verbose: SB3's verbosity (0 silent, 1 training logs).
@@ -654,6 +664,7 @@ def train(
     _check_positive_int("total_timesteps", total_timesteps)
     _check_positive_int("eval_every", eval_every)
     _check_positive_int("n_eval_episodes", n_eval_episodes)
+    _check_positive_int("eval_envs", eval_envs)
     if isinstance(n_test_episodes, bool) or not isinstance(n_test_episodes, (int, np.integer)) or n_test_episodes < 0:
         raise ValueError(f"n_test_episodes must be a non-negative integer, got {n_test_episodes!r}")
     if isinstance(target, bool) or not isinstance(target, (int, float)) or not math.isfinite(target):
@@ -677,6 +688,7 @@ def train(
         target=float(target),
         stop_on_target=bool(stop_on_target),
         max_seconds=None if max_seconds is None else float(max_seconds),
+        eval_envs=int(eval_envs),
         versions={
             "stable_baselines3": stable_baselines3.__version__,
             "torch": torch.__version__,
@@ -684,13 +696,13 @@ def train(
         },
     )
     model = make_model(algo, config, int(seed), verbose=verbose)
-    eval_env = _eval_env(int(seed) + 10_000)
+    eval_env = _eval_env(int(seed) + 10_000, min(run.eval_envs, int(n_eval_episodes)))
     try:
         model.learn(
             total_timesteps=int(total_timesteps), callback=EvalCallback(run, eval_env), progress_bar=progress_bar
         )
         if n_test_episodes:
-            test_env = _eval_env(int(seed) + 20_000)
+            test_env = _eval_env(int(seed) + 20_000, min(run.eval_envs, int(n_test_episodes)))
             returns, lengths = evaluate_policy(
                 model, test_env, n_eval_episodes=int(n_test_episodes), deterministic=True, return_episode_rewards=True
             )
@@ -706,6 +718,7 @@ def train(
 __all__ = [
     "ALGOS",
     "ENV_ID",
+    "EVAL_ENVS",
     "MAX_EPISODE_STEPS",
     "SETTINGS",
     "SETTINGS_NAMES",

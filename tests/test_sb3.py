@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -18,6 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from helpers.envs import make
 from helpers.rollout import linear_controller
 from helpers.sb3 import (
+    EVAL_ENVS,
     SETTINGS,
     PPOConfig,
     SACConfig,
@@ -126,17 +128,30 @@ def test_same_seed_same_curve(algo: str):
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
-def test_first_evaluation_is_the_deterministic_initial_policy(algo: str):
-    """Step 0 of the curve: evaluate_policy(deterministic=True) of the seeded model, eval env seeded seed + 10_000."""
-    r = tiny(algo, seed=5)
+@pytest.mark.parametrize("eval_envs", [1, 2])
+def test_first_evaluation_is_the_deterministic_initial_policy(algo: str, eval_envs: int):
+    """Step 0 of the curve: evaluate_policy(deterministic=True) of the seeded model on ``eval_envs`` copies
+    of the env, copy i seeded seed + 10_000 + i."""
+    r = tiny(algo, seed=5, eval_envs=eval_envs)
+    assert r.eval_envs == eval_envs
     model = make_model(algo, get_config(algo, "default", r.config), seed=5)  # run.config rebuilds the config
-    env = DummyVecEnv([lambda: Monitor(make())])
-    env.seed(5 + 10_000)
-    mean, std = evaluate_policy(model, env, n_eval_episodes=r.n_eval_episodes, deterministic=True)
+
+    def eval_env():
+        return make_vec_env(make, n_envs=eval_envs, seed=5 + 10_000, vec_env_cls=DummyVecEnv)
+
+    mean, std = evaluate_policy(model, eval_env(), n_eval_episodes=r.n_eval_episodes, deterministic=True)
     assert (r.eval_mean[0], r.eval_std[0]) == (mean, std)
-    env.seed(5 + 10_000)
-    stochastic = evaluate_policy(model, env, n_eval_episodes=r.n_eval_episodes, deterministic=False)
+    stochastic = evaluate_policy(model, eval_env(), n_eval_episodes=r.n_eval_episodes, deterministic=False)
     assert stochastic != (mean, std)
+
+
+def test_test_episodes_shared_between_the_copies():
+    """100 test episodes on 10 copies (the default), or a number the copies do not divide: exactly as many
+    returns as asked, and more copies than episodes is allowed (one per episode)."""
+    r = tiny("sac", n_test_episodes=7, eval_envs=3)
+    assert len(r.test_returns) == len(r.test_lengths) == 7
+    assert len(tiny("sac", n_test_episodes=2, eval_envs=10).test_returns) == 2
+    assert train.__kwdefaults__["eval_envs"] == EVAL_ENVS == 10
 
 
 def test_training_changes_the_policy():
@@ -268,6 +283,7 @@ def test_sac_buffer_bootstraps_after_truncation_only(settings):
         ({"eval_every": 0}, "eval_every must be a positive integer"),
         ({"n_eval_episodes": 0}, "n_eval_episodes must be a positive integer"),
         ({"n_test_episodes": -1}, "n_test_episodes must be"),
+        ({"eval_envs": 0}, "eval_envs must be a positive integer"),
         ({"target": math.nan}, "target must be a finite number"),
         ({"max_seconds": 0}, "max_seconds must be a positive"),
         ({"overrides": {"lr": 1e-3}}, r"unknown SACConfig field\(s\) \['lr'\]"),

@@ -195,6 +195,8 @@ class SB3Job:
     """Deterministic episodes per evaluation."""
     n_test_episodes: int = 100
     """Episodes of the final test (the course: 100)."""
+    eval_envs: int = sb3_module.EVAL_ENVS
+    """Copies of the env an evaluation runs on at once (it decides the episodes' start states)."""
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -207,6 +209,7 @@ def train_sb3(job: SB3Job, seed: int) -> dict[str, Any]:
     result = sb3_module.train(
         job.algo, job.settings, seed=seed, total_timesteps=job.total_timesteps,  # type: ignore[arg-type]
         eval_every=job.eval_every, n_eval_episodes=job.n_eval_episodes, n_test_episodes=job.n_test_episodes,
+        eval_envs=job.eval_envs,
     )
     return result.to_dict()
 
