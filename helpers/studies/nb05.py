@@ -18,9 +18,9 @@ training, the course's test: 100 deterministic episodes.
 
 Budgets (``helpers.config.budget``): full mode 5 seeds each; actor-critic
 100k env steps, REINFORCE 1000 episodes (the course's), PPO 80k (defaults)
-and 30k (tuned), SAC 20k (defaults; the course used 25k, but at about 85 steps/s
-here this one setting takes half the notebook's time) and 15k (tuned). Fast mode:
-2 seeds (1 for SB3) and tiny budgets.
+and 30k (tuned), SAC 15k (defaults; the course used 25k, but at about 85 steps/s
+here 5 seeds of 15k already take 7 of the report's minutes) and 15k (tuned). Fast
+mode: 2 seeds (1 for SB3) and tiny budgets.
 
 Seconds are wall-clock seconds of training on the machine that ran the study,
 two runs at a time on two cores: compare them with each other, not across machines.
@@ -130,8 +130,8 @@ def default_budget() -> Budget:
         ),
         full=Budget(
             seeds=(0, 1, 2, 3, 4), sb3_seeds=(0, 1, 2, 3, 4), ac_steps=100_000, reinforce_episodes=1000,
-            sb3_steps={"sac_default": 20_000, "sac_tuned": 15_000, "ppo_default": 80_000, "ppo_tuned": 30_000},
-            sb3_eval_every={"sac_default": 2500, "sac_tuned": 1000, "ppo_default": 4096, "ppo_tuned": 2048},
+            sb3_steps={"sac_default": 15_000, "sac_tuned": 15_000, "ppo_default": 80_000, "ppo_tuned": 30_000},
+            sb3_eval_every={"sac_default": 1000, "sac_tuned": 1000, "ppo_default": 4096, "ppo_tuned": 2048},
             eval_every=2500, test_episodes=100,
         ),
     )
@@ -348,7 +348,7 @@ def returns_at_rows(results: Mapping[str, Runs] | None = None, keys: Sequence[st
     """
     results = results if results is not None else all_methods(progress=False)
     keys = keys or [k for k in ("ppo_default", "sac_default", "ppo_tuned", "sac_tuned") if k in results]
-    steps = steps or budget(fast=(1000, 2000, 4000), full=(5000, 10_000, 20_000, 50_000, 80_000))
+    steps = steps or budget(fast=(1000, 2000, 4000), full=(5000, 10_000, 15_000, 30_000, 50_000, 80_000))
     seconds = seconds or budget(fast=(5.0, 10.0), full=(10.0, 30.0, 60.0, 120.0, 300.0))
     rows = []
     for k in keys:
