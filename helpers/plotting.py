@@ -102,13 +102,18 @@ def on_grid(
 
 
 def save(fig: Figure, name: str, out: str | Path = "figures") -> list[Path]:
-    """Save ``fig`` as ``name.png`` (README) and ``name.svg`` (report) under ``out``."""
+    """Save ``fig`` as ``name.png`` (README) and ``name.svg`` (report) under ``out``.
+
+    The same figure gives the same bytes: the SVG carries no date, and its element ids
+    are salted with ``name`` rather than with a random number.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{name}.png", out / f"{name}.svg"]
-    for p in paths:
-        fig.savefig(p, bbox_inches="tight")
-    return paths
+    png, svg = out / f"{name}.png", out / f"{name}.svg"
+    fig.savefig(png, bbox_inches="tight")
+    with plt.rc_context({"svg.hashsalt": name}):
+        fig.savefig(svg, bbox_inches="tight", metadata={"Date": None})
+    return [png, svg]
 
 
 def table(rows: Sequence[Mapping[str, object]], floatfmt: str = ".1f") -> Markdown:

@@ -73,6 +73,11 @@ def test_second_run_reads_everything_from_the_cache(report, tmp_path: Path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     after = {p: p.stat().st_mtime_ns for p in cache.rglob("*.json")}
     assert after == before, "the second run recomputed or added results"
+    out = report[0]
+    made = sorted(p.name for p in out.iterdir() if p.suffix in (".png", ".svg", ".csv"))
+    assert made == sorted(p.name for p in tmp_path.iterdir() if p.suffix in (".png", ".svg", ".csv"))
+    changed = [n for n in made if (out / n).read_bytes() != (tmp_path / n).read_bytes()]
+    assert not changed, f"re-plotting the same results gave other bytes: {changed}"
 
 
 def test_unknown_name_is_a_clear_error(tmp_path: Path):
