@@ -3,6 +3,10 @@
 The notebooks' kernels inherit this process's environment, so setting the
 variables here is how every notebook under test runs in fast mode, and how the
 solved notebooks (notebooks/solutions/) run with strict exercise checks.
+
+``PG_MODE=full pytest notebooks/`` runs the notebooks in full mode: one cell may
+then train for many minutes (notebook 05's PPO and SAC cell, about 13 on an idle
+2-core machine), so the per-cell timeout is raised to ``FULL_MODE_CELL_TIMEOUT``.
 """
 
 import os
@@ -10,6 +14,14 @@ import os
 import pytest
 
 os.environ.setdefault("PG_MODE", "fast")
+
+FULL_MODE_CELL_TIMEOUT = 3600
+"""Seconds one notebook cell may take in full mode (fast mode keeps ``--nbmake-timeout``, 300 s)."""
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    if os.environ["PG_MODE"] == "full" and getattr(config.option, "nbmake_timeout", None) is not None:
+        config.option.nbmake_timeout = max(config.option.nbmake_timeout, FULL_MODE_CELL_TIMEOUT)
 
 
 @pytest.hookimpl(tryfirst=True)

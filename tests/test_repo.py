@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -101,3 +103,15 @@ def test_requirements_pin_every_direct_dependency():
     assert "torch==2.13.0" in reqs
     for req in reqs[:-1]:
         assert "==" in req, f"{req} is not pinned"
+
+
+@pytest.mark.parametrize(("mode", "given", "expected"), [("fast", 300, 300), ("full", 300, 3600), ("full", 7200, 7200)])
+def test_full_mode_raises_the_cell_timeout(monkeypatch, mode: str, given: int, expected: int):
+    """``PG_MODE=full pytest notebooks/`` gives a long cell the time it needs; fast mode keeps 300 s."""
+    spec = importlib.util.spec_from_file_location("root_conftest", REPO_ROOT / "conftest.py")
+    root_conftest = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(root_conftest)
+    monkeypatch.setenv("PG_MODE", mode)
+    config = SimpleNamespace(option=SimpleNamespace(nbmake_timeout=given))
+    root_conftest.pytest_configure(config)
+    assert config.option.nbmake_timeout == expected
