@@ -37,6 +37,14 @@ CACHE_VERSION = 1
 
 JobFn = Callable[..., dict[str, Any]]
 
+SEEN: dict[str, set[str]] = {"computed": set(), "cached": set()}
+"""Keys of the jobs :func:`run` computed, and read from a cache it did not write, in this process."""
+
+
+def counts() -> dict[str, int]:
+    """How many different jobs this process computed, and how many it only read from the cache."""
+    return {"computed": len(SEEN["computed"]), "cached": len(SEEN["cached"] - SEEN["computed"])}
+
 
 @dataclass(frozen=True)
 class Job:
@@ -154,6 +162,8 @@ def run(
                 warnings.warn(f"recomputing a damaged cache file: {exc}", stacklevel=2)
         todo.append(i)
 
+    SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in todo)
+    SEEN["cached"].update(f"{name}/{jobs[i].key()}" for i in results)
     if todo:
         paths = [cache_path(jobs[i], name, root) if cache else None for i in todo]
         workers = 1 if len(todo) == 1 else n_jobs

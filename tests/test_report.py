@@ -73,6 +73,9 @@ def test_second_run_reads_everything_from_the_cache(report, tmp_path: Path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     after = {p: p.stat().st_mtime_ns for p in cache.rglob("*.json")}
     assert after == before, "the second run recomputed or added results"
+    first, second = (d / "results.md" for d in (report[0], tmp_path))
+    assert f"0 runs computed, {len(before)} read from the cache" in second.read_text()
+    assert f"{len(before)} runs computed, 0 read from the cache" in first.read_text()
     out = report[0]
     made = sorted(p.name for p in out.iterdir() if p.suffix in (".png", ".svg", ".csv"))
     assert made == sorted(p.name for p in tmp_path.iterdir() if p.suffix in (".png", ".svg", ".csv"))
