@@ -18,9 +18,9 @@ training, the course's test: 100 deterministic episodes.
 
 Budgets (``helpers.config.budget``): full mode 5 seeds each; actor-critic
 100k env steps, REINFORCE 1000 episodes (the course's), PPO 80k (defaults)
-and 30k (tuned), SAC 15k (defaults; the course used 25k, but at about 85 steps/s
-here 5 seeds of 15k already take 7 of the report's minutes) and 15k (tuned). Fast
-mode: 2 seeds (1 for SB3) and tiny budgets.
+and 30k (tuned), SAC 15k (defaults; the course used 25k, but at 73-85 steps/s here
+5 seeds of 15k already take about 1,000 CPU-seconds, close to half of the whole
+report's) and 15k (tuned). Fast mode: 2 seeds (1 for SB3) and tiny budgets.
 
 Seconds are wall-clock seconds of training on the machine that ran the study,
 two runs at a time on two cores: compare them with each other, not across machines.
