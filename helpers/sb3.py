@@ -598,7 +598,7 @@ def _eval_env(seed: int, n_envs: int) -> VecEnv:
     Copy ``i`` is seeded ``seed + i`` for its first reset only (then its RNG runs on). SB3's
     ``evaluate_policy`` gives each copy a fixed share of the episodes, so short episodes are
     not over-represented, and asks the policy for all the copies' actions in one call: with
-    10 copies, several times less wall time than one env at a time.
+    10 copies, 7.4 times less wall time than one env at a time (``benchmarks/eval_speed.py``).
     """
     return make_vec_env(make, n_envs=n_envs, seed=seed, vec_env_cls=DummyVecEnv)
 

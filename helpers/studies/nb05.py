@@ -2,8 +2,9 @@
 
 Every method is trained on ``ContinuousCartPole-v0`` and evaluated the same
 way during training: every ``eval_every`` env steps, 10 episodes of the
-deterministic policy (the Gaussian's mean) on a separate env, with a clock
-that stops while it evaluates. So all curves are "mean deterministic return
+deterministic policy (the Gaussian's mean) on a separate env (PPO and SAC: on
+10 copies at once, ``helpers.sb3.EVAL_ENVS``), with a clock that stops while it
+evaluates. So all curves are "mean deterministic return
 against env steps" and "against training seconds", and "solved" means the
 same thing for all: the first evaluation whose mean reaches 475. After
 training, the course's test: 100 deterministic episodes.
