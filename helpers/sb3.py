@@ -646,7 +646,7 @@ def train(
             met at step 0, before any update, stops after the first env step).
         max_seconds: stop once training (evaluation excluded) has taken this many seconds.
         n_test_episodes: episodes of the final test by the course's protocol (100
-            deterministic episodes with ``evaluate_policy`` on a fresh env); 0 skips it.
+            deterministic episodes with ``evaluate_policy`` on fresh envs); 0 skips it.
         eval_envs: copies of the env that evaluations and the test run on at once (at most
             one per episode). The episodes' start states depend on it, the policy does not.
         overrides: fields of the config to change, e.g. ``{"learning_rate": 1e-3}``.

@@ -45,8 +45,6 @@ def reference_optimal_baseline(scores: torch.Tensor, rewards: torch.Tensor) -> t
 
 
 # ------------------------------------------------------------------ utilities
-
-
 def _diagnose(got: object, want: np.ndarray, slips: dict[str, np.ndarray], what: str) -> str | None:
     """``None`` if ``got`` equals ``want``; else the hint of the slip it equals, else a generic hint."""
     hint = compare(got, want, what)

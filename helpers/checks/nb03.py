@@ -40,8 +40,6 @@ __all__ = [
 LOG2 = math.log(2.0)
 
 
-
-
 # ------------------------------------------------- 1. tanh log-prob correction
 def _squash_inputs(values: list[float], dtype: torch.dtype, mu: float = 0.3, sigma: float = 2.0):
     """u (no grad, a sample), a parameter mu (leaf), and log N(u; mu, sigma) (with grad to mu)."""

@@ -37,8 +37,6 @@ STABLE = (
 )
 
 
-
-
 def _matches(arr: np.ndarray | None, value: np.ndarray) -> bool:
     return (
         arr is not None
