@@ -19,12 +19,9 @@ import time
 
 import numpy as np
 import torch
-from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.vec_env import DummyVecEnv
 
-from helpers.envs import make
-from helpers.sb3 import EVAL_ENVS, SETTINGS, make_model
+from helpers.sb3 import EVAL_ENVS, SETTINGS, make_eval_env, make_model
 
 BUDGETS = {"ppo": 20_000, "sac": 5_000}
 """Training steps before timing: enough for long episodes (PPO about 500 steps, SAC about 430)."""
@@ -32,7 +29,7 @@ BUDGETS = {"ppo": 20_000, "sac": 5_000}
 
 def timed_test(model, n_envs: int, episodes: int, seed: int) -> tuple[float, int, float]:
     """Seconds, env steps evaluated and mean return of ``episodes`` deterministic episodes on ``n_envs`` copies."""
-    env = make_vec_env(make, n_envs=n_envs, seed=seed, vec_env_cls=DummyVecEnv)
+    env = make_eval_env(seed, n_envs)  # the envs helpers.sb3.train evaluates on
     start = time.perf_counter()
     returns, lengths = evaluate_policy(
         model, env, n_eval_episodes=episodes, deterministic=True, return_episode_rewards=True

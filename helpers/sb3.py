@@ -592,7 +592,7 @@ class EvalCallback(BaseCallback):
 
 
 # ----------------------------------------------------------------------------- train
-def _eval_env(seed: int, n_envs: int) -> VecEnv:
+def make_eval_env(seed: int, n_envs: int) -> VecEnv:
     """``n_envs`` Monitor-wrapped copies of the env in a DummyVecEnv, for evaluation episodes.
 
     Copy ``i`` is seeded ``seed + i`` for its first reset only (then its RNG runs on). SB3's
@@ -696,13 +696,13 @@ def train(
         },
     )
     model = make_model(algo, config, int(seed), verbose=verbose)
-    eval_env = _eval_env(int(seed) + 10_000, min(run.eval_envs, int(n_eval_episodes)))
+    eval_env = make_eval_env(int(seed) + 10_000, min(run.eval_envs, int(n_eval_episodes)))
     try:
         model.learn(
             total_timesteps=int(total_timesteps), callback=EvalCallback(run, eval_env), progress_bar=progress_bar
         )
         if n_test_episodes:
-            test_env = _eval_env(int(seed) + 20_000, min(run.eval_envs, int(n_test_episodes)))
+            test_env = make_eval_env(int(seed) + 20_000, min(run.eval_envs, int(n_test_episodes)))
             returns, lengths = evaluate_policy(
                 model, test_env, n_eval_episodes=int(n_test_episodes), deterministic=True, return_episode_rewards=True
             )
@@ -730,6 +730,7 @@ __all__ = [
     "field_docs",
     "format_table",
     "get_config",
+    "make_eval_env",
     "make_model",
     "settings_table",
     "train",
