@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -99,3 +100,13 @@ def test_figures_use_distinct_line_styles():
     assert len({str(s["linestyle"]) for s in styles}) == 6
     assert len({s["marker"] for s in styles}) == 6
     assert np.all([s["color"] for s in styles])
+
+
+def test_readme_gallery_shows_every_figure():
+    """Every registered figure has a row in the README's gallery, and the gallery shows no other figure."""
+    from helpers.config import REPO_ROOT
+
+    figures, _ = load_studies()
+    gallery = (REPO_ROOT / "README.md").read_text().split("## Figure gallery", 1)[1].split("\n## ", 1)[0]
+    shown = set(re.findall(r"!\[\]\(figures/([\w-]+)\.png\)", gallery))
+    assert shown == set(figures), f"missing: {sorted(set(figures) - shown)}, unknown: {sorted(shown - set(figures))}"
