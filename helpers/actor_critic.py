@@ -35,7 +35,8 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from helpers.policies import Policy, ValueBaseline, make_policy
+from helpers.policies import Policy, ValueBaseline
+from helpers.registry import make_policy
 from helpers.reinforce import test_policy
 from helpers.wrappers import make_env
 
@@ -94,7 +95,7 @@ class ActorCriticConfig:
     critic_hidden: int = 64
     """Hidden units of the critic, Linear(4, h) - ReLU - Linear(h, 1), PyTorch's init."""
     policy: str = "gaussian"
-    """Name in ``helpers.policies.POLICIES``."""
+    """Name in ``helpers.registry.POLICIES``."""
     policy_kwargs: dict[str, Any] = field(
         default_factory=lambda: {"hidden": 64, "sigma2": 1.0, "init": "default", "learn_sigma": True}
     )

@@ -1,8 +1,8 @@
 """Soft limits on the force: a penalty in the reward, and a curriculum on the bound.
 
 Both are Gymnasium wrappers around ``ContinuousCartPole-v0`` (which reports
-``info["force"]``, the force applied, and ``info["requested_force"]``), and both
-register in ``helpers.wrappers.WRAPPERS`` so that a config can name them::
+``info["force"]``, the force applied, and ``info["requested_force"]``), and
+``helpers.wrappers.WRAPPERS`` lists both, so that a config can name them::
 
     ("action_penalty", {"coef": 0.01})                   r' = r - c F^2            (eq. 3.3)
     ("action_penalty", {"coef": 0.05, "kind": "power"})  r' = r - c |F x_dot|      (eq. 3.4)
@@ -25,8 +25,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
-from helpers.wrappers import WRAPPERS
 
 PENALTY_KINDS = ("force2", "abs_force", "power")
 
@@ -194,7 +192,3 @@ def evaluate_forces(policy: Any, env: gym.Env, episodes: int = 100, seed: int = 
             out[k].append(ep[k])
     return {"lengths": out["length"], "mean_abs_force": out["mean_abs_force"], "max_abs_force": out["max_abs_force"],
             "work": out["work"]}
-
-
-WRAPPERS["action_penalty"] = ActionPenalty
-WRAPPERS["force_curriculum"] = ForceCurriculum

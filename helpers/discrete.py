@@ -1,7 +1,6 @@
 """Discrete actions: a softmax policy over action preferences, and epsilon-greedy behaviour.
 
-Registers ``"softmax"`` and ``"egreedy"`` in ``helpers.policies.POLICIES`` (import
-this module before naming them in a config; ``helpers.studies.nb04`` does).
+A config names the two policies ``"softmax"`` and ``"egreedy"`` (``helpers.registry.POLICIES``).
 
 Softmax in action preferences (Sutton & Barto, eq. 13.2), with a temperature T::
 
@@ -40,7 +39,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from helpers.policies import POLICIES, NumpyMLP, Policy, mlp
+from helpers.policies import NumpyMLP, Policy, mlp
 
 CORRECTIONS = ("importance", "none")
 
@@ -218,7 +217,3 @@ def egreedy_log_prob(h: torch.Tensor, actions: torch.Tensor, epsilon: float) -> 
     greedy = nn.functional.one_hot(h.argmax(-1), h.shape[-1]).to(h.dtype)
     probs = epsilon / h.shape[-1] + (1.0 - epsilon) * greedy
     return probs.gather(-1, actions[:, None]).squeeze(-1).log()
-
-
-POLICIES["softmax"] = SoftmaxPolicy
-POLICIES["egreedy"] = EpsilonGreedyPolicy

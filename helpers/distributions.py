@@ -34,7 +34,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from helpers.policies import POLICIES, GaussianPolicy, NumpyMLP, Policy, mlp
+from helpers.policies import GaussianPolicy, NumpyMLP, Policy, mlp
 
 LOG2 = math.log(2.0)
 
@@ -180,7 +180,3 @@ class BetaPolicy(Policy):
         else:
             x = alpha / (alpha + beta)
         return np.array([self.bound * (2.0 * x - 1.0)])
-
-
-POLICIES["tanh_gaussian"] = TanhGaussianPolicy
-POLICIES["beta"] = BetaPolicy

@@ -137,19 +137,3 @@ class ValueBaseline(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.net(obs).squeeze(-1)
-
-
-PolicyFactory = Callable[..., Policy]
-POLICIES: dict[str, PolicyFactory] = {"gaussian": GaussianPolicy}
-"""Policies by name, so that a config (plain data) can choose one."""
-
-
-def make_policy(name: str, **kwargs: object) -> Policy:
-    """The policy called ``name`` in ``POLICIES``, built with ``kwargs``."""
-    # the modules that define more policies register them on import
-    import helpers.discrete  # noqa: F401
-    import helpers.distributions  # noqa: F401
-
-    if name not in POLICIES:
-        raise ValueError(f"unknown policy {name!r}; known: {sorted(POLICIES)}")
-    return POLICIES[name](**kwargs)

@@ -38,7 +38,8 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from helpers.policies import Policy, ValueBaseline, make_policy
+from helpers.policies import Policy, ValueBaseline
+from helpers.registry import make_policy
 from helpers.returns import discounted_returns, normalise
 from helpers.wrappers import make_env
 
@@ -63,7 +64,7 @@ class ReinforceConfig:
     value_lr: float = 5e-3
     """Adam learning rate of the value baseline (baseline='value')."""
     policy: str = "gaussian"
-    """Name in ``helpers.policies.POLICIES``."""
+    """Name in ``helpers.registry.POLICIES``."""
     policy_kwargs: dict[str, Any] = field(default_factory=lambda: {"hidden": 64, "sigma2": 5.0, "init": "normal"})
     """Keyword arguments of the policy (the template: 4-64-1 ReLU, N(0,1) weights, sigma^2 = 5)."""
     env_id: str = "ContinuousCartPole-v0"

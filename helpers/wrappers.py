@@ -1,4 +1,4 @@
-"""Gymnasium wrappers a config can name (plain data), e.g. ``("force_penalty", {"coef": 0.01})``."""
+"""Gymnasium wrappers a config can name (plain data), e.g. ``("action_penalty", {"coef": 0.01})``."""
 
 from __future__ import annotations
 
@@ -7,15 +7,20 @@ from typing import Any
 
 import gymnasium as gym
 
-WRAPPERS: dict[str, Callable[..., gym.Wrapper]] = {}
-"""Wrapper classes by name; modules that define wrappers add themselves here."""
+from helpers.bounds import ActionPenalty, ForceCurriculum
+
+WRAPPERS: dict[str, Callable[..., gym.Wrapper]] = {
+    "action_penalty": ActionPenalty,
+    "force_curriculum": ForceCurriculum,
+}
+"""Wrapper classes by name: the names a config's ``wrappers`` may use."""
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, wrappers: Sequence[Any] = ()) -> gym.Env:
-    """``gymnasium.make(env_id, **env_kwargs)`` wrapped by each ``(name, kwargs)`` in turn."""
-    import helpers  # noqa: F401  (registers ContinuousCartPole-v0)
-    import helpers.bounds  # noqa: F401  (registers its wrappers)
+    """``gymnasium.make(env_id, **env_kwargs)`` wrapped by each ``(name, kwargs)`` in turn.
 
+    ``ContinuousCartPole-v0`` is known to Gymnasium here: importing this module imports ``helpers``, which registers it.
+    """
     env = gym.make(env_id, **(env_kwargs or {}))
     for item in wrappers:
         name, kwargs = item if not isinstance(item, str) else (item, {})

@@ -28,7 +28,8 @@ from helpers.distributions import (
     tanh_log_det,
 )
 from helpers.envs import make
-from helpers.policies import GaussianPolicy, make_policy
+from helpers.policies import GaussianPolicy
+from helpers.registry import make_policy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.studies import nb03
 from helpers.wrappers import make_env
@@ -281,6 +282,14 @@ def test_curriculum_rejects_bad_arguments():
         ForceCurriculum(make(), start=0.0)
     with pytest.raises(ValueError, match="episodes"):
         ForceCurriculum(make(), episodes=0)
+
+
+def test_a_config_names_the_wrappers():
+    env = _env(10.0, [("force_curriculum", {"episodes": 5}), ("action_penalty", {"coef": 0.01})])
+    assert isinstance(env, ActionPenalty) and isinstance(env.env, ForceCurriculum)
+    known = r"known: \['action_penalty', 'force_curriculum'\]"
+    with pytest.raises(ValueError, match=r"unknown wrapper 'force_penalty'; " + known):
+        _env(wrappers=[("force_penalty", {"coef": 0.01})])
 
 
 # ------------------------------------------------------------------- measuring

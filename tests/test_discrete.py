@@ -11,7 +11,7 @@ from torch.distributions import Categorical
 
 from helpers import discrete as D
 from helpers.discrete import EpsilonGreedyPolicy, SoftmaxPolicy
-from helpers.policies import POLICIES, make_policy
+from helpers.registry import POLICIES, make_policy
 from helpers.reinforce import ReinforceConfig, train
 
 

@@ -9,7 +9,8 @@ import pytest
 import torch
 from torch.distributions import Normal
 
-from helpers.policies import GaussianPolicy, NumpyMLP, make_policy, mlp
+from helpers.policies import GaussianPolicy, NumpyMLP, mlp
+from helpers.registry import make_policy
 from helpers.reinforce import ReinforceConfig, episode_weights, train
 from helpers.returns import discounted_returns, normalise
 
@@ -89,7 +90,7 @@ def test_bad_config_and_policy():
         ReinforceConfig(baseline="mean")
     with pytest.raises(ValueError, match="gamma"):
         ReinforceConfig(gamma=2.0)
-    with pytest.raises(ValueError, match="unknown policy"):
+    with pytest.raises(ValueError, match=r"unknown policy 'laplace'; known: \['beta', 'egreedy', 'gaussian', "):
         make_policy("laplace")
     with pytest.raises(ValueError, match="sigma2"):
         GaussianPolicy(sigma2=0.0)

@@ -39,8 +39,6 @@ import numpy as np
 import torch
 from matplotlib.figure import Figure
 
-import helpers.bounds  # noqa: F401  (registers the wrappers in worker processes too)
-import helpers.distributions  # noqa: F401  (registers the policies in worker processes too)
 from helpers import plotting
 from helpers.bounds import episode_forces, evaluate_forces
 from helpers.config import budget
