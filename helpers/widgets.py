@@ -5,6 +5,16 @@ ipywidgets view (``application/vnd.jupyter.widget-view+json``) and a PNG of
 its initial state (``image/png``). JupyterLab with the widget manager renders
 the widget; a viewer without a widget frontend (nbconvert without saved
 widget state, a static HTML export, GitHub) shows the picture instead.
+
+The live plot is an ``ipywidgets.Image`` whose PNG bytes are replaced on every
+change, not an ``ipywidgets.Output`` that figures are displayed into. An Output
+widget makes every executor built on nbclient (nbmake, nbconvert, nbgrader)
+send a ``comm_msg`` on the kernel's shell socket from its IOPub handler, while
+the same executor awaits the cell's ``execute_reply`` on that socket; on a busy
+machine the reply's wake-up is then lost and the cell waits until the cell
+timeout before it finishes, as passed (jupyter/nbclient#312). With no Output
+widget nothing is ever sent during a cell, and the stall cannot happen
+(``benchmarks/notebook_stalls.py`` measures it).
 """
 
 from __future__ import annotations
@@ -16,17 +26,21 @@ from typing import Any
 
 import ipywidgets as W
 import matplotlib.pyplot as plt
-from IPython.display import display
 from matplotlib.figure import Figure
 
 WIDGET_VIEW_MIME = "application/vnd.jupyter.widget-view+json"
 
 
+def figure_bytes(fig: Figure, dpi: float = 80) -> bytes:
+    """A figure as PNG bytes."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    return buf.getvalue()
+
+
 def figure_png(fig: Figure) -> str:
     """A figure as base64-encoded PNG, for a display bundle."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80, bbox_inches="tight")
-    return base64.b64encode(buf.getvalue()).decode("ascii")
+    return base64.b64encode(figure_bytes(fig)).decode("ascii")
 
 
 class WithStaticFallback:
@@ -53,33 +67,36 @@ class WithStaticFallback:
         return data
 
 
+LIVE_DPI = 100
+"""Resolution of the live plot's PNG (the static fallback uses 80)."""
+
+
 def interactive_plot(draw: Callable[..., Figure], controls: dict[str, W.ValueWidget]) -> WithStaticFallback:
-    """Controls that redraw ``draw(**values)`` into an output area on every change.
+    """Controls that redraw ``draw(**values)`` into an image on every change.
 
     ``draw`` returns a matplotlib figure. It is called once at the start, for
-    both the output area and the static fallback, then again whenever a
-    control's value changes.
+    both the image and the static fallback, then again whenever a control's
+    value changes. The figure is shown as an ``ipywidgets.Image`` (PNG bytes),
+    never through an ``Output`` widget: see the module's docstring.
     """
     if not controls:
         raise ValueError("controls is empty: give at least one widget")
-    out = W.Output()
 
-    def show(fig: Figure) -> None:
-        with out:
-            out.clear_output(wait=True)
-            display(fig)
-        plt.close(fig)
+    def values() -> dict[str, Any]:
+        return {name: c.value for name, c in controls.items()}
+
+    first = draw(**values())
+    image = W.Image(value=figure_bytes(first, LIVE_DPI), format="png", layout=W.Layout(max_width="100%"))
 
     def redraw(_change: Any = None) -> None:
-        show(draw(**{name: c.value for name, c in controls.items()}))
+        fig = draw(**values())
+        image.value = figure_bytes(fig, LIVE_DPI)
+        plt.close(fig)
 
     for c in controls.values():
         c.observe(redraw, names="value")
-    first = draw(**{name: c.value for name, c in controls.items()})
-    box = W.VBox([W.HBox(list(controls.values()), layout=W.Layout(flex_flow="row wrap")), out])
-    fallback = WithStaticFallback(box, first)  # renders the PNG before show() closes the figure
-    show(first)
-    return fallback
+    box = W.VBox([W.HBox(list(controls.values()), layout=W.Layout(flex_flow="row wrap")), image])
+    return WithStaticFallback(box, first)  # renders the fallback PNG and closes the figure
 
 
 def controller_tuner(

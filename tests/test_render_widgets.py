@@ -216,16 +216,37 @@ def test_interactive_plot_redraws_on_change():
 
     def draw(a: float) -> Figure:
         calls.append(a)
-        return _small_figure()
+        fig = _small_figure()
+        fig.axes[0].set_title(f"a = {a}")
+        return fig
 
     slider = W.FloatSlider(value=1.0, min=0.0, max=5.0)
+    open_before = set(plt.get_fignums())
     shown = interactive_plot(draw, {"a": slider})
-    assert calls == [1.0]  # drawn once, for the output area and the fallback
+    assert calls == [1.0]  # drawn once, for the image and the fallback
+    image = shown.widget.children[1]
+    first = bytes(image.value)
+    assert first.startswith(PNG_MAGIC)
     slider.value = 2.5
     assert calls == [1.0, 2.5]
+    assert bytes(image.value).startswith(PNG_MAGIC) and bytes(image.value) != first
     assert base64.b64decode(shown.png).startswith(PNG_MAGIC)
+    assert set(plt.get_fignums()) == open_before  # every drawn figure was closed
     with pytest.raises(ValueError, match="controls"):
         interactive_plot(draw, {})
+
+
+def _widget_tree(w: W.Widget) -> list[W.Widget]:
+    return [w] + [d for c in getattr(w, "children", ()) for d in _widget_tree(c)]
+
+
+@pytest.mark.parametrize("make", [lambda: controller_tuner(seed=0), lambda: interactive_plot(
+    lambda a: _small_figure(), {"a": W.FloatSlider(value=1.0)})], ids=["controller_tuner", "interactive_plot"])
+def test_widgets_hold_no_output_widget(make):
+    """An Output widget makes nbclient send on the shell socket mid-cell, which stalls executors (nbclient#312)."""
+    kinds = {type(w).__name__ for w in _widget_tree(make().widget)}
+    assert "Output" not in kinds and "Image" in kinds, kinds
+    plt.close("all")
 
 
 def test_controller_tuner_has_four_gain_sliders_and_a_png():
