@@ -16,7 +16,7 @@ import pytest
 os.environ.setdefault("PG_MODE", "fast")
 
 FULL_MODE_CELL_TIMEOUT = 3600
-"""Seconds one notebook cell may take in full mode (fast mode keeps ``--nbmake-timeout``, 300 s)."""
+"""Seconds one notebook cell may take in full mode (fast mode keeps ``--nbmake-timeout``, 60 s)."""
 
 
 def pytest_configure(config: pytest.Config) -> None:

@@ -1,26 +1,31 @@
-"""Generate the student notebooks from the solved ones.
+"""Generate the student notebooks from the solved ones, with nbgrader's own preprocessors.
 
 The solved notebooks in ``notebooks/solutions/`` are the single source of
-truth. Solution regions are marked the way nbgrader marks them::
+truth, and nbgrader's source notebooks as they are: their cells carry
+nbgrader's metadata (exercise cells are autograded answers, check cells
+autograded tests with points, answer cells manually graded answers with
+points, the text and the set-up cell read-only), and their solution regions
+are marked as nbgrader marks them::
 
     ### BEGIN SOLUTION
     ...
     ### END SOLUTION
 
-In a code cell the region becomes ``# YOUR CODE HERE`` and
-``raise NotImplementedError()`` (at the region's indentation); in a markdown
-cell it becomes ``YOUR ANSWER HERE``. Outputs and execution counts are
-dropped. An instructor who uses nbgrader can use the solved notebooks as its
-source notebooks directly.
+The student notebooks in ``notebooks/`` are what ``nbgrader generate_assignment``
+releases: this module runs the same preprocessors in the same order
+(``RELEASE_STEPS``), leaving out only those that need a course directory
+(header and footer, the gradebook). A test runs ``generate_assignment`` itself
+in a temporary course and compares.
 
     python -m helpers.exercises           # write notebooks/*.ipynb
     python -m helpers.exercises --check   # exit 1 if they differ (CI)
+
+nbgrader comes with the instructor's tools (``pip install -r requirements-instructor.txt``).
 """
 
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from pathlib import Path
 
@@ -28,45 +33,48 @@ import nbformat
 
 from helpers.config import REPO_ROOT
 
-BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
 SOLUTIONS = REPO_ROOT / "notebooks" / "solutions"
 STUDENTS = REPO_ROOT / "notebooks"
-_REGION = re.compile(
-    r"^(?P<indent>[ \t]*)" + re.escape(BEGIN) + r"[^\n]*\n.*?^[ \t]*" + re.escape(END) + r"[^\n]*(\n|$)",
-    re.S | re.M,
-)
 
 
-class MarkerError(ValueError):
-    """Unbalanced or nested solution markers."""
-
-
-def strip_solutions(source: str, cell_type: str, where: str = "") -> str:
-    """The student version of one cell's source."""
-    if source.count(BEGIN) != source.count(END):
-        raise MarkerError(f"{where}: {source.count(BEGIN)} '{BEGIN}' but {source.count(END)} '{END}'")
-
-    def replace(m: re.Match[str]) -> str:
-        ind = m.group("indent")
-        if BEGIN in m.group(0)[len(ind) + len(BEGIN) :]:
-            raise MarkerError(f"{where}: nested solution regions")
-        tail = "\n" if m.group(0).endswith("\n") else ""
-        if cell_type == "code":
-            return f"{ind}# YOUR CODE HERE\n{ind}raise NotImplementedError(){tail}"
-        return f"{ind}YOUR ANSWER HERE{tail}"
-
-    return _REGION.sub(replace, source)
+def release_steps() -> list:
+    """``nbgrader generate_assignment``'s preprocessors, in its order, less those that need a course."""
+    try:
+        from nbgrader.preprocessors import (
+            CheckCellMetadata,
+            ClearHiddenTests,
+            ClearMarkScheme,
+            ClearOutput,
+            ClearSolutions,
+            ComputeChecksums,
+            LockCells,
+        )
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise SystemExit(
+            "generating the student notebooks needs nbgrader: pip install -r requirements-instructor.txt"
+        ) from e
+    return [
+        LockCells,
+        ClearSolutions,
+        ClearOutput,
+        CheckCellMetadata,
+        ComputeChecksums,
+        ClearHiddenTests,
+        ClearMarkScheme,
+        ComputeChecksums,
+        CheckCellMetadata,
+    ]
 
 
 def student_notebook(path: Path) -> nbformat.NotebookNode:
-    """The student version of the solved notebook at ``path``."""
+    """The student version of the solved notebook at ``path``, as nbgrader releases it."""
     nb = nbformat.read(path, as_version=4)
-    for i, cell in enumerate(nb.cells):
-        cell.source = strip_solutions(cell.source, cell.cell_type, f"{path.name} cell {i}")
-        if cell.cell_type == "code":
-            cell.outputs = []
-            cell.execution_count = None
-        cell.metadata.pop("nbgrader", None)
+    resources: dict = {"unique_key": path.stem, "metadata": {"name": path.stem, "path": str(path.parent)}}
+    for step in release_steps():
+        try:
+            nb, resources = step().preprocess(nb, resources)
+        except Exception as e:
+            raise ValueError(f"{path.name}: nbgrader's {step.__name__} refused it: {e}") from e
     return nb
 
 
@@ -95,7 +103,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Generate student notebooks from notebooks/solutions/.")
     parser.add_argument("--check", action="store_true", help="only compare; exit 1 on any difference")
     args = parser.parse_args(argv)
-    differ = generate(check=args.check)
+    try:
+        differ = generate(check=args.check)
+    except ValueError as e:
+        print(e, file=sys.stderr)
+        return 2
     for p in differ:
         state = "orphan (no solved notebook)" if not (SOLUTIONS / p.name).exists() else (
             "out of date" if args.check else "written"

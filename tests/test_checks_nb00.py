@@ -112,7 +112,7 @@ def test_unfinished_exercise_says_not_done_yet():
     def todo(s, f):
         raise NotImplementedError()
 
-    assert "not done yet" in hint_for(todo)
+    assert "not attempted yet" in hint_for(todo)
 
 
 def test_student_error_becomes_one_line():
@@ -126,12 +126,12 @@ def test_student_error_becomes_one_line():
 def test_exercise_falls_back_visibly_and_strict_raises(monkeypatch, capsys):
     monkeypatch.delenv("PG_STRICT", raising=False)
     wrong = lambda s, f: hand_step(s, f, bound=None)  # noqa: E731
-    assert exercise("euler_step", wrong, reference_euler_step, EULER_STEP_CASES) is reference_euler_step
-    assert "reference euler_step" in capsys.readouterr().out
+    assert exercise("euler_step", wrong) is reference_euler_step
+    assert "reference euler_step" in capsys.readouterr().err
     monkeypatch.setenv("PG_STRICT", "1")
     with pytest.raises(ExerciseFailed, match="not clipped"):
-        exercise("euler_step", wrong, reference_euler_step, EULER_STEP_CASES)
-    assert exercise("euler_step", hand_step, reference_euler_step, EULER_STEP_CASES) is hand_step
+        exercise("euler_step", wrong)
+    assert exercise("euler_step", hand_step) is hand_step
 
 
 def test_reference_is_the_env_step():

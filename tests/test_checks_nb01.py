@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from helpers.checks import ExerciseFailed, evaluate, exercise, nb01
+from helpers.checks import ExerciseFailed, evaluate, exercise, nb01, whose
 
 LOG_2PI = math.log(2 * math.pi)
 
@@ -172,18 +172,32 @@ def test_baseline_cases_tell_b_star_from_mean_reward():
 @pytest.mark.parametrize(
     "cases", [nb01.LOG_PROB_CASES, nb01.SCORE_CASES, nb01.BASELINE_CASES], ids=["log_prob", "score", "baseline"]
 )
-def test_unfinished_exercises_say_not_done_and_fall_back(cases, monkeypatch, capsys):
+def test_unfinished_exercises_say_not_attempted_and_fall_back(cases, monkeypatch, capsys):
     monkeypatch.delenv("PG_STRICT", raising=False)
-    assert "not done yet" in evaluate("x", not_done, cases).message
-    reference = object()
-    assert exercise("x", not_done, reference, cases) is reference
-    assert "uses the reference" in capsys.readouterr().out
+    assert "not attempted yet" in evaluate("x", not_done, cases).message
+
+
+@pytest.mark.parametrize("name", ["gaussian_log_prob", "gaussian_score_mu", "optimal_baseline"])
+def test_a_failed_check_falls_back_on_stderr_and_says_whose(name, monkeypatch, capsys):
+    """The fallback is announced on stderr (nbgrader: no points) and ``whose`` labels it in later cells."""
+    monkeypatch.delenv("PG_STRICT", raising=False)
+    got = exercise(name, not_done)
+    reference = getattr(nb01, dict(gaussian_log_prob="reference_log_prob", gaussian_score_mu="reference_score_mu",
+                                   optimal_baseline="reference_optimal_baseline")[name])
+    assert got is reference and whose(got) == "reference" and whose(not_done) == "yours"
+    out = capsys.readouterr()
+    assert "uses the reference" in out.err and "not attempted" in out.err and out.out == ""
+
+
+def test_an_unknown_exercise_is_named_with_the_known_ones():
+    with pytest.raises(KeyError, match="no exercise named 'gausian_log_prob'.*gaussian_log_prob"):
+        exercise("gausian_log_prob", not_done)
 
 
 def test_strict_mode_raises_on_a_wrong_answer(monkeypatch):
     monkeypatch.setenv("PG_STRICT", "1")
     with pytest.raises(ExerciseFailed, match="plain average reward"):
-        exercise("optimal_baseline", lambda s, r: r.mean(), nb01.reference_optimal_baseline, nb01.BASELINE_CASES)
+        exercise("optimal_baseline", lambda s, r: r.mean())
 
 
 def test_hidden_sigmas_are_never_one():

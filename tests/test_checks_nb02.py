@@ -159,7 +159,7 @@ def test_not_done_yet():
     def stub(rewards, gamma):
         raise NotImplementedError()
 
-    assert "not done yet" in verdict_returns(stub).message
+    assert "not attempted yet" in verdict_returns(stub).message
 
 
 # ------------------------------------------------------------------- the loss

@@ -74,7 +74,7 @@ def test_squash_not_done_yet():
     def todo(u, lp, b):
         raise NotImplementedError()
 
-    assert "not done yet" in hint(todo, SQUASH_CASES)
+    assert "not attempted yet" in hint(todo, SQUASH_CASES)
 
 
 def test_reference_matches_transformed_distribution():

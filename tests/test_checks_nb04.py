@@ -110,7 +110,7 @@ def test_log_softmax_unfinished_says_not_done_yet():
     def todo(h, temperature=1.0):
         raise NotImplementedError()
 
-    assert "not done yet" in ls_hint(todo)
+    assert "not attempted yet" in ls_hint(todo)
 
 
 # ------------------------------------------------------------ categorical_log_prob answers

@@ -94,17 +94,17 @@ def test_not_done_yet():
     def todo(*a):
         raise NotImplementedError()
 
-    assert "not done yet" in td_hint(todo)
+    assert "not attempted yet" in td_hint(todo)
 
 
 def test_strict_mode_raises_and_fallback_returns_reference(monkeypatch, capsys):
     wrong = lambda *a: td(*a, sign=-1.0)  # noqa: E731
     monkeypatch.delenv("PG_STRICT", raising=False)
-    assert exercise("td_advantage", wrong, reference_td_advantage, TD_ADVANTAGE_CASES) is reference_td_advantage
-    assert "sign is flipped" in capsys.readouterr().out
+    assert exercise("td_advantage", wrong) is reference_td_advantage
+    assert "sign is flipped" in capsys.readouterr().err
     monkeypatch.setenv("PG_STRICT", "1")
     with pytest.raises(ExerciseFailed):
-        exercise("td_advantage", wrong, reference_td_advantage, TD_ADVANTAGE_CASES)
+        exercise("td_advantage", wrong)
 
 
 # ============================================================== the SB3 callback

@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 from types import SimpleNamespace
 
+import nbformat
 import pytest
 
 from helpers.config import REPO_ROOT
-from helpers.exercises import MarkerError, generate, strip_solutions
+from helpers.exercises import generate
 
 NOTEBOOKS = sorted((REPO_ROOT / "notebooks").rglob("*.ipynb"))
 NOTEBOOKS = [p for p in NOTEBOOKS if ".ipynb_checkpoints" not in p.parts]
@@ -34,6 +36,7 @@ def test_committed_notebooks_carry_no_outputs(path: Path):
 
 
 def test_student_notebooks_are_generated_from_solutions():
+    pytest.importorskip("nbgrader", reason="the instructor's tools: pip install -r requirements-instructor.txt")
     differ = generate(check=True)
     assert not differ, f"out of date: {[p.name for p in differ]}; run `python -m helpers.exercises`"
 
@@ -44,30 +47,30 @@ def test_every_solved_notebook_has_a_student_twin():
     assert solved == students
 
 
-def test_strip_solutions_keeps_indentation_and_text_around():
-    src = "def f(x):\n    ### BEGIN SOLUTION\n    return x\n    ### END SOLUTION\n\nprint(f(1))\n"
-    out = strip_solutions(src, "code")
-    assert out == "def f(x):\n    # YOUR CODE HERE\n    raise NotImplementedError()\n\nprint(f(1))\n"
-    assert strip_solutions("A:\n### BEGIN SOLUTION\nsecret\n### END SOLUTION\n", "markdown") == (
-        "A:\nYOUR ANSWER HERE\n"
-    )
-
-
-def test_strip_solutions_rejects_unbalanced_markers():
-    with pytest.raises(MarkerError):
-        strip_solutions("### BEGIN SOLUTION\nx = 1\n", "code")
-
-
 def test_generation_detects_drift(tmp_path: Path):
+    pytest.importorskip("nbgrader", reason="the instructor's tools: pip install -r requirements-instructor.txt")
     src, dst = tmp_path / "solutions", tmp_path / "students"
     src.mkdir()
     dst.mkdir()
-    shutil.copy(NOTEBOOKS[0] if NOTEBOOKS[0].parent.name == "solutions" else
-                REPO_ROOT / "notebooks" / "solutions" / NOTEBOOKS[0].name, src / "a.ipynb")
+    shutil.copy(REPO_ROOT / "notebooks" / "solutions" / "00_cartpole_environment.ipynb", src / "a.ipynb")
     assert generate(src=src, dst=dst) == [dst / "a.ipynb"]  # written
     assert generate(check=True, src=src, dst=dst) == []
-    (dst / "a.ipynb").write_text((dst / "a.ipynb").read_text().replace("import", "imp0rt", 1))
+    student = (dst / "a.ipynb").read_text()
+    assert "### BEGIN SOLUTION" not in student and "raise NotImplementedError()" in student
+    (dst / "a.ipynb").write_text(student.replace("import", "imp0rt", 1))
     assert generate(check=True, src=src, dst=dst) == [dst / "a.ipynb"]
+
+
+def test_a_solution_region_outside_a_solution_cell_is_refused_by_name(tmp_path: Path):
+    """nbgrader's own check, with the notebook named: markers need the cell's nbgrader metadata."""
+    pytest.importorskip("nbgrader", reason="the instructor's tools: pip install -r requirements-instructor.txt")
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {"name": "python3", "language": "python", "display_name": "Python 3"}
+    nb.cells = [nbformat.v4.new_code_cell("def f():\n    ### BEGIN SOLUTION\n    return 1\n    ### END SOLUTION")]
+    (tmp_path / "solutions").mkdir()
+    nbformat.write(nb, tmp_path / "solutions" / "x.ipynb")
+    with pytest.raises(ValueError, match=r"x\.ipynb: nbgrader's ClearSolutions refused it: .*non-solution cell"):
+        generate(src=tmp_path / "solutions", dst=tmp_path)
 
 
 def test_ruff_clean():
@@ -89,25 +92,39 @@ def _code_block_lines(markdown: str) -> list[str]:
 
 def test_ci_runs_exactly_the_readme_commands():
     readme = _code_block_lines((REPO_ROOT / "README.md").read_text())
-    ci = (REPO_ROOT / ".ci" / "run").read_text().split("# --- the README's commands", 1)[1].splitlines()[1:]
+    ci = (REPO_ROOT / ".ci" / "run").read_text().split("# --- the README's commands", 1)[1]
+    ci = ci.split("# --- end of the README's commands", 1)[0].splitlines()[1:]
     ci_commands = [c.strip() for c in ci if c.strip() and not c.startswith("#")]
-    assert ci_commands == ["pip install -r requirements.txt", "pytest"]
+    assert ci_commands == ["pip install -r requirements.txt", "pip install -r requirements-instructor.txt", "pytest"]
     for command in ci_commands:
         assert command in readme, f"README.md does not show `{command}` in a code block"
 
 
+def _requirements(name: str) -> list[str]:
+    lines = [ln.split("#")[0].strip() for ln in (REPO_ROOT / name).read_text().splitlines()]
+    return [ln for ln in lines if ln]
+
+
 def test_requirements_pin_every_direct_dependency():
-    lines = [ln.split("#")[0].strip() for ln in (REPO_ROOT / "requirements.txt").read_text().splitlines()]
-    reqs = [ln for ln in lines if ln]
+    reqs = _requirements("requirements.txt")
     assert reqs[-1] == "-e ."
     assert "torch==2.13.0" in reqs
     for req in reqs[:-1]:
         assert "==" in req, f"{req} is not pinned"
 
 
-@pytest.mark.parametrize(("mode", "given", "expected"), [("fast", 300, 300), ("full", 300, 3600), ("full", 7200, 7200)])
+def test_instructor_tools_are_pinned_and_kept_out_of_the_students_install():
+    """nbgrader (and its JupyterLab menus) comes only with requirements-instructor.txt."""
+    assert not any(r.lower().startswith("nbgrader") for r in _requirements("requirements.txt"))
+    reqs = _requirements("requirements-instructor.txt")
+    assert reqs[0] == "-r requirements.txt" and "nbgrader==0.9.6" in reqs
+    for req in reqs[1:]:
+        assert "==" in req, f"{req} is not pinned"
+
+
+@pytest.mark.parametrize(("mode", "given", "expected"), [("fast", 60, 60), ("full", 60, 3600), ("full", 7200, 7200)])
 def test_full_mode_raises_the_cell_timeout(monkeypatch, mode: str, given: int, expected: int):
-    """``PG_MODE=full pytest notebooks/`` gives a long cell the time it needs; fast mode keeps 300 s."""
+    """``PG_MODE=full pytest notebooks/`` gives a long cell the time it needs; fast mode keeps 60 s."""
     spec = importlib.util.spec_from_file_location("root_conftest", REPO_ROOT / "conftest.py")
     root_conftest = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(root_conftest)
@@ -115,3 +132,64 @@ def test_full_mode_raises_the_cell_timeout(monkeypatch, mode: str, given: int, e
     config = SimpleNamespace(option=SimpleNamespace(nbmake_timeout=given))
     root_conftest.pytest_configure(config)
     assert config.option.nbmake_timeout == expected
+
+
+def _supported_pythons() -> list[str]:
+    text = (REPO_ROOT / "pyproject.toml").read_text()
+    return re.findall(r'"Programming Language :: Python :: (3\.\d+)"', text)
+
+
+def test_supported_pythons_are_declared_tested_and_documented():
+    """pyproject's classifiers, requires-python, the CI's loop and the README name the same versions."""
+    versions = _supported_pythons()
+    assert versions == ["3.11", "3.12", "3.13"]
+    pyproject = (REPO_ROOT / "pyproject.toml").read_text()
+    assert 'requires-python = ">=3.11,<3.14"' in pyproject
+    ci = (REPO_ROOT / ".ci" / "run").read_text()
+    assert f"for version in {' '.join(versions)}; do" in ci
+    assert f"Python {', '.join(versions[:-1])} and {versions[-1]}" in (REPO_ROOT / "README.md").read_text()
+
+
+def test_no_notebook_shows_an_output_widget():
+    """An ipywidgets.Output makes nbclient-based executors stall (see helpers/widgets.py): use an Image."""
+    for path in NOTEBOOKS:
+        for cell in json.loads(path.read_text())["cells"]:
+            source = "".join(cell["source"])
+            assert not re.search(r"\b(W|widgets|ipywidgets)\.Output\(", source), f"{path.name}: {source[:80]}"
+    widgets_src = (REPO_ROOT / "helpers" / "widgets.py").read_text()
+    assert "W.Output(" not in widgets_src
+
+
+def test_check_cells_pass_only_the_name_and_the_students_function():
+    """The reference and the hidden cases are looked up inside helpers, never imported into a notebook."""
+    from helpers.checks import EXERCISES, lookup
+
+    called = set()
+    for path in NOTEBOOKS:
+        for cell in json.loads(path.read_text())["cells"]:
+            source = "".join(cell["source"])
+            assert not re.search(r"\breference_\w+|Reference\w+|\w+_CASES\b", source), f"{path.name}: {source[:120]}"
+            for name, arg in re.findall(r"\bexercise\(\s*\"(\w+)\",\s*([^)]*)\)", source):
+                assert arg.strip() == name, f"{path.name}: exercise({name!r}, {arg}) should pass {name} alone"
+                called.add(name)
+    assert called == set(EXERCISES), f"exercises without a check cell: {set(EXERCISES) - called}"
+    for name in EXERCISES:
+        reference, cases = lookup(name)
+        assert callable(reference) and len(cases) >= 2, name
+
+
+def test_fast_mode_cell_timeout_fails_a_hang_within_a_minute():
+    """nbmake's per-cell timeout: a hang fails after a minute instead of passing after five."""
+    addopts = re.search(r'addopts = "([^"]*)"', (REPO_ROOT / "pyproject.toml").read_text()).group(1)
+    assert "--nbmake-timeout=60" in addopts.split()
+
+
+def test_the_licences_are_stated_in_the_files_the_metadata_and_the_readme():
+    import importlib.metadata
+
+    meta = importlib.metadata.metadata("helpers")
+    assert meta["License-Expression"] == "MIT AND CC-BY-4.0"
+    assert "MIT License" in (REPO_ROOT / "LICENSE").read_text()
+    assert "CC BY 4.0" in (REPO_ROOT / "LICENSE-CONTENT.md").read_text()
+    readme = (REPO_ROOT / "README.md").read_text()
+    assert "MIT licence (`LICENSE`)" in readme and "CC BY 4.0, `LICENSE-CONTENT.md`" in readme

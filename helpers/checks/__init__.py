@@ -1,14 +1,19 @@
 """Exercise checks: hidden test cases, a one-line hint, and a visible fallback.
 
-A check cell calls ``exercise(name, student_fn, reference, cases)``:
+A check cell calls ``exercise(name, student_fn)``; ``EXERCISES`` maps the
+name to the reference and the hidden cases, which stay inside helpers (the
+student's namespace never holds them):
 
 * every case calls the student's function on an input the student cannot
   see and returns ``None`` when the answer is right, or a one-line hint
   ("the first return should not be discounted...") when it is wrong;
 * an exception raised inside the student's code becomes one line too
-  (``NotImplementedError`` means "not done yet"), never a traceback;
+  (``NotImplementedError`` means "not attempted"), never a traceback;
 * if all cases pass, the student's function is returned and used from then
-  on; otherwise the reference is returned, and the notebook says so;
+  on; otherwise the reference is returned, and the notebook says so on
+  standard error (where nbgrader's autograder reads a failed test: no
+  points, the hint in the feedback). ``whose(fn)`` tells later cells which
+  of the two they are running, so that they say "reference", not "yours";
 * under ``PG_STRICT=1`` (the solved notebooks under test) a failing check
   raises ``ExerciseFailed`` instead, so a broken solution fails the run.
 
@@ -17,6 +22,8 @@ Each notebook's cases live in their own module (``helpers.checks.nb02`` ...).
 
 from __future__ import annotations
 
+import importlib
+import sys
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -58,7 +65,7 @@ def evaluate(name: str, fn: Callable[..., Any], cases: Sequence[Case]) -> Verdic
         try:
             hint = case(fn)
         except NotImplementedError:
-            return Verdict(name, False, "not done yet (it still raises NotImplementedError)")
+            return Verdict(name, False, "not attempted yet (it still raises NotImplementedError)")
         except Exception as exc:  # noqa: BLE001 - the student's error becomes a hint
             return Verdict(name, False, _exception_line(exc))
         if hint:
@@ -66,17 +73,52 @@ def evaluate(name: str, fn: Callable[..., Any], cases: Sequence[Case]) -> Verdic
     return Verdict(name, True, f"all {len(cases)} hidden cases pass")
 
 
-def exercise(name: str, student_fn: F, reference: F, cases: Sequence[Case]) -> F:
-    """Check ``student_fn``; return it if right, else print why and return ``reference``."""
+EXERCISES: dict[str, tuple[str, str, str]] = {
+    "euler_step": ("nb00", "reference_euler_step", "EULER_STEP_CASES"),
+    "gaussian_log_prob": ("nb01", "reference_log_prob", "LOG_PROB_CASES"),
+    "gaussian_score_mu": ("nb01", "reference_score_mu", "SCORE_CASES"),
+    "optimal_baseline": ("nb01", "reference_optimal_baseline", "BASELINE_CASES"),
+    "discounted_returns": ("nb02", "reference_discounted_returns", "DISCOUNTED_RETURNS_CASES"),
+    "reinforce_loss": ("nb02", "reference_reinforce_loss", "REINFORCE_LOSS_CASES"),
+    "squashed_log_prob": ("nb03", "reference_squashed_log_prob", "SQUASH_CASES"),
+    "penalised_reward": ("nb03", "reference_penalised_reward", "PENALTY_CASES"),
+    "log_softmax": ("nb04", "reference_log_softmax", "LOG_SOFTMAX_CASES"),
+    "categorical_log_prob": ("nb04", "reference_categorical_log_prob", "CATEGORICAL_CASES"),
+    "td_advantage": ("nb05", "reference_td_advantage", "TD_ADVANTAGE_CASES"),
+    "StopAtMeanReturn": ("nb05", "ReferenceStopAtMeanReturn", "CALLBACK_CASES"),
+}
+"""Each exercise's name: the module of ``helpers.checks`` that holds its reference and its hidden cases."""
+
+
+def lookup(name: str) -> tuple[Any, Sequence[Case]]:
+    """The reference and the hidden cases of exercise ``name``."""
+    if name not in EXERCISES:
+        raise KeyError(f"no exercise named {name!r}; the exercises are {', '.join(EXERCISES)}")
+    module, reference, cases = EXERCISES[name]
+    mod = importlib.import_module(f"helpers.checks.{module}")
+    return getattr(mod, reference), getattr(mod, cases)
+
+
+def exercise(name: str, student_fn: F) -> F:
+    """Check ``student_fn`` against exercise ``name``; return it if right, else say why and return the reference."""
+    reference, cases = lookup(name)
     verdict = evaluate(name, student_fn, cases)
     if verdict.passed:
         print(f"[ok] {name}: {verdict.message}.")
         return student_fn
     if strict():
         raise ExerciseFailed(f"{name}: {verdict.message}")
-    print(f"[not yet] {name}: {verdict.message}.")
-    print(f"          The rest of the notebook uses the reference {name} for now.")
+    print(f"[not yet] {name}: {verdict.message}.", file=sys.stderr)
+    print(f"          The rest of the notebook uses the reference {name} for now.", file=sys.stderr)
     return reference
+
+
+def whose(fn: Any) -> str:
+    """``"reference"`` if ``fn`` is the reference a failed check handed back, else ``"yours"``."""
+    for name in EXERCISES:
+        if fn is lookup(name)[0]:
+            return "reference"
+    return "yours"
 
 
 # ----------------------------------------------------------------- case tools

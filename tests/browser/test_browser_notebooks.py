@@ -134,7 +134,7 @@ def test_student_round_trip_through_an_exercise(trip: RoundTrip, open_notebook, 
     nb.run_cell(exercise)
     output = nb.run_cell(check)
     first = _verdict(output, trip.name)
-    assert first.startswith(f"[not yet] {trip.name}: not done yet"), first
+    assert first.startswith(f"[not yet] {trip.name}: not attempted yet"), first
     assert "uses the reference" in output, output
 
     # A typical mistake gets its specific hint.
@@ -143,7 +143,7 @@ def test_student_round_trip_through_an_exercise(trip: RoundTrip, open_notebook, 
     wrong = _verdict(nb.run_cell(check), trip.name)
     assert wrong.startswith(f"[not yet] {trip.name}: "), wrong
     hint = wrong.removeprefix(f"[not yet] {trip.name}: ")
-    assert not hint.startswith(("not done yet", "your function raised")), f"a generic message, not a hint: {wrong}"
+    assert not hint.startswith(("not attempted yet", "your function raised")), f"a generic message, not a hint: {wrong}"
     assert re.search(trip.hint, hint), f"the hint {hint!r} does not match {trip.hint!r}"
 
     # The right answer passes.
