@@ -55,4 +55,10 @@ def cache_dir() -> Path:
 def describe() -> str:
     """One line for the top of a notebook: the mode and how to change it."""
     other = "full" if is_fast() else "fast"
-    return f"Mode: {mode()} (set {MODE_VAR}={other} before starting Jupyter for the {other} run)"
+    line = f"Mode: {mode()} (set {MODE_VAR}={other} before starting Jupyter for the {other} run)"
+    if is_fast():
+        line += (
+            ".\nFast mode is a smoke test: small budgets, so the numbers this notebook prints mean little; where the"
+            "\ntext quotes numbers, they are the committed full run's (figures/results.md), shown beside each figure."
+        )
+    return line

@@ -147,4 +147,10 @@ def show_full_run(name: str) -> object:
         return Markdown(f"*(figures/{name}.png is not there yet: `python -m helpers.report` makes it)*")
     if not is_fast():
         return Markdown(f"*(this was the full run; figures/{name}.png holds the committed copy)*")
+    from IPython.display import display
+
+    display(Markdown(
+        f"**Above: this fast run, a smoke test with a small budget. Below: the committed full run** "
+        f"(`figures/{name}.png`, made by `python -m helpers.report`)."
+    ))
     return Image(filename=str(path))

@@ -193,3 +193,37 @@ def test_the_licences_are_stated_in_the_files_the_metadata_and_the_readme():
     assert "CC BY 4.0" in (REPO_ROOT / "LICENSE-CONTENT.md").read_text()
     readme = (REPO_ROOT / "README.md").read_text()
     assert "MIT licence (`LICENSE`)" in readme and "CC BY 4.0, `LICENSE-CONTENT.md`" in readme
+
+
+def _solution_regions(source: str) -> list[str]:
+    return re.findall(r"### BEGIN SOLUTION\n(.*?)### END SOLUTION", source, re.S)
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (REPO_ROOT / "notebooks" / "solutions").glob("*.ipynb")))
+def test_no_answer_regions_text_is_in_the_student_notebook(name: str):
+    """The student version asks: no line of an answer (or of a solved exercise) appears anywhere in it."""
+    solved = json.loads((REPO_ROOT / "notebooks" / "solutions" / name).read_text())
+    student = "\n".join(
+        "".join(c["source"]) for c in json.loads((REPO_ROOT / "notebooks" / name).read_text())["cells"]
+    )
+    student_lines = {line.strip() for line in student.splitlines()}
+    for cell in solved["cells"]:
+        for region in _solution_regions("".join(cell["source"])):
+            shortest = 25 if cell["cell_type"] == "markdown" else 40
+            for line in region.splitlines():
+                line = line.strip()
+                if len(line) >= shortest and not line.startswith("#"):
+                    assert line not in student_lines, f"{name}: the student notebook contains an answer's line: {line}"
+
+
+def test_every_course_question_has_an_answer_cell():
+    """Q1.1-Q4 of the course (COURSE_FACTS.md) each get a manually graded answer cell in the solved notebooks."""
+    answers = {}
+    for path in sorted((REPO_ROOT / "notebooks" / "solutions").glob("*.ipynb")):
+        for cell in json.loads(path.read_text())["cells"]:
+            meta = cell["metadata"].get("nbgrader", {})
+            if meta.get("solution") and meta.get("grade") and cell["cell_type"] == "markdown":
+                answers[meta["grade_id"]] = (path.name, meta["points"])
+                assert _solution_regions("".join(cell["source"])), f"{path.name}: {meta['grade_id']} has no answer"
+    for question in ("q2_1", "q2_2", "q3", "q4"):
+        assert f"answer_{question}" in answers, f"no answer cell for {question}"
