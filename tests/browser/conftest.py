@@ -1,7 +1,9 @@
 """Fixtures of the browser tests: one JupyterLab server and one Chromium per pytest process.
 
-Every test here is marked ``browser`` and put in the xdist group ``browser``
-(with ``--dist loadgroup`` they all run in one worker, against one server).
+Every test here is marked ``browser`` and put in one of ``BROWSER_GROUPS`` xdist groups,
+in turn (with ``--dist loadgroup`` each group runs in one worker, against one server):
+two groups let the two workers share the browser tests, whose waits for JupyterLab
+would otherwise make one worker the suite's critical path.
 Without Debian's Chromium at /usr/bin/chromium each test module skips itself
 from one line of labdriver.py (``require_browser``), so the summary says it once.
 A failing test's report names its screenshot (under test-artifacts/browser/)
@@ -22,11 +24,14 @@ NOTEBOOK_KEY = pytest.StashKey[Notebook]()
 SHOT_KEY = pytest.StashKey[Path]()
 
 
+BROWSER_GROUPS = 2
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    for item in items:
-        if HERE in item.path.parents:
-            item.add_marker(pytest.mark.browser)
-            item.add_marker(pytest.mark.xdist_group("browser"))
+    browser = [item for item in items if HERE in item.path.parents]
+    for k, item in enumerate(browser):
+        item.add_marker(pytest.mark.browser)
+        item.add_marker(pytest.mark.xdist_group(f"browser-{k % BROWSER_GROUPS}"))
 
 
 @pytest.fixture(scope="session")

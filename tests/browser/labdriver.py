@@ -106,6 +106,14 @@ def write_notebook(path: Path, cells: list[tuple[str, str]]) -> Path:
 
 
 # --------------------------------------------------------------------------- server
+STUDENT_DISABLED_EXTENSIONS = ["@jupyter/nbgrader:formgrader", "@jupyter/nbgrader:create-assignment"]
+"""nbgrader's instructor-only JupyterLab plugins (a student's install has no nbgrader at all)."""
+STUDENT_SERVER_CONFIG = {"ServerApp": {"jpserver_extensions": {"nbgrader.server_extensions.formgrader": False}}}
+"""nbgrader's instructor-only server extension, disabled."""
+INSTRUCTOR_COMMANDS = ("nbgrader:open-formgrader", "nbgrader:open-formgrader-local", "nbgrader:open-create-assignment")
+"""The commands through which nbgrader's instructor UI opens in JupyterLab."""
+
+
 @dataclass
 class LabServer:
     root: Path
@@ -115,14 +123,25 @@ class LabServer:
     log_path: Path
 
     @classmethod
-    def start(cls, root: Path, workdir: Path, disabled_extensions: Sequence[str] = ()) -> LabServer:
-        """``jupyter lab`` serving ``root``; everything it writes goes under ``workdir``."""
+    def start(
+        cls, root: Path, workdir: Path, disabled_extensions: Sequence[str] = (), student: bool = True
+    ) -> LabServer:
+        """``jupyter lab`` serving ``root``; everything it writes goes under ``workdir``.
+
+        ``student``: configured as the README tells an instructor to configure students' JupyterLab
+        where nbgrader is installed (``STUDENT_DISABLED_EXTENSIONS``, ``STUDENT_SERVER_CONFIG``).
+        """
         workdir.mkdir(parents=True, exist_ok=True)
         settings = workdir / "app-settings"
         settings.mkdir(exist_ok=True)
         (settings / "overrides.json").write_text(json.dumps(SETTINGS_OVERRIDES, indent=2))
-        if disabled_extensions:
-            (settings / "page_config.json").write_text(json.dumps({"disabledExtensions": list(disabled_extensions)}))
+        disabled = list(disabled_extensions) + (STUDENT_DISABLED_EXTENSIONS if student else [])
+        if disabled:
+            (settings / "page_config.json").write_text(json.dumps({"disabledExtensions": disabled}))
+        config_dir = workdir / "jupyter-config"
+        config_dir.mkdir(exist_ok=True)
+        if student:
+            (config_dir / "jupyter_server_config.json").write_text(json.dumps(STUDENT_SERVER_CONFIG))
         port, token = free_port(), secrets.token_hex(24)
         env = dict(os.environ)
         for var in ("PG_STRICT", "MPLBACKEND", "JUPYTER_PATH", "JUPYTER_CONFIG_PATH"):
@@ -130,7 +149,7 @@ class LabServer:
         env.update(
             PG_MODE="fast",
             PG_CACHE_DIR=str(workdir / "pg-cache"),
-            JUPYTER_CONFIG_DIR=str(workdir / "jupyter-config"),
+            JUPYTER_CONFIG_DIR=str(config_dir),
             JUPYTER_DATA_DIR=str(workdir / "jupyter-data"),
             JUPYTER_RUNTIME_DIR=str(workdir / "jupyter-runtime"),
             IPYTHONDIR=str(workdir / "ipython"),
