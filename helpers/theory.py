@@ -122,6 +122,17 @@ def coverage(
     return ((mean - e).abs() <= half).to(torch.float64).mean(0)
 
 
+def false_alarm_rate(n: int, limit: float = 4.0) -> float:
+    """P(max_i |z_i| >= limit) for ``n`` independent standard normal ``z_i``: how often a correct estimator trips a check.
+
+    One component: ``erfc(limit / sqrt 2)`` (about 1 in 15,800 for 4); ``n``: ``1 - (1 - p)^n``.
+    """
+    if n < 1:
+        raise ValueError(f"n must be at least 1, got {n}")
+    p = math.erfc(limit / math.sqrt(2.0))
+    return 1.0 - (1.0 - p) ** n
+
+
 @dataclass
 class Agreement:
     """Monte Carlo estimates next to the exact values they estimate, printed as a table.

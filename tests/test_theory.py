@@ -234,3 +234,17 @@ def test_figures_reject_bad_input():
         theory.plot_baseline_variance([0, 1], {"mu": [1, 2]}, {"log_sigma": [1, 2]}, {})
     with pytest.raises(ValueError, match="labels"):
         theory.plot_estimates(["x"], [1.0, 2.0], [0.1, 0.1], {})
+
+
+def test_false_alarm_rate_of_the_z_checks():
+    """A correct estimator trips |z| >= 4 once in about 15,800 runs per component, 7,900 for two, 2,000 for eight."""
+    from helpers.theory import false_alarm_rate
+
+    assert round(1 / false_alarm_rate(1)) == 15787
+    assert 7800 < 1 / false_alarm_rate(2) < 8000
+    assert 1950 < 1 / false_alarm_rate(8) < 2000
+    rng = np.random.default_rng(0)
+    z = rng.standard_normal((400_000, 2))
+    assert abs(np.mean(np.abs(z).max(1) >= 3.0) - false_alarm_rate(2, limit=3.0)) < 3e-4
+    with pytest.raises(ValueError, match="at least 1"):
+        false_alarm_rate(0)
