@@ -123,7 +123,7 @@ def coverage(
 
 
 def false_alarm_rate(n: int, limit: float = 4.0) -> float:
-    """P(max_i |z_i| >= limit) for ``n`` independent standard normal ``z_i``: how often a correct estimator trips a check.
+    """P(max_i |z_i| >= limit) for ``n`` independent standard normal ``z_i``: how often a correct estimate fails.
 
     One component: ``erfc(limit / sqrt 2)`` (about 1 in 15,800 for 4); ``n``: ``1 - (1 - p)^n``.
     """
