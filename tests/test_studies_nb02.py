@@ -67,13 +67,14 @@ def test_summaries_and_the_course_columns():
     assert len(lr_rows) == 12 and lr_rows[0]["median grad norm"] == 2.0
 
 
-def test_superiority():
+def test_superiority_is_the_stats_modules():
+    """The study reuses helpers.stats (scipy's Mann-Whitney); tests/test_stats.py checks it against brute force."""
     share, p = study.superiority([6, 7, 8, 9, 10], [1, 2, 3, 4, 5])
     assert share == 1.0 and p == pytest.approx(2 / 252)  # the two most extreme of C(10, 5) splits
     share, p = study.superiority([1, 2], [1, 2])
     assert share == 0.5 and p == 1.0
-    share, _ = study.superiority([1.0, 1.0], [1.0])
-    assert share == 0.5  # ties count half
+    share, p = study.superiority([1.0, 1.0], [1.0])
+    assert share == 0.5 and np.isnan(p)  # ties count half; one seed on a side: no test
     with pytest.raises(ValueError):
         study.superiority([], [1.0])
 

@@ -21,8 +21,6 @@ two cells of the centre/scale grid) is trained once.
 
 from __future__ import annotations
 
-import itertools
-import math
 from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from functools import lru_cache
@@ -38,6 +36,7 @@ from helpers.config import budget
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, episode_weights, train
 from helpers.returns import discounted_returns
+from helpers.stats import superiority  # noqa: F401 (the notebook calls study.superiority)
 from helpers.studies import figure, table
 
 K = TypeVar("K", bound=Hashable)
@@ -164,36 +163,6 @@ def summarise(runs: Runs) -> dict[str, float | int]:
     t = test_rewards(runs)
     m, s = mean_and_spread(t)
     return {"mean": m, "std": s, "n": len(t), "min": float(t.min()), "max": float(t.max())}
-
-
-def superiority(a: Sequence[float], b: Sequence[float]) -> tuple[float, float]:
-    """How often a seed of ``a`` beats a seed of ``b``, and whether that could be chance.
-
-    Returns P(a > b) over all pairs of seeds (ties count half; the Mann-Whitney
-    U statistic over n_a n_b) and the exact two-sided p-value of "no
-    difference": the share of all ways to split the pooled seeds into groups of
-    n_a and n_b whose U is at least as far from n_a n_b / 2 (random splits when
-    there are more than 10^6 ways).
-    """
-    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    if len(x) < 1 or len(y) < 1:
-        raise ValueError("superiority needs at least one value on each side")
-    n, m = len(x), len(y)
-    pooled = np.concatenate([x, y])
-    ranks = np.array([np.sum(pooled < v) + 0.5 * (np.sum(pooled == v) + 1) for v in pooled])  # mid-ranks, 1-based
-
-    def u_of(rank_sums: np.ndarray) -> np.ndarray:
-        return rank_sums - n * (n + 1) / 2
-
-    u = float(u_of(ranks[:n].sum()))
-    if math.comb(n + m, n) <= 1_000_000:
-        splits = np.array(list(itertools.combinations(range(n + m), n)))
-    else:
-        rng = np.random.default_rng(0)
-        splits = np.array([rng.permutation(n + m)[:n] for _ in range(100_000)])
-    null = u_of(ranks[splits].sum(1))
-    p = float(np.mean(np.abs(null - n * m / 2) >= abs(u - n * m / 2) - 1e-9))
-    return u / (n * m), p
 
 
 UNTRAINED_LABEL = "untrained (1 update)"

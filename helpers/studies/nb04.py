@@ -31,6 +31,7 @@ from helpers.config import budget
 from helpers.experiments import mean_and_spread, run
 from helpers.plotting import learning_curves, style
 from helpers.reinforce import ReinforceConfig, train
+from helpers.stats import effective_sample_size
 from helpers.studies import figure, table
 from helpers.wrappers import make_env
 
@@ -225,13 +226,6 @@ def episode_log_ratios(
         out[i], lengths[i] = total, t
     env.close()
     return out, lengths
-
-
-def effective_sample_size(log_weights: np.ndarray) -> float:
-    """(sum w)^2 / sum w^2 for w = exp(log_weights): how many of the samples the weighted mean really uses."""
-    lw = np.asarray(log_weights, dtype=np.float64)
-    w = np.exp(lw - lw.max())
-    return float(w.sum() ** 2 / (w**2).sum())
 
 
 def log_ratio_figure(log_weights: np.ndarray, lengths: np.ndarray, epsilon: float) -> Figure:
