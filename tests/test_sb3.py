@@ -21,6 +21,7 @@ from helpers.rollout import linear_controller
 from helpers.sb3 import (
     EVAL_ENVS,
     SETTINGS,
+    TUNING,
     PPOConfig,
     SACConfig,
     SB3Run,
@@ -215,14 +216,17 @@ def test_tuned_configs_build_as_asked():
     assert sac.policy.actor.latent_pi[0].out_features == SETTINGS["sac"]["tuned"].net_arch[0]
 
 
-def test_every_field_has_a_docstring_and_a_row():
+def test_every_field_has_a_doc_and_a_row():
+    """Each config field documents itself in its metadata (one line), and the table shows that text."""
     for algo, cls in (("ppo", PPOConfig), ("sac", SACConfig)):
         names = [f.name for f in dataclasses.fields(cls)]
         docs = field_docs(cls)
-        assert set(docs) == set(names)
-        assert all(docs[n] for n in names)
+        assert list(docs) == names
+        assert all(docs[n] and "\n" not in docs[n] for n in names)
+        assert docs == {f.name: f.metadata["doc"] for f in dataclasses.fields(cls)}
         rows = settings_table(algo)  # type: ignore[arg-type]
         assert [r["setting"] for r in rows] == names
+        assert [r["meaning"] for r in rows] == [docs[n] for n in names]
         default, tuned = SETTINGS[algo]["default"], SETTINGS[algo]["tuned"]
         changed = {n for n in names if getattr(default, n) != getattr(tuned, n)}
         assert changed and {r["setting"] for r in rows if r["changed"]} == changed
@@ -230,6 +234,15 @@ def test_every_field_has_a_docstring_and_a_row():
     table = format_table(settings_table("sac"), columns=("setting", "default", "tuned"))
     assert table.splitlines()[0] == "| setting | default | tuned |"
     assert "| net_arch | [256, 256] | [64, 64] |" in table
+
+
+def test_tuning_record_matches_the_settings():
+    """Each tuned setting says how it was found: seeds 0-2, 20k steps at most, stopped at 475 over 5 episodes."""
+    assert set(TUNING) == set(SETTINGS)
+    for tuning in TUNING.values():
+        assert tuning.seeds == (0, 1, 2) and tuning.max_steps == 20_000
+        assert (tuning.stop_return, tuning.stop_episodes) == (475.0, 5)
+        assert tuning.trials and all(tuning.trials)
 
 
 def test_overrides_and_custom_configs():
@@ -243,7 +256,7 @@ def test_overrides_and_custom_configs():
 
 # ---------------------------------------------------------------------- truncation
 def test_sb3_sees_step_500_as_a_time_limit_not_a_fall():
-    """DummyVecEnv keeps truncation apart from termination, as the module docstring says."""
+    """DummyVecEnv keeps truncation apart from termination, as notebook 05 (section 6) says."""
     env = DummyVecEnv([lambda: Monitor(make())])
     env.seed(0)
     obs = env.reset()
