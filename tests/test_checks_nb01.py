@@ -26,6 +26,32 @@ def log_prob_by_torch(a, mu, sigma):
     return torch.distributions.Normal(mu, sigma).log_prob(a)
 
 
+def log_prob_sqrt_form(a, mu, sigma):
+    return -((a - mu) ** 2) / (2 * sigma**2) - torch.log(sigma * math.sqrt(2 * math.pi))
+
+
+def log_prob_float32(a, mu, sigma):
+    return (-0.5 * ((a - mu) / sigma) ** 2 - torch.log(sigma) - 0.5 * math.log(2 * math.pi)).float()
+
+
+def log_prob_with_np_pi(a, mu, sigma):  # numpy constants are plain numbers: fine
+    return -0.5 * ((a - mu) / sigma) ** 2 - torch.log(sigma) - 0.5 * np.log(2 * np.pi)
+
+
+def log_prob_np_log(a, mu, sigma):  # np.log on the tensor sigma: no gradient
+    return -0.5 * ((a - mu) / sigma) ** 2 - np.log(sigma) - 0.5 * np.log(2 * np.pi)
+
+
+def log_prob_math_log(a, mu, sigma):  # math.log on the tensor sigma
+    return -0.5 * ((a - mu) / sigma) ** 2 - math.log(sigma) - 0.5 * math.log(2 * math.pi)
+
+
+def log_prob_item(a, mu, sigma):  # a loop of .item(): works on the values, not for autograd
+    return torch.tensor([[-0.5 * ((x - m) / s) ** 2 - math.log(s) - 0.5 * LOG_2PI
+                          for m, s in zip(mu.reshape(-1).tolist(), sigma.reshape(-1).tolist(), strict=True)]
+                         for x in a.reshape(-1).tolist()]).reshape(torch.broadcast_shapes(a.shape, mu.shape))
+
+
 WRONG_LOG_PROBS = {
     "missing 0.5 log(2 pi)": (lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s), "0.5*log(2*pi)"),
     "sigma for sigma^2": (
@@ -59,8 +85,47 @@ WRONG_LOG_PROBS = {
     ),
     "no broadcasting (sum over the batch)": (
         lambda a, mu, s: nb01.reference_log_prob(a, mu, s).sum(),
-        "has shape ()",
+        "do not sum or average",
     ),
+    "log(2 pi) without the 1/2": (
+        lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s) - LOG_2PI,
+        "the 1/2 is missing",
+    ),
+    "0.5 log(2 pi sigma)": (
+        lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - 0.5 * torch.log(2 * math.pi * s),
+        "square sigma inside the log",
+    ),
+    "log(2 pi sigma^2) without the 1/2": (
+        lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(2 * math.pi * s**2),
+        "its 1/2 is missing",
+    ),
+    "distance not squared": (
+        lambda a, mu, s: -0.5 * (a - mu) / s**2 - torch.log(s) - 0.5 * LOG_2PI,
+        "square the distance",
+    ),
+    "brackets around 2 sigma^2": (
+        lambda a, mu, s: -((a - mu) ** 2) / 2 * s**2 - torch.log(s) - 0.5 * LOG_2PI,
+        "brackets",
+    ),
+    "divided by sigma^4": (
+        lambda a, mu, s: -0.5 * ((a - mu) / s**2) ** 2 - torch.log(s) - 0.5 * LOG_2PI,
+        "sigma**4",
+    ),
+    "a + mu": (
+        lambda a, mu, s: -0.5 * ((a + mu) / s) ** 2 - torch.log(s) - 0.5 * LOG_2PI,
+        "not (a + mu)**2",
+    ),
+    "log(pi) for log(2 pi)": (
+        lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s) - 0.5 * math.log(math.pi),
+        "off by the same amount",
+    ),
+    "averaged over the batch": (
+        lambda a, mu, s: nb01.reference_log_prob(a, mu, s).mean(),
+        "do not sum or average",
+    ),
+    "np.log on sigma": (log_prob_np_log, "use the torch functions"),
+    "math.log on sigma": (log_prob_math_log, "math.log"),
+    ".item() in a loop": (log_prob_item, "autograd cannot differentiate"),
     "numpy breaks autograd": (
         lambda a, mu, s: torch.as_tensor(
             -0.5 * ((a.detach().numpy() - mu.detach().numpy()) / s.detach().numpy()) ** 2
@@ -72,7 +137,8 @@ WRONG_LOG_PROBS = {
 }
 
 
-@pytest.mark.parametrize("fn", [nb01.reference_log_prob, log_prob_right_other_form, log_prob_by_torch])
+@pytest.mark.parametrize("fn", [nb01.reference_log_prob, log_prob_right_other_form, log_prob_by_torch,
+                                log_prob_sqrt_form, log_prob_float32, log_prob_with_np_pi])
 def test_log_prob_accepts_right_answers(fn):
     verdict = evaluate("gaussian_log_prob", fn, nb01.LOG_PROB_CASES)
     assert verdict.passed, verdict.message
@@ -84,6 +150,7 @@ def test_log_prob_rejects_wrong_answers_with_the_right_hint(name):
     verdict = evaluate("gaussian_log_prob", fn, nb01.LOG_PROB_CASES)
     assert not verdict.passed
     assert hint in verdict.message, verdict.message
+    assert "tensor.detach().numpy()" not in verdict.message and "_tensor.py" not in verdict.message, verdict.message
 
 
 def test_log_prob_reference_matches_torch_on_a_grid():
@@ -109,10 +176,23 @@ WRONG_SCORES = {
     "the log-sigma score": (lambda a, mu, s: ((a - mu) / s) ** 2 - 1, "d/d(log sigma)"),
     "a stray 1/2": (lambda a, mu, s: 0.5 * (a - mu) / s**2, "cancels the 1/2"),
     "a string, not numbers": (lambda a, mu, s: "(a - mu) / sigma**2", "array of numbers"),
+    "a numpy array": (lambda a, mu, s: ((a - mu) / s**2).numpy(), "a numpy array: return a torch tensor"),
+    "a list": (lambda a, mu, s: ((a - mu) / s**2).tolist(), "return a torch tensor"),
+    "None": (lambda a, mu, s: None, "returned None"),
+    "twice the score": (lambda a, mu, s: 2 * (a - mu) / s**2, "not 2 (a - mu)"),
+    "divided by sigma^3": (lambda a, mu, s: (a - mu) / s**3, "not by sigma**3"),
+    "multiplied by sigma^2": (lambda a, mu, s: (a - mu) * s**2, "do not multiply"),
+    "kept the square": (lambda a, mu, s: (a - mu) ** 2 / s**2, "you kept the square"),
+    "the quadratic term": (lambda a, mu, s: -((a - mu) ** 2) / (2 * s**2), "quadratic term"),
+    "summed over the batch": (lambda a, mu, s: ((a - mu) / s**2).sum(), "has shape ()"),
 }
 
 
-@pytest.mark.parametrize("fn", [nb01.reference_score_mu, score_by_autograd])
+def score_float32(a, mu, sigma):
+    return ((a - mu) / sigma**2).float()
+
+
+@pytest.mark.parametrize("fn", [nb01.reference_score_mu, score_by_autograd, score_float32])
 def test_score_accepts_right_answers(fn):
     verdict = evaluate("gaussian_score_mu", fn, nb01.SCORE_CASES)
     assert verdict.passed, verdict.message
@@ -127,13 +207,17 @@ def test_score_rejects_wrong_answers_with_the_right_hint(name):
 
 
 # ------------------------------------------------------------ optimal baseline
-def baseline_as_float(s, r):
-    return float(((s**2) * r).mean() / (s**2).mean())
+def baseline_means(s, r):
+    return (s**2 * r).mean() / (s**2).mean()
 
 
-def baseline_numpy(s, r):
-    s, r = s.numpy(), r.numpy()
-    return np.average(r, weights=s**2)
+def baseline_float32(s, r):
+    w = s.float() ** 2
+    return (w * r.float()).sum() / w.sum()
+
+
+def baseline_torch_functions(s, r):
+    return torch.sum(torch.square(s) * r) / torch.sum(torch.square(s))
 
 
 WRONG_BASELINES = {
@@ -144,10 +228,20 @@ WRONG_BASELINES = {
     "absolute scores": (lambda s, r: (s.abs() * r).sum() / s.abs().sum(), "not |s|"),
     "swapped fraction": (lambda s, r: (s**2).sum() / (s**2 * r).sum(), "swapped"),
     "one per sample": (lambda s, r: s**2 * r / s**2, "not one per sample"),
+    "a Python float": (lambda s, r: float((s**2 * r).sum() / (s**2).sum()), "a Python float: return a 0-d tensor"),
+    "a number by .item()": (lambda s, r: ((s**2 * r).sum() / (s**2).sum()).item(), "without .item()"),
+    "a numpy number": (lambda s, r: np.average(r.numpy(), weights=s.numpy() ** 2), "a numpy number: return a 0-d"),
+    "a tensor of shape (1,)": (lambda s, r: (s**2 * r).sum(0, keepdim=True) / (s**2).sum(), "shape (1,)"),
+    "a tensor of shape (1, 1)": (lambda s, r: ((s**2 * r).sum() / (s**2).sum()).reshape(1, 1), "shape (1, 1)"),
+    "None": (lambda s, r: None, "returned None"),
+    "(s r)^2": (lambda s, r: ((s * r) ** 2).sum() / (s**2).sum(), "only the score is squared"),
+    "E[s]^2 below": (lambda s, r: (s**2 * r).mean() / s.mean() ** 2, "not E[s]**2"),
+    "mean over sum": (lambda s, r: (s**2 * r).mean() / (s**2).sum(), "both be sums (or both means)"),
 }
 
 
-@pytest.mark.parametrize("fn", [nb01.reference_optimal_baseline, baseline_as_float, baseline_numpy])
+@pytest.mark.parametrize("fn", [nb01.reference_optimal_baseline, baseline_means, baseline_float32,
+                                baseline_torch_functions])
 def test_baseline_accepts_right_answers(fn):
     verdict = evaluate("optimal_baseline", fn, nb01.BASELINE_CASES)
     assert verdict.passed, verdict.message

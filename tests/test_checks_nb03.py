@@ -41,7 +41,24 @@ def via_torch_transforms(u, lp, bound):  # torch's own TanhTransform: right and 
     return lp - tr.log_abs_det_jacobian(u, tr(u))
 
 
-@pytest.mark.parametrize("fn", [reference_squashed_log_prob, stable, stable_abs, via_torch_transforms])
+def stable_mirrored(u, lp, bound):  # log(1 - tanh^2) = 2 (log 2 + u - softplus(2u)): also stable
+    return lp - math.log(bound) - 2.0 * (LOG2 + u - F.softplus(2.0 * u))
+
+
+def log_cosh(u, lp, bound):  # 1 - tanh^2 = 1 / cosh^2: finite while cosh(u) is (|u| < 89 in float32)
+    return lp - math.log(bound) + 2.0 * torch.log(torch.cosh(u))
+
+
+def float32_result(u, lp, bound):
+    return stable(u, lp, bound).float()
+
+
+def with_numpy_log_of_bound(u, lp, bound):  # np.log of a plain float is a plain number: fine
+    return lp - np.log(bound) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u))
+
+
+@pytest.mark.parametrize("fn", [reference_squashed_log_prob, stable, stable_abs, via_torch_transforms,
+                                stable_mirrored, log_cosh, float32_result, with_numpy_log_of_bound])
 def test_squash_accepts_right_answers(fn):
     assert evaluate("squashed_log_prob", fn, SQUASH_CASES).passed
 
@@ -62,9 +79,25 @@ def test_squash_accepts_right_answers(fn):
         (lambda u, lp, b: torch.as_tensor(stable(u, lp, b).detach().numpy()), "gradient is lost"),
         (lambda u, lp, b: stable(u, lp.detach(), b), "gradient is lost"),
         (lambda u, lp, b: None, "returned None"),
+        (lambda u, lp, b: lp - math.log(b) - torch.log(4 * torch.exp(-2 * u) / (1 + torch.exp(-2 * u)) ** 2),
+         "as it stands: for u < -22 the square"),
+        (lambda u, lp, b: lp - math.log(b) - torch.log(4 * torch.exp(2 * u) / (1 + torch.exp(2 * u)) ** 2),
+         "as it stands: for u > 22 the square"),
+        (lambda u, lp, b: lp - math.log(b) - (math.log(4) - 2 * u - 2 * torch.log(1 + torch.exp(-2 * u))),
+         "log(1 + exp(-2u)) overflows"),
+        (lambda u, lp, b: lp - math.log(b) - (math.log(4) - 2 * u - 2 * torch.log1p(torch.exp(-2 * u))),
+         "log(1 + exp(-2u)) overflows"),
+        (lambda u, lp, b: lp - math.log(b) - 2.0 * (LOG2 - u - F.softplus(2.0 * u)), "with the minus"),
+        (lambda u, lp, b: lp - math.log(b) - (LOG2 - u - F.softplus(-2.0 * u)), "multiplies all three terms"),
+        (lambda u, lp, b: lp - math.log(b) - (2.0 * (LOG2 - u) - F.softplus(-2.0 * u)), "softplus(-2u) too"),
+        (lambda u, lp, b: lp - math.log(b) - torch.log(1 - (b * torch.tanh(u)) ** 2), "not the action"),
+        (lambda u, lp, b: lp - torch.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u)), "math.log(bound)"),
+        (lambda u, lp, b: lp - math.log(b) - 2.0 * torch.log(1 - torch.tanh(u) ** 2) / 2, "rounds to exactly 1"),
     ],
     ids=["missing", "sign", "no-logB", "logB-sign", "one-minus-tanh", "unstable-log", "unstable-log1p", "epsilon",
-         "clamp", "summed", "numpy", "detached", "none"],
+         "clamp", "summed", "numpy", "detached", "none", "literal-identity", "literal-mirrored", "log-1-plus-exp",
+         "log1p-exp", "softplus-sign", "no-factor-2", "half-factor-2", "tanh-of-action", "torch-log-of-float",
+         "tanh-rounds"],
 )
 def test_squash_rejects_slips_with_the_right_hint(wrong, expected):
     assert expected in hint(wrong, SQUASH_CASES)
@@ -97,7 +130,20 @@ def right_numpy(reward, info, coef):
     return np.float64(reward) - coef * np.square(info["force"])
 
 
-@pytest.mark.parametrize("fn", [reference_penalised_reward, right, right_numpy])
+def right_0d_array(reward, info, coef):
+    return np.asarray(reward - coef * info["force"] ** 2)
+
+
+def right_0d_tensor(reward, info, coef):
+    return torch.tensor(reward) - coef * torch.tensor(info["force"]) ** 2
+
+
+def right_float32(reward, info, coef):
+    return np.float32(reward - coef * info["force"] * info["force"])
+
+
+@pytest.mark.parametrize("fn", [reference_penalised_reward, right, right_numpy, right_0d_array, right_0d_tensor,
+                                right_float32])
 def test_penalty_accepts_right_answers(fn):
     assert evaluate("penalised_reward", fn, PENALTY_CASES).passed
 
@@ -115,8 +161,22 @@ def test_penalty_accepts_right_answers(fn):
         (lambda r, i, c: i.pop("force") and r, "changed the info"),
         (lambda r, i, c: [r - c * i["force"] ** 2] * 2, "one number"),
         (lambda r, i, c: None, "returned None"),
+        (lambda r, i, c: np.array([r - c * i["force"] ** 2]), "an array of shape (1,): return one number"),
+        (lambda r, i, c: [r - c * i["force"] ** 2], "a list of shape (1,): return one number"),
+        (lambda r, i, c: torch.tensor([r - c * i["force"] ** 2]), "a tensor of shape (1,)"),
+        (lambda r, i, c: r - c * np.atleast_1d(i["force"]) ** 2, "an array of shape (1,)"),
+        (lambda r, i, c: c * i["force"] ** 2 - r, "not c F^2 - r"),
+        (lambda r, i, c: r * (1 - c * i["force"] ** 2), "not multiplied"),
+        (lambda r, i, c: r - c * i["force"] * 2, "F * 2 doubles"),
+        (lambda r, i, c: r - i["force"] ** 2 / c, "does not divide"),
+        (lambda r, i, c: r - c * i["action"] ** 2, "no key 'action'"),
+        (lambda r, i, c: r - c * i["force"] ^ 2, "bitwise XOR"),
+        (lambda r, i, c: r - c * i["force"] ** 2 > 0, "returned a bool"),
+        (lambda r, i, c: f"{r - c * i['force'] ** 2:.3f}", "one number, got str"),
     ],
-    ids=["added", "abs", "requested", "linear", "coef-squared", "alone", "no-penalty", "mutates", "list", "none"],
+    ids=["added", "abs", "requested", "linear", "coef-squared", "alone", "no-penalty", "mutates", "list", "none",
+         "one-element-array", "one-element-list", "one-element-tensor", "atleast_1d", "flipped", "multiplied",
+         "times-two", "divided", "wrong-key", "xor", "bool", "string"],
 )
 def test_penalty_rejects_slips_with_the_right_hint(wrong, expected):
     assert expected in hint(wrong, PENALTY_CASES)

@@ -72,13 +72,76 @@ def shift_only(h, temperature=1.0):
     return x - x.max(axis=-1, keepdims=True)
 
 
+def global_max(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    x = x - x.max()
+    return x - np.log(np.exp(x).sum(axis=-1, keepdims=True))
+
+
+def column_max(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    x = x - x.max(axis=0, keepdims=True)
+    return x - np.log(np.exp(x).sum(axis=-1, keepdims=True))
+
+
+def sum_over_axis_0(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    x = x - x.max(axis=-1, keepdims=True)
+    return x - np.log(np.exp(x).sum(axis=0, keepdims=True))
+
+
+def sum_over_everything(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    x = x - x.max(axis=-1, keepdims=True)
+    return x - np.log(np.exp(x).sum())
+
+
+def axis_1(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    x = x - x.max(axis=1, keepdims=True)
+    return x - np.log(np.exp(x).sum(axis=1, keepdims=True))
+
+
+def in_place(h, temperature=1.0):
+    h /= temperature
+    h -= h.max(axis=-1, keepdims=True)
+    return h - np.log(np.exp(h).sum(axis=-1, keepdims=True))
+
+
+def as_list(h, temperature=1.0):
+    return stable(h, temperature).tolist()
+
+
+def log10(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    x = x - x.max(axis=-1, keepdims=True)
+    return x - np.log10(np.exp(x).sum(axis=-1, keepdims=True))
+
+
+def logaddexp_answer(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    return x - np.logaddexp.reduce(x, axis=-1, keepdims=True)
+
+
+def max_after_temperature(h, temperature=1.0):  # max(h) / T = max(h / T) for T > 0: right
+    h = np.asarray(h)
+    x = (h - h.max(axis=-1, keepdims=True)) / temperature
+    return x - np.log(np.exp(x).sum(axis=-1, keepdims=True))
+
+
+def float32_answer(h, temperature=1.0):
+    return stable(h, temperature).astype(np.float32)
+
+
 def ls_hint(fn) -> str:
     verdict = evaluate("log_softmax", fn, LOG_SOFTMAX_CASES)
     assert not verdict.passed, "the check accepted a wrong answer"
     return verdict.message
 
 
-@pytest.mark.parametrize("fn", [reference_log_softmax, stable, torch_answer], ids=["reference", "numpy", "torch"])
+@pytest.mark.parametrize("fn", [reference_log_softmax, stable, torch_answer, logaddexp_answer, max_after_temperature,
+                                float32_answer],
+                         ids=["reference", "numpy", "torch", "logaddexp", "max-before-T", "float32"])
 def test_log_softmax_right_answers_pass(fn):
     assert evaluate("log_softmax", fn, LOG_SOFTMAX_CASES).passed
 
@@ -97,13 +160,29 @@ def test_log_softmax_right_answers_pass(fn):
         (shift_only, "not normalised"),
         (lambda h, temperature=1.0: None, "forget to return"),
         (lambda h, temperature=1.0: stable(h, temperature)[..., :1], "shape"),
+        (global_max, "the max of each row"),
+        (column_max, "max of each column"),
+        (sum_over_axis_0, "sum in log sum exp runs over axis 0"),
+        (sum_over_everything, "runs over the whole array"),
+        (axis_1, "use axis=-1"),
+        (in_place, "changed the h it was given"),
+        (as_list, "returned a list"),
+        (log10, "np.log10"),
+        (lambda h, temperature=1.0: -stable(h, temperature), "sign is flipped"),
     ],
     ids=["no-max", "log-of-softmax", "wrong-axis", "no-keepdims", "no-T", "times-T", "T-after", "probs", "shift-only",
-         "none", "shape"],
+         "none", "shape", "global-max", "column-max", "sum-axis-0", "sum-all", "axis-1", "in-place", "list", "log10",
+         "sign"],
 )
 def test_log_softmax_wrong_answers_get_the_right_hint(wrong, expected):
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        assert expected in ls_hint(wrong)
+        msg = ls_hint(wrong)
+    assert expected in msg, msg
+
+
+def test_a_max_over_the_whole_batch_is_not_called_no_max():
+    msg = ls_hint(global_max)
+    assert "of each row" in msg and "whole batch" in msg, msg
 
 
 def test_log_softmax_unfinished_says_not_done_yet():
@@ -134,7 +213,17 @@ def torch_cat(h, actions, temperature=1.0):
     return lp.gather(-1, torch.as_tensor(actions)[:, None]).squeeze(-1)
 
 
-@pytest.mark.parametrize("fn", [reference_categorical_log_prob, cat, torch_cat], ids=["reference", "numpy", "torch"])
+def take_along(h, actions, temperature=1.0):
+    return np.take_along_axis(stable(h, temperature), np.asarray(actions)[:, None], axis=1)[:, 0]
+
+
+def one_hot(h, actions, temperature=1.0):
+    lp = stable(h, temperature)
+    return (np.eye(lp.shape[1])[actions] * lp).sum(-1)
+
+
+@pytest.mark.parametrize("fn", [reference_categorical_log_prob, cat, torch_cat, take_along, one_hot],
+                         ids=["reference", "numpy", "torch", "take_along_axis", "one-hot"])
 def test_categorical_right_answers_pass(fn):
     assert evaluate("categorical_log_prob", fn, CATEGORICAL_CASES).passed
 
@@ -155,6 +244,28 @@ def test_categorical_right_answers_pass(fn):
 )
 def test_categorical_wrong_answers_get_the_right_hint(kw, expected):
     assert expected in cat_hint(lambda h, a, temperature=1.0: cat(h, a, temperature, **kw))
+
+
+def categorical_in_place(h, actions, temperature=1.0):
+    h /= temperature
+    return stable(h)[np.arange(len(actions)), actions]
+
+
+@pytest.mark.parametrize(
+    "wrong, expected",
+    [
+        (lambda h, a, t=1.0: -cat(h, a, t), "sign is flipped"),
+        (lambda h, a, t=1.0: stable(h, t).max(-1), "most likely action"),
+        (lambda h, a, t=1.0: np.take_along_axis(stable(h, t), np.asarray(a)[:, None], axis=1), "drop the last axis"),
+        (lambda h, a, t=1.0: cat(h, a, t).sum(), "do not sum"),
+        (categorical_in_place, "changed the h it was given"),
+        (lambda h, a, t=1.0: None, "forget to return"),
+    ],
+    ids=["sign", "greedy", "take-along-axis-2d", "summed", "in-place", "none"],
+)
+def test_more_categorical_slips_get_their_hint(wrong, expected):
+    msg = cat_hint(wrong)
+    assert expected in msg, msg
 
 
 def test_categorical_unstable_answer_gets_the_stability_hint():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 import pytest
 import torch
@@ -36,6 +38,10 @@ def td(r, v, vn, term, trunc, gamma, *, use_term=True, done_is_either=False, tru
         return (r + g * nxt - v) * np.where(stop, 0.0, 1.0)
     target = gamma * (r + nxt * np.where(stop, 0.0, 1.0)) if gamma_on_reward else r + boot
     return target if target_only else sign * (target - v)
+
+
+def td_with_if(r, v, vn, term, trunc, gamma):
+    return r + (0.0 if term else gamma * vn) - v
 
 
 def td_hint(fn) -> str:
@@ -75,10 +81,21 @@ def test_float32_answer_passes():
         (lambda *a: td(*a, zero_all=True), "zeroes only the bootstrap"),
         (lambda *a: td(*a)[:-1], "shape"),
         (lambda *a: None, "returned None"),
+        (lambda r, v, vn, te, tr, g: td(r, v, vn, tr, te, g), "other way round"),
+        (lambda r, v, vn, te, tr, g: td(r, v, vn, np.asarray(te) & np.asarray(tr), tr, g), "not only where both"),
+        (lambda r, v, vn, te, tr, g: r + g * vn * te - v, "not by terminated"),
+        (lambda r, v, vn, te, tr, g: td(r, vn, v, te, tr, g), "swapped"),
+        (td_with_if, "`if`, `not`, `and` and `or`"),
+        (lambda *a: td(*a).sum(), "shape"),
+        (lambda *a: td(*a)[:, None], "shape"),
     ],
+    ids=["through-fall", "done-either", "trunc-overrides", "sign", "no-gamma", "gamma-on-reward", "target",
+         "values-shifted", "zero-all", "short", "none", "flags-swapped", "both-flags", "times-terminated",
+         "values-swapped", "if-on-array", "summed", "column"],
 )
 def test_td_slips_are_named(wrong, expected):
-    assert expected in td_hint(wrong)
+    msg = td_hint(wrong)
+    assert expected in msg, msg
 
 
 def test_in_place_change_is_named():
@@ -109,30 +126,116 @@ def test_strict_mode_raises_and_fallback_returns_reference(monkeypatch, capsys):
 
 # ============================================================== the SB3 callback
 def make_callback(*, all_infos=True, use_n_calls=False, key="r", window_mean=True, full_window=True, ge=True,
-                  swapped=False, return_none=False):
+                  swapped=False, return_none=False, wait_gt=False, sum_over_window=False, last=0, late=False,
+                  exit_in_loop=False, log=False, container=list):
     """A StopAtMeanReturn written out by hand, with switches for the usual slips."""
 
     class CB(BaseCallback):
         def __init__(self, threshold, window=10):
             super().__init__()
             self.threshold, self.window = threshold, window
-            self.steps, self.returns = [], []
+            self.steps, self.returns = container(), container()
+
+        def _reached(self):
+            k = self.window + last
+            recent = list(self.returns)[-k:] if window_mean else list(self.returns)
+            if wait_gt:
+                full = len(self.returns) > self.window
+            elif sum_over_window:
+                return len(recent) > 0 and sum(recent) / self.window >= self.threshold
+            else:
+                full = len(self.returns) >= self.window if full_window else len(recent) > 0
+            m = float(np.mean(recent)) if recent else -np.inf
+            return full and (m >= self.threshold if ge else m > self.threshold)
 
         def _on_step(self):
+            before = self._reached()
             infos = self.locals["infos"] if all_infos else self.locals["infos"][:1]
             for info in infos:
                 if "episode" in info:
                     self.steps.append(self.n_calls if use_n_calls else self.num_timesteps)
                     self.returns.append(float(info["episode"][key]))
-            recent = self.returns[-self.window:] if window_mean else self.returns
-            full = len(self.returns) >= self.window if full_window else len(recent) > 0
-            m = float(np.mean(recent)) if recent else -np.inf
-            reached = full and (m >= self.threshold if ge else m > self.threshold)
+                    if exit_in_loop and self._reached():
+                        return False
+            reached = before if late else self._reached()
+            if log and self.returns:
+                self.logger.record("rollout/mean_last_returns", float(np.mean(list(self.returns)[-self.window:])))
             if return_none:
                 return None if not reached else False
             return reached if swapped else not reached
 
     return CB
+
+
+class ByRewards(BaseCallback):
+    """Sums the rewards itself (self.locals['rewards'], 'dones'): right, a different way."""
+
+    def __init__(self, threshold, window=10):
+        super().__init__()
+        self.threshold, self.window = threshold, window
+        self.steps, self.returns = [], []
+        self.running = None
+
+    def _on_step(self):
+        rewards, dones = self.locals["rewards"], self.locals["dones"]
+        if self.running is None:
+            self.running = np.zeros(len(rewards))
+        self.running += rewards
+        for i in np.flatnonzero(dones):
+            self.steps.append(self.num_timesteps)
+            self.returns.append(float(self.running[i]))
+            self.running[i] = 0.0
+        recent = self.returns[-self.window:]
+        return not (len(recent) == self.window and np.mean(recent) >= self.threshold)
+
+
+class ByNumpyAppend(BaseCallback):
+    """np.append into arrays: the notebook can slice and plot them too, so it is accepted."""
+
+    def __init__(self, threshold, window=10):
+        super().__init__()
+        self.threshold, self.window = threshold, window
+        self.steps, self.returns = [], []
+
+    def _on_step(self):
+        for info in self.locals["infos"]:
+            if "episode" in info:
+                self.steps = np.append(self.steps, self.num_timesteps)
+                self.returns = np.append(self.returns, info["episode"]["r"])
+        return not (len(self.returns) >= self.window and self.returns[-self.window:].mean() >= self.threshold)
+
+
+class ReadsModelBuffer(BaseCallback):
+    """Reads an attribute of the SB3 model that the check does not simulate."""
+
+    def __init__(self, threshold, window=10):
+        super().__init__()
+        self.threshold, self.window = threshold, window
+        self.steps, self.returns = [], []
+
+    def _on_step(self):
+        self.model.rollout_buffer.reset()
+        return True
+
+
+class ReadsLocals(BaseCallback):
+    def __init__(self, threshold, window=10):
+        super().__init__()
+        self.threshold, self.window = threshold, window
+        self.steps, self.returns = [], []
+
+    def _on_step(self):
+        return self.locals["log_probs"] is not None
+
+
+class ReadsTrainingEnv(BaseCallback):
+    def __init__(self, threshold, window=10):
+        super().__init__()
+        self.threshold, self.window = threshold, window
+        self.steps, self.returns = [], []
+
+    def _on_step(self):
+        return bool(self.training_env.envs)
 
 
 def cb_hint(cls) -> str:
@@ -145,8 +248,14 @@ def test_reference_callback_passes():
     assert evaluate("StopAtMeanReturn", ReferenceStopAtMeanReturn, CALLBACK_CASES).passed
 
 
-def test_hand_written_callback_passes():
-    assert evaluate("StopAtMeanReturn", make_callback(), CALLBACK_CASES).passed
+@pytest.mark.parametrize(
+    "cls",
+    [make_callback(), make_callback(log=True), ByRewards, ByNumpyAppend],
+    ids=["hand-written", "with-logger-record", "sums-rewards", "np.append"],
+)
+def test_other_right_callbacks_pass(cls):
+    verdict = evaluate("StopAtMeanReturn", cls, CALLBACK_CASES)
+    assert verdict.passed, verdict.message
 
 
 @pytest.mark.parametrize(
@@ -161,10 +270,25 @@ def test_hand_written_callback_passes():
         (make_callback(full_window=False), "before `window` episodes had finished"),
         (make_callback(ge=False), ">= threshold (you used >)"),
         (ReferenceStopAtMeanReturn.__init__, "derived from"),
+        (make_callback(wait_gt=True), "one episode more than `window`"),
+        (make_callback(sum_over_window=True), "sum(last returns) / window"),
+        (make_callback(last=-1), "window - 1 returns"),
+        (make_callback(last=1), "window + 1 returns"),
+        (make_callback(late=True), "one step late"),
+        (make_callback(exit_in_loop=True), "record every episode that ended on this step"),
+        (make_callback(container=deque), "is a deque: keep it a list"),
+        (ReadsModelBuffer, "reads self.model.rollout_buffer"),
+        (ReadsLocals, "reads self.locals['log_probs']"),
+        (ReadsTrainingEnv, "reads self.training_env.envs"),
     ],
+    ids=["none", "swapped", "infos-0", "n_calls", "lengths", "mean-all", "no-wait", "gt", "self", "wait-one-more",
+         "sum-over-window", "window-minus-one", "window-plus-one", "late", "exit-in-loop", "deque", "model-attr",
+         "locals-key", "env-attr"],
 )
 def test_callback_slips_are_named(wrong, expected):
-    assert expected in cb_hint(wrong)
+    msg = cb_hint(wrong)
+    assert expected in msg, msg
+    assert "Fake" not in msg and "SimpleNamespace" not in msg and "_Locals" not in msg, msg
 
 
 def test_fake_driver_matches_sb3_on_a_real_run():
@@ -182,6 +306,39 @@ def test_fake_driver_matches_sb3_on_a_real_run():
 
 
 def test_driver_returns_the_flags_until_the_stop():
-    script = [[None], [(5.0, 5)], [None], [(7.0, 7)], [None]]
+    script = [[None], [5.0], [None], [7.0], [None]]
     out = drive(ReferenceStopAtMeanReturn, script, threshold=6.0, window=2)
-    assert out == {"steps": [2, 4], "returns": [5.0, 7.0], "flags": [True, True, True, False]}
+    assert out == {"steps": [2, 4], "returns": [5.0, 7.0], "flags": [True, True, True, False],
+                   "containers": (list, list)}
+
+
+def test_driver_rewards_sum_to_each_episodes_return():
+    seen = []
+
+    class Spy(ReferenceStopAtMeanReturn):
+        def _on_step(self):
+            seen.append((self.locals["rewards"].copy(), self.locals["dones"].copy()))
+            return super()._on_step()
+
+    drive(Spy, [[None, 3.5], [None, None], [4.0, None], [None, 9.5]], threshold=1e9, window=2)
+    rewards, dones = np.array([r for r, _ in seen]), np.array([d for _, d in seen])
+    assert dones.tolist() == [[False, True], [False, False], [True, False], [False, True]]
+    assert rewards[:3, 0].sum() == 4.0 and rewards[0, 1] == 3.5 and rewards[1:, 1].sum() == 9.5
+
+
+def test_each_stop_slip_is_told_apart_on_the_scripts():
+    """No two slips of the stopping rule stop at the same calls on every script, so each gets its own hint."""
+    from helpers.checks.nb05 import _STOP_SCRIPTS, _STOP_SLIPS, _flags
+
+    runs = [tuple(tuple(_flags(v, *sc[:3]) or ()) for sc in _STOP_SCRIPTS) for v, _ in _STOP_SLIPS]
+    reference = tuple(tuple(_flags(ReferenceStopAtMeanReturn, *sc[:3]) or ()) for sc in _STOP_SCRIPTS)
+    assert len(set(runs)) == len(runs) and reference not in runs
+
+
+def test_a_window_that_first_fills_at_the_threshold_stops_there():
+    """The script where the mean of the first `window` returns is exactly the threshold."""
+    from helpers.checks.nb05 import _STOP_SCRIPTS
+
+    script, threshold, window, _ = next(sc for sc in _STOP_SCRIPTS if "first fills" in sc[3])
+    out = drive(ReferenceStopAtMeanReturn, script, threshold, window)
+    assert len(out["returns"]) == window and np.mean(out["returns"]) == threshold

@@ -10,9 +10,17 @@ Two exercises, each with a reference and a list of cases:
 
 A wrong answer is compared with the usual slips, recomputed (the correction
 missing or added, the log B term missing or of the wrong sign, 1 - tanh(u)
-instead of its square, an unstable form that overflows at large |u|, an
+instead of its square, softplus(2u) for softplus(-2u), a factor 2 missing, an
 epsilon inside the log; the penalty added, |F| for F^2, the requested force,
-the coefficient squared...), and the hint names the slip it matches.
+the coefficient squared...), and the hint names the slip it matches. An answer
+that is infinite or NaN far out (float32 at |u| up to 50, float64 at 400) is
+compared with the unstable forms (log(1 - tanh^2), the identity
+log(4 e^{-2u} / (1 + e^{-2u})^2) written literally, log(1 + exp(-2u))) by where
+it breaks, and the hint says which overflow or rounding it hit.
+
+The later cells need a tensor from ``squashed_log_prob`` (they call ``.exp()``
+and ``.tolist()`` on it) and one number from ``penalised_reward`` (they format
+it with ``:7.3f``, which an array of one element refuses).
 """
 
 from __future__ import annotations
@@ -72,17 +80,65 @@ def _squash_slips(u: torch.Tensor, lp: torch.Tensor, bound: float) -> dict[str, 
         )
     with np.errstate(divide="ignore", invalid="ignore"):
         one_minus = np.log(np.maximum(1.0 - np.tanh(u64.numpy()), 1e-300))
+        of_action = np.log(1.0 - (bound * np.tanh(u64.numpy())) ** 2)
     slips["d tanh(u)/du is 1 - tanh(u)^2 (squared), not 1 - tanh(u)"] = lp64.numpy() - one_minus - logb
     slips["that is the Jacobian of tanh, but without the log: subtract log(B (1 - tanh(u)^2))"] = (
         lp64 - bound * (1.0 - torch.tanh(u64) ** 2)
     )
+    slips["softplus(-2u), with the minus: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))"] = (
+        lp64 - logb - 2.0 * (LOG2 - u64 - F.softplus(2.0 * u64))
+    )
+    slips["the factor 2 multiplies all three terms: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))"] = (
+        lp64 - logb - (LOG2 - u64 - F.softplus(-2.0 * u64))
+    )
+    slips["the factor 2 multiplies softplus(-2u) too: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))"] = (
+        lp64 - logb - (2.0 * (LOG2 - u64) - F.softplus(-2.0 * u64))
+    )
+    if bound != 1.0:
+        slips["d tanh(u)/du = 1 - tanh(u)^2 is about u: use tanh(u), not the action a = B tanh(u)"] = (
+            lp64.numpy() - logb - of_action
+        )
     return {k: np.asarray(v, dtype=np.float64) for k, v in slips.items()}
+
+
+def _unstable_forms(u: torch.Tensor, dtype: torch.dtype, bound: float) -> list[tuple[torch.Tensor, str]]:
+    """log(1 - tanh(u)^2) written the usual unstable ways, in ``dtype``, each with what breaks."""
+    name = str(dtype).replace("torch.", "")
+    big = {torch.float32: (9, 22, 44), torch.float64: (19, 177, 354)}.get(dtype, (19, 177, 354))
+    e = torch.exp(-2.0 * u)
+    with np.errstate(all="ignore"):
+        return [
+            (torch.log(1.0 - torch.tanh(u) ** 2),
+             f"tanh(u) rounds to exactly 1 in {name} for |u| > {big[0]}, so 1 - tanh(u)^2 is 0 and its log -inf"),
+            (torch.log(4.0 * e / (1.0 + e) ** 2),
+             f"you wrote log(4 e^(-2u) / (1 + e^(-2u))^2) as it stands: for u < -{big[1]} the square (1 + e^(-2u))^2 "
+             f"overflows {name} (its largest number is {torch.finfo(dtype).max:.2g}), and far out e^(-2u) itself"),
+            (torch.log(4.0 * torch.exp(2.0 * u) / (1.0 + torch.exp(2.0 * u)) ** 2),
+             f"you wrote log(4 e^(2u) / (1 + e^(2u))^2) as it stands: for u > {big[1]} the square (1 + e^(2u))^2 "
+             f"overflows {name} (its largest number is {torch.finfo(dtype).max:.2g})"),
+            (2.0 * (LOG2 - u - torch.log(1.0 + e)),
+             f"log(1 + exp(-2u)) overflows: exp(-2u) is inf in {name} for u < -{big[2]}; softplus(-2u) is the same "
+             "log(1 + e^(-2u)) computed without forming e^(-2u)"),
+            (torch.log(1.0 - (bound * torch.tanh(u)) ** 2),
+             "d tanh(u)/du = 1 - tanh(u)^2 is about u: use tanh(u), not the action a = B tanh(u) (1 - a^2 is "
+             "negative where |a| > 1, and its log is NaN)"),
+        ]
+
+
+STABLE = "use the stable form log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u)), which never overflows"
 
 
 def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dtype: torch.dtype,
                   where: str) -> str | None:
     u, mu_t, lp = _squash_inputs(values, dtype)
-    got = fn(u.clone(), lp, bound)
+    try:
+        with np.errstate(all="ignore"):
+            got = fn(u.clone(), lp, bound)
+    except TypeError as exc:
+        if "must be Tensor, not float" in str(exc):
+            return ("bound is a plain float: take its log with math.log(bound) (torch.log takes tensors), or "
+                    "write the correction with tensors only")
+        raise
     if got is None:
         return "squashed_log_prob returned None: return log pi(a), a tensor like u"
     want = reference_squashed_log_prob(u.double(), lp.detach().double(), bound).numpy()
@@ -95,9 +151,13 @@ def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dty
             hint += " (do not sum or average over u)"
         return hint
     if not np.all(np.isfinite(arr)):
-        bad = float(np.asarray(values)[~np.isfinite(arr)][0])
-        return (f"{where}, at u = {bad:g} your answer is {arr[~np.isfinite(arr)][0]}: 1 - tanh(u)^2 rounds to 0 in "
-                f"{str(dtype).replace('torch.', '')}; use the stable form 2 (log 2 - u - softplus(-2u))")
+        bad = ~np.isfinite(arr)
+        at = float(np.asarray(values)[bad][0])
+        said = f"{where}, at u = {at:g} your answer is {arr[bad][0]}"
+        for form, why in _unstable_forms(u.detach(), dtype, bound):
+            if np.array_equal(~np.isfinite(form.double().numpy()), bad):
+                return f"{said}: {why}; {STABLE}"
+        return f"{said}: something overflowed or rounded to 0 there; {STABLE}"
     rtol = 1e-5 if dtype == torch.float64 else 1e-4
     if np.allclose(arr, want, atol=1e-5, rtol=rtol):
         if not (isinstance(got, torch.Tensor) and got.requires_grad):
@@ -139,6 +199,17 @@ def case_squash_large_u_float32(fn: Callable[..., Any]) -> str | None:
     return _check_squash(fn, [-12.0, -1.0, 0.5, 10.0, 15.0], 2.0, torch.float32, "in float32")
 
 
+def case_squash_far_out_float32(fn: Callable[..., Any]) -> str | None:
+    """Beyond |u| = 22 the literal identity overflows float32; beyond 44, log(1 + exp(-2u)) does."""
+    return _check_squash(fn, [-50.0, -30.0, -23.0, 0.3, 23.0, 30.0, 50.0], 1.5, torch.float32,
+                         "in float32, far out")
+
+
+def case_squash_far_out_float64(fn: Callable[..., Any]) -> str | None:
+    return _check_squash(fn, [-400.0, -200.0, -25.0, 0.0, 12.0, 200.0, 400.0], 1.0, torch.float64,
+                         "in float64, far out")
+
+
 def case_squash_keeps_gradient(fn: Callable[..., Any]) -> str | None:
     """The gradient to mu must be the Gaussian's: the correction does not depend on mu."""
     u, mu_t, lp = _squash_inputs([-1.0, 0.5, 2.0], torch.float64)
@@ -160,6 +231,8 @@ SQUASH_CASES: list[Case] = [
     case_squash_small_bound,
     case_squash_large_u_float64,
     case_squash_large_u_float32,
+    case_squash_far_out_float32,
+    case_squash_far_out_float64,
     case_squash_keeps_gradient,
 ]
 
@@ -179,6 +252,10 @@ def _penalty_slips(reward: float, info: dict[str, Any], coef: float) -> dict[str
         "you returned the penalty alone: return r - c F^2": -coef * f**2,
         "you returned the penalty alone, with a plus sign: return r - c F^2": coef * f**2,
         "the reward is missing its penalty: return r - c F^2": reward,
+        "the sign is flipped: return r - c F^2, not c F^2 - r": coef * f**2 - reward,
+        "the penalty is subtracted, not multiplied: return r - c F^2, not r (1 - c F^2)": reward * (1 - coef * f**2),
+        "F * 2 doubles the force; square it: F ** 2": reward - coef * f * 2,
+        "the coefficient multiplies F^2, it does not divide it: r - c F^2": reward - f**2 / coef if coef else reward,
     }
     if q != f:
         slips = {
@@ -194,23 +271,48 @@ def _penalty_slips(reward: float, info: dict[str, Any], coef: float) -> dict[str
 def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requested: float, coef: float) -> str | None:
     info = _info(force, requested)
     before = dict(info)
-    got = fn(reward, info, coef)
+    try:
+        got = fn(reward, info, coef)
+    except KeyError as exc:
+        return (f"info has no key {exc}: its keys are 'force' (the force applied, in N), 'requested_force' and "
+                "'clipped'")
+    except TypeError as exc:
+        if "^" in str(exc):
+            return "^ is bitwise XOR in Python, not a power: square with ** 2"
+        raise
     where = f"with reward {reward:g}, applied force {force:g} N (requested {requested:g} N), c = {coef:g}"
     if info != before:
         return "penalised_reward changed the info dict it was given: read from it, do not modify it"
     if got is None:
         return "penalised_reward returned None: return the penalised reward, a number"
-    arr = _array(got)
-    if arr is None or arr.size != 1:
-        return f"penalised_reward should return one number, got {type(got).__name__}"
-    value = float(arr.reshape(()))
+    hint = _one_number(got)
+    if hint:
+        return hint
+    value = float(_array(got).reshape(()))  # type: ignore[union-attr]
     want = reference_penalised_reward(reward, info, coef)
-    if math.isclose(value, want, rel_tol=1e-9, abs_tol=1e-9):
+    if math.isclose(value, want, rel_tol=1e-6, abs_tol=1e-6):  # float32 passes, every slip is far larger
         return None
     for hint, slip in _penalty_slips(reward, info, coef).items():
-        if math.isclose(value, slip, rel_tol=1e-9, abs_tol=1e-9):
+        if math.isclose(value, slip, rel_tol=1e-6, abs_tol=1e-6):
             return f"{hint} ({where})"
     return f"{where}: got {value:.6g}, expected r - c F^2 = {want:.6g}"
+
+
+def _one_number(got: object) -> str | None:
+    """None if ``got`` is one real number (a float, an int, a numpy number, a 0-d array or tensor)."""
+    if isinstance(got, bool | np.bool_):
+        return "penalised_reward returned a bool: return the penalised reward, a number"
+    if isinstance(got, int | float | np.integer | np.floating):
+        return None
+    arr = None if isinstance(got, str | bytes) else _array(got)
+    if arr is None:
+        return f"penalised_reward should return one number, got {type(got).__name__}"
+    if isinstance(got, np.ndarray | torch.Tensor) and arr.shape == ():
+        return None
+    kind = {"ndarray": "an array", "Tensor": "a tensor"}.get(type(got).__name__, f"a {type(got).__name__}")
+    return (f"penalised_reward returned {kind} of shape {arr.shape}: return one number (a float, for example "
+            "reward - coef * info['force'] ** 2 with plain numbers); the notebook prints it with :7.3f, which "
+            "refuses an array")
 
 
 def case_penalty_no_force(fn: Callable[..., Any]) -> str | None:
@@ -222,7 +324,7 @@ def case_penalty_positive_force(fn: Callable[..., Any]) -> str | None:
 
 
 def case_penalty_negative_force(fn: Callable[..., Any]) -> str | None:
-    return _check_penalty(fn, 1.0, -2.0, -2.0, 0.1)
+    return _check_penalty(fn, 1.0, -2.5, -2.5, 0.1)  # every slip below gives a different number here
 
 
 def case_penalty_clipped_request(fn: Callable[..., Any]) -> str | None:

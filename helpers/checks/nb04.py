@@ -7,10 +7,16 @@
   ``h (B, A)`` and integer ``actions (B,)``, shape ``(B,)``.
 
 The references are ``helpers.discrete``'s. When an answer is wrong, the case
-recomputes the usual slips (no max subtracted, the log of a softmax that
-underflowed, the wrong axis, the temperature left out or multiplied, the
-probabilities instead of their log, an off-by-one action index, rows indexed by
-the actions) and names the one the answer equals.
+recomputes the usual slips (no max subtracted, one max for the whole batch
+instead of one per row, the log of a softmax that underflowed, the wrong axis
+for the max or the sum, the temperature left out or multiplied, the
+probabilities instead of their log, the sign, log10, an off-by-one action index,
+rows indexed by the actions, the greedy action's log-probability) and names the
+one the answer equals. An answer that is infinite somewhere is compared with
+the unstable slips by where it is infinite.
+
+``log_softmax`` must return an array (or a tensor): the solution of the next
+exercise indexes it as ``lp[rows, actions]``. Neither function may change ``h``.
 """
 
 from __future__ import annotations
@@ -49,14 +55,25 @@ def _matches(arr: np.ndarray | None, value: np.ndarray) -> bool:
 Slips = list[tuple[str, np.ndarray]]
 
 
+def _same_breakdown(arr: np.ndarray, value: np.ndarray) -> bool:
+    """``arr`` is infinite or NaN exactly where ``value`` is, and equal to it elsewhere."""
+    bad = ~np.isfinite(arr)
+    return (arr.shape == value.shape and bool(bad.any()) and np.array_equal(bad, ~np.isfinite(value))
+            and bool(np.allclose(arr[~bad], value[~bad], atol=1e-6, rtol=1e-5)))
+
+
 def _diagnose(got: object, want: np.ndarray, slips: Slips, what: str,
-              nonfinite: str | None = None) -> str | None:
+              nonfinite: str | None = None, nonfinite_slips: Slips = ()) -> str | None:
     """``None`` if ``got`` equals ``want``; else the hint of the slip it equals, else a generic hint."""
     arr = _array(got)
     if got is None:
         return f"{what} is None: did you forget to return it?"
-    if arr is not None and arr.shape == want.shape and not np.all(np.isfinite(arr)) and nonfinite:
-        return nonfinite
+    if arr is not None and arr.shape == want.shape and not np.all(np.isfinite(arr)):
+        for slip, value in nonfinite_slips:
+            if _same_breakdown(arr, value):
+                return slip
+        if nonfinite:
+            return nonfinite
     hint = compare(got, want, what)
     if hint is None:
         return None
@@ -68,6 +85,11 @@ def _diagnose(got: object, want: np.ndarray, slips: Slips, what: str,
 
 # ------------------------------------------------------------ 1. log_softmax
 def _log_softmax_slips(h: np.ndarray, t: float) -> Slips:
+    with np.errstate(all="ignore"):
+        return _log_softmax_slips_raw(h, t)
+
+
+def _log_softmax_slips_raw(h: np.ndarray, t: float) -> Slips:
     ref = reference_log_softmax(h, t)
     x = h / t
     slips = [
@@ -82,10 +104,43 @@ def _log_softmax_slips(h: np.ndarray, t: float) -> Slips:
             ("T was applied after normalising: divide h by T first, then take the log-softmax",
              reference_log_softmax(h) / t),
         ]
+    z = x - x.max(-1, keepdims=True)
+    slips += [
+        ("the sign is flipped: log pi <= 0, you returned -log pi", -ref),
+        ("np.log10 is the base-10 log: log pi needs the natural log, np.log",
+         z - np.log10(np.exp(z).sum(-1, keepdims=True))),
+    ]
     if h.ndim == 2:
-        z = x - x.max(0, keepdims=True)
-        slips.append(("you normalised over axis 0 (the batch of states): the actions are the LAST axis (axis=-1)",
-                      z - np.log(np.exp(z).sum(0, keepdims=True))))
+        z0 = x - x.max(0, keepdims=True)
+        slips += [
+            ("you normalised over axis 0 (the batch of states): the actions are the LAST axis (axis=-1)",
+             z0 - np.log(np.exp(z0).sum(0, keepdims=True))),
+            ("you subtracted the max of each column (axis=0): subtract the max of each row, axis=-1 (a shift "
+             "leaves log pi unchanged only if it is the same for every action of the row)",
+             z0 - np.log(np.exp(z0).sum(-1, keepdims=True))),
+            ("the sum in log sum exp runs over axis 0 (the batch): sum each row's actions, axis=-1, keepdims=True",
+             z - np.log(np.exp(z).sum(0, keepdims=True))),
+            ("the sum in log sum exp runs over the whole array: sum each row's actions, axis=-1, keepdims=True",
+             z - np.log(np.exp(z).sum())),
+            ("the log sum exp runs over the whole array: compute it for each row, axis=-1, keepdims=True",
+             x - x.max() - np.log(np.exp(x - x.max()).sum())),
+        ]
+    return slips
+
+
+def _log_softmax_breakdowns(h: np.ndarray, t: float) -> Slips:
+    """The unstable slips, computed as the student would (infinite where theirs is)."""
+    x = h / t
+    with np.errstate(all="ignore"):
+        e = np.exp(x - x.max(-1, keepdims=True))
+        slips = [
+            (f"exp overflowed: {STABLE}", x - np.log(np.exp(x).sum(-1, keepdims=True))),
+            ("you subtracted one max for the whole batch (h.max()): subtract the max of each row, "
+             "h.max(axis=-1, keepdims=True); a row far below the batch's max underflows to exp(...) = 0, and its "
+             "log is -inf", x - x.max() - np.log(np.exp(x - x.max()).sum(-1, keepdims=True))),
+            ("-inf where pi underflowed to 0: log(0) = -inf; compute log pi = x - max - log sum exp(x - max) "
+             "directly instead of the log of a softmax", np.log(e / e.sum(-1, keepdims=True))),
+        ]
     return slips
 
 
@@ -94,15 +149,27 @@ def _log_softmax_case(h: list, t: float, what: str, nonfinite: str | None = None
     h_arr = np.asarray(h, dtype=np.float64)
 
     def case(fn: Callable[..., object]) -> str | None:
+        given = h_arr.copy()
         try:
-            got = fn(h_arr.copy(), t) if t != 1.0 else fn(h_arr.copy())
+            with np.errstate(all="ignore"):
+                got = fn(given, t) if t != 1.0 else fn(given)
+        except np.exceptions.AxisError as exc:
+            return (f"log_softmax {what}: {exc}; use axis=-1, the last axis, which is the actions' for one state "
+                    "(A,) and for a batch (B, A)")
         except ValueError as exc:
             if "broadcast" not in str(exc):
                 raise
             return (f"log_softmax {what}: shapes do not broadcast ({exc}); keep the reduced axis, "
                     "h.max(axis=-1, keepdims=True), so that (B, A) - (B, 1) works")
+        if not np.array_equal(given, h_arr):
+            return ("log_softmax changed the h it was given (h -= ... or h /= ... work in place): compute new arrays "
+                    "and leave h as it was")
+        if got is not None and not isinstance(got, np.ndarray | np.generic) and not hasattr(got, "detach"):
+            return (f"log_softmax returned a {type(got).__name__}: return a numpy array of h's shape (the next "
+                    "exercise indexes it, lp[rows, actions])")
         label = f"log_softmax(h, T={t:g}) {what}"
-        hint = _diagnose(got, reference_log_softmax(h_arr, t), _log_softmax_slips(h_arr, t), label, nonfinite)
+        hint = _diagnose(got, reference_log_softmax(h_arr, t), _log_softmax_slips(h_arr, t), label, nonfinite,
+                         _log_softmax_breakdowns(h_arr, t))
         if hint and "is wrong" in hint and h_arr.ndim == 2:
             arr = _array(got)
             if arr is not None and arr.shape == h_arr.shape and not np.allclose(np.exp(arr).sum(-1), 1, atol=1e-6):
@@ -136,6 +203,10 @@ def _categorical_slips(h: np.ndarray, a: np.ndarray, t: float) -> Slips:
     off = "off by one in the action index: action a is column a of h (0-based), pick lp[i, actions[i]]"
     slips = [
         ("you returned pi(a|s), not log pi(a|s)", np.exp(lp[rows, a])),
+        ("the sign is flipped: log pi <= 0, you returned -log pi(a|s) (the loss's sign belongs in the loss)",
+         -lp[rows, a]),
+        ("that is the log-probability of the most likely action (the max of each row): pick the action taken, "
+         "lp[i, actions[i]]", lp.max(-1)),
         ("the preference h(s, a) / T is not a log-probability: subtract log sum_b exp(h_b / T) (your log_softmax)",
          h[rows, a] / t),
         (off, lp[rows, (a + 1) % n]),
@@ -155,13 +226,26 @@ def _categorical_case(h: list, a: list[int], t: float, what: str, nonfinite: str
     a_arr = np.asarray(a, dtype=np.int64)
 
     def case(fn: Callable[..., object]) -> str | None:
-        got = fn(h_arr.copy(), a_arr.copy(), t) if t != 1.0 else fn(h_arr.copy(), a_arr.copy())
+        given = h_arr.copy()
+        with np.errstate(all="ignore"):
+            got = fn(given, a_arr.copy(), t) if t != 1.0 else fn(given, a_arr.copy())
+        if not np.array_equal(given, h_arr):
+            return ("categorical_log_prob changed the h it was given (h -= ... or h /= ... work in place): compute "
+                    "new arrays and leave h as it was")
         label = f"categorical_log_prob {what}"
         arr = _array(got)
         b = len(a_arr)
         if arr is not None and arr.shape in ((b, h_arr.shape[1]), (b, b)) and arr.shape != (b,):
             return (f"{label} has shape {arr.shape}, expected ({b},): index row i with actions[i], "
                     "lp[np.arange(len(actions)), actions] (not lp[actions] or lp[:, actions])")
+        if got is None:
+            return f"{label} is None: did you forget to return it?"
+        if arr is not None and arr.shape == (b, 1):
+            return (f"{label} has shape ({b}, 1), expected ({b},): one number per row, drop the last axis "
+                    "(take_along_axis keeps it: add [:, 0])")
+        if arr is not None and arr.shape == ():
+            return (f"{label} is one number, expected shape ({b},): one log-probability per row, do not sum or "
+                    "average them")
         hint = _diagnose(got, reference_categorical_log_prob(h_arr, a_arr, t), _categorical_slips(h_arr, a_arr, t),
                          label, nonfinite)
         return hint

@@ -15,23 +15,32 @@ Two exercises:
   ``_on_step`` records every finished training episode (``info["episode"]``
   from SB3's ``Monitor``: env steps done and return) and stops training
   (returns ``False``) once the mean return of the last ``window`` episodes
-  reaches ``threshold``. The cases drive the student's class with a fake model
-  (what ``BaseCallback`` reads: ``num_timesteps``, ``get_env()``, ``logger``)
-  and scripted ``infos``, as SB3's collection loop does; the tests also check
-  the reference against a real PPO run. Slips recognised: returning ``None``
-  (SB3 reads it as "stop"), True/False swapped, reading only ``infos[0]``,
-  ``n_calls`` for env steps, lengths for returns, the mean over all episodes,
-  stopping before ``window`` episodes, ``>`` for ``>=``.
+  reaches ``threshold``. The cases drive the student's class with a stand-in
+  model (``num_timesteps``, ``get_env()``, SB3's own ``Logger`` so that
+  ``self.logger.record(...)`` works, ``ep_info_buffer``) and scripted
+  ``infos``, ``dones`` and ``rewards``, as SB3's collection loop does; the tests
+  also check the reference against a real PPO run. Anything else a callback
+  reads is named as the student wrote it (``self.model.foo``), never by the
+  stand-in's class. Slips recognised: returning ``None`` (SB3 reads it as
+  "stop"), True/False swapped, reading only ``infos[0]``, ``n_calls`` for env
+  steps, lengths for returns, stopping in the middle of a step's episodes, the
+  mean over all episodes or over ``window - 1`` or ``window + 1``, stopping
+  before ``window`` episodes (a mean of fewer, or a sum divided by ``window``),
+  waiting for ``window + 1``, ``>`` for ``>=``, testing before recording (one
+  step late). The stopping scripts reach the threshold exactly when the window
+  first fills, and a slip is named only if it stops as the answer does on all
+  of them.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Sequence
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 
 from helpers.actor_critic import td_advantage as reference_td_advantage
 from helpers.checks import Case, compare
@@ -73,6 +82,15 @@ def _slips(r: np.ndarray, v: np.ndarray, vn: np.ndarray, term: np.ndarray, trunc
          "returned (at an episode's end values[t + 1] belongs to the next episode)"),
         ((r + gamma * vn - v) * (1 - t),
          "a fall zeroes only the bootstrap gamma V(s_{t+1}); r_t - V(s_t) stays: delta_t = r_t - V(s_t) there"),
+        (r + gamma * vn * (1 - tr) - v,
+         "you stopped the bootstrap at the time limit (truncated) and kept it through falls: it is the other way "
+         "round, only terminated stops it"),
+        (r + gamma * vn * (1 - t * tr) - v,
+         "the bootstrap stops at every fall (terminated), not only where both flags are set"),
+        (r + gamma * vn * t - v,
+         "the bootstrap is multiplied by 1 - terminated (kept while the pole is up), not by terminated"),
+        (r + gamma * v * (1 - t) - vn,
+         "values and next_values are swapped: delta_t = r_t + gamma next_values[t] (1 - terminated_t) - values[t]"),
     ]
 
 
@@ -88,6 +106,12 @@ def _diagnose_td(fn: Callable[..., Any], r: Sequence[float], v: Sequence[float],
             return ("terminated is a boolean array and 1 - terminated fails on booleans: use "
                     "1.0 - terminated.astype(float) (or np.where(terminated, 0.0, ...))")
         raise
+    except ValueError as exc:
+        if "truth value of an array" in str(exc):
+            return ("terminated and truncated are arrays, one flag per transition: `if`, `not`, `and` and `or` "
+                    "need one value; work elementwise, e.g. 1.0 - terminated.astype(float) or "
+                    "np.where(terminated, ...)")
+        raise
     if got is None:
         return "td_advantage returned None: return the array delta of shape (N,)"
     for a, c in zip(args, copies, strict=True):
@@ -100,10 +124,34 @@ def _diagnose_td(fn: Callable[..., Any], r: Sequence[float], v: Sequence[float],
     if hint.startswith(("delta " + where + " has shape", "delta " + where + " should be")):
         return hint
     arr = np.asarray(got.detach().numpy() if hasattr(got, "detach") else got, dtype=np.float64)
-    for variant, slip in _slips(*args, gamma):
-        if not np.allclose(variant, want) and np.allclose(arr, variant, atol=1e-6, rtol=1e-5):
+    probes = [(p, _td_output(fn, p)) for p in _TD_PROBES]
+    for i, (variant, slip) in enumerate(_slips(*args, gamma)):
+        if not np.allclose(variant, want) and np.allclose(arr, variant, atol=1e-6, rtol=1e-5) and all(
+            out is not None and np.allclose(out, _slips(*p)[i][0], atol=1e-6, rtol=1e-5) for p, out in probes
+        ):
             return slip
     return hint
+
+
+_TD_PROBES: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]] = [
+    # every combination of the two flags, and a step inside an episode; then one step of each kind
+    (np.array([1.0, 0.5, 2.0, 1.5]), np.array([50.0, 60.0, 70.0, 80.0]), np.array([55.0, 65.0, 72.0, 85.0]),
+     np.array([True, True, False, False]), np.array([False, True, False, True]), 0.95),
+    (np.array([0.3, 1.0, -0.5]), np.array([4.0, -2.0, 7.0]), np.array([3.0, 6.0, -1.0]),
+     np.array([False, True, False]), np.array([False, False, True]), 0.8),
+]
+"""Inputs on which a slip must also explain the answer before the hint names it (slips that agree on
+one case's flags differ here)."""
+
+
+def _td_output(fn: Callable[..., Any], probe: tuple[Any, ...]) -> np.ndarray | None:
+    """``fn`` on a probe (copies of its inputs) as a float array, or None if it fails there."""
+    try:
+        got = fn(*(a.copy() for a in probe[:5]), probe[5])
+        arr = np.asarray(got.detach().numpy() if hasattr(got, "detach") else got, dtype=np.float64)
+    except Exception:  # noqa: BLE001 - an answer that fails on a probe matches no slip
+        return None
+    return arr if arr.shape == probe[0].shape else None
 
 
 def case_no_flags(fn: Callable[..., Any]) -> str | None:
@@ -190,64 +238,154 @@ class ReferenceStopAtMeanReturn(BaseCallback):
         return not (len(recent) == self.window and float(np.mean(recent)) >= self.threshold)
 
 
-class FakeModel:
-    """What ``BaseCallback`` reads from an SB3 model: ``num_timesteps``, ``get_env()``, ``logger``."""
+class _Unsimulated(AttributeError):
+    """An attribute a callback read that the check does not simulate (``what``, in the student's words)."""
+
+    def __init__(self, what: str) -> None:
+        super().__init__(what)
+        self.what = what
+
+
+class _UnsimulatedKey(KeyError):
+    """A key of ``self.locals`` that the check does not simulate."""
+
+    def __init__(self, what: str) -> None:
+        super().__init__(what)
+        self.what = what
+
+
+class _StandIn:
+    """An attribute a stand-in lacks is reported as what the student's code read, never by the stand-in's name."""
+
+    _label = "self.model"
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__"):
+            raise AttributeError(name)
+        raise _Unsimulated(f"{self._label}.{name}")
+
+
+class FakeVecEnv(_StandIn):
+    """The training env as a callback sees it: ``num_envs``."""
+
+    _label = "self.training_env"
+
+    def __init__(self, n_envs: int) -> None:
+        self.num_envs = n_envs
+
+
+class FakeModel(_StandIn):
+    """What a callback may read from an SB3 model: ``num_timesteps``, ``get_env()``, ``logger``, ``ep_info_buffer``.
+
+    ``logger`` is SB3's own ``Logger`` writing nowhere, so ``self.logger.record(...)`` works as in training.
+    """
 
     def __init__(self, n_envs: int) -> None:
         self.num_timesteps = 0
-        self.logger = None
-        self._env = SimpleNamespace(num_envs=n_envs)
+        self.n_envs = n_envs
+        self.logger = Logger(folder=None, output_formats=[])
+        self.ep_info_buffer: deque[dict[str, float]] = deque(maxlen=100)
+        self.ep_success_buffer: deque[bool] = deque(maxlen=100)
+        self._env = FakeVecEnv(n_envs)
 
-    def get_env(self) -> SimpleNamespace:
+    def get_env(self) -> FakeVecEnv:
         return self._env
 
 
-Script = list[list[tuple[float, int] | None]]
-"""Per call of ``on_step``, per env: ``(return, length)`` if that env's episode ended on this step, else None."""
+class _Locals(dict):  # type: ignore[type-arg]
+    """``self.locals``: the keys SB3's collection loop has that a callback reads; others are reported."""
+
+    def __missing__(self, key: object) -> Any:
+        raise _UnsimulatedKey(f"self.locals[{key!r}]")
+
+
+Script = list[list[float | None]]
+"""Per call of ``on_step``, per env: the episode's return if that env's episode ended on this step, else None."""
 
 
 def drive(cls: Callable[..., Any], script: Script, threshold: float, window: int) -> dict[str, Any]:
     """Run a callback class through ``script`` as SB3's collection loop would; stop when it says so.
 
-    Returns ``{"steps", "returns", "flags"}``: what the callback recorded and
-    what each ``on_step`` returned (the loop stops at the first falsy value).
+    Each step gives every env a reward (1 per step, the last step of an episode whatever makes the
+    episode's rewards sum to its return), ``dones`` and ``infos`` (with Monitor's ``info["episode"]``
+    on the step that ended an episode); ``ep_info_buffer`` is updated after ``on_step``, as in SB3.
+    Returns ``{"steps", "returns", "flags", "containers"}``: what the callback recorded, what each
+    ``on_step`` returned (the loop stops at the first falsy value) and the types of ``steps``, ``returns``.
     """
     n_envs = len(script[0])
     cb = cls(threshold=threshold, window=window)
     model = FakeModel(n_envs)
     cb.init_callback(model)  # type: ignore[arg-type]
-    local_vars: dict[str, Any] = {"infos": [{} for _ in range(n_envs)], "dones": np.zeros(n_envs, dtype=bool)}
+    local_vars = _Locals(infos=[{} for _ in range(n_envs)], dones=np.zeros(n_envs, dtype=bool),
+                         rewards=np.zeros(n_envs, dtype=np.float32), new_obs=np.zeros((n_envs, 4), dtype=np.float32))
     cb.on_training_start(local_vars, {})
     flags: list[Any] = []
+    length, total = [0] * n_envs, [0.0] * n_envs
     for call in script:
         model.num_timesteps += n_envs
-        infos, dones = [], []
-        for ended in call:
+        infos: list[dict[str, Any]] = []
+        dones, rewards = np.zeros(n_envs, dtype=bool), np.ones(n_envs, dtype=np.float32)
+        for e, ended in enumerate(call):
+            length[e] += 1
             if ended is None:
                 infos.append({})
-                dones.append(False)
-            else:
-                r, length = ended
-                infos.append({"episode": {"r": r, "l": length, "t": 0.0}, "terminal_observation": np.zeros(4)})
-                dones.append(True)
-        cb.update_locals({"infos": infos, "dones": np.array(dones)})
+                total[e] += 1.0
+                continue
+            rewards[e] = ended - total[e]
+            infos.append({"episode": {"r": ended, "l": length[e], "t": 0.0},
+                          "terminal_observation": np.zeros(4, dtype=np.float32), "TimeLimit.truncated": False})
+            dones[e] = True
+            length[e], total[e] = 0, 0.0
+        cb.update_locals({"infos": infos, "dones": dones, "rewards": rewards,
+                          "new_obs": np.zeros((n_envs, 4), dtype=np.float32)})
         flag = cb.on_step()
         flags.append(flag)
         if not flag:
             break
-    return {"steps": list(getattr(cb, "steps", [])), "returns": list(getattr(cb, "returns", [])), "flags": flags}
+        model.ep_info_buffer.extend(info["episode"] for info in infos if "episode" in info)
+    return {"steps": list(getattr(cb, "steps", [])), "returns": list(getattr(cb, "returns", [])), "flags": flags,
+            "containers": (type(getattr(cb, "steps", None)), type(getattr(cb, "returns", None)))}
 
 
-def _script(n_envs: int, calls: int, ends: dict[tuple[int, int], tuple[float, int]]) -> Script:
-    """``ends[(call, env)] = (return, length)``; every other entry None."""
+def _script(n_envs: int, calls: int, ends: dict[tuple[int, int], float]) -> Script:
+    """``ends[(call, env)] = return``; every other entry None."""
     return [[ends.get((c, e)) for e in range(n_envs)] for c in range(calls)]
+
+
+def _unsimulated_hint(what: str) -> str:
+    return (f"your callback reads {what}, which this check does not simulate: the exercise needs only "
+            "self.locals['infos'] (info['episode']['r'] of each finished episode) and self.num_timesteps")
+
+
+def _flags(cls: Callable[..., Any], script: Script, threshold: float, window: int) -> list[bool] | None:
+    """What ``cls``'s ``on_step`` returned on ``script``, or None if it failed there."""
+    try:
+        return [bool(x) for x in drive(cls, script, threshold, window)["flags"]]
+    except Exception:  # noqa: BLE001 - a callback that fails elsewhere matches no slip
+        return None
+
+
+def _stop_hint(cls: Callable[..., Any], flags: list[bool], want: list[Any], script: Script, threshold: float,
+               window: int, where: str) -> str:
+    """The slip whose stopping matches ``cls``'s on this script and on every other script of the cases."""
+    for variant, hint in _STOP_SLIPS:
+        if flags != _flags(variant, script, threshold, window):
+            continue
+        if all(_flags(cls, *other[:3]) == _flags(variant, *other[:3]) for other in _STOP_SCRIPTS):
+            return hint
+    stopped = len(flags) if not flags[-1] else None
+    return (f"training {'stopped at call ' + str(stopped) if stopped else 'did not stop'} {where}; it should stop "
+            f"at call {len(want)}, the first time the mean of the last {window} returns is >= {threshold:g}")
 
 
 def _diagnose_cb(cls: Callable[..., Any], script: Script, threshold: float, window: int, where: str) -> str | None:
     """None if ``cls`` records and stops as the reference does on ``script``; else the most specific hint."""
     if not (isinstance(cls, type) and issubclass(cls, BaseCallback)):
         return "StopAtMeanReturn should be a class derived from stable_baselines3.common.callbacks.BaseCallback"
-    got = drive(cls, script, threshold, window)
+    try:
+        got = drive(cls, script, threshold, window)
+    except (_Unsimulated, _UnsimulatedKey) as exc:
+        return _unsimulated_hint(exc.what)
     want = drive(ReferenceStopAtMeanReturn, script, threshold, window)
     if any(f is None for f in got["flags"]):
         return ("_on_step returned None, which SB3 reads as 'stop training' (it tests `if not callback.on_step()`): "
@@ -255,16 +393,25 @@ def _diagnose_cb(cls: Callable[..., Any], script: Script, threshold: float, wind
     if len(got["flags"]) == 1 and len(want["flags"]) > 1 and not any(e is not None for e in script[0]):
         return ("training stopped at the first step, before any episode ended: _on_step returns True to keep "
                 "training and False to stop (are they swapped?)")
+    for container, name in zip(got["containers"], ("steps", "returns"), strict=True):
+        if container is type(None):
+            return f"self.{name} is missing: keep the list __init__ creates and append to it"
+        if not issubclass(container, list | np.ndarray):
+            return (f"self.{name} is a {container.__name__}: keep it a list (append to it); the notebook slices it, "
+                    f"self.{name}[-10:], and plots it")
 
     # --- what was recorded, up to where both were still running
     calls = min(len(got["flags"]), len(want["flags"]))
     n = sum(e is not None for c in script[:calls] for e in c)
-    ended = [(i, e) for i, c in enumerate(script[:calls]) for e in c if e is not None]
     if len(got["returns"]) != len(got["steps"]):
         return "self.steps and self.returns should grow together: one entry of each per finished episode"
     if got["returns"][:n] != want["returns"][:n]:
-        lengths = [float(e[1]) for _, e in ended]
-        first_env = [c[0][0] for c in script[:calls] if c[0] is not None]
+        first_env = [c[0] for c in script[:calls] if c[0] is not None]
+        if (len(got["returns"]) < n and got["returns"] == want["returns"][: len(got["returns"])]
+                and len(got["flags"]) == len(want["flags"])):
+            return ("record every episode that ended on this step before you stop: with several envs several "
+                    "episodes can end on one step, and the test of the mean comes after the loop over the infos")
+        lengths = _lengths(script[:calls])
         if got["returns"][:n] == lengths and n:
             return "you recorded the episode lengths info['episode']['l']; the return is info['episode']['r']"
         if len(script[0]) > 1 and got["returns"][: len(first_env)] == first_env and len(got["returns"]) < n:
@@ -273,92 +420,140 @@ def _diagnose_cb(cls: Callable[..., Any], script: Script, threshold: float, wind
         return (f"self.returns {where} is {got['returns'][:8]}, expected {want['returns'][:8]}: append "
                 "info['episode']['r'] for every info that has an 'episode' key")
     if got["steps"][:n] != want["steps"][:n]:
-        if got["steps"][:n] == [i + 1 for i, _ in ended]:
+        ended_calls = [i + 1 for i, c in enumerate(script[:calls]) for e in c if e is not None]
+        if got["steps"][:n] == ended_calls:
             return ("self.steps holds n_calls (calls of on_step); with several envs each call is n_envs env steps: "
                     "record self.num_timesteps")
         return f"self.steps {where} is {got['steps'][:8]}, expected {want['steps'][:8]} (self.num_timesteps)"
 
-    # --- when it stopped: compare with the usual slips, run on the same script
+    # --- when it stopped: compare with the usual slips, run on the same scripts
     flags = [bool(x) for x in got["flags"]]
     if flags == [bool(x) for x in want["flags"]]:
         return None
-    for variant, hint in _STOP_SLIPS:
-        if flags == [bool(x) for x in drive(variant, script, threshold, window)["flags"]]:
-            return hint
-    stopped = len(flags) if not flags[-1] else None
-    return (f"training {'stopped at call ' + str(stopped) if stopped else 'did not stop'} {where}; it should stop "
-            f"at call {len(want['flags'])}, the first time the mean of the last {window} returns is >= {threshold:g}")
+    return _stop_hint(cls, flags, want["flags"], script, threshold, window, where)
 
 
-def _stop_variant(*, window_mean: bool = True, full_window: bool = True, ge: bool = True,
-                  swapped: bool = False) -> type[BaseCallback]:
-    """The reference with one slip in its stopping rule (it records the same)."""
+def _lengths(script: Script) -> list[float]:
+    """The lengths of the episodes that end in ``script``, in the order they are recorded."""
+    since = [0] * len(script[0])
+    out: list[float] = []
+    for call in script:
+        for e, ended in enumerate(call):
+            since[e] += 1
+            if ended is not None:
+                out.append(float(since[e]))
+                since[e] = 0
+    return out
+
+
+def _stop_variant(*, window_mean: bool = True, full_window: str = ">=", ge: bool = True, swapped: bool = False,
+                  divide_by_window: bool = False, last: int = 0, late: bool = False) -> type[BaseCallback]:
+    """The reference with one slip in its stopping rule (it records the same).
+
+    ``full_window``: ``">="`` (right), ``">"`` (one episode too many) or ``"none"`` (no wait);
+    ``last``: the mean is over the last ``window + last`` returns; ``late``: decide before recording.
+    """
 
     class Variant(ReferenceStopAtMeanReturn):
-        def _on_step(self) -> bool:
-            ReferenceStopAtMeanReturn._on_step(self)
-            recent = self.returns[-self.window:] if window_mean else self.returns
-            full = len(self.returns) >= self.window if full_window else len(recent) > 0
-            mean = float(np.mean(recent)) if recent else -np.inf
+        def _decide(self) -> bool:
+            k = self.window + last
+            recent = self.returns[-k:] if window_mean else self.returns
+            full = {">=": len(self.returns) >= self.window, ">": len(self.returns) > self.window,
+                    "none": len(recent) > 0}[full_window]
+            if divide_by_window:
+                mean = float(np.sum(recent)) / self.window
+                full = len(recent) > 0
+            else:
+                mean = float(np.mean(recent)) if recent else -np.inf
             reached = full and (mean >= self.threshold if ge else mean > self.threshold)
             return reached if swapped else not reached
+
+        def _on_step(self) -> bool:
+            if late:
+                flag = self._decide()
+                ReferenceStopAtMeanReturn._on_step(self)
+                return flag
+            ReferenceStopAtMeanReturn._on_step(self)
+            return self._decide()
 
     return Variant
 
 
 _STOP_SLIPS: list[tuple[type[BaseCallback], str]] = [
     (_stop_variant(swapped=True), "_on_step returns True to keep training and False to stop (are they swapped?)"),
-    (_stop_variant(full_window=False), "it stopped before `window` episodes had finished: wait until the last "
-                                       "`window` returns exist (len(self.returns) >= self.window)"),
+    (_stop_variant(full_window="none"), "it stopped before `window` episodes had finished: wait until the last "
+                                        "`window` returns exist (len(self.returns) >= self.window)"),
+    (_stop_variant(divide_by_window=True), "it stopped before `window` episodes had finished: sum(last returns) / "
+                                           "window is not yet a mean of `window` returns; wait until "
+                                           "len(self.returns) >= self.window"),
+    (_stop_variant(full_window=">"), "it waited for one episode more than `window`: stop as soon as `window` "
+                                     "episodes have ended (len(self.returns) >= self.window, not >)"),
     (_stop_variant(window_mean=False), "the mean should be over the last `window` episodes only "
                                        "(self.returns[-self.window:]), not over every episode so far"),
+    (_stop_variant(last=-1), "the mean is over the last window - 1 returns: self.returns[-self.window:] holds the "
+                             "last `window`"),
+    (_stop_variant(last=1), "the mean is over the last window + 1 returns: self.returns[-self.window:] holds the "
+                            "last `window`"),
     (_stop_variant(ge=False), "reaching the threshold counts: stop when the mean is >= threshold (you used >)"),
+    (_stop_variant(late=True), "it stopped one step late: you tested the mean before recording this step's "
+                               "episodes; append them first, then test"),
 ]
+
+
+# (script, threshold, window, where): the stopping scripts; each case runs one, slips are matched on all of them
+_STOP_SCRIPTS: list[tuple[Script, float, int, str]] = [
+    # the first episode alone is above the threshold; the window is 3
+    (_script(1, 9, {(1, 0): 150.0, (3, 0): 20.0, (5, 0): 30.0, (7, 0): 25.0}), 100.0, 3, "with window = 3"),
+    # 10, 20, 90, 100, 110: the last three average exactly 100 = threshold at the fifth episode
+    (_script(1, 13, {(1, 0): 10.0, (3, 0): 20.0, (5, 0): 90.0, (7, 0): 100.0, (9, 0): 110.0, (11, 0): 120.0}),
+     100.0, 3, "at the fifth episode"),
+    # two envs improving; the window of 4 reaches 60 when the sixth episode ends
+    (_script(2, 11, {(1, 0): 10.0, (2, 1): 20.0, (4, 0): 40.0, (5, 1): 50.0, (7, 0): 70.0, (7, 1): 80.0,
+                     (9, 0): 90.0}), 60.0, 4, "with 2 envs and window = 4"),
+    # 90, 100, 110: exactly the threshold when the window first fills; then 90 (mean 100 again), 120
+    (_script(1, 11, {(1, 0): 90.0, (3, 0): 100.0, (5, 0): 110.0, (7, 0): 90.0, (9, 0): 120.0}), 100.0, 3,
+     "when the window of 3 first fills (mean exactly 100)"),
+    # 200, 150, then low: the first two alone are way above the threshold, the window is 3
+    (_script(1, 9, {(1, 0): 200.0, (3, 0): 150.0, (5, 0): 10.0, (7, 0): 10.0}), 100.0, 3,
+     "with 2 large returns before the window of 3 is full"),
+    # two episodes end on one step; the first of them already brings the mean to the threshold
+    (_script(2, 6, {(1, 0): 60.0, (3, 0): 40.0, (3, 1): 70.0}), 50.0, 2,
+     "with 2 envs whose episodes end on the same step"),
+]
+
+
+def _stop_case(index: int) -> Case:
+    script, threshold, window, where = _STOP_SCRIPTS[index]
+
+    def case(cls: Callable[..., Any]) -> str | None:
+        return _diagnose_cb(cls, script, threshold, window, where)
+
+    case.__doc__ = f"stopping {where}"
+    case.__name__ = f"case_stops_{index}"
+    return case
 
 
 def case_records_episodes(cls: Callable[..., Any]) -> str | None:
     """One env, three episodes, never reaching the threshold: what is recorded."""
-    ends = {(3, 0): (20.5, 21), (7, 0): (31.0, 30), (11, 0): (44.5, 45)}
+    ends = {(3, 0): 20.5, (7, 0): 31.0, (11, 0): 44.5}
     return _diagnose_cb(cls, _script(1, 14, ends), threshold=1000.0, window=2, where="with one env")
 
 
 def case_keeps_going_below_threshold(cls: Callable[..., Any]) -> str | None:
     """No episode ends in the first steps: training must go on."""
-    ends = {(5, 0): (12.0, 12)}
+    ends = {(5, 0): 12.5}
     return _diagnose_cb(cls, _script(1, 8, ends), threshold=100.0, window=1, where="before any episode ended")
 
 
 def case_several_envs(cls: Callable[..., Any]) -> str | None:
     """Three envs; episodes end in env 1 and 2, twice on the same step."""
-    ends = {(2, 1): (15.5, 16), (4, 0): (22.0, 22), (4, 2): (18.5, 19), (6, 2): (30.5, 31), (9, 1): (40.0, 40)}
+    ends = {(2, 1): 15.5, (4, 0): 22.0, (4, 2): 18.5, (6, 2): 30.5, (9, 1): 40.0}
     return _diagnose_cb(cls, _script(3, 11, ends), threshold=1000.0, window=3, where="with 3 envs")
-
-
-def case_waits_for_a_full_window(cls: Callable[..., Any]) -> str | None:
-    """The first episode alone is above the threshold; the window is 3."""
-    ends = {(1, 0): (150.0, 150), (3, 0): (20.0, 20), (5, 0): (30.0, 30), (7, 0): (25.0, 25)}
-    return _diagnose_cb(cls, _script(1, 9, ends), threshold=100.0, window=3, where="with window = 3")
-
-
-def case_stops_exactly_at_threshold(cls: Callable[..., Any]) -> str | None:
-    """Returns 10, 20, 90, 100, 110: the last three average exactly 100 = threshold, at the fifth episode."""
-    ends = {(1, 0): (10.0, 10), (3, 0): (20.0, 20), (5, 0): (90.0, 90), (7, 0): (100.0, 100), (9, 0): (110.0, 110),
-            (11, 0): (120.0, 120)}
-    return _diagnose_cb(cls, _script(1, 13, ends), threshold=100.0, window=3, where="at the fifth episode")
-
-
-def case_stops_with_several_envs(cls: Callable[..., Any]) -> str | None:
-    """Two envs improving; the window of 4 reaches 60 when the sixth episode ends."""
-    ends = {(1, 0): (10.0, 10), (2, 1): (20.0, 20), (4, 0): (40.0, 40), (5, 1): (50.0, 50), (7, 0): (70.0, 70),
-            (7, 1): (80.0, 80), (9, 0): (90.0, 90)}
-    return _diagnose_cb(cls, _script(2, 11, ends), threshold=60.0, window=4, where="with 2 envs and window = 4")
 
 
 CALLBACK_CASES: list[Case] = [
     case_records_episodes,
     case_keeps_going_below_threshold,
     case_several_envs,
-    case_waits_for_a_full_window,
-    case_stops_exactly_at_threshold,
-    case_stops_with_several_envs,
+    *(_stop_case(i) for i in range(len(_STOP_SCRIPTS))),
 ]
