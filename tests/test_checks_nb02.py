@@ -123,6 +123,23 @@ def column(rewards, gamma):
     return backward_loop(rewards, gamma)[:, None]
 
 
+def stored_before_update(rewards, gamma):
+    """Stores G[t] before adding r_t: each G[t] holds G_{t+1}."""
+    G, g = np.zeros(len(rewards)), 0.0
+    for t in reversed(range(len(rewards))):
+        G[t] = g
+        g = rewards[t] + gamma * g
+    return G
+
+
+def as_string(rewards, gamma):
+    return str(backward_loop(rewards, gamma))
+
+
+def string_array(rewards, gamma):
+    return backward_loop(rewards, gamma).astype(str)
+
+
 @pytest.mark.parametrize("fn", [reference_discounted_returns, discounted_returns, backward_loop, vectorised])
 def test_right_returns_pass(fn):
     v = verdict_returns(fn)
@@ -145,6 +162,10 @@ def test_right_returns_pass(fn):
         (list_answer, "not a Python list"),
         (as_tensor, "not a torch tensor"),
         (column, "shape (3, 1)"),
+        (stored_before_update, "stored G[t] before adding r_t"),
+        (as_string, "returned a str"),
+        (string_array, "should be floats"),
+        (lambda r, g: "1.5", "returned a str"),
         (lambda r, g: None, "returned None"),
     ],
     ids=lambda x: getattr(x, "__name__", str(x))[:30],
@@ -164,7 +185,7 @@ def test_not_done_yet():
 
 # ------------------------------------------------------------------- the loss
 def student_loss(log_probs, returns, baseline, b=20.0, values=None, *, sign=1.0, reduce="mean", norm="full",
-                 detach=True, unbiased=False, hard_b=None, add=False, in_place=False):
+                 detach=True, unbiased=False, hard_b=None, add=False, in_place=False, eps=1e-8):
     """A student's loss with switches for the usual slips."""
     b = hard_b if hard_b is not None else b
     if baseline == "none":
@@ -177,7 +198,7 @@ def student_loss(log_probs, returns, baseline, b=20.0, values=None, *, sign=1.0,
             w = returns + b if add else returns - b
     elif baseline == "normalised":
         if norm == "full":
-            w = (returns - returns.mean()) / (returns.std(unbiased=unbiased) + 1e-8)
+            w = (returns - returns.mean()) / (returns.std(unbiased=unbiased) + eps)
         elif norm == "std only":
             w = returns / returns.std()
         elif norm == "mean only":
@@ -203,7 +224,7 @@ def dict_dispatch(log_probs, returns, baseline, b=20.0, values=None):
     weights = {
         "none": lambda: returns,
         "constant": lambda: returns - b,
-        "normalised": lambda: (returns - returns.mean()) / returns.std(),
+        "normalised": lambda: (returns - returns.mean()) / (returns.std(correction=0) + 1e-8),
         "value": lambda: returns - values.detach(),
     }[baseline]()
     return -torch.mean(log_probs * weights)
@@ -225,7 +246,7 @@ def _with(**kw):
 
 @pytest.mark.parametrize(
     "fn",
-    [reference_reinforce_loss, _with(), _with(unbiased=True), float32_loss, dict_dispatch, via_reference_weights],
+    [reference_reinforce_loss, _with(), float32_loss, dict_dispatch, via_reference_weights],
     ids=lambda f: f.__name__,
 )
 def test_right_losses_pass(fn):
@@ -240,6 +261,8 @@ def test_right_losses_pass(fn):
         (_with(reduce="sum"), "you summed over the steps"),
         (_with(reduce="none"), "reduce it to one number"),
         (_with(norm="none"), "not normalised"),
+        (_with(unbiased=True), "divides by T - 1 (torch's default"),
+        (_with(eps=0.0), "divide by std G + 1e-8"),
         (_with(norm="std only"), "did not subtract the mean"),
         (_with(norm="mean only"), "did not divide by the std"),
         (_with(detach=False), "values.detach()"),

@@ -80,6 +80,7 @@ EXERCISES: dict[str, tuple[str, str, str]] = {
     "optimal_baseline": ("nb01", "reference_optimal_baseline", "BASELINE_CASES"),
     "discounted_returns": ("nb02", "reference_discounted_returns", "DISCOUNTED_RETURNS_CASES"),
     "reinforce_loss": ("nb02", "reference_reinforce_loss", "REINFORCE_LOSS_CASES"),
+    "reinforce": ("nb02", "reference_reinforce", "REINFORCE_CASES"),
     "squashed_log_prob": ("nb03", "reference_squashed_log_prob", "SQUASH_CASES"),
     "penalised_reward": ("nb03", "reference_penalised_reward", "PENALTY_CASES"),
     "log_softmax": ("nb04", "reference_log_softmax", "LOG_SOFTMAX_CASES"),

@@ -1,6 +1,6 @@
 """Hidden cases of notebook 02 (REINFORCE).
 
-Two exercises, each with a reference and a list of cases:
+Three exercises, each with a reference and a list of cases:
 
 * ``discounted_returns(rewards, gamma) -> np.ndarray``: the returns-to-go
   ``G_t = sum_{k>=t} gamma^(k-t) r_k`` of one episode, shape ``(T,)``, a numpy
@@ -9,31 +9,50 @@ Two exercises, each with a reference and a list of cases:
 * ``reinforce_loss(log_probs, returns, baseline, b=20.0, values=None)``: the
   course's loss ``-(1/T) sum_t w_t log pi(A_t|S_t)`` as a 0-d torch tensor,
   with ``w_t`` the return (``'none'``), ``G_t - b`` (``'constant'``), the
-  normalised return (``'normalised'``; np.std's and torch's default std are
-  both accepted) or ``G_t - V(S_t)`` with ``V`` detached (``'value'``).
-  Reference: ``helpers.reinforce.reinforce_loss``.
+  normalised return ``(G_t - mean G) / (std G + 1e-8)`` with the std over the
+  T steps, as np.std and ``train`` (``'normalised'``), or ``G_t - V(S_t)``
+  with ``V`` detached (``'value'``). Reference: ``helpers.reinforce.reinforce_loss``.
+* ``reinforce(config, seed, episodes) -> list[float]``: the training loop, one
+  update per episode, seeded as ``train`` is; it returns each training
+  episode's undiscounted return. Each case trains it and ``train`` from the
+  same seed for a few episodes (on a reward with a small power penalty, so that
+  any change of the policy shows in the returns) and compares them episode by
+  episode. Reference: ``train``'s returns (``reference_reinforce``).
 
 When an answer is wrong, the case recomputes the usual slips (an off-by-one in
 the discount, a forward instead of a backward sum, a flipped sign, a sum for
-the mean, half of the normalisation, a critic that is not detached...) and
-names the one the answer matches, in one line.
+the mean, half of the normalisation, a critic that is not detached, gradients
+never cleared, a policy copy never synced...) and names the one the answer
+matches, in one line. The loop's slips are replayed by ``_simulate``; the
+check also watches which seeds the env is reset with and whether the policy's
+numpy copy is synced (two slips the returns alone cannot tell apart).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import numbers
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 import torch
 
 from helpers.checks import Case, compare
+from helpers.policies import ValueBaseline
+from helpers.registry import POLICIES, make_policy
+from helpers.reinforce import ReinforceConfig, train
 from helpers.reinforce import reinforce_loss as reference_reinforce_loss
 from helpers.returns import discounted_returns as reference_discounted_returns
+from helpers.wrappers import make_env
 
 __all__ = [
     "DISCOUNTED_RETURNS_CASES",
+    "REINFORCE_CASES",
     "REINFORCE_LOSS_CASES",
     "reference_discounted_returns",
+    "reference_reinforce",
     "reference_reinforce_loss",
 ]
 
@@ -74,6 +93,8 @@ def _returns_slips(r: np.ndarray, gamma: float) -> dict[str, np.ndarray]:
         "every entry is G_0: each G_t restarts at step t and only sums the rewards from t on": np.full(T, ref[0])
         if T
         else ref,
+        "you stored G[t] before adding r_t, so each G[t] holds the return from t+1 on (and G[T-1] is 0): update "
+        "the running return first, then store it": np.append(ref[1:], 0.0) if T else ref,
     }
     for hard in (0.98, 0.99, 0.9):
         if abs(hard - gamma) > 1e-9:
@@ -91,8 +112,16 @@ def _diagnose_returns(fn: Callable[..., object], rewards: object, gamma: float, 
         return "discounted_returns returned None: return the array of returns G_t"
     if isinstance(got, torch.Tensor):
         return "return a numpy array, not a torch tensor (np.array(...) or np.zeros(T) and fill it)"
-    if np.isscalar(got) or (isinstance(got, np.ndarray) and got.size == 1 and len(r) > 1):
-        value = float(np.asarray(got).reshape(-1)[0])
+    if isinstance(got, (str, bytes)):
+        return (
+            f"discounted_returns returned a {type(got).__name__} ({str(got)[:30]!r}), not numbers: return a numpy "
+            f"array of floats, shape ({len(r)},)"
+        )
+    one_number = isinstance(got, (numbers.Real, np.number)) or (
+        isinstance(got, np.ndarray) and got.size == 1 and len(r) > 1 and np.issubdtype(got.dtype, np.number)
+    )
+    if one_number:
+        value = float(np.real(np.asarray(got).reshape(-1)[0]))
         if np.isclose(value, want[0], atol=ATOL, rtol=RTOL):
             return (
                 "you returned only G_0, the return of the whole episode: return G_t for every step t, "
@@ -108,11 +137,13 @@ def _diagnose_returns(fn: Callable[..., object], rewards: object, gamma: float, 
         return f"discounted_returns should return a numpy array, got {type(got).__name__}"
     if got.shape != want.shape:
         return f"discounted_returns returned shape {got.shape}, expected ({len(r)},): one G_t per step {where}"
-    if not np.issubdtype(got.dtype, np.floating):
+    if np.issubdtype(got.dtype, np.integer):
         return (
             f"your array has dtype {got.dtype}, so the discounted returns were rounded to whole numbers: create "
             "it with a float dtype (np.zeros(len(rewards)), not np.zeros_like(rewards) of integer rewards)"
         )
+    if not np.issubdtype(got.dtype, np.floating):
+        return f"your array has dtype {got.dtype}: the returns G_t should be floats (np.zeros(len(rewards)), filled)"
     got64 = got.astype(np.float64)
     if not np.all(np.isfinite(got64)):
         return f"discounted_returns returned NaN or infinity {where}"
@@ -172,6 +203,12 @@ DISCOUNTED_RETURNS_CASES: list[Case] = [
 LOSS_BASELINES = ("none", "constant", "normalised", "value")
 
 
+UNBIASED_STD_HINT = (
+    "your std divides by T - 1 (torch's default, unbiased=True): the normalised returns divide by the std over "
+    "the episode's T steps, as np.std and train do (returns.std(unbiased=False))"
+)
+
+
 def _weights(G: np.ndarray, baseline: str, b: float, v: np.ndarray | None, unbiased: bool = False) -> np.ndarray:
     if baseline == "none":
         return G
@@ -218,7 +255,10 @@ def _loss_slips(
         if abs(b - 20.0) > 1e-9:
             slips.append((f"you used b = 20, not the argument b (= {b:g} here)", loss(G - 20.0)))
     elif baseline == "normalised":
-        slips.append(("the returns were not normalised: w_t = (G_t - mean G) / std G", loss(G)))
+        slips += [
+            (UNBIASED_STD_HINT, loss(_weights(G, baseline, b, v, unbiased=True))),
+            ("the returns were not normalised: w_t = (G_t - mean G) / std G", loss(G)),
+        ]
         for ddof in (0, 1):  # np.std's and torch's default
             slips += [
                 ("you divided by the std but did not subtract the mean: w_t = (G_t - mean G) / std G",
@@ -285,20 +325,20 @@ def _diagnose_loss(fn: Callable[..., object], baseline: str, b: float, seed: int
     lp_np, G_np = lp0.numpy().astype(np.float64), G0.numpy()
     v_np = v0.numpy().astype(np.float64) if baseline == "value" else None
     value = float(got.detach().double().reshape(()))
-    wants = [float(reference_reinforce_loss(lp0.double(), G0, baseline, b, v0))]
-    if baseline == "normalised":  # torch's default std (n - 1) is a fine normalisation too
-        wants.append(float(-(lp_np * _weights(G_np, baseline, b, v_np, unbiased=True)).mean()))
-    if not any(np.isclose(value, w, atol=1e-5, rtol=1e-4) for w in wants):
+    want = float(reference_reinforce_loss(lp0.double(), G0, baseline, b, v0))
+    if not np.isfinite(value):
+        return f"the loss is {value} {where}"
+    if not np.isclose(value, want, atol=1e-5, rtol=1e-4):
         for hint, slip in _loss_slips(G_np, lp_np, baseline, b, v_np):
-            if np.isclose(value, slip, atol=1e-5, rtol=1e-4) and not np.isclose(slip, wants[0], rtol=1e-4):
+            if np.isclose(value, slip, atol=1e-5, rtol=1e-4) and not np.isclose(slip, want, rtol=1e-4):
                 return hint
-        return f"the loss is wrong {where}: got {value:.6g}, expected {wants[0]:.6g}"
+        return f"the loss is wrong {where}: got {value:.6g}, expected {want:.6g}"
 
     inputs = (log_probs, values) if values is not None else (log_probs,)
     grads = torch.autograd.grad(got.reshape(()), inputs, allow_unused=True)
     if grads[0] is None:
         return "no gradient reaches log_probs: keep the loss a torch expression of log_probs"
-    w = _weights(G_np, baseline, b, v_np, unbiased=len(wants) > 1 and np.isclose(value, wants[1], rtol=1e-4))
+    w = _weights(G_np, baseline, b, v_np)
     hint = compare(grads[0], -w / T, f"the gradient of your loss with respect to log_probs {where}", 1e-6, 1e-3)
     if hint:
         return hint + " (it should be -w_t / T: the weights are constants)"
@@ -333,13 +373,458 @@ def case_loss_unknown_baseline(fn: Callable[..., object]) -> str | None:
     )
 
 
+def case_loss_normalised_equal_returns(fn: Callable[..., object]) -> str | None:
+    """Every G_t equal (std 0, e.g. a one-step episode): the 1e-8 keeps the normalised weights at 0, not NaN."""
+    lp = (-1.6 - torch.linspace(0.0, 1.0, 5)).requires_grad_(True)
+    returns = torch.full((5,), 7.0, dtype=torch.float64)
+    got = fn(lp, returns, "normalised", b=20.0, values=None)
+    value = _as_number(got)
+    if value is None:
+        return None  # the other cases say what is wrong with the type
+    if not np.isfinite(value):
+        return (
+            f"when every return of an episode is the same (std 0, as in a one-step episode) your loss is {value}: "
+            "divide by std G + 1e-8, not by std G"
+        )
+    if abs(value) > 1e-6:
+        return (
+            "when every return of an episode is the same, the normalised weights are all 0 and so is the loss; "
+            f"got {value:.6g}"
+        )
+    return None
+
+
+def _as_number(x: object) -> float | None:
+    """``x`` as a float if it is one number (a 0-d or one-element tensor or array, a Python number), else None."""
+    if isinstance(x, torch.Tensor):
+        return float(x.detach().double().reshape(-1)[0]) if x.numel() == 1 and not x.is_complex() else None
+    if isinstance(x, np.ndarray):
+        real = np.issubdtype(x.dtype, np.integer) or np.issubdtype(x.dtype, np.floating)
+        return float(x.reshape(-1)[0]) if x.size == 1 and real else None
+    if isinstance(x, (numbers.Real, np.integer, np.floating)) and not isinstance(x, bool):
+        return float(x)
+    return None
+
+
 REINFORCE_LOSS_CASES: list[Case] = [
     _loss_case("none", 20.0, 0, 40),
     _loss_case("constant", 20.0, 2, 40),
     _loss_case("constant", 10.0, 3, 25),
     _loss_case("normalised", 20.0, 4, 40),
     _loss_case("normalised", 20.0, 5, 17),
+    case_loss_normalised_equal_returns,
     _loss_case("value", 20.0, 6, 40),
     _loss_case("value", 20.0, 7, 12),
     case_loss_unknown_baseline,
 ]
+
+
+# ------------------------------------------------------------ 3. the loop
+PENALTY: tuple[Any, ...] = (("action_penalty", {"coef": 0.05, "kind": "power"}),)
+"""A reward that varies with the state, 1 - 0.05 |F x_dot| per step: any change of the policy shows in the returns."""
+
+RTOL_LOOP = 3e-6
+"""Returns agree within this (relative, and absolute below 1): a loop that computes the same numbers in another
+order (a float32 G, torch's mean for numpy's) stays within 3e-7 over a case; the slips move them by 1e-5 or more."""
+
+
+def reference_reinforce(config: ReinforceConfig, seed: int, episodes: int) -> list[float]:
+    """The training returns of ``helpers.reinforce.train`` for ``episodes`` episodes: exercise 3's reference."""
+    return list(train(replace(config, episodes=episodes, test_episodes=0), seed)["returns"])
+
+
+def _simulate(config: ReinforceConfig, seed: int, episodes: int, slip: str | None = None) -> list[float]:
+    """``train``'s loop written out as exercise 3 asks for it, with one of the usual slips (``LOOP_SLIPS``).
+
+    With ``slip=None`` it gives ``train``'s returns exactly (a test says so).
+    """
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    env = make_env(config.env_id, config.env_kwargs, config.wrappers)
+    n_obs = int(np.prod(env.observation_space.shape))
+    policy = make_policy(config.policy, n_obs=n_obs, **config.policy_kwargs)
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    value = value_opt = None
+    if config.baseline == "value":
+        value = ValueBaseline(n_obs)
+        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
+    gamma = {"gamma_one": 1.0, "gamma_0.98": 0.98, "gamma_0.99": 0.99}.get(slip or "", config.gamma)
+    b = 20.0 if slip == "b_20" else config.baseline_value
+    out: list[float] = []
+    states: list[np.ndarray] = []
+    zs: list[np.ndarray] = []
+    rewards: list[float] = []
+    obs, _ = env.reset(seed=seed)
+    for episode in range(episodes):
+        if episode > 0:
+            obs, _ = env.reset()
+        if slip != "lists_kept":
+            states, zs, rewards = [], [], []
+        done = False
+        while not done:
+            if slip == "deterministic":
+                z = action = policy.deterministic(obs)
+            else:
+                z, action = policy.sample(obs, rng)
+            before = obs
+            obs, r, terminated, truncated, _ = env.step(action)
+            states.append(obs if slip == "state_after" else before)
+            zs.append(z)
+            rewards.append(r)
+            done = terminated or (truncated and slip != "ignore_truncated")
+        G = reference_discounted_returns(rewards, gamma)
+        if slip == "total_return":
+            G = np.full(len(rewards), float(np.sum(rewards)))
+        obs_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)
+        z_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)
+        if slip == "z_flat":
+            z_t = z_t.reshape(-1)  # (T,) against the (T, 1) means: log_prob broadcasts to (T, T), then sums a row
+        log_probs = policy.log_prob(obs_t, z_t)
+        values = joint = None
+        if value is not None and value_opt is not None:
+            v = value(obs_t)
+            err = torch.as_tensor(G, dtype=torch.float32) - v
+            critic = {"critic_sum": (err**2).sum(), "critic_abs": err.abs().mean(), "critic_unsquared": err.mean()}
+            value_loss = critic.get(slip or "", (err**2).mean())
+            if slip == "value_not_detached":
+                joint = value_loss  # one backward through both losses, the policy's weights not detached
+            elif slip != "no_critic_step":
+                if slip != "critic_no_zero_grad":
+                    value_opt.zero_grad()
+                value_loss.backward()
+                value_opt.step()
+            values = value(obs_t) if slip == "values_after_step" else v
+        if slip == "unbiased_std" and config.baseline == "normalised":
+            w = (G - G.mean()) / (G.std(ddof=1) + 1e-8)
+            loss = -(log_probs * torch.as_tensor(w, dtype=log_probs.dtype)).mean()
+        elif joint is not None and values is not None:
+            loss = -(log_probs * (torch.as_tensor(G, dtype=torch.float32) - values)).mean()
+        else:
+            loss = reference_reinforce_loss(log_probs, G, config.baseline, b, values)
+        if slip == "sign":
+            loss = -loss
+        if joint is not None and value_opt is not None:
+            opt.zero_grad()
+            value_opt.zero_grad()
+            (loss + joint).backward()
+            opt.step()
+            value_opt.step()
+            policy.sync()
+        elif slip == "frozen":  # no step, or a policy that never syncs: the same episodes
+            pass
+        elif slip == "sync_before_step":
+            opt.zero_grad()
+            loss.backward()
+            policy.sync()
+            opt.step()
+        else:
+            if slip != "no_zero_grad":
+                opt.zero_grad()
+            loss.backward()
+            opt.step()
+            policy.sync()
+        if slip == "length":
+            out.append(float(len(rewards)))
+        elif slip == "discounted":
+            out.append(float(G[0]))
+        else:
+            out.append(float(np.sum(rewards)))
+    env.close()
+    return out
+
+
+NO_SYNC_HINT = (
+    "the policy kept acting with its initial weights: it acts with a numpy copy of its network, and your loop "
+    "never refreshed that copy after opt.step() (policy.sync())"
+)
+NO_STEP_HINT = (
+    "the policy's weights never changed: each episode needs opt.zero_grad(), then loss.backward(), then opt.step() "
+    "(a zero_grad between backward and step erases the gradient before the step uses it)"
+)
+VALUE_NOT_DETACHED_HINT = (
+    "the critic also learned from the policy's loss: for the policy the weights G_t - V(s_t) are constants, so "
+    "its loss must get the values detached (values.detach(), as your reinforce_loss does); the critic learns only "
+    "from (G_t - V(s_t))^2"
+)
+CRITIC_SQUARED_HINT = "the critic's loss is the mean of the squared errors (G_t - V(s_t))^2"
+GRAPH_KEPT_HINT = (
+    "an earlier episode's graph is still part of this episode's loss (a running sum of losses over the episodes, "
+    "or log-probabilities kept from an earlier episode): build each episode's loss from that episode alone"
+)
+
+LOOP_SLIPS: dict[str, str] = {
+    "deterministic": "you acted with the policy's mean (policy.deterministic): training samples every action, "
+    "z, action = policy.sample(obs, rng), and keeps z for log_prob",
+    "state_after": "the states you stored are the ones after each step: log pi(a_t | s_t) needs the state each "
+    "action was chosen in, so store obs before env.step(action) replaces it",
+    "lists_kept": "the lists of states, actions and rewards carry over from episode to episode: start them empty "
+    "for each episode, so that each update and each return use that episode alone",
+    "ignore_truncated": "your episodes ran past the env's time limit: an episode ends when the env says "
+    "terminated or truncated",
+    "total_return": "every step was weighted by the whole episode's return: REINFORCE weighs a_t by the "
+    "return-to-go G_t, from step t on (your discounted_returns)",
+    "gamma_one": "the returns-to-go were not discounted: pass config.gamma to discounted_returns",
+    "gamma_0.98": "the returns-to-go used gamma = 0.98, not config.gamma",
+    "gamma_0.99": "the returns-to-go used gamma = 0.99, not config.gamma",
+    "b_20": "the constant baseline was 20, not config.baseline_value",
+    "sign": "the update went the wrong way (it made the actions with w_t > 0 less likely): reinforce_loss is "
+    "already the loss to minimise, so call backward() on it as it is",
+    "no_zero_grad": "the policy's gradients added up over the episodes: clear them before each backward() "
+    "(opt.zero_grad())",
+    "frozen": NO_STEP_HINT,
+    "sync_before_step": "policy.sync() ran before opt.step(), so the policy acted one update behind: sync after "
+    "the step",
+    "z_flat": "log_prob got the actions with shape (T,), but it needs (T, 1), one row per step like the states "
+    "(with (T,) it broadcasts against the (T, 1) means into a T x T table): np.asarray of the z's policy.sample "
+    "returned, as they are",
+    "length": "you appended each episode's length; append its return, the sum of its rewards (the two differ "
+    "when the rewards are not all 1)",
+    "discounted": "you appended G_0, the discounted return; the list holds each episode's undiscounted return, "
+    "the sum of its rewards",
+    "unbiased_std": UNBIASED_STD_HINT,
+    "value_not_detached": VALUE_NOT_DETACHED_HINT,
+    "no_critic_step": "the critic never learned: take one step of value_opt on its loss in every episode",
+    "critic_no_zero_grad": "the critic's gradients added up over the episodes: value_opt.zero_grad() before its "
+    "backward()",
+    "critic_sum": "the critic's loss is the mean over the episode's steps of (G_t - V(s_t))^2, not the sum",
+    "critic_abs": CRITIC_SQUARED_HINT,
+    "critic_unsquared": CRITIC_SQUARED_HINT,
+    "values_after_step": "the policy's loss used V(s_t) computed again after the critic's step: use the values from "
+    "before it (the critic's forward pass of this episode, as train does)",
+}
+"""Each slip ``_simulate`` can replay, with its hint."""
+
+_VALUE_SLIPS = ("value_not_detached", "no_critic_step", "critic_no_zero_grad", "critic_sum", "critic_abs",
+                "critic_unsquared", "values_after_step")
+
+
+def _slips_for(config: ReinforceConfig) -> list[str]:
+    """The slips that can show in a case with this config."""
+    out = []
+    for slip in LOOP_SLIPS:
+        if slip in _VALUE_SLIPS and config.baseline != "value":
+            continue
+        if slip == "unbiased_std" and config.baseline != "normalised":
+            continue
+        if slip == "b_20" and (config.baseline != "constant" or config.baseline_value == 20.0):
+            continue
+        if slip.startswith("gamma_0.") and abs(float(slip.removeprefix("gamma_")) - config.gamma) < 1e-9:
+            continue
+        if slip == "ignore_truncated" and "max_episode_steps" not in config.env_kwargs:
+            continue
+        out.append(slip)
+    return out
+
+
+@dataclass
+class _Seen:
+    """What the check saw the student's loop do: the seed of every env reset, and how often a policy synced."""
+
+    resets: list[int | None] = field(default_factory=list)
+    syncs: int = 0
+
+
+@contextmanager
+def _watching(config: ReinforceConfig) -> Iterator[_Seen]:
+    """Record the env's resets and the policy's syncs while the student's loop runs (the classes, patched briefly)."""
+    seen = _Seen()
+    env_cls = type(make_env(config.env_id, config.env_kwargs).unwrapped)
+    policy_cls = POLICIES[config.policy]
+    saved = [(cls, name, cls.__dict__.get(name)) for cls, name in ((env_cls, "reset"), (policy_cls, "sync"))]
+    reset, sync = env_cls.reset, policy_cls.sync
+
+    def watched_reset(self: Any, *args: Any, **kwargs: Any) -> Any:
+        seen.resets.append(kwargs.get("seed"))
+        return reset(self, *args, **kwargs)
+
+    def watched_sync(self: Any) -> None:
+        seen.syncs += 1
+        sync(self)
+
+    env_cls.reset = watched_reset  # type: ignore[method-assign]
+    policy_cls.sync = watched_sync  # type: ignore[method-assign]
+    try:
+        yield seen
+    finally:
+        for cls, name, original in saved:
+            if original is None:
+                delattr(cls, name)
+            else:
+                setattr(cls, name, original)
+
+
+def _runtime_hint(exc: RuntimeError, config: ReinforceConfig) -> str | None:
+    """A hint for the errors torch and the env raise at the usual slips, or None."""
+    msg = str(exc)
+    if "backward through the graph a second time" in msg or "modified by an inplace operation" in msg:
+        if config.baseline == "value":
+            if "inplace" in msg:
+                return (
+                    "a backward() went through the critic's weights after value_opt.step() had changed them: the "
+                    "critic's backward() comes before its step(), and " + VALUE_NOT_DETACHED_HINT.split(": ", 1)[1]
+                )
+            return VALUE_NOT_DETACHED_HINT
+        if "inplace" in msg:
+            return (
+                "a backward() ran through weights that opt.step() had already changed: in each episode compute the "
+                "loss, then backward(), then step() (not step() before backward(), and no graph kept from an "
+                "earlier episode)"
+            )
+        return GRAPH_KEPT_HINT
+    if "does not require grad" in msg:
+        return (
+            "your loss carries no gradient: compute policy.log_prob(states, zs) with its gradient (not under "
+            "torch.no_grad(), no .detach() or numpy on it)"
+        )
+    if "dtype" in msg and ("Double" in msg or "double" in msg):
+        return (
+            "a float64 tensor met the policy's float32 weights: build the states and the z's with "
+            "dtype=torch.float32 (numpy arrays are float64)"
+        )
+    if "episode has terminated" in msg:
+        return (
+            "the env was not reset between episodes: reset it at the start of every episode (without a seed after "
+            "the first)"
+        )
+    return None
+
+
+def _as_returns(got: object, episodes: int, config_episodes: int) -> tuple[np.ndarray | None, str | None]:
+    """The student's returns as a float array, or a hint about their type and number."""
+    if got is None:
+        return None, "reinforce returned None: return episode_returns, the list of the episodes' returns"
+    if isinstance(got, (str, bytes, dict)) or not hasattr(got, "__len__") or isinstance(got, torch.Tensor):
+        return None, (
+            f"reinforce returned a {type(got).__name__}: return a list with one float per episode (each episode's "
+            "return)"
+        )
+    items = list(got)  # type: ignore[call-overload]
+    for item in items:
+        if isinstance(item, torch.Tensor):
+            return None, "the returns in your list are torch tensors: append float(...) of each episode's return"
+        if isinstance(item, (bool, np.bool_)) or not isinstance(item, (numbers.Real, np.integer, np.floating)):
+            return None, (
+                f"each entry of the list should be one number, the episode's return; got a {type(item).__name__}"
+            )
+    if len(items) != episodes:
+        if len(items) == config_episodes:
+            return None, (
+                f"you trained for config.episodes (= {config_episodes}) episodes; train for episodes "
+                f"(= {episodes}), the function's argument"
+            )
+        if len(items) > episodes:
+            return None, (
+                f"reinforce returned {len(items)} values for {episodes} episodes: append one return per episode, "
+                "after the episode has ended"
+            )
+        return None, f"reinforce returned {len(items)} values for {episodes} episodes: one return per episode"
+    arr = np.array([float(x) for x in items], dtype=np.float64)
+    if not np.all(np.isfinite(arr)):
+        return None, "a return is NaN or infinite: each episode's return is the sum of its rewards"
+    return arr, None
+
+
+def _agree(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= RTOL_LOOP * np.maximum(1.0, np.abs(b))))
+
+
+def _diagnose_loop(
+    fn: Callable[..., object], config: ReinforceConfig, seed: int, episodes: int, where: str
+) -> str | None:
+    given = replace(config, episodes=episodes + 2)  # the argument says how many; config.episodes must not
+    want = np.array(reference_reinforce(config, seed, episodes))
+
+    def run() -> tuple[np.ndarray | None, str | None, _Seen]:
+        with _watching(config) as seen:
+            try:
+                got = fn(given, seed, episodes)
+            except RuntimeError as exc:
+                hint = _runtime_hint(exc, config)
+                if hint is None:
+                    raise
+                return None, hint, seen
+        arr, hint = _as_returns(got, episodes, given.episodes)
+        return arr, hint, seen
+
+    got, hint, seen = run()
+    if hint:
+        return hint
+    assert got is not None
+    if _agree(got, want):
+        return None
+
+    # the resets: their seeds are watched
+    first = seen.resets[0] if seen.resets else None
+    if seen.resets and first is None:
+        return (
+            "the first reset had no seed, so the episodes start where chance puts them: reset the env with "
+            "seed=seed before the first episode, as train does (later resets without a seed)"
+        )
+    if seen.resets and first != seed:
+        return f"the first reset used seed={first}, not the seed argument (= {seed} here): env.reset(seed=seed)"
+    if len(seen.resets) == episodes + 1:
+        return (
+            "the env was reset once more than there are episodes, so the first episode did not start from the "
+            "seeded reset: reset with seed=seed for the first episode, without a seed for each later one"
+        )
+    if len(seen.resets) > 1 and all(s == seed for s in seen.resets):
+        return (
+            "every episode was reset with seed=seed, so every episode starts from the same state: seed only the "
+            "first reset, and reset without a seed after it"
+        )
+    again, _, _ = run()
+    if again is None or not _agree(again, got):
+        return (
+            "two runs from the same seed gave different returns: something in your loop is not seeded: draw every "
+            "action with policy.sample(obs, rng), using the rng made from seed, and nothing else at random"
+        )
+
+    for slip in _slips_for(config):
+        try:
+            value = np.array(_simulate(config, seed, episodes, slip))
+        except Exception:  # noqa: BLE001 - a slip that cannot run here cannot be the student's
+            continue
+        if _agree(got, value) and not _agree(value, want):
+            if slip == "frozen" and seen.syncs <= 1:  # the policy syncs once when it is built
+                return NO_SYNC_HINT
+            return LOOP_SLIPS[slip]
+
+    k = int(np.argmax(np.abs(got - want) > RTOL_LOOP * np.maximum(1.0, np.abs(want))))
+    if k == 0:
+        return (
+            f"your first episode already differs from train's {where} (return {got[0]:.6g}, train's {want[0]:.6g}); "
+            "before any update only the start and the actions matter: reset with seed=seed, act with "
+            "policy.sample(obs, rng) and send its action to env.step"
+        )
+    return (
+        f"episode {k + 1} differs from train's {where} (return {got[k]:.6g}, train's {want[k]:.6g}; the first {k} "
+        "agree): the episodes are collected right, so look at the update (the returns-to-go, the loss, zero_grad, "
+        "backward, step and sync, in this episode's order)"
+    )
+
+
+def _loop_case(name: str, config: ReinforceConfig, seed: int, episodes: int, where: str) -> Case:
+    def case(fn: Callable[..., object]) -> str | None:
+        return _diagnose_loop(fn, config, seed, episodes, where)
+
+    case.__name__ = f"case_loop_{name}"
+    return case
+
+
+_LOOP_BASE = ReinforceConfig(test_episodes=0, wrappers=PENALTY)
+_PENALISED = " (and the reward 1 - 0.05 |F x_dot| per step)"
+
+REINFORCE_CASES: list[Case] = [
+    _loop_case("constant", replace(_LOOP_BASE, baseline="constant", baseline_value=10.0, gamma=0.9), 5, 6,
+               "for baseline='constant' with b = 10 and gamma = 0.9" + _PENALISED),
+    _loop_case("none", replace(_LOOP_BASE, baseline="none"), 7, 6, "for baseline='none'" + _PENALISED),
+    _loop_case("normalised", replace(_LOOP_BASE, baseline="normalised", lr=0.1), 8, 8,
+               "for baseline='normalised' with lr = 0.1" + _PENALISED),
+    _loop_case("value", replace(_LOOP_BASE, baseline="value", gamma=0.5, value_lr=0.1), 9, 8,
+               "for baseline='value' with gamma = 0.5 and value_lr = 0.1" + _PENALISED),
+    _loop_case("time_limit", replace(_LOOP_BASE, baseline="none", env_kwargs={"max_episode_steps": 15}), 4, 4,
+               "with a time limit of 15 steps" + _PENALISED),
+    _loop_case("course", ReinforceConfig(baseline="constant", test_episodes=0), 3, 6,
+               "with the course's settings (baseline='constant', b = 20, reward 1 per step)"),
+]
+"""Each case trains the student's loop and ``train`` from one seed for a few episodes (milliseconds each)."""

@@ -88,10 +88,61 @@ def discounted_returns(rewards, gamma):
     return np.cumsum(np.asarray(rewards, dtype=np.float64)[::-1])[::-1].copy()
 """
 
+UNSYNCED_REINFORCE = """def reinforce(config, seed, episodes):
+    # the whole loop, but the policy's numpy copy is never refreshed after the step (no policy.sync())
+    import numpy as np
+    import torch
+
+    from helpers.policies import ValueBaseline
+    from helpers.registry import make_policy
+    from helpers.reinforce import reinforce_loss
+    from helpers.returns import discounted_returns
+    from helpers.wrappers import make_env
+
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    env = make_env(config.env_id, config.env_kwargs, config.wrappers)
+    policy = make_policy(config.policy, n_obs=4, **config.policy_kwargs)
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    value = value_opt = None
+    if config.baseline == "value":
+        value = ValueBaseline(4)
+        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
+    episode_returns = []
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=seed) if episode == 0 else env.reset()
+        states, zs, rewards, done = [], [], [], False
+        while not done:
+            z, action = policy.sample(obs, rng)
+            states.append(obs)
+            zs.append(z)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            rewards.append(reward)
+            done = terminated or truncated
+        G = discounted_returns(rewards, config.gamma)
+        s = torch.as_tensor(np.asarray(states), dtype=torch.float32)
+        values = None
+        if value is not None:
+            values = value(s)
+            value_loss = ((torch.as_tensor(G, dtype=torch.float32) - values) ** 2).mean()
+            value_opt.zero_grad()
+            value_loss.backward()
+            value_opt.step()
+        log_probs = policy.log_prob(s, torch.as_tensor(np.asarray(zs), dtype=torch.float32))
+        loss = reinforce_loss(log_probs, torch.as_tensor(G), config.baseline, config.baseline_value, values)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        episode_returns.append(float(sum(rewards)))
+    return episode_returns
+"""
+
 ROUND_TRIPS = [
     RoundTrip("notebooks/00_cartpole_environment.ipynb", "euler_step", UNCLIPPED_EULER_STEP,
               hint=r"^the force was not clipped"),
     RoundTrip("notebooks/02_reinforce.ipynb", "discounted_returns", UNDISCOUNTED_RETURNS, hint=r"^no discount"),
+    RoundTrip("notebooks/02_reinforce.ipynb", "reinforce", UNSYNCED_REINFORCE,
+              hint=r"^the policy kept acting with its initial weights"),
 ]  # fmt: skip
 
 
