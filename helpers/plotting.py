@@ -22,18 +22,25 @@ COLORS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#00
 LINESTYLES = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), (0, (1, 1)), (0, (8, 2))]
 MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
 
-plt.rcParams.update(
-    {
-        "figure.dpi": 100,
-        "savefig.dpi": 150,
-        "axes.grid": True,
-        "grid.alpha": 0.3,
-        "axes.spines.top": False,
-        "axes.spines.right": False,
-        "legend.frameon": False,
-        "font.size": 10,
-    }
-)
+STYLE: dict[str, object] = {
+    "figure.dpi": 100,
+    "savefig.dpi": 150,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "legend.frameon": False,
+    "font.size": 10,
+}
+"""The collection's matplotlib settings: ``use_style()`` applies them (importing this module changes nothing)."""
+
+
+def use_style() -> None:
+    """Apply ``STYLE`` to matplotlib's settings: a notebook's set-up cell calls it once.
+
+    ``helpers.report`` applies it inside ``plt.rc_context(STYLE)`` instead, leaving the caller's settings alone.
+    """
+    plt.rcParams.update(STYLE)
 
 
 def style(i: int) -> dict:

@@ -11,18 +11,17 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import matplotlib
+import gymnasium as gym
+import matplotlib.pyplot as plt
+import numpy as np
+from IPython.display import HTML
+from matplotlib import animation
+from matplotlib.figure import Figure
 
 from helpers.rollout import Episode, Policy, rollout
 
-matplotlib.rcParams["animation.embed_limit"] = 60.0  # MB; a 200-frame episode is ~1 MB
-
-import gymnasium as gym  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from IPython.display import HTML  # noqa: E402
-from matplotlib import animation  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+EMBED_LIMIT_MB = 60.0
+"""matplotlib's limit on an embedded animation (20 MB by default); a 200-frame episode is about 1 MB."""
 
 TAU = 0.02  # seconds per step of ContinuousCartPole-v0
 X_LIMIT = 2.4  # m
@@ -52,7 +51,8 @@ def animate_frames(frames: Sequence[np.ndarray], fps: int = 50, every: int = 2, 
         return [image]
 
     anim = animation.FuncAnimation(fig, update, frames=len(shown), interval=1000 * every / fps, blit=True)
-    html = anim.to_jshtml(default_mode="once")
+    with plt.rc_context({"animation.embed_limit": EMBED_LIMIT_MB}):
+        html = anim.to_jshtml(default_mode="once")
     plt.close(fig)
     return HTML(html)
 

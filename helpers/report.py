@@ -64,11 +64,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="*", default=None, help="names of figures/tables to make")
     args = parser.parse_args(argv)
 
-    # The mode must be set before the studies read their budgets.
-    os.environ["PG_MODE"] = "fast" if args.fast else "full"
     import matplotlib
+    import matplotlib.pyplot as plt
 
-    matplotlib.use("Agg")
+    from helpers.plotting import STYLE
+
+    # The mode must be set before the studies read their budgets; the caller's mode, backend and
+    # matplotlib settings come back afterwards.
+    mode, backend = os.environ.get("PG_MODE"), matplotlib.get_backend()
+    os.environ["PG_MODE"] = "fast" if args.fast else "full"
+    try:
+        plt.switch_backend("Agg")
+        with plt.rc_context(STYLE):
+            return _make(parser, args)
+    finally:
+        if mode is None:
+            os.environ.pop("PG_MODE", None)
+        else:
+            os.environ["PG_MODE"] = mode
+        plt.switch_backend(backend)
+
+
+def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """Draw and write every figure and table ``args`` asks for (``main`` sets the mode and the style)."""
     import matplotlib.pyplot as plt
 
     from helpers.config import REPO_ROOT

@@ -283,3 +283,19 @@ def alone(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str | None]:
 @pytest.mark.parametrize("module", sorted(module_files()))
 def test_module_imports_alone(alone: dict[str, str | None], module: str):
     assert alone[module] is None, f"`import {module}` in a fresh interpreter failed:\n{alone[module]}"
+
+
+def test_importing_helpers_changes_no_matplotlib_setting():
+    """Style is applied by a call (helpers.plotting.use_style), never as a side effect of an import."""
+    code = (
+        "import importlib, json, pkgutil, matplotlib\n"
+        "before = {k: str(v) for k, v in matplotlib.rcParams.items()}\n"
+        "import helpers\n"
+        "for m in pkgutil.walk_packages(helpers.__path__, 'helpers.'):\n"
+        "    importlib.import_module(m.name)\n"
+        "after = {k: str(v) for k, v in matplotlib.rcParams.items()}\n"
+        "print(json.dumps(sorted(k for k in before if before[k] != after[k])))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert json.loads(result.stdout.strip().splitlines()[-1]) == []

@@ -225,5 +225,5 @@ def test_every_course_question_has_an_answer_cell():
             if meta.get("solution") and meta.get("grade") and cell["cell_type"] == "markdown":
                 answers[meta["grade_id"]] = (path.name, meta["points"])
                 assert _solution_regions("".join(cell["source"])), f"{path.name}: {meta['grade_id']} has no answer"
-    for question in ("q2_1", "q2_2", "q3", "q4"):
+    for question in ("q1_1", "q1_2", "q2_1", "q2_2", "q3", "q4"):
         assert f"answer_{question}" in answers, f"no answer cell for {question}"

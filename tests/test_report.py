@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import os
 import re
 import subprocess
@@ -110,3 +111,24 @@ def test_readme_gallery_shows_every_figure():
     gallery = (REPO_ROOT / "README.md").read_text().split("## Figure gallery", 1)[1].split("\n## ", 1)[0]
     shown = set(re.findall(r"!\[\]\(figures/([\w-]+)\.png\)", gallery))
     assert shown == set(figures), f"missing: {sorted(set(figures) - shown)}, unknown: {sorted(shown - set(figures))}"
+
+
+def test_main_leaves_the_callers_mode_backend_and_style_as_they_were(tmp_path: Path):
+    """report.main sets PG_MODE, the Agg backend and the collection's style only while it runs."""
+    code = (
+        "import json, os, matplotlib\n"
+        "matplotlib.use('svg')\n"
+        "os.environ['PG_MODE'] = 'full'\n"
+        "before = {k: str(v) for k, v in matplotlib.rcParams.items()}\n"
+        "from helpers import report\n"
+        f"assert report.main(['--fast', '--out', {str(tmp_path)!r}, '--only', '04_temperature']) == 0\n"
+        "after = {k: str(v) for k, v in matplotlib.rcParams.items()}\n"
+        "print(json.dumps([os.environ.get('PG_MODE'), matplotlib.get_backend(),"
+        " sorted(k for k in before if before[k] != after[k])]))\n"
+    )
+    env = {**os.environ, "PG_CACHE_DIR": str(tmp_path / "cache")}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    mode, backend, changed = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert (mode, backend.lower(), changed) == ("full", "svg", [])
+    assert (tmp_path / "04_temperature.png").exists()
