@@ -53,10 +53,16 @@ def _exception_line(exc: BaseException) -> str:
     frames = traceback.extract_tb(exc.__traceback__)
     where = ""
     for fr in reversed(frames):
-        if "helpers" not in fr.filename.replace("\\", "/").split("/"):
+        if _is_students(fr.filename):
             where = f" (line {fr.lineno}: {fr.line.strip()})" if fr.line else f" (line {fr.lineno})"
             break
     return f"your function raised {type(exc).__name__}: {exc}{where}"
+
+
+def _is_students(filename: str) -> bool:
+    """A frame of the student's code: not helpers/, not an installed library (torch, numpy), not Python's own."""
+    parts = filename.replace("\\", "/").split("/")
+    return "helpers" not in parts and "site-packages" not in parts and not filename.startswith(sys.prefix + "/lib")
 
 
 def evaluate(name: str, fn: Callable[..., Any], cases: Sequence[Case]) -> Verdict:
