@@ -401,10 +401,11 @@ def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
     catch = catch_up_step(sac, ppo)
     level = float(curve(sac, "steps")[1].mean(0)[-1])
     lines.append(
-        f"**Claim 1b, PPO catches up after about 50k steps**: SAC's mean return at the end of its {sac_end:,} steps "
-        f"is {level:.0f}; PPO's mean curve first reaches it at "
+        f"**Claim 1b, PPO catches up after about 50k steps**: *not tested by these runs.* SAC's defaults stop at "
+        f"{sac_end:,} steps, so a crossover after 50k steps cannot be observed. What the runs do show: SAC's mean "
+        f"return at the end of its budget is {level:.0f}, and PPO's mean curve first reaches that level at "
         + (f"{catch:,.0f} steps" if catch is not None else f"no point of its {min(total_steps(r) for r in ppo):,} "
-           "steps") + ".")
+           "steps") + " (a level SAC might have left behind had it trained on).")
     t_ppo, t_sac = [test_reward(r) for r in ppo], [test_reward(r) for r in sac]
     s_ppo, s_sac = _mean_sd([r["train_seconds"] for r in ppo]), _mean_sd([r["train_seconds"] for r in sac])
     sac_seconds = s_sac[0]
