@@ -1,17 +1,33 @@
-"""Env steps per second: the helpers' REINFORCE against the course template's loop.
+"""Env steps per second: the helpers' REINFORCE against the course template's loop, and the floor.
 
 The template collects an episode through torch: one forward pass with autograd,
 one ``Normal`` and one ``log_prob`` per step, ``torch.stack`` at the end, then
 one update. ``helpers.reinforce.train`` acts with a numpy copy of the policy and
-computes the episode's log-probabilities in one batch. Same settings (the
-template's), same seeds, same run, interleaved; the ratio is printed.
+computes the episode's log-probabilities in one batch.
 
-    python benchmarks/reinforce_speed.py [--episodes 200] [--seeds 0 1 2]
+Both loops run with the template's settings, are warmed up first (one short run
+each, on a seed not timed), then timed on every seed, alternating which of the
+two goes first, in one process; each seed is run ``--repeats`` times (interleaved
+too) and its fastest run kept, which filters out the pauses of a shared machine.
+Beside them, two floors that learn nothing: ``env.step`` alone (actions drawn
+beforehand) and ``env.step`` plus the policy's numpy forward pass and Gaussian
+draw (``policy.sample``, an untrained policy), each for as many steps as
+``train`` took on that seed. The table gives medians over the seeds and their
+spread (min-max); the floors' cost per episode is at ``train``'s mean episode
+length. Speed is printed, never asserted: the machine may be shared, so the load
+average is printed too.
+
+The two loops draw from different random streams, so their episodes (and
+lengths) differ; each update costs about the same whatever the episode's
+length, so steps per second also depend on how long the episodes are.
+
+    python benchmarks/reinforce_speed.py [--episodes 200] [--seeds 0 1 2 3 4] [--warmup 20] [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -23,16 +39,18 @@ from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.returns import discounted_returns
 
+WARMUP_SEED = 10_000
 
-def template_train(episodes: int, seed: int, gamma: float = 0.98, lr: float = 5e-3, sigma2: float = 5.0) -> int:
-    """The course template's loop (per-step autograd); returns the env steps taken."""
+
+def template_train(episodes: int, seed: int, gamma: float = 0.98, lr: float = 5e-3, sigma2: float = 5.0) -> list[int]:
+    """The course template's loop (per-step autograd); returns the episodes' lengths."""
     torch.set_num_threads(1)
     torch.manual_seed(seed)
     env = make()
     policy = GaussianPolicy(sigma2=sigma2)
     opt = torch.optim.Adam(policy.parameters(), lr=lr)
     sigma = torch.tensor(sigma2).sqrt()
-    steps = 0
+    lengths = []
     obs, _ = env.reset(seed=seed)
     for ep in range(episodes):
         if ep:
@@ -51,29 +69,134 @@ def template_train(episodes: int, seed: int, gamma: float = 0.98, lr: float = 5e
         opt.zero_grad()
         loss.backward()
         opt.step()
-        steps += len(rewards)
-    return steps
+        lengths.append(len(rewards))
+    return lengths
+
+
+def helpers_train(episodes: int, seed: int) -> list[int]:
+    """``helpers.reinforce.train`` with the template's settings and no test episodes; the episodes' lengths."""
+    return [int(n) for n in train(ReinforceConfig(episodes=episodes, test_episodes=0), seed)["lengths"]]
+
+
+def floor_env(steps: int, seed: int) -> list[int]:
+    """``env.step`` alone for ``steps`` steps (Gaussian actions drawn beforehand, sigma^2 = 5); episode lengths."""
+    env = make()
+    actions = np.sqrt(5.0) * np.random.default_rng(seed).standard_normal((steps, 1))
+    env.reset(seed=seed)
+    lengths, n = [], 0
+    for i in range(steps):
+        _, _, terminated, truncated, _ = env.step(actions[i])
+        n += 1
+        if terminated or truncated:
+            lengths.append(n)
+            n = 0
+            env.reset()
+    return lengths + ([n] if n else [])
+
+
+def floor_env_forward(steps: int, seed: int) -> list[int]:
+    """``env.step`` plus ``policy.sample`` (numpy forward pass and draw, no learning) for ``steps`` steps."""
+    torch.manual_seed(seed)
+    env = make()
+    policy = GaussianPolicy(sigma2=5.0)
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    lengths, n = [], 0
+    for _ in range(steps):
+        _, action = policy.sample(obs, rng)
+        obs, _, terminated, truncated, _ = env.step(action)
+        n += 1
+        if terminated or truncated:
+            lengths.append(n)
+            n = 0
+            obs, _ = env.reset()
+    return lengths + ([n] if n else [])
+
+
+def timed(fn, *args) -> dict[str, float]:
+    t0 = time.perf_counter()
+    lengths = fn(*args)
+    seconds = time.perf_counter() - t0
+    steps = sum(lengths)
+    return {"seconds": seconds, "steps": steps, "episodes": len(lengths), "steps_per_s": steps / seconds,
+            "us_per_step": 1e6 * seconds / steps, "ms_per_episode": 1e3 * seconds / len(lengths),
+            "mean_length": steps / len(lengths)}
+
+
+def spread(values: list[float], fmt: str) -> str:
+    return f"{np.median(values):{fmt}} [{min(values):{fmt}}-{max(values):{fmt}}]"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=200)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    parser.add_argument("--warmup", type=int, default=20, help="episodes of each loop before timing")
+    parser.add_argument("--repeats", type=int, default=3, help="runs per seed and loop; the fastest is kept")
     args = parser.parse_args()
-    cfg = ReinforceConfig(episodes=args.episodes, test_episodes=0)
-    print(f"{'seed':>4} {'template steps/s':>17} {'helpers steps/s':>16} {'ratio':>6}")
-    ratios = []
-    for seed in args.seeds:
-        t0 = time.perf_counter()
-        n_template = template_train(args.episodes, seed)
-        t_template = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        n_helpers = train(cfg, seed)["steps"]
-        t_helpers = time.perf_counter() - t0
-        a, b = n_template / t_template, n_helpers / t_helpers
-        ratios.append(b / a)
-        print(f"{seed:>4} {a:>17,.0f} {b:>16,.0f} {b / a:>6.1f}")
-    print(f"speed-up (helpers / template, env steps per second): median {np.median(ratios):.1f}x")
+    if len(args.seeds) < 5:
+        print(f"note: {len(args.seeds)} seeds; the medians are meant over at least 5")
+
+    load = os.getloadavg()
+    print(f"{args.episodes} episodes per run, seeds {args.seeds}, warm-up {args.warmup} episodes each, "
+          f"best of {args.repeats} runs per seed; "
+          f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs")
+    template_train(args.warmup, WARMUP_SEED)
+    helpers_train(args.warmup, WARMUP_SEED)
+    floor_env(1000, WARMUP_SEED)
+    floor_env_forward(1000, WARMUP_SEED)
+
+    runs: dict[str, list[dict[str, float]]] = {"template": [], "helpers": [], "env": [], "env_forward": []}
+    print(f"\n{'seed':>4} {'template steps/s':>17} {'helpers steps/s':>16} {'ratio':>6} "
+          f"{'floor: env':>11} {'env + forward':>14}")
+    for i, seed in enumerate(args.seeds):
+        best: dict[str, dict[str, float]] = {}
+        for k in range(args.repeats):
+            order = [("template", template_train), ("helpers", helpers_train)]
+            for name, fn in order if (i + k) % 2 == 0 else order[::-1]:
+                r = timed(fn, args.episodes, seed)
+                if name not in best or r["seconds"] < best[name]["seconds"]:
+                    best[name] = r
+            floors = [("env", floor_env), ("env_forward", floor_env_forward)]
+            for name, fn in floors if (i + k) % 2 == 0 else floors[::-1]:
+                r = timed(fn, best["helpers"]["steps"], seed)
+                if name not in best or r["seconds"] < best[name]["seconds"]:
+                    best[name] = r
+        for name in runs:
+            runs[name].append(best[name])
+        a, b = runs["template"][-1]["steps_per_s"], runs["helpers"][-1]["steps_per_s"]
+        print(f"{seed:>4} {a:>17,.0f} {b:>16,.0f} {b / a:>6.1f} "
+              f"{runs['env'][-1]['steps_per_s']:>11,.0f} {runs['env_forward'][-1]['steps_per_s']:>14,.0f}")
+
+    mean_length = float(np.median([r["mean_length"] for r in runs["helpers"]]))
+    labels = {"template": "template loop (torch per step)", "helpers": "helpers.reinforce.train",
+              "env": "floor: env.step alone", "env_forward": "floor: env.step + policy.sample"}
+    print(f"\nmedian [min-max] over {len(args.seeds)} seeds")
+    print(f"{'':32} {'steps/s':>24} {'us/step':>20} {'ms/episode':>20} {'mean T':>7}")
+    for name, rs in runs.items():
+        us = [r["us_per_step"] for r in rs]
+        if name in ("env", "env_forward"):  # per episode at train's episode lengths
+            ms = [r["us_per_step"] * h["mean_length"] / 1e3 for r, h in zip(rs, runs["helpers"], strict=True)]
+            t = f"{mean_length:>7.1f}*"
+        else:
+            ms = [r["ms_per_episode"] for r in rs]
+            t = f"{np.median([r['mean_length'] for r in rs]):>7.1f}"
+        print(f"{labels[name]:32} {spread([r['steps_per_s'] for r in rs], ',.0f'):>24} {spread(us, '.1f'):>20} "
+              f"{spread(ms, '.2f'):>20} {t}")
+    print("* the floors' cost per episode is taken at train's mean episode length on the same seed")
+
+    ratios = [h["steps_per_s"] / t["steps_per_s"] for h, t in zip(runs["helpers"], runs["template"], strict=True)]
+    med = {name: float(np.median([r["us_per_step"] for r in rs])) for name, rs in runs.items()}
+    print(f"\nspeed-up (helpers / template, env steps per second): median {np.median(ratios):.1f}x "
+          f"[{min(ratios):.1f}-{max(ratios):.1f}] over seeds; ratio of the medians "
+          f"{med['template'] / med['helpers']:.1f}x")
+    print(f"train's distance from the floor: {med['helpers']:.1f} us/step against {med['env_forward']:.1f} "
+          f"(env.step + policy.sample) and {med['env']:.1f} (env.step alone): "
+          f"{med['helpers'] / med['env_forward']:.1f}x and {med['helpers'] / med['env']:.1f}x the floor; the "
+          f"{med['helpers'] - med['env_forward']:.1f} us/step beyond it is bookkeeping and the update, "
+          f"{(med['helpers'] - med['env_forward']) * mean_length / 1e3:.2f} ms per episode of {mean_length:.0f} steps")
+    load = os.getloadavg()
+    print(f"load average at the end {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
 
 if __name__ == "__main__":

@@ -26,29 +26,67 @@ import torch
 from torch import nn
 
 
+def _relu(h: np.ndarray) -> np.ndarray:
+    return np.maximum(h, 0.0)
+
+
+def _relu_(h: np.ndarray) -> np.ndarray:
+    """ReLU in place, on an array the forward pass has just made."""
+    return np.maximum(h, 0.0, out=h)
+
+
+def _tanh_(h: np.ndarray) -> np.ndarray:
+    """tanh in place, on an array the forward pass has just made."""
+    return np.tanh(h, out=h)
+
+
+def _float64(t: torch.Tensor) -> np.ndarray:
+    t = t.detach()
+    return (t if t.device.type == "cpu" else t.cpu()).numpy().astype(np.float64)
+
+
 class NumpyMLP:
-    """A numpy copy of an ``nn.Sequential`` of ``Linear``/``ReLU``/``Tanh`` layers (float64)."""
+    """A numpy copy of an ``nn.Sequential`` of ``Linear``/``ReLU``/``Tanh`` layers (float64), for one input ``(n,)``.
+
+    ``layers`` holds ``(W, b)`` for each ``Linear`` and a function for each
+    activation. Acting is the inner loop of every trainer, so the forward pass
+    is lean: ``W.dot(x) + b`` (the same BLAS product as ``W @ x``, bit for bit,
+    at about half the call overhead), each activation in place on the array the
+    ``Linear`` has just made.
+    """
 
     def __init__(self, net: nn.Sequential) -> None:
         self.layers: list[tuple[np.ndarray, np.ndarray] | Callable[[np.ndarray], np.ndarray]] = []
         for layer in net:
             if isinstance(layer, nn.Linear):
-                w = layer.weight.detach().cpu().numpy().astype(np.float64)
-                b = layer.bias.detach().cpu().numpy().astype(np.float64)
-                self.layers.append((w, b))
+                if layer.bias is None:
+                    raise TypeError("NumpyMLP copies Linear layers with a bias only")
+                self.layers.append((_float64(layer.weight), _float64(layer.bias)))
             elif isinstance(layer, nn.ReLU):
-                self.layers.append(lambda h: np.maximum(h, 0.0))
+                self.layers.append(_relu)
             elif isinstance(layer, nn.Tanh):
                 self.layers.append(np.tanh)
             else:
                 raise TypeError(f"NumpyMLP cannot copy a {type(layer).__name__} layer")
+        # the same layers for the forward pass: activations before the first Linear (which must not write
+        # into the caller's array), then (W, b, the activations after it, in place)
+        self._head: list[Callable[[np.ndarray], np.ndarray]] = []
+        self._steps: list[tuple[np.ndarray, np.ndarray, list[Callable[[np.ndarray], np.ndarray]]]] = []
+        for copied in self.layers:
+            if isinstance(copied, tuple):
+                self._steps.append((copied[0], copied[1], []))
+            elif self._steps:
+                self._steps[-1][2].append(_relu_ if copied is _relu else _tanh_)
+            else:
+                self._head.append(copied)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        for layer in self.layers:
-            if isinstance(layer, tuple):
-                x = layer[0] @ x + layer[1]
-            else:
-                x = layer(x)
+        for act in self._head:
+            x = act(x)
+        for w, b, acts in self._steps:
+            x = w.dot(x) + b
+            for act in acts:
+                x = act(x)
         return x
 
 
@@ -112,7 +150,8 @@ class GaussianPolicy(Policy):
         self._sigma_np = float(self.log_sigma.detach().exp())
 
     def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        a = self._mean_np(obs) + self._sigma_np * rng.standard_normal(1)
+        # mu + sigma * eps with eps = standard_normal(): the same draw as standard_normal(1)[0], as a float
+        a = self._mean_np(obs) + self._sigma_np * rng.standard_normal()
         return a, a
 
     def log_normal(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:

@@ -20,12 +20,20 @@ def discounted_returns(rewards: np.ndarray | list[float], gamma: float) -> np.nd
     r = np.asarray(rewards, dtype=np.float64)
     if r.ndim != 1:
         raise ValueError(f"rewards must be one episode, shape (T,), got shape {r.shape}")
-    out = np.empty_like(r)
-    g = 0.0
-    for t in range(len(r) - 1, -1, -1):
-        g = r[t] + gamma * g
-        out[t] = g
-    return out
+    if type(gamma) is not float:  # e.g. a numpy scalar: numpy's promotion rules, step by step
+        out = np.empty_like(r)
+        g = 0.0
+        for t in range(len(r) - 1, -1, -1):
+            g = r[t] + gamma * g
+            out[t] = g
+        return out
+    # the same recursion on Python floats (the same IEEE operations as on float64 scalars, at half the cost)
+    g, backwards = 0.0, []
+    for r_t in reversed(r.tolist()):
+        g = r_t + gamma * g
+        backwards.append(g)
+    backwards.reverse()
+    return np.array(backwards, dtype=np.float64)
 
 
 def normalise(x: np.ndarray, eps: float = 1e-8) -> np.ndarray:

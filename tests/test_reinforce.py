@@ -134,3 +134,78 @@ def test_descending_the_loss_raises_the_log_prob_of_good_actions():
     loss.backward()
     opt.step()
     assert p.log_prob(obs, z).item() > before
+
+
+# ------------------------------------------------ the fast paths compute the same numbers as the plain ones
+def _plain_forward(m: NumpyMLP, x: np.ndarray) -> np.ndarray:
+    for layer in m.layers:  # W @ x + b and out-of-place activations, layer by layer
+        x = layer[0] @ x + layer[1] if isinstance(layer, tuple) else layer(x)
+    return x
+
+
+@pytest.mark.parametrize("net", [
+    lambda: mlp(4, 64, 1),
+    lambda: mlp(4, 64, 2, init="default"),
+    lambda: torch.nn.Sequential(torch.nn.Tanh(), torch.nn.Linear(3, 16), torch.nn.ReLU(), torch.nn.Tanh(),
+                                torch.nn.Linear(16, 5), torch.nn.Tanh(), torch.nn.Linear(5, 2)),
+])
+def test_numpy_forward_is_the_plain_layer_loop_bit_for_bit(net):
+    torch.manual_seed(4)
+    net = net()
+    m = NumpyMLP(net)
+    rng = np.random.default_rng(0)
+    n_in = net[0].in_features if isinstance(net[0], torch.nn.Linear) else 3
+    for scale in (0.05, 1.0, 30.0):
+        for dtype in (np.float64, np.float32):
+            x = (scale * rng.normal(size=n_in)).astype(dtype)
+            x0 = x.copy()
+            got = m(x)
+            assert got.dtype == np.float64 and got.tobytes() == _plain_forward(m, x).tobytes()
+            assert x.tobytes() == x0.tobytes()  # the in-place activations never write into the caller's array
+    assert m(x) is not m(x)  # a fresh array each call (the trainer keeps them)
+
+
+def test_discounted_returns_is_the_float64_recursion_bit_for_bit():
+    def recursion(r, gamma):  # G_t = r_t + gamma G_{t+1} on numpy float64 scalars
+        r = np.asarray(r, dtype=np.float64)
+        out, g = np.empty_like(r), 0.0
+        for t in range(len(r) - 1, -1, -1):
+            g = r[t] + gamma * g
+            out[t] = g
+        return out
+
+    rng = np.random.default_rng(1)
+    for T in (0, 1, 2, 37, 500):
+        for gamma in (0.0, 0.5, 0.98, 1.0, 1, np.float32(0.98), np.float64(0.9)):
+            r = rng.normal(size=T) * rng.choice([1e-300, 1.0, 1e300])
+            r[T // 2:] = -0.0 if T % 2 else r[T // 2:]
+            got, want = discounted_returns(list(r), gamma), recursion(r, gamma)
+            assert got.dtype == want.dtype and got.tobytes() == want.tobytes(), (T, gamma)
+
+
+def test_gaussian_sample_is_mean_plus_sigma_times_standard_normal_1():
+    torch.manual_seed(5)
+    p = GaussianPolicy(sigma2=3.0)
+    rng, ref = np.random.default_rng(7), np.random.default_rng(7)
+    for obs in np.random.default_rng(8).normal(size=(200, 4)):
+        z, a = p.sample(obs, rng)
+        want = _plain_forward(p._mean_np, obs) + p._sigma_np * ref.standard_normal(1)  # the code before
+        assert z is a and z.shape == (1,) and z.tobytes() == want.tobytes()
+    assert rng.random() == ref.random()  # one draw per step, as before
+
+
+# Computed by train() before its speed-ups (commit 925d3ac): the same seed must keep giving these numbers.
+PINNED = {
+    "none": ([32, 53, 114, 56, 90, 86], [125, 78], [3.96818, 15.2619, 5.04914, 4.6229, 12.2222, 4.99908]),
+    "constant": ([32, 49, 51, 61, 51, 130], [63, 45], [3.78042, 3.36567, 4.37159, 2.36741, 4.51792, 7.77123]),
+    "normalised": ([32, 50, 57, 119, 73, 165], [80, 51], [0.211955, 0.37995, 0.155591, 0.105121, 0.243272, 0.507119]),
+    "value": ([32, 53, 114, 56, 90, 86], [125, 78], [4.02448, 15.2598, 5.00715, 4.60897, 12.2536, 4.94513]),
+}
+
+
+@pytest.mark.parametrize("baseline", sorted(PINNED))
+def test_short_run_is_pinned(baseline):
+    returns, test_returns, grad_norms = PINNED[baseline]
+    r = train(ReinforceConfig(baseline=baseline, episodes=6, test_episodes=2), seed=0)
+    assert r["returns"] == returns and r["lengths"] == returns and r["test_returns"] == test_returns
+    np.testing.assert_allclose(r["grad_norms"], grad_norms, rtol=1e-5)  # 6 digits kept; another BLAS may round apart
