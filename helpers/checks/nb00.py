@@ -8,7 +8,7 @@ started in the case's state), so the dynamics are defined in one place.
 
 When an answer is wrong, the case recomputes the step with each of the usual
 slips (``_slipped_step``, the same equations with one thing changed) and names
-the slip the answer equals: the force not clipped, clipped one way only, to
+the slip the answer equals (``helpers.checks.diagnose``): the force not clipped, clipped one way only, to
 10 N, replaced by its sign, or of the wrong sign; gravity of the wrong sign,
 missing, or 9.81; the pole's mass where the cart's goes (or the reverse) in
 each term; the full pole length for the half length; the spin term missing;
@@ -23,12 +23,13 @@ so one case does that too.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
 
 from helpers.checks import Case
+from helpers.checks.diagnose import diagnose
 from helpers.envs import ContinuousCartPoleEnv
 
 TAU = ContinuousCartPoleEnv.tau
@@ -190,64 +191,72 @@ def _as_state(got_raw: object) -> tuple[np.ndarray | None, str | None]:
     return got, None
 
 
-def _whole_step_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> str | None:
-    """Slips that change the whole step: its length, the state's order, the derivative returned."""
-    deriv = (want - s) / TAU
-    if _close(got, deriv):
-        return ("you returned the derivative [x_dot, x_acc, theta_dot, theta_acc]: the next state is state + TAU * "
-                "derivative")
-    if _close(got, s + deriv):
-        return "the step is missing TAU: x' = x + TAU x_dot, x_dot' = x_dot + TAU x_acc, and so on"
-    if _close(got, want[[0, 2, 1, 3]]):
-        return "the state's order is [x, x_dot, theta, theta_dot], not [x, theta, x_dot, theta_dot]"
-    step, d = got - s, want - s
-    if np.any(d[[0, 2]] != 0) and np.any(d[[1, 3]] != 0):  # positions and velocities both move
-        k = float(step @ d / (d @ d))
-        if abs(k - 1.0) > 1e-3 and k > 0 and _close(got, s + k * d):
-            return f"the step is {k:.3g} times as long as it should be: the time step is TAU = 0.02 s"
-    return None
-
-
-def _diagnose(fn: Callable[..., object], state: list[float], force: float, where: str,
-              also: tuple[float, ...] = ()) -> str | None:
+def _check_step(fn: Callable[..., object], state: list[float], force: float, where: str,
+                also: tuple[float, ...] = ()) -> str | None:
     """None if ``fn(state, force)`` is the env's next state, else the most specific hint.
 
-    A slip is named only if it also explains the answers from ``state`` under the forces ``also``.
+    A slip of ``SLIPS`` is named only if it also explains the answers from ``state`` under the forces ``also``.
     """
     s = np.array(state, dtype=np.float64)
     got, hint = _as_state(fn(s.copy(), force))
     if hint:
         return hint
     assert got is not None
-    if not np.all(np.isfinite(got)):
-        return f"euler_step returned NaN or infinity {where}"
     want = reference_euler_step(s, force)
-    if _close(got, want):
-        return None
-    others = [(f, _as_state(fn(s.copy(), f))[0]) for f in also]
-    whole = _whole_step_slips(s, got, want)
-    if whole:
-        return whole
+    return diagnose(got, want, _step_slips(fn, s, force, got, want, also), "euler_step", atol=ATOL, rtol=RTOL,
+                    nonfinite=f"euler_step returned NaN or infinity {where}",
+                    otherwise=lambda arr: _wrong_part(arr, want, where))
 
-    # positions: explicit Euler moves them with the velocities of the state given
+
+def _step_slips(fn: Callable[..., object], s: np.ndarray, force: float, got: np.ndarray, want: np.ndarray,
+           also: tuple[float, ...]) -> Iterator[tuple[str, np.ndarray]]:
+    """The slips, each with the next state it gives from ``s``: of the whole step, of the positions, then ``SLIPS``.
+
+    Run when first needed, after the answer is found wrong (``fn`` is then called under the forces ``also``).
+    """
+    others = [(f, _as_state(fn(s.copy(), f))[0]) for f in also]
+    yield from _whole_step_slips(s, got, want)
+    yield from _position_slips(s, got, want)
+    clipped = float(np.clip(force, -1.0, 1.0))
+    for slip, text in SLIPS:
+        if all(g is not None and _close(g, _slipped_step(s, f, **slip)) for f, g in others):
+            yield text.format(force=force, clipped=clipped), _slipped_step(s, force, **slip)
+
+
+def _whole_step_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
+    """Slips that change the whole step: the derivative returned, no TAU, the state's order, another time step."""
+    deriv = (want - s) / TAU
+    yield ("you returned the derivative [x_dot, x_acc, theta_dot, theta_acc]: the next state is state + TAU * "
+           "derivative"), deriv
+    yield "the step is missing TAU: x' = x + TAU x_dot, x_dot' = x_dot + TAU x_acc, and so on", s + deriv
+    yield "the state's order is [x, x_dot, theta, theta_dot], not [x, theta, x_dot, theta_dot]", want[[0, 2, 1, 3]]
+    step, d = got - s, want - s
+    if np.any(d[[0, 2]] != 0) and np.any(d[[1, 3]] != 0):  # positions and velocities both move
+        k = float(step @ d / (d @ d))
+        if abs(k - 1.0) > 1e-3 and k > 0:
+            yield f"the step is {k:.3g} times as long as it should be: the time step is TAU = 0.02 s", s + k * d
+
+
+def _position_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
+    """A position moved with the new velocity (semi-implicit Euler): explicit Euler moves it with the old one.
+
+    The slip's output is the answer with that velocity right and the position moved by it, the rest as it is.
+    """
     for i, name in ((0, "x"), (2, "theta")):
+        if np.isclose(got[i], want[i], atol=ATOL, rtol=RTOL):
+            continue
         vel = NAMES[i + 1]
-        close = [np.isclose(got[j], w, atol=ATOL, rtol=RTOL) for j, w in ((i, want[i]), (i + 1, want[i + 1]),
-                                                                          (i, s[i] + TAU * got[i + 1]))]
-        if not close[0] and close[1] and close[2]:
-            return (f"{name} moved with the NEW {vel} (semi-implicit Euler): explicit Euler uses the old one, "
-                    f"{name}' = {name} + TAU {vel} with the {vel} you were given")
+        semi = got.copy()
+        semi[i], semi[i + 1] = s[i] + TAU * got[i + 1], want[i + 1]
+        yield (f"{name} moved with the NEW {vel} (semi-implicit Euler): explicit Euler uses the old one, "
+               f"{name}' = {name} + TAU {vel} with the {vel} you were given"), semi
+
+
+def _wrong_part(got: np.ndarray, want: np.ndarray, where: str) -> str:
+    """The positions (explicit Euler) if they are wrong, else the velocities (the accelerations), with numbers."""
     if not _close(got[[0, 2]], want[[0, 2]]):
         return (f"x' and theta' are wrong {where}: explicit Euler gives x' = x + tau x_dot, "
                 "theta' = theta + tau theta_dot")
-
-    # velocities: compare with the step recomputed with each usual slip
-    clipped = float(np.clip(force, -1.0, 1.0))
-    for slip, text in SLIPS:
-        variant = _slipped_step(s, force, **slip)
-        if (not _close(variant, want) and _close(got, variant)
-                and all(g is not None and _close(g, _slipped_step(s, f, **slip)) for f, g in others)):
-            return text.format(force=force, clipped=clipped)
     bad = [NAMES[i] for i in (1, 3) if not np.isclose(got[i], want[i], atol=ATOL, rtol=RTOL)]
     return (
         f"{' and '.join(bad)} wrong {where}: got {_fmt(got, 9)}, expected {_fmt(want, 9)}; check the accelerations "
@@ -257,7 +266,7 @@ def _diagnose(fn: Callable[..., object], state: list[float], force: float, where
 
 def case_rest_stays_at_rest(fn: Callable[..., object]) -> str | None:
     """Upright, still, no force: nothing moves."""
-    return _diagnose(fn, [0.0, 0.0, 0.0, 0.0], 0.0, "at rest with F = 0 (nothing should move)")
+    return _check_step(fn, [0.0, 0.0, 0.0, 0.0], 0.0, "at rest with F = 0 (nothing should move)")
 
 
 def case_input_not_changed(fn: Callable[..., object]) -> str | None:
@@ -272,19 +281,19 @@ def case_input_not_changed(fn: Callable[..., object]) -> str | None:
 
 def case_positions_use_old_velocities(fn: Callable[..., object]) -> str | None:
     """Pole upright but turning, cart moving: the positions move by tau times the velocities."""
-    return _diagnose(fn, [0.1, 0.5, 0.0, -0.3], 0.3, "from s = [0.1, 0.5, 0.0, -0.3] with F = 0.3 N")
+    return _check_step(fn, [0.1, 0.5, 0.0, -0.3], 0.3, "from s = [0.1, 0.5, 0.0, -0.3] with F = 0.3 N")
 
 
 def case_force_on_upright_pole(fn: Callable[..., object]) -> str | None:
     """Pole upright and still: only F acts (sin 0 = 0, cos 0 = 1)."""
-    return _diagnose(fn, [0.0, 0.0, 0.0, 0.0], 0.5, "with the pole upright and still, F = 0.5 N (only F acts)")
+    return _check_step(fn, [0.0, 0.0, 0.0, 0.0], 0.5, "with the pole upright and still, F = 0.5 N (only F acts)")
 
 
 def case_force_is_clipped(fn: Callable[..., object]) -> str | None:
     forces = (20.0, -3.0, -0.4)
     for force in forces:
-        hint = _diagnose(fn, [0.0, 0.2, 0.0, 0.0], force, f"with a requested force of {force:g} N",
-                         also=tuple(f for f in forces if f != force))
+        hint = _check_step(fn, [0.0, 0.2, 0.0, 0.0], force, f"with a requested force of {force:g} N",
+                           also=tuple(f for f in forces if f != force))
         if hint:
             return hint
     return None
@@ -292,12 +301,13 @@ def case_force_is_clipped(fn: Callable[..., object]) -> str | None:
 
 def case_gravity_on_tilted_pole(fn: Callable[..., object]) -> str | None:
     """No force, pole tilted and still: only gravity acts."""
-    return _diagnose(fn, [0.0, 0.0, 0.1, 0.0], 0.0, "with the pole tilted to 0.1 rad and no force (only gravity acts)")
+    return _check_step(fn, [0.0, 0.0, 0.1, 0.0], 0.0,
+                       "with the pole tilted to 0.1 rad and no force (only gravity acts)")
 
 
 def case_turning_pole(fn: Callable[..., object]) -> str | None:
     """A fast-turning, tilted pole: the m_p l theta_dot^2 sin(theta) term matters."""
-    return _diagnose(fn, [0.2, -0.4, -0.15, 2.0], 0.0, "with the pole turning (theta_dot = 2 rad/s)")
+    return _check_step(fn, [0.2, -0.4, -0.15, 2.0], 0.0, "with the pole turning (theta_dot = 2 rad/s)")
 
 
 def case_random_states(fn: Callable[..., object]) -> str | None:
@@ -305,7 +315,7 @@ def case_random_states(fn: Callable[..., object]) -> str | None:
     for _ in range(5):
         state = [float(v) for v in rng.uniform([-2, -2, -0.2, -2], [2, 2, 0.2, 2])]
         force = float(rng.uniform(-2.0, 2.0))
-        hint = _diagnose(fn, state, force, f"from s = {_fmt(np.array(state))} with F = {force:.4g} N")
+        hint = _check_step(fn, state, force, f"from s = {_fmt(np.array(state))} with F = {force:.4g} N")
         if hint:
             return hint
     return None

@@ -10,7 +10,7 @@ Three exercises, each with a reference and a list of cases:
 When an answer is wrong, the case recognises the usual slips (a missing
 ``0.5*log(2*pi)`` or its 1/2, ``sigma`` for ``sigma^2``, a sign, brackets, the
 density for its log, ``E[r]`` for ``b*``...) by recomputing them, and names the
-slip in one line. numpy or math functions on tensors are named as such (not
+slip in one line (``helpers.checks.diagnose``). numpy or math functions on tensors are named as such (not
 with torch's own advice, which would cut the gradient).
 
 The types are the ones the notebook's later cells need: the log-density is
@@ -32,6 +32,7 @@ from torch.func import grad, vmap
 
 from helpers.checks import Case, compare
 from helpers.checks import as_array as _array
+from helpers.checks.diagnose import diagnose
 
 HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 NUMPY_ON_GRAD = (
@@ -89,19 +90,6 @@ def _call(fn: Callable[..., object], *args: object) -> tuple[object, str | None]
         raise
 
 
-def _diagnose(got: object, want: np.ndarray, slips: dict[str, np.ndarray], what: str) -> str | None:
-    """``None`` if ``got`` equals ``want``; else the hint of the slip it equals, else a generic hint."""
-    hint = compare(got, want, what)
-    if hint is None:
-        return None
-    arr = _array(got)
-    if arr is not None and arr.shape == want.shape and np.all(np.isfinite(arr)):
-        for slip, value in slips.items():
-            if np.allclose(arr, value, atol=1e-6, rtol=1e-5):
-                return slip
-    return hint
-
-
 def _inputs(seed: int, shape_a: tuple[int, ...], shape_p: tuple[int, ...]) -> tuple[torch.Tensor, ...]:
     g = torch.Generator().manual_seed(seed)
     a = 3.0 * torch.randn(shape_a, generator=g, dtype=torch.float64)
@@ -154,15 +142,18 @@ def _log_prob_against_normal(seed: int, shape_a: tuple[int, ...], shape_p: tuple
         if arr is not None and arr.shape == () and want.shape != ():
             return (f"{what}: you returned one number; return one log-density per element, shape {want.shape} "
                     "(do not sum or average)")
-        hint = _diagnose(got, want, _log_prob_slips(a, mu, sigma), what)
-        if hint and arr is not None and arr.shape == want.shape and np.all(np.isfinite(arr)):
-            off = arr - want
-            if np.ptp(off) < 1e-6 and abs(float(off.mean())) > 1e-6 and hint.startswith(what):
-                return (f"{what}: yours is off by the same amount, {float(off.mean()):+.4g}, at every a: check the "
-                        "terms without a, -log(sigma) - 0.5*log(2*pi)")
-        return hint
+        return diagnose(got, want, _log_prob_slips(a, mu, sigma).items(), what,
+                        otherwise=lambda arr: _constant_offset(arr - want, what))
 
     return case
+
+
+def _constant_offset(off: np.ndarray, what: str) -> str | None:
+    """The hint for a log-density off by the same amount ``off`` at every a (a constant term wrong), else None."""
+    if np.ptp(off) < 1e-6 and abs(float(off.mean())) > 1e-6:
+        return (f"{what}: yours is off by the same amount, {float(off.mean()):+.4g}, at every a: check the "
+                "terms without a, -log(sigma) - 0.5*log(2*pi)")
+    return None
 
 
 def _log_prob_is_differentiable(fn: Callable[..., torch.Tensor]) -> str | None:
@@ -259,7 +250,7 @@ def _score_case(seed: int, shape_a: tuple[int, ...], shape_p: tuple[int, ...], w
         if not isinstance(got, torch.Tensor) and _array(got) is not None:
             return (f"gaussian_score_mu returned {_kind(got)}: return a torch tensor (torch operations on "
                     "a, mu and sigma, no .numpy() or .tolist()); the notebook torch.stack-s it with autograd's score")
-        return _diagnose(got, want, _score_slips(a, mu, sigma), what)
+        return diagnose(got, want, _score_slips(a, mu, sigma).items(), what)
 
     return case
 
@@ -320,7 +311,7 @@ def _baseline_case(seed: int, n: int) -> Case:
         if arr is not None and arr.shape != ():
             return (f"optimal_baseline returned a tensor of shape {tuple(arr.shape)}: return a 0-d tensor, shape () "
                     "(no keepdim, no [None]); the notebook torch.stack-s two of them and prints each as a number")
-        return _diagnose(got, want, _baseline_slips(s, r), f"b* for {n} samples")
+        return diagnose(got, want, _baseline_slips(s, r).items(), f"b* for {n} samples")
 
     return case
 

@@ -12,11 +12,11 @@ A wrong answer is compared with the usual slips, recomputed (the correction
 missing or added, the log B term missing or of the wrong sign, 1 - tanh(u)
 instead of its square, softplus(2u) for softplus(-2u), a factor 2 missing, an
 epsilon inside the log; the penalty added, |F| for F^2, the requested force,
-the coefficient squared...), and the hint names the slip it matches. An answer
-that is infinite or NaN far out (float32 at |u| up to 50, float64 at 400) is
-compared with the unstable forms (log(1 - tanh^2), the identity
-log(4 e^{-2u} / (1 + e^{-2u})^2) written literally, log(1 + exp(-2u))) by where
-it breaks, and the hint says which overflow or rounding it hit.
+the coefficient squared...), and the hint names the slip it matches
+(``helpers.checks.diagnose``). An answer that is infinite or NaN far out
+(float32 at |u| up to 50, float64 at 400) is compared with the unstable forms
+(log(1 - tanh^2), the identity log(4 e^{-2u} / (1 + e^{-2u})^2) written
+literally, log(1 + exp(-2u))) by where it breaks, and the hint says which overflow or rounding it hit.
 
 The later cells need a tensor from ``squashed_log_prob`` (they call ``.exp()``
 and ``.tolist()`` on it) and one number from ``penalised_reward`` (they format
@@ -34,8 +34,9 @@ import torch
 import torch.nn.functional as F
 
 from helpers.bounds import penalised_reward as reference_penalised_reward
-from helpers.checks import Case, compare
+from helpers.checks import Case
 from helpers.checks import as_array as _array
+from helpers.checks.diagnose import diagnose, first_slip
 from helpers.distributions import squashed_log_prob as reference_squashed_log_prob
 
 __all__ = [
@@ -128,47 +129,56 @@ def _unstable_forms(u: torch.Tensor, dtype: torch.dtype, bound: float) -> list[t
 STABLE = "use the stable form log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u)), which never overflows"
 
 
-def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dtype: torch.dtype,
-                  where: str) -> str | None:
-    u, mu_t, lp = _squash_inputs(values, dtype)
+def _call_squash(fn: Callable[..., Any], u: torch.Tensor, lp: torch.Tensor, bound: float) -> tuple[Any, str | None]:
+    """``(fn(u, lp, bound), None)``, or ``(None, hint)`` when torch.log was given the plain float ``bound``."""
     try:
         with np.errstate(all="ignore"):
-            got = fn(u.clone(), lp, bound)
+            return fn(u.clone(), lp, bound), None
     except TypeError as exc:
         if "must be Tensor, not float" in str(exc):
-            return ("bound is a plain float: take its log with math.log(bound) (torch.log takes tensors), or "
-                    "write the correction with tensors only")
+            return None, ("bound is a plain float: take its log with math.log(bound) (torch.log takes tensors), or "
+                          "write the correction with tensors only")
         raise
+
+
+def _squash_form_hint(got: object, arr: np.ndarray | None, u: torch.Tensor) -> str | None:
+    """The hint if the answer is not a tensor of numbers of u's shape, else None."""
     if got is None:
         return "squashed_log_prob returned None: return log pi(a), a tensor like u"
-    want = reference_squashed_log_prob(u.double(), lp.detach().double(), bound).numpy()
-    arr = _array(got)
     if arr is None:
         return f"squashed_log_prob should return a tensor of numbers, got {type(got).__name__}"
-    if arr.shape != want.shape:
+    if arr.shape != tuple(u.shape):
         hint = f"squashed_log_prob returned shape {arr.shape} for u of shape {tuple(u.shape)}: work elementwise"
         if arr.shape == ():
             hint += " (do not sum or average over u)"
         return hint
-    if not np.all(np.isfinite(arr)):
-        bad = ~np.isfinite(arr)
-        at = float(np.asarray(values)[bad][0])
-        said = f"{where}, at u = {at:g} your answer is {arr[bad][0]}"
-        for form, why in _unstable_forms(u.detach(), dtype, bound):
-            if np.array_equal(~np.isfinite(form.double().numpy()), bad):
-                return f"{said}: {why}; {STABLE}"
-        return f"{said}: something overflowed or rounded to 0 there; {STABLE}"
-    rtol = 1e-5 if dtype == torch.float64 else 1e-4
-    if np.allclose(arr, want, atol=1e-5, rtol=rtol):
-        if not (isinstance(got, torch.Tensor) and got.requires_grad):
-            return ("the values are right but the gradient is lost: use torch operations on u and log_prob_u "
-                    "(no .numpy(), .item() or numpy functions) so that log pi keeps its gradient to the policy's "
-                    "parameters")
-        return None
+    return None
+
+
+def _squash_breakdown(arr: np.ndarray, want: np.ndarray, values: list[float], dtype: torch.dtype, bound: float,
+                      where: str) -> str:
+    """For an answer with NaN or infinity: the unstable form that breaks down where it does, and why."""
+    bad = ~np.isfinite(arr)
+    said = f"{where}, at u = {float(np.asarray(values)[bad][0]):g} your answer is {arr[bad][0]}"
+    u = torch.tensor(values, dtype=dtype)
+    forms = ((f"{said}: {why}; {STABLE}", ~np.isfinite(form.double().numpy()))
+             for form, why in _unstable_forms(u, dtype, bound))
+    return (first_slip(bad, ~np.isfinite(want), forms, np.array_equal)
+            or f"{said}: something overflowed or rounded to 0 there; {STABLE}")
+
+
+def _where_finite(want: np.ndarray) -> Callable[[np.ndarray, np.ndarray], bool]:
+    """A slip's test: the answer equals its output (to 1e-4) wherever the reference is finite."""
     finite = np.isfinite(want)
-    for hint, value in _squash_slips(u, lp, bound).items():
-        if value.shape == arr.shape and np.allclose(arr[finite], value[finite], atol=1e-4, rtol=1e-4):
-            return hint
+
+    def same(arr: np.ndarray, value: np.ndarray) -> bool:
+        return value.shape == arr.shape and bool(np.allclose(arr[finite], value[finite], atol=1e-4, rtol=1e-4))
+
+    return same
+
+
+def _only_small_u(arr: np.ndarray, want: np.ndarray, values: list[float], rtol: float, where: str) -> str | None:
+    """The hint for an answer right for |u| <= 1 only (an epsilon or a clamp in the log), else None."""
     big = np.abs(np.asarray(values)) > 1.0
     if big.any() and (~big).any() and np.allclose(arr[~big], want[~big], atol=1e-5, rtol=rtol):
         i = int(np.argmax(np.where(big, np.abs(arr - want), 0)))
@@ -176,7 +186,30 @@ def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dty
                 f"{want[i]:.6g} (an epsilon inside the log, or a clamp, changes the correction "
                 "where 1 - tanh(u)^2 is small); "
                 "use 2 (log 2 - u - softplus(-2u))")
-    return compare(arr, want, f"log pi(a) {where}", atol=1e-5, rtol=rtol)
+    return None
+
+
+def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dtype: torch.dtype,
+                  where: str) -> str | None:
+    u, _, lp = _squash_inputs(values, dtype)
+    got, hint = _call_squash(fn, u, lp, bound)
+    if hint:
+        return hint
+    arr = _array(got)
+    hint = _squash_form_hint(got, arr, u)
+    if hint:
+        return hint
+    want = reference_squashed_log_prob(u.double(), lp.detach().double(), bound).numpy()
+    rtol = 1e-5 if dtype == torch.float64 else 1e-4
+    hint = diagnose(arr, want, _squash_slips(u, lp, bound).items(), f"log pi(a) {where}", atol=1e-5, rtol=rtol,
+                    match=_where_finite(want),
+                    nonfinite=lambda a: _squash_breakdown(a, want, values, dtype, bound, where),
+                    otherwise=lambda a: _only_small_u(a, want, values, rtol, where))
+    if hint is None and not (isinstance(got, torch.Tensor) and got.requires_grad):
+        return ("the values are right but the gradient is lost: use torch operations on u and log_prob_u "
+                "(no .numpy(), .item() or numpy functions) so that log pi keeps its gradient to the policy's "
+                "parameters")
+    return hint
 
 
 def case_squash_unit_bound(fn: Callable[..., Any]) -> str | None:
@@ -268,18 +301,25 @@ def _penalty_slips(reward: float, info: dict[str, Any], coef: float) -> dict[str
     return slips
 
 
+def _call_penalty(fn: Callable[..., Any], reward: float, info: dict[str, Any], coef: float) -> tuple[Any, str | None]:
+    """``(fn(reward, info, coef), None)``, or ``(None, hint)`` for a key info lacks or a ``^`` for a power."""
+    try:
+        return fn(reward, info, coef), None
+    except KeyError as exc:
+        return None, (f"info has no key {exc}: its keys are 'force' (the force applied, in N), 'requested_force' "
+                      "and 'clipped'")
+    except TypeError as exc:
+        if "^" in str(exc):
+            return None, "^ is bitwise XOR in Python, not a power: square with ** 2"
+        raise
+
+
 def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requested: float, coef: float) -> str | None:
     info = _info(force, requested)
     before = dict(info)
-    try:
-        got = fn(reward, info, coef)
-    except KeyError as exc:
-        return (f"info has no key {exc}: its keys are 'force' (the force applied, in N), 'requested_force' and "
-                "'clipped'")
-    except TypeError as exc:
-        if "^" in str(exc):
-            return "^ is bitwise XOR in Python, not a power: square with ** 2"
-        raise
+    got, hint = _call_penalty(fn, reward, info, coef)
+    if hint:
+        return hint
     where = f"with reward {reward:g}, applied force {force:g} N (requested {requested:g} N), c = {coef:g}"
     if info != before:
         return "penalised_reward changed the info dict it was given: read from it, do not modify it"
@@ -288,14 +328,19 @@ def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requeste
     hint = _one_number(got)
     if hint:
         return hint
-    value = float(_array(got).reshape(()))  # type: ignore[union-attr]
     want = reference_penalised_reward(reward, info, coef)
-    if math.isclose(value, want, rel_tol=1e-6, abs_tol=1e-6):  # float32 passes, every slip is far larger
-        return None
-    for hint, slip in _penalty_slips(reward, info, coef).items():
-        if math.isclose(value, slip, rel_tol=1e-6, abs_tol=1e-6):
-            return f"{hint} ({where})"
-    return f"{where}: got {value:.6g}, expected r - c F^2 = {want:.6g}"
+
+    def generic(arr: np.ndarray) -> str:
+        return f"{where}: got {float(arr):.6g}, expected r - c F^2 = {want:.6g}"
+
+    slips = ((f"{hint} ({where})", value) for hint, value in _penalty_slips(reward, info, coef).items())
+    return diagnose(got, want, slips, "the penalised reward", atol=1e-6, rtol=1e-6,  # float32 passes, every slip
+                    match=_isclose, nonfinite=generic, otherwise=generic)  # is far larger
+
+
+def _isclose(a: np.ndarray, b: np.ndarray) -> bool:
+    """Two numbers equal to 1e-6, relative or absolute."""
+    return math.isclose(float(a), float(b), rel_tol=1e-6, abs_tol=1e-6)
 
 
 def _one_number(got: object) -> str | None:

@@ -12,8 +12,8 @@ instead of one per row, the log of a softmax that underflowed, the wrong axis
 for the max or the sum, the temperature left out or multiplied, the
 probabilities instead of their log, the sign, log10, an off-by-one action index,
 rows indexed by the actions, the greedy action's log-probability) and names the
-one the answer equals. An answer that is infinite somewhere is compared with
-the unstable slips by where it is infinite.
+one the answer equals (``helpers.checks.diagnose``). An answer that is infinite
+somewhere is compared with the unstable slips by where it is infinite.
 
 ``log_softmax`` must return an array (or a tensor): the solution of the next
 exercise indexes it as ``lp[rows, actions]``. Neither function may change ``h``.
@@ -25,8 +25,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from helpers.checks import Case, compare
+from helpers.checks import Case
 from helpers.checks import as_array as _array
+from helpers.checks.diagnose import diagnose, first_slip
 from helpers.discrete import categorical_log_prob as reference_categorical_log_prob
 from helpers.discrete import log_softmax as reference_log_softmax
 
@@ -43,15 +44,6 @@ STABLE = (
 )
 
 
-def _matches(arr: np.ndarray | None, value: np.ndarray) -> bool:
-    return (
-        arr is not None
-        and arr.shape == value.shape
-        and bool(np.all(np.isfinite(arr)))
-        and bool(np.allclose(arr, value, atol=1e-6, rtol=1e-5))
-    )
-
-
 Slips = list[tuple[str, np.ndarray]]
 
 
@@ -62,24 +54,13 @@ def _same_breakdown(arr: np.ndarray, value: np.ndarray) -> bool:
             and bool(np.allclose(arr[~bad], value[~bad], atol=1e-6, rtol=1e-5)))
 
 
-def _diagnose(got: object, want: np.ndarray, slips: Slips, what: str,
-              nonfinite: str | None = None, nonfinite_slips: Slips = ()) -> str | None:
-    """``None`` if ``got`` equals ``want``; else the hint of the slip it equals, else a generic hint."""
-    arr = _array(got)
-    if got is None:
-        return f"{what} is None: did you forget to return it?"
-    if arr is not None and arr.shape == want.shape and not np.all(np.isfinite(arr)):
-        for slip, value in nonfinite_slips:
-            if _same_breakdown(arr, value):
-                return slip
-        if nonfinite:
-            return nonfinite
-    hint = compare(got, want, what)
-    if hint is None:
-        return None
-    for slip, value in slips:
-        if _matches(arr, value):
-            return slip
+def _breakdown(want: np.ndarray, breakdowns: Slips, otherwise: str | None) -> Callable[[np.ndarray], str | None]:
+    """The hint for an answer with NaN or infinity: the unstable slip that breaks down where it does, else
+    ``otherwise``."""
+
+    def hint(arr: np.ndarray) -> str | None:
+        return first_slip(arr, want, breakdowns, _same_breakdown) or otherwise
+
     return hint
 
 
@@ -144,23 +125,38 @@ def _log_softmax_breakdowns(h: np.ndarray, t: float) -> Slips:
     return slips
 
 
+def _call_log_softmax(fn: Callable[..., object], h: np.ndarray, t: float, what: str) -> tuple[object, str | None]:
+    """``(fn(h[, t]), None)``, or ``(None, hint)`` when numpy refused an axis or a broadcast."""
+    try:
+        with np.errstate(all="ignore"):
+            return (fn(h, t) if t != 1.0 else fn(h)), None
+    except np.exceptions.AxisError as exc:
+        return None, (f"log_softmax {what}: {exc}; use axis=-1, the last axis, which is the actions' for one state "
+                      "(A,) and for a batch (B, A)")
+    except ValueError as exc:
+        if "broadcast" not in str(exc):
+            raise
+        return None, (f"log_softmax {what}: shapes do not broadcast ({exc}); keep the reduced axis, "
+                      "h.max(axis=-1, keepdims=True), so that (B, A) - (B, 1) works")
+
+
+def _rows_not_normalised(arr: np.ndarray, label: str) -> str | None:
+    """For a batch whose rows' probabilities do not sum to 1 (a sum over the wrong axis that broadcast), the hint."""
+    if arr.ndim == 2 and not np.allclose(np.exp(arr).sum(-1), 1, atol=1e-6):
+        return (f"{label}: exp of each row does not sum to 1: normalise over the last axis "
+                "(max and sum with axis=-1, keepdims=True)")
+    return None
+
+
 def _log_softmax_case(h: list, t: float, what: str, nonfinite: str | None = None) -> Case:
     """A case on preferences ``h`` at temperature ``t`` (called without ``t`` when it is 1: the default)."""
     h_arr = np.asarray(h, dtype=np.float64)
 
     def case(fn: Callable[..., object]) -> str | None:
         given = h_arr.copy()
-        try:
-            with np.errstate(all="ignore"):
-                got = fn(given, t) if t != 1.0 else fn(given)
-        except np.exceptions.AxisError as exc:
-            return (f"log_softmax {what}: {exc}; use axis=-1, the last axis, which is the actions' for one state "
-                    "(A,) and for a batch (B, A)")
-        except ValueError as exc:
-            if "broadcast" not in str(exc):
-                raise
-            return (f"log_softmax {what}: shapes do not broadcast ({exc}); keep the reduced axis, "
-                    "h.max(axis=-1, keepdims=True), so that (B, A) - (B, 1) works")
+        got, hint = _call_log_softmax(fn, given, t, what)
+        if hint:
+            return hint
         if not np.array_equal(given, h_arr):
             return ("log_softmax changed the h it was given (h -= ... or h /= ... work in place): compute new arrays "
                     "and leave h as it was")
@@ -168,14 +164,10 @@ def _log_softmax_case(h: list, t: float, what: str, nonfinite: str | None = None
             return (f"log_softmax returned a {type(got).__name__}: return a numpy array of h's shape (the next "
                     "exercise indexes it, lp[rows, actions])")
         label = f"log_softmax(h, T={t:g}) {what}"
-        hint = _diagnose(got, reference_log_softmax(h_arr, t), _log_softmax_slips(h_arr, t), label, nonfinite,
-                         _log_softmax_breakdowns(h_arr, t))
-        if hint and "is wrong" in hint and h_arr.ndim == 2:
-            arr = _array(got)
-            if arr is not None and arr.shape == h_arr.shape and not np.allclose(np.exp(arr).sum(-1), 1, atol=1e-6):
-                return (f"{label}: exp of each row does not sum to 1: normalise over the last axis "
-                        "(max and sum with axis=-1, keepdims=True)")
-        return hint
+        want = reference_log_softmax(h_arr, t)
+        return diagnose(got, want, _log_softmax_slips(h_arr, t), label,
+                        nonfinite=_breakdown(want, _log_softmax_breakdowns(h_arr, t), nonfinite),
+                        otherwise=lambda arr: _rows_not_normalised(arr, label))
 
     case.__doc__ = f"log_softmax {what}"
     return case
@@ -221,6 +213,22 @@ def _categorical_slips(h: np.ndarray, a: np.ndarray, t: float) -> Slips:
     return slips
 
 
+def _categorical_shape_hint(arr: np.ndarray | None, b: int, n_actions: int, label: str) -> str | None:
+    """The hint for the shapes a batch of ``b`` log-probabilities is usually given by mistake, else None."""
+    if arr is None or arr.shape == (b,):
+        return None
+    if arr.shape in ((b, n_actions), (b, b)):
+        return (f"{label} has shape {arr.shape}, expected ({b},): index row i with actions[i], "
+                "lp[np.arange(len(actions)), actions] (not lp[actions] or lp[:, actions])")
+    if arr.shape == (b, 1):
+        return (f"{label} has shape ({b}, 1), expected ({b},): one number per row, drop the last axis "
+                "(take_along_axis keeps it: add [:, 0])")
+    if arr.shape == ():
+        return (f"{label} is one number, expected shape ({b},): one log-probability per row, do not sum or "
+                "average them")
+    return None
+
+
 def _categorical_case(h: list, a: list[int], t: float, what: str, nonfinite: str | None = None) -> Case:
     h_arr = np.asarray(h, dtype=np.float64)
     a_arr = np.asarray(a, dtype=np.int64)
@@ -233,22 +241,9 @@ def _categorical_case(h: list, a: list[int], t: float, what: str, nonfinite: str
             return ("categorical_log_prob changed the h it was given (h -= ... or h /= ... work in place): compute "
                     "new arrays and leave h as it was")
         label = f"categorical_log_prob {what}"
-        arr = _array(got)
-        b = len(a_arr)
-        if arr is not None and arr.shape in ((b, h_arr.shape[1]), (b, b)) and arr.shape != (b,):
-            return (f"{label} has shape {arr.shape}, expected ({b},): index row i with actions[i], "
-                    "lp[np.arange(len(actions)), actions] (not lp[actions] or lp[:, actions])")
-        if got is None:
-            return f"{label} is None: did you forget to return it?"
-        if arr is not None and arr.shape == (b, 1):
-            return (f"{label} has shape ({b}, 1), expected ({b},): one number per row, drop the last axis "
-                    "(take_along_axis keeps it: add [:, 0])")
-        if arr is not None and arr.shape == ():
-            return (f"{label} is one number, expected shape ({b},): one log-probability per row, do not sum or "
-                    "average them")
-        hint = _diagnose(got, reference_categorical_log_prob(h_arr, a_arr, t), _categorical_slips(h_arr, a_arr, t),
-                         label, nonfinite)
-        return hint
+        hint = None if got is None else _categorical_shape_hint(_array(got), len(a_arr), h_arr.shape[1], label)
+        return hint or diagnose(got, reference_categorical_log_prob(h_arr, a_arr, t),
+                                _categorical_slips(h_arr, a_arr, t), label, nonfinite=nonfinite)
 
     case.__doc__ = f"categorical_log_prob {what}"
     return case

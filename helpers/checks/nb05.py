@@ -10,7 +10,9 @@ Two exercises:
   fall, treating the time limit as a fall (``done = terminated or truncated``),
   letting ``truncated`` override a fall on the same step, the sign, a missing
   or misplaced gamma, the TD target instead of the advantage, ``values[t + 1]``
-  instead of ``next_values[t]``, the fall zeroing ``r_t - V(s_t)`` too.
+  instead of ``next_values[t]``, the fall zeroing ``r_t - V(s_t)`` too
+  (``helpers.checks.diagnose``; a slip is named only if it also explains the
+  answer on two probes).
 * ``StopAtMeanReturn``: a Stable-Baselines3 callback (``BaseCallback``) whose
   ``_on_step`` records every finished training episode (``info["episode"]``
   from SB3's ``Monitor``: env steps done and return) and stops training
@@ -35,7 +37,8 @@ Two exercises:
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -43,7 +46,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
 
 from helpers.actor_critic import td_advantage as reference_td_advantage
-from helpers.checks import Case, compare
+from helpers.checks import Case
+from helpers.checks.diagnose import diagnose, diagnose_behaviour
 
 __all__ = [
     "CALLBACK_CASES",
@@ -57,80 +61,83 @@ __all__ = [
 
 # =========================================================== exercise 1: td_advantage
 def _slips(r: np.ndarray, v: np.ndarray, vn: np.ndarray, term: np.ndarray, trunc: np.ndarray,
-           gamma: float) -> list[tuple[np.ndarray, str]]:
+           gamma: float) -> list[tuple[str, np.ndarray]]:
     """The usual wrong answers on these inputs, each with its hint (most specific first)."""
     t, tr = term.astype(float), trunc.astype(float)
     shifted = np.concatenate([v[1:], vn[-1:]])
     return [
-        (r + gamma * vn * (1 - np.maximum(t, tr)) - v,
-         "no bootstrap at the time limit: truncated is not a fall, the state after it is worth gamma V(s_{t+1}) "
-         "like any balanced state; only terminated stops the bootstrap (do not use done = terminated or truncated)"),
-        (r + gamma * vn - v,
-         "the target bootstraps through a fall: where terminated is True there is no next state, so drop "
-         "gamma V(s_{t+1}) there (multiply it by 1 - terminated)"),
-        (r + gamma * vn * (1 - t * (1 - tr)) - v,
-         "a fall on the last allowed step (terminated AND truncated) is still a fall: terminated alone decides, "
-         "truncated never restores the bootstrap"),
-        (-(r + gamma * vn * (1 - t) - v),
-         "the sign is flipped: delta_t = (r_t + gamma V(s_{t+1}) (1 - terminated_t)) - V(s_t), target minus value"),
-        (r + vn * (1 - t) - v, "gamma is missing: the bootstrap is gamma V(s_{t+1}), not V(s_{t+1})"),
-        (gamma * (r + vn * (1 - t)) - v, "gamma multiplies only V(s_{t+1}), not the reward r_t"),
-        (r + gamma * vn * (1 - t),
-         "that is the TD target r_t + gamma V(s_{t+1}) (1 - terminated_t); the advantage subtracts V(s_t)"),
-        (r + gamma * shifted * (1 - t) - v,
-         "you used values[t + 1] as V(s_{t+1}): use next_values[t], the value of the observation step t "
-         "returned (at an episode's end values[t + 1] belongs to the next episode)"),
-        ((r + gamma * vn - v) * (1 - t),
-         "a fall zeroes only the bootstrap gamma V(s_{t+1}); r_t - V(s_t) stays: delta_t = r_t - V(s_t) there"),
-        (r + gamma * vn * (1 - tr) - v,
-         "you stopped the bootstrap at the time limit (truncated) and kept it through falls: it is the other way "
-         "round, only terminated stops it"),
-        (r + gamma * vn * (1 - t * tr) - v,
-         "the bootstrap stops at every fall (terminated), not only where both flags are set"),
-        (r + gamma * vn * t - v,
-         "the bootstrap is multiplied by 1 - terminated (kept while the pole is up), not by terminated"),
-        (r + gamma * v * (1 - t) - vn,
-         "values and next_values are swapped: delta_t = r_t + gamma next_values[t] (1 - terminated_t) - values[t]"),
+        ("no bootstrap at the time limit: truncated is not a fall, the state after it is worth gamma V(s_{t+1}) "
+         "like any balanced state; only terminated stops the bootstrap (do not use done = terminated or truncated)",
+         r + gamma * vn * (1 - np.maximum(t, tr)) - v),
+        ("the target bootstraps through a fall: where terminated is True there is no next state, so drop "
+         "gamma V(s_{t+1}) there (multiply it by 1 - terminated)",
+         r + gamma * vn - v),
+        ("a fall on the last allowed step (terminated AND truncated) is still a fall: terminated alone decides, "
+         "truncated never restores the bootstrap",
+         r + gamma * vn * (1 - t * (1 - tr)) - v),
+        ("the sign is flipped: delta_t = (r_t + gamma V(s_{t+1}) (1 - terminated_t)) - V(s_t), target minus value",
+         -(r + gamma * vn * (1 - t) - v)),
+        ("gamma is missing: the bootstrap is gamma V(s_{t+1}), not V(s_{t+1})", r + vn * (1 - t) - v),
+        ("gamma multiplies only V(s_{t+1}), not the reward r_t", gamma * (r + vn * (1 - t)) - v),
+        ("that is the TD target r_t + gamma V(s_{t+1}) (1 - terminated_t); the advantage subtracts V(s_t)",
+         r + gamma * vn * (1 - t)),
+        ("you used values[t + 1] as V(s_{t+1}): use next_values[t], the value of the observation step t "
+         "returned (at an episode's end values[t + 1] belongs to the next episode)",
+         r + gamma * shifted * (1 - t) - v),
+        ("a fall zeroes only the bootstrap gamma V(s_{t+1}); r_t - V(s_t) stays: delta_t = r_t - V(s_t) there",
+         (r + gamma * vn - v) * (1 - t)),
+        ("you stopped the bootstrap at the time limit (truncated) and kept it through falls: it is the other way "
+         "round, only terminated stops it",
+         r + gamma * vn * (1 - tr) - v),
+        ("the bootstrap stops at every fall (terminated), not only where both flags are set",
+         r + gamma * vn * (1 - t * tr) - v),
+        ("the bootstrap is multiplied by 1 - terminated (kept while the pole is up), not by terminated",
+         r + gamma * vn * t - v),
+        ("values and next_values are swapped: delta_t = r_t + gamma next_values[t] (1 - terminated_t) - values[t]",
+         r + gamma * v * (1 - t) - vn),
     ]
 
 
-def _diagnose_td(fn: Callable[..., Any], r: Sequence[float], v: Sequence[float], vn: Sequence[float],
-                 term: Sequence[bool], trunc: Sequence[bool], gamma: float, where: str) -> str | None:
-    args = [np.array(r, dtype=np.float64), np.array(v, dtype=np.float64), np.array(vn, dtype=np.float64),
-            np.array(term, dtype=bool), np.array(trunc, dtype=bool)]
-    copies = [a.copy() for a in args]
+def _call_td(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> tuple[Any, str | None]:
+    """``(fn(*args, gamma), None)``, or ``(None, hint)`` when the boolean flags were used as one value or in ``-``."""
     try:
-        got = fn(*copies, gamma)
+        return fn(*args, gamma), None
     except TypeError as exc:
         if "boolean subtract" in str(exc):
-            return ("terminated is a boolean array and 1 - terminated fails on booleans: use "
-                    "1.0 - terminated.astype(float) (or np.where(terminated, 0.0, ...))")
+            return None, ("terminated is a boolean array and 1 - terminated fails on booleans: use "
+                          "1.0 - terminated.astype(float) (or np.where(terminated, 0.0, ...))")
         raise
     except ValueError as exc:
         if "truth value of an array" in str(exc):
-            return ("terminated and truncated are arrays, one flag per transition: `if`, `not`, `and` and `or` "
-                    "need one value; work elementwise, e.g. 1.0 - terminated.astype(float) or "
-                    "np.where(terminated, ...)")
+            return None, ("terminated and truncated are arrays, one flag per transition: `if`, `not`, `and` and "
+                          "`or` need one value; work elementwise, e.g. 1.0 - terminated.astype(float) or "
+                          "np.where(terminated, ...)")
         raise
+
+
+def _check_td(fn: Callable[..., Any], r: Sequence[float], v: Sequence[float], vn: Sequence[float],
+              term: Sequence[bool], trunc: Sequence[bool], gamma: float, where: str) -> str | None:
+    args = [np.array(r, dtype=np.float64), np.array(v, dtype=np.float64), np.array(vn, dtype=np.float64),
+            np.array(term, dtype=bool), np.array(trunc, dtype=bool)]
+    copies = [a.copy() for a in args]
+    got, hint = _call_td(fn, copies, gamma)
+    if hint:
+        return hint
     if got is None:
         return "td_advantage returned None: return the array delta of shape (N,)"
-    for a, c in zip(args, copies, strict=True):
-        if not np.array_equal(a, c):
-            return "td_advantage changed one of its inputs in place: compute a new array and leave the inputs as given"
-    want = reference_td_advantage(*args, gamma)
-    hint = compare(got, want, f"delta {where}")
-    if hint is None:
-        return None
-    if hint.startswith(("delta " + where + " has shape", "delta " + where + " should be")):
-        return hint
-    arr = np.asarray(got.detach().numpy() if hasattr(got, "detach") else got, dtype=np.float64)
-    probes = [(p, _td_output(fn, p)) for p in _TD_PROBES]
-    for i, (variant, slip) in enumerate(_slips(*args, gamma)):
-        if not np.allclose(variant, want) and np.allclose(arr, variant, atol=1e-6, rtol=1e-5) and all(
-            out is not None and np.allclose(out, _slips(*p)[i][0], atol=1e-6, rtol=1e-5) for p, out in probes
-        ):
-            return slip
-    return hint
+    if any(not np.array_equal(a, c) for a, c in zip(args, copies, strict=True)):
+        return "td_advantage changed one of its inputs in place: compute a new array and leave the inputs as given"
+    return diagnose(got, reference_td_advantage(*args, gamma), _td_slips(fn, args, gamma), f"delta {where}")
+
+
+def _td_slips(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> Iterator[tuple[str, np.ndarray]]:
+    """The slips on ``args``, each only if it also gives ``fn``'s answers on the probes (run when first needed)."""
+    outputs = [_td_output(fn, p) for p in _TD_PROBES]
+    on_probes = [_slips(*p) for p in _TD_PROBES]
+    for i, (hint, variant) in enumerate(_slips(*args, gamma)):
+        if all(out is not None and np.allclose(out, slips[i][1], atol=1e-6, rtol=1e-5)
+               for out, slips in zip(outputs, on_probes, strict=True)):
+            yield hint, variant
 
 
 _TD_PROBES: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]] = [
@@ -156,39 +163,39 @@ def _td_output(fn: Callable[..., Any], probe: tuple[Any, ...]) -> np.ndarray | N
 
 def case_no_flags(fn: Callable[..., Any]) -> str | None:
     """Inside one episode: delta_t = r_t + gamma V(s_{t+1}) - V(s_t)."""
-    return _diagnose_td(fn, [1.0, 1.0, 1.0, 1.0], [10.0, 12.0, 15.0, 9.0], [12.0, 15.0, 9.0, 11.0],
-                        [False] * 4, [False] * 4, 0.9, "inside one episode (no flags set)")
+    return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [10.0, 12.0, 15.0, 9.0], [12.0, 15.0, 9.0, 11.0],
+                     [False] * 4, [False] * 4, 0.9, "inside one episode (no flags set)")
 
 
 def case_rewards_and_values_vary(fn: Callable[..., Any]) -> str | None:
     rng = np.random.default_rng(5)
     r, v, vn = rng.normal(size=6), rng.normal(size=6) * 3, rng.normal(size=6) * 3
-    return _diagnose_td(fn, r, v, vn, [False] * 6, [False] * 6, 0.97, "with varied rewards and values")
+    return _check_td(fn, r, v, vn, [False] * 6, [False] * 6, 0.97, "with varied rewards and values")
 
 
 def case_fall(fn: Callable[..., Any]) -> str | None:
     """A fall at t = 2: no bootstrap there."""
-    return _diagnose_td(fn, [1.0, 1.0, 1.0, 1.0], [20.0, 18.0, 5.0, 30.0], [18.0, 5.0, 40.0, 31.0],
-                        [False, False, True, False], [False] * 4, 0.99, "with a fall at t = 2")
+    return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [20.0, 18.0, 5.0, 30.0], [18.0, 5.0, 40.0, 31.0],
+                     [False, False, True, False], [False] * 4, 0.99, "with a fall at t = 2")
 
 
 def case_time_limit(fn: Callable[..., Any]) -> str | None:
     """The 500-step limit cuts the episode at t = 1: the target still bootstraps."""
-    return _diagnose_td(fn, [1.0, 1.0, 1.0], [99.0, 98.0, 97.0], [98.5, 99.5, 96.0],
-                        [False, False, False], [False, True, False], 0.99, "with the time limit at t = 1")
+    return _check_td(fn, [1.0, 1.0, 1.0], [99.0, 98.0, 97.0], [98.5, 99.5, 96.0],
+                     [False, False, False], [False, True, False], 0.99, "with the time limit at t = 1")
 
 
 def case_fall_on_last_step(fn: Callable[..., Any]) -> str | None:
     """A fall, both flags on one step (a fall on step 500) and a plain time limit in one batch."""
-    return _diagnose_td(fn, [1.0, 1.0, 1.0, 1.0], [50.0, 60.0, 70.0, 80.0], [55.0, 65.0, 75.0, 85.0],
-                        [True, True, False, False], [False, True, False, True], 0.95,
-                        "with a fall at t = 0, a fall on the last allowed step (t = 1) and a time limit at t = 3")
+    return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [50.0, 60.0, 70.0, 80.0], [55.0, 65.0, 75.0, 85.0],
+                     [True, True, False, False], [False, True, False, True], 0.95,
+                     "with a fall at t = 0, a fall on the last allowed step (t = 1) and a time limit at t = 3")
 
 
 def case_gamma_one_and_zero(fn: Callable[..., Any]) -> str | None:
     for gamma in (1.0, 0.0):
-        hint = _diagnose_td(fn, [0.5, 2.0], [1.0, 3.0], [4.0, 6.0], [False, True], [False, False], gamma,
-                            f"with gamma = {gamma:g}")
+        hint = _check_td(fn, [0.5, 2.0], [1.0, 3.0], [4.0, 6.0], [False, True], [False, False], gamma,
+                         f"with gamma = {gamma:g}")
         if hint:
             return hint
     return None
@@ -199,8 +206,8 @@ def case_long_random_batch(fn: Callable[..., Any]) -> str | None:
     n = 64
     term = rng.random(n) < 0.1
     trunc = rng.random(n) < 0.1
-    return _diagnose_td(fn, rng.normal(1.0, 0.2, n), rng.normal(50, 20, n), rng.normal(50, 20, n), term, trunc,
-                        0.99, "on a random batch of 64 transitions")
+    return _check_td(fn, rng.normal(1.0, 0.2, n), rng.normal(50, 20, n), rng.normal(50, 20, n), term, trunc,
+                     0.99, "on a random batch of 64 transitions")
 
 
 TD_ADVANTAGE_CASES: list[Case] = [
@@ -365,20 +372,7 @@ def _flags(cls: Callable[..., Any], script: Script, threshold: float, window: in
         return None
 
 
-def _stop_hint(cls: Callable[..., Any], flags: list[bool], want: list[Any], script: Script, threshold: float,
-               window: int, where: str) -> str:
-    """The slip whose stopping matches ``cls``'s on this script and on every other script of the cases."""
-    for variant, hint in _STOP_SLIPS:
-        if flags != _flags(variant, script, threshold, window):
-            continue
-        if all(_flags(cls, *other[:3]) == _flags(variant, *other[:3]) for other in _STOP_SCRIPTS):
-            return hint
-    stopped = len(flags) if not flags[-1] else None
-    return (f"training {'stopped at call ' + str(stopped) if stopped else 'did not stop'} {where}; it should stop "
-            f"at call {len(want)}, the first time the mean of the last {window} returns is >= {threshold:g}")
-
-
-def _diagnose_cb(cls: Callable[..., Any], script: Script, threshold: float, window: int, where: str) -> str | None:
+def _check_callback(cls: Callable[..., Any], script: Script, threshold: float, window: int, where: str) -> str | None:
     """None if ``cls`` records and stops as the reference does on ``script``; else the most specific hint."""
     if not (isinstance(cls, type) and issubclass(cls, BaseCallback)):
         return "StopAtMeanReturn should be a class derived from stable_baselines3.common.callbacks.BaseCallback"
@@ -387,6 +381,12 @@ def _diagnose_cb(cls: Callable[..., Any], script: Script, threshold: float, wind
     except (_Unsimulated, _UnsimulatedKey) as exc:
         return _unsimulated_hint(exc.what)
     want = drive(ReferenceStopAtMeanReturn, script, threshold, window)
+    return (_protocol_hint(got, want, script) or _recorded_hint(got, want, script, where)
+            or _stopping_hint(cls, got, want, script, threshold, window, where))
+
+
+def _protocol_hint(got: dict[str, Any], want: dict[str, Any], script: Script) -> str | None:
+    """The hint if ``_on_step``'s flags or the recorded containers are not what SB3 and the notebook need."""
     if any(f is None for f in got["flags"]):
         return ("_on_step returned None, which SB3 reads as 'stop training' (it tests `if not callback.on_step()`): "
                 "return True to go on, False to stop")
@@ -399,38 +399,69 @@ def _diagnose_cb(cls: Callable[..., Any], script: Script, threshold: float, wind
         if not issubclass(container, list | np.ndarray):
             return (f"self.{name} is a {container.__name__}: keep it a list (append to it); the notebook slices it, "
                     f"self.{name}[-10:], and plots it")
+    return None
 
-    # --- what was recorded, up to where both were still running
+
+def _recorded_hint(got: dict[str, Any], want: dict[str, Any], script: Script, where: str) -> str | None:
+    """The hint if what was recorded differs from the reference's, up to where both were still running."""
     calls = min(len(got["flags"]), len(want["flags"]))
     n = sum(e is not None for c in script[:calls] for e in c)
     if len(got["returns"]) != len(got["steps"]):
         return "self.steps and self.returns should grow together: one entry of each per finished episode"
     if got["returns"][:n] != want["returns"][:n]:
-        first_env = [c[0] for c in script[:calls] if c[0] is not None]
-        if (len(got["returns"]) < n and got["returns"] == want["returns"][: len(got["returns"])]
-                and len(got["flags"]) == len(want["flags"])):
-            return ("record every episode that ended on this step before you stop: with several envs several "
-                    "episodes can end on one step, and the test of the mean comes after the loop over the infos")
-        lengths = _lengths(script[:calls])
-        if got["returns"][:n] == lengths and n:
-            return "you recorded the episode lengths info['episode']['l']; the return is info['episode']['r']"
-        if len(script[0]) > 1 and got["returns"][: len(first_env)] == first_env and len(got["returns"]) < n:
-            return ("episodes of some envs are missing: self.locals['infos'] is a list with one dict per env; "
-                    "look at every one of them")
-        return (f"self.returns {where} is {got['returns'][:8]}, expected {want['returns'][:8]}: append "
-                "info['episode']['r'] for every info that has an 'episode' key")
+        return _returns_hint(got, want, script[:calls], n, where)
     if got["steps"][:n] != want["steps"][:n]:
         ended_calls = [i + 1 for i, c in enumerate(script[:calls]) for e in c if e is not None]
         if got["steps"][:n] == ended_calls:
             return ("self.steps holds n_calls (calls of on_step); with several envs each call is n_envs env steps: "
                     "record self.num_timesteps")
         return f"self.steps {where} is {got['steps'][:8]}, expected {want['steps'][:8]} (self.num_timesteps)"
+    return None
 
-    # --- when it stopped: compare with the usual slips, run on the same scripts
-    flags = [bool(x) for x in got["flags"]]
-    if flags == [bool(x) for x in want["flags"]]:
-        return None
-    return _stop_hint(cls, flags, want["flags"], script, threshold, window, where)
+
+def _returns_hint(got: dict[str, Any], want: dict[str, Any], script: Script, n: int, where: str) -> str:
+    """Why the first ``n`` returns recorded on ``script`` (the calls both ran) are not the reference's."""
+    mine = got["returns"]
+    if len(mine) < n and mine == want["returns"][: len(mine)] and len(got["flags"]) == len(want["flags"]):
+        return ("record every episode that ended on this step before you stop: with several envs several "
+                "episodes can end on one step, and the test of the mean comes after the loop over the infos")
+    if mine[:n] == _lengths(script) and n:
+        return "you recorded the episode lengths info['episode']['l']; the return is info['episode']['r']"
+    first_env = [c[0] for c in script if c[0] is not None]
+    if len(script[0]) > 1 and mine[: len(first_env)] == first_env and len(mine) < n:
+        return ("episodes of some envs are missing: self.locals['infos'] is a list with one dict per env; "
+                "look at every one of them")
+    return (f"self.returns {where} is {mine[:8]}, expected {want['returns'][:8]}: append "
+            "info['episode']['r'] for every info that has an 'episode' key")
+
+
+def _stopping_hint(cls: Callable[..., Any], got: dict[str, Any], want: dict[str, Any], script: Script,
+                   threshold: float, window: int, where: str) -> str | None:
+    """None if ``cls`` stopped when the reference did; else the slip of the stopping rule it made, or when."""
+    flags, right = [bool(x) for x in got["flags"]], [bool(x) for x in want["flags"]]
+    stopped = len(flags) if not flags[-1] else None
+    otherwise = (f"training {'stopped at call ' + str(stopped) if stopped else 'did not stop'} {where}; it should "
+                 f"stop at call {len(right)}, the first time the mean of the last {window} returns is >= "
+                 f"{threshold:g}")
+    return diagnose_behaviour(flags, right, _stop_slips(cls, script, threshold, window), otherwise)
+
+
+def _stop_slips(cls: Callable[..., Any], script: Script, threshold: float,
+                window: int) -> Iterator[tuple[str, list[bool] | None]]:
+    """Each slip of ``_STOP_SLIPS`` that stops as ``cls`` does on every stopping script, with its flags on ``script``.
+
+    Run when first needed, after the answer is found to stop at the wrong call.
+    """
+    yours = tuple(_flags(cls, *other[:3]) for other in _STOP_SCRIPTS)
+    for k, (variant, hint) in enumerate(_STOP_SLIPS):
+        if _slip_runs(k) == yours:
+            yield hint, _flags(variant, script, threshold, window)
+
+
+@cache
+def _slip_runs(k: int) -> tuple[list[bool] | None, ...]:
+    """What ``on_step`` returned, slip ``k`` of ``_STOP_SLIPS`` on each stopping script."""
+    return tuple(_flags(_STOP_SLIPS[k][0], *other[:3]) for other in _STOP_SCRIPTS)
 
 
 def _lengths(script: Script) -> list[float]:
@@ -526,7 +557,7 @@ def _stop_case(index: int) -> Case:
     script, threshold, window, where = _STOP_SCRIPTS[index]
 
     def case(cls: Callable[..., Any]) -> str | None:
-        return _diagnose_cb(cls, script, threshold, window, where)
+        return _check_callback(cls, script, threshold, window, where)
 
     case.__doc__ = f"stopping {where}"
     case.__name__ = f"case_stops_{index}"
@@ -536,19 +567,19 @@ def _stop_case(index: int) -> Case:
 def case_records_episodes(cls: Callable[..., Any]) -> str | None:
     """One env, three episodes, never reaching the threshold: what is recorded."""
     ends = {(3, 0): 20.5, (7, 0): 31.0, (11, 0): 44.5}
-    return _diagnose_cb(cls, _script(1, 14, ends), threshold=1000.0, window=2, where="with one env")
+    return _check_callback(cls, _script(1, 14, ends), threshold=1000.0, window=2, where="with one env")
 
 
 def case_keeps_going_below_threshold(cls: Callable[..., Any]) -> str | None:
     """No episode ends in the first steps: training must go on."""
     ends = {(5, 0): 12.5}
-    return _diagnose_cb(cls, _script(1, 8, ends), threshold=100.0, window=1, where="before any episode ended")
+    return _check_callback(cls, _script(1, 8, ends), threshold=100.0, window=1, where="before any episode ended")
 
 
 def case_several_envs(cls: Callable[..., Any]) -> str | None:
     """Three envs; episodes end in env 1 and 2, twice on the same step."""
     ends = {(2, 1): 15.5, (4, 0): 22.0, (4, 2): 18.5, (6, 2): 30.5, (9, 1): 40.0}
-    return _diagnose_cb(cls, _script(3, 11, ends), threshold=1000.0, window=3, where="with 3 envs")
+    return _check_callback(cls, _script(3, 11, ends), threshold=1000.0, window=3, where="with 3 envs")
 
 
 CALLBACK_CASES: list[Case] = [
