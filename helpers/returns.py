@@ -28,12 +28,11 @@ def discounted_returns(rewards: np.ndarray | list[float], gamma: float) -> np.nd
             out[t] = g
         return out
     # the same recursion on Python floats (the same IEEE operations as on float64 scalars, at half the cost)
-    g, backwards = 0.0, []
-    for r_t in reversed(r.tolist()):
-        g = r_t + gamma * g
-        backwards.append(g)
-    backwards.reverse()
-    return np.array(backwards, dtype=np.float64)
+    out_list, g = r.tolist(), 0.0
+    for t in range(len(out_list) - 1, -1, -1):
+        g = out_list[t] + gamma * g
+        out_list[t] = g
+    return np.array(out_list, dtype=np.float64)
 
 
 def normalise(x: np.ndarray, eps: float = 1e-8) -> np.ndarray:
