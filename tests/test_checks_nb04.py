@@ -1,4 +1,4 @@
-"""Notebook 04's checks accept right answers (numpy, torch) and reject the usual slips with the right hint."""
+"""Notebook 04's checks accept right answers (numpy, torch, scipy) and reject the usual slips with the right hint."""
 
 from __future__ import annotations
 
@@ -9,10 +9,12 @@ import torch
 from helpers.checks import evaluate
 from helpers.checks.nb04 import (
     CATEGORICAL_CASES,
+    ENTROPY_CASES,
     LOG_SOFTMAX_CASES,
     check_against_policy,
     reference_categorical_log_prob,
     reference_log_softmax,
+    reference_softmax_entropy,
 )
 
 
@@ -288,3 +290,252 @@ def test_square_batch_without_keepdims_gets_the_row_sum_hint():
     square = [c for c in LOG_SOFTMAX_CASES if "square" in (c.__doc__ or "")]
     verdict = evaluate("log_softmax", no_keepdims, square)
     assert not verdict.passed and "does not sum to 1" in verdict.message and "keepdims" in verdict.message
+
+
+# ------------------------------------------------------------ softmax_entropy answers
+def ent(h, temperature=1.0):
+    lp = stable(h, temperature)
+    return -(np.exp(lp) * lp).sum(axis=-1)
+
+
+def ent_torch(h, temperature=1.0):
+    return torch.distributions.Categorical(logits=torch.as_tensor(h) / temperature).entropy()
+
+
+def ent_where(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    e = np.exp(x - x.max(axis=-1, keepdims=True))
+    p = e / e.sum(axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return -np.where(p > 0, p * np.log(p), 0.0).sum(axis=-1)
+
+
+def ent_scipy(h, temperature=1.0):
+    from scipy.special import softmax
+    from scipy.stats import entropy
+
+    return entropy(softmax(np.asarray(h) / temperature, axis=-1), axis=-1)
+
+
+def ent_logsumexp(h, temperature=1.0):  # H = logsumexp(x) - sum pi x
+    x = np.asarray(h) / temperature
+    m = x.max(axis=-1, keepdims=True)
+    lse = m[..., 0] + np.log(np.exp(x - m).sum(axis=-1))
+    p = np.exp(x - m) / np.exp(x - m).sum(axis=-1, keepdims=True)
+    return lse - (p * np.where(p > 0, x, 0.0)).sum(axis=-1)
+
+
+def ent_float32(h, temperature=1.0):
+    return ent(np.asarray(h, dtype=np.float32), temperature).astype(np.float32)
+
+
+def ent_list(h, temperature=1.0):
+    out = ent(h, temperature)
+    return out.tolist() if out.ndim else float(out)
+
+
+def ent_hint(fn) -> str:
+    verdict = evaluate("softmax_entropy", fn, ENTROPY_CASES)
+    assert not verdict.passed, "the check accepted a wrong answer"
+    return verdict.message
+
+
+@pytest.mark.parametrize("fn", [reference_softmax_entropy, ent, ent_torch, ent_where, ent_scipy, ent_logsumexp,
+                                ent_float32, ent_list],
+                         ids=["reference", "numpy", "torch Categorical", "np.where", "scipy", "logsumexp", "float32",
+                              "list or float"])
+def test_softmax_entropy_right_answers_pass(fn):
+    verdict = evaluate("softmax_entropy", fn, ENTROPY_CASES)
+    assert verdict.passed, verdict.message
+
+
+def naive_probs(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    return np.exp(x) / np.exp(x).sum(axis=-1, keepdims=True)
+
+
+def stable_probs(h, temperature=1.0):
+    return np.exp(stable(h, temperature))
+
+
+def zero_log_zero(h, temperature=1.0):
+    p = stable_probs(h, temperature)
+    return -(p * np.log(p)).sum(axis=-1)
+
+
+def naive(h, temperature=1.0):
+    p = naive_probs(h, temperature)
+    return -(p * np.log(p)).sum(axis=-1)
+
+
+def naive_nansum(h, temperature=1.0):
+    p = naive_probs(h, temperature)
+    return -np.nansum(p * np.log(p), axis=-1)
+
+
+def naive_logsumexp(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    lp = x - np.log(np.exp(x).sum(axis=-1, keepdims=True))
+    return -(np.exp(lp) * lp).sum(axis=-1)
+
+
+def batch_max_nansum(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    e = np.exp(x - x.max())
+    p = e / e.sum(axis=-1, keepdims=True)
+    return -np.nansum(p * np.log(p), axis=-1)
+
+
+def batch_max(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    e = np.exp(x - x.max())
+    p = e / e.sum(axis=-1, keepdims=True)
+    return -np.where(p > 0, p * np.log(np.where(p > 0, p, 1.0)), 0.0).sum(axis=-1)
+
+
+def log2(h, temperature=1.0):
+    p = stable_probs(h, temperature)
+    return -np.where(p > 0, p * np.log2(np.where(p > 0, p, 1.0)), 0.0).sum(axis=-1)
+
+
+def log10_entropy(h, temperature=1.0):
+    lp = stable(h, temperature)
+    return -(np.exp(lp) * lp / np.log(10)).sum(axis=-1)
+
+
+def per_action(h, temperature=1.0):
+    lp = stable(h, temperature)
+    return -np.exp(lp) * lp
+
+
+def summed_axis_0(h, temperature=1.0):
+    lp = stable(h, temperature)
+    return -(np.exp(lp) * lp).sum(axis=0)
+
+
+def summed_everything(h, temperature=1.0):
+    lp = stable(h, temperature)
+    return -(np.exp(lp) * lp).sum()
+
+
+def normalised_axis_0(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    x = x - x.max(axis=0, keepdims=True)
+    lp = x - np.log(np.exp(x).sum(axis=0, keepdims=True))
+    return -(np.exp(lp) * lp).sum(axis=-1)
+
+
+def axis_1(h, temperature=1.0):
+    lp = stable(h, temperature)
+    return -(np.exp(lp) * lp).sum(axis=1)
+
+
+def keepdims(h, temperature=1.0):
+    lp = stable(h, temperature)
+    return -(np.exp(lp) * lp).sum(axis=-1, keepdims=True)
+
+
+def no_keepdims_softmax(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    e = np.exp(x - x.max(axis=-1))
+    p = e / e.sum(axis=-1)
+    return -(p * np.log(p)).sum(axis=-1)
+
+
+def mean_over_actions(h, temperature=1.0):
+    lp = stable(h, temperature)
+    return -(np.exp(lp) * lp).mean(axis=-1)
+
+
+def log_pi_is_h_over_t(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    return -(stable_probs(h, temperature) * x).sum(axis=-1)
+
+
+def log_pi_is_shifted_h(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    return -(stable_probs(h, temperature) * (x - x.max(axis=-1, keepdims=True))).sum(axis=-1)
+
+
+def unnormalised(h, temperature=1.0):
+    x = np.asarray(h) / temperature
+    z = x - x.max(axis=-1, keepdims=True)
+    return -(np.exp(z) * z).sum(axis=-1)
+
+
+def ent_in_place(h, temperature=1.0):
+    h /= temperature
+    return ent(h)
+
+
+@pytest.mark.parametrize(
+    "wrong, expected",
+    [
+        (log2, "np.log2 gives bits"),
+        (log10_entropy, "np.log10"),
+        (lambda h, temperature=1.0: -ent(h, temperature), "sign is flipped"),
+        (summed_axis_0, "summed over axis 0"),
+        (summed_everything, "not over the whole array"),
+        (lambda h, temperature=1.0: ent(h), "temperature is missing"),
+        (lambda h, temperature=1.0: ent(np.asarray(h) * temperature), "multiplied by the temperature"),
+        (zero_log_zero, "0 log 0 = 0"),
+        (naive, "0 log 0 = 0"),
+        (naive_nansum, "H came out 0 where exp(h / T) overflowed"),
+        (lambda h, temperature=1.0: np.nan_to_num(naive(h, temperature)), "H came out 0 where exp(h / T) overflowed"),
+        (naive_logsumexp, "exp overflowed"),
+        (per_action, "for each action"),
+        (stable_probs, "you returned the probabilities pi"),
+        (stable, "you returned log pi"),
+        (normalised_axis_0, "normalised over axis 0"),
+        (batch_max, "one max for the whole batch"),
+        (batch_max_nansum, "one max for the whole batch"),
+        (axis_1, "use axis=-1"),
+        (keepdims, "drop keepdims=True"),
+        (no_keepdims_softmax, "keepdims=True"),
+        (mean_over_actions, "averaged over the actions"),
+        (log_pi_is_h_over_t, "log pi is not h / T:"),
+        (log_pi_is_shifted_h, "shifted but not normalised"),
+        (unnormalised, "probabilities are not normalised"),
+        (ent_in_place, "changed the h it was given"),
+        (lambda h, temperature=1.0: None, "forget to return"),
+        (lambda h, temperature=1.0: print(ent(h, temperature)), "forget to return"),
+    ],
+    ids=["log2", "log10", "sign", "sum-axis-0", "sum-all", "no-T", "times-T", "0log0", "naive", "naive-nansum",
+         "naive-nan_to_num", "naive-logsumexp", "per-action", "probs", "log-probs", "softmax-axis-0", "batch-max",
+         "batch-max-nansum", "axis-1", "keepdims", "softmax-no-keepdims", "mean", "log-pi-h/T", "log-pi-shifted",
+         "unnormalised", "in-place", "none", "printed"],
+)
+def test_softmax_entropy_wrong_answers_get_the_right_hint(wrong, expected):
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        msg = ent_hint(wrong)
+    assert expected in msg, msg
+
+
+def test_the_naive_entropy_is_named_twice_as_it_is_fixed():
+    """Naive: 0 log 0 first; with the zero terms left out by np.where, the overflow that np.where hides."""
+
+    def guarded(h, temperature=1.0):
+        p = naive_probs(h, temperature)
+        return -np.where(p > 0, p * np.log(p), 0.0).sum(axis=-1)
+
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        assert "0 log 0 = 0" in ent_hint(naive)
+        assert "H came out 0 where exp(h / T) overflowed" in ent_hint(guarded)
+
+
+def test_softmax_entropy_unfinished_says_not_done_yet():
+    def todo(h, temperature=1.0):
+        raise NotImplementedError()
+
+    assert "not attempted yet" in ent_hint(todo)
+
+
+def test_softmax_entropy_every_slip_has_its_own_hint():
+    """Each row of the wrong answers above gets a hint; the hints are not one generic message."""
+    hints = set()
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for fn in (log2, log10_entropy, summed_axis_0, summed_everything, zero_log_zero, naive_nansum,
+                   naive_logsumexp, per_action, normalised_axis_0, batch_max, keepdims, mean_over_actions,
+                   log_pi_is_h_over_t, unnormalised):
+            hints.add(ent_hint(fn))
+    assert len(hints) == 14

@@ -56,6 +56,7 @@ NOTEBOOK_OF = {
     "penalised_reward": "03_bounded_actions",
     "log_softmax": "04_discrete_actions",
     "categorical_log_prob": "04_discrete_actions",
+    "softmax_entropy": "04_discrete_actions",
     "td_advantage": "05_actor_critic",
     "StopAtMeanReturn": "05_actor_critic",
 }
@@ -379,6 +380,22 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
                     "return lp[np.arange(len(actions)), actions].astype(np.float32)", None),
         "shape (B, 1)": ("lp = log_softmax(h, temperature)\n"
                          "return np.take_along_axis(lp, np.asarray(actions)[:, None], axis=1)", "drop the last axis"),
+    },
+    "softmax_entropy": {
+        "solution": (None, None),
+        "torch Categorical": ("logits = torch.as_tensor(h) / temperature\n"
+                              "return torch.distributions.Categorical(logits=logits).entropy()", None),
+        "float32": ("lp = log_softmax(np.asarray(h, dtype=np.float32), temperature).astype(np.float32)\n"
+                    "return -(np.exp(lp) * lp).sum(axis=-1)", None),
+        "np.where on the probabilities": ("p = np.exp(log_softmax(h, temperature))\n"
+                                          "return -np.where(p > 0, p * np.log(np.where(p > 0, p, 1.0)), 0.0).sum(-1)",
+                                          None),
+        "a list or a float": ("lp = log_softmax(h, temperature)\nH = -(np.exp(lp) * lp).sum(axis=-1)\n"
+                              "return H.tolist() if H.ndim else float(H)", None),
+        "per action": ("lp = log_softmax(h, temperature)\nreturn -np.exp(lp) * lp", "for each action"),
+        "keepdims": ("lp = log_softmax(h, temperature)\nreturn -(np.exp(lp) * lp).sum(axis=-1, keepdims=True)",
+                     "drop keepdims=True"),
+        "0 log 0": ("p = np.exp(log_softmax(h, temperature))\nreturn -(p * np.log(p)).sum(axis=-1)", "0 log 0 = 0"),
     },
     "td_advantage": {
         "solution": (None, None),

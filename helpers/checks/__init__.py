@@ -91,6 +91,7 @@ EXERCISES: dict[str, tuple[str, str, str]] = {
     "penalised_reward": ("nb03", "reference_penalised_reward", "PENALTY_CASES"),
     "log_softmax": ("nb04", "reference_log_softmax", "LOG_SOFTMAX_CASES"),
     "categorical_log_prob": ("nb04", "reference_categorical_log_prob", "CATEGORICAL_CASES"),
+    "softmax_entropy": ("nb04", "reference_softmax_entropy", "ENTROPY_CASES"),
     "td_advantage": ("nb05", "reference_td_advantage", "TD_ADVANTAGE_CASES"),
     "StopAtMeanReturn": ("nb05", "ReferenceStopAtMeanReturn", "CALLBACK_CASES"),
 }
