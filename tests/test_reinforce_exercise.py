@@ -7,7 +7,11 @@ has one slip and must get that slip's hint.
 
 from __future__ import annotations
 
-from dataclasses import replace
+import contextlib
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from functools import partial
+from typing import Any
 
 import numpy as np
 import pytest
@@ -61,139 +65,307 @@ def discounted_returns_float32(rewards, gamma):
 
 
 # ------------------------------------------------------------------- a student's loop
+@dataclass
+class Run:
+    """What the student's loop works with: the cell's given lines, then the current episode's lists and tensors.
+
+    ``do`` is the table of steps this run takes (``RIGHT``, with one slip's steps put in, see ``SLIPS``).
+    """
+
+    config: ReinforceConfig
+    seed: int
+    do: dict[str, Callable[..., Any]]
+    env: Any = None
+    policy: Any = None
+    opt: Any = None
+    rng: Any = None
+    value: Any = None
+    value_opt: Any = None
+    episode_returns: list = field(default_factory=list)
+    running: Any = 0.0  # the "graph kept" slip's sum of the losses
+    episode: int = 0
+    obs: Any = None
+    states: list = field(default_factory=list)  # (the "lists kept" slip: created once, outside the loop)
+    zs: list = field(default_factory=list)
+    rewards: list = field(default_factory=list)
+    G: Any = None
+    G_t: Any = None
+    states_t: Any = None
+    log_probs: Any = None
+    values: Any = None
+    value_loss: Any = None
+    loss: Any = None
+
+
+def set_up(run):
+    """The cell's given lines: the seeds, the env, the policy and its optimiser, the critic for baseline='value'."""
+    config = run.config
+    torch.manual_seed(run.seed)
+    run.rng = np.random.default_rng(run.seed)
+    run.env = make_env(config.env_id, config.env_kwargs, config.wrappers)
+    run.policy = make_policy(config.policy, n_obs=4, **config.policy_kwargs)
+    run.opt = torch.optim.Adam(run.policy.parameters(), lr=config.lr)
+    if config.baseline == "value":
+        run.value = ValueBaseline(4)
+        run.value_opt = torch.optim.Adam(run.value.parameters(), lr=config.value_lr)
+
+
+def reset(run):
+    """The first episode from the seeded reset, each later one from a reset without a seed."""
+    run.obs, _ = run.env.reset(seed=run.seed) if run.episode == 0 else run.env.reset()
+
+
+def extra_reset(run):
+    """A seeded reset before the loop, then an unseeded one at the start of every episode."""
+    if run.episode == 0:
+        run.env.reset(seed=run.seed)
+    run.obs, _ = run.env.reset()
+
+
+def clear(run):
+    run.states, run.zs, run.rewards = [], [], []
+
+
+def play(run):
+    """One episode: act, step, store the state the action was chosen in, its z and the reward."""
+    rng = run.do["rng"](run)
+    done = False
+    while not done:
+        z, action = run.do["act"](run, rng)
+        before = run.obs
+        run.obs, reward, terminated, truncated, _ = run.env.step(action)
+        run.states.append(run.do["stored"](before, run.obs))
+        run.zs.append(z)
+        run.rewards.append(reward)
+        done = run.do["done"](terminated, truncated)
+        run.do["each_step"](run)
+
+
+def deterministic(run, rng):
+    z = action = run.policy.deterministic(run.obs)
+    return z, action
+
+
+def returns_to_go(run, gamma=None):
+    """G from the notebook's discounted_returns (with ``gamma`` for config.gamma, for the gamma slips)."""
+    run.G = discounted_returns(run.rewards, run.config.gamma if gamma is None else gamma)
+
+
+def total_return(run):
+    run.G = np.full(len(run.rewards), float(sum(run.rewards)))
+
+
+def log_probs(run, dtype=torch.float32, flat=False, grad=True):
+    """The states as a tensor (of ``dtype``), the z's (flattened to (T,) if ``flat``), log pi (under no_grad if not
+    ``grad``) and G as a tensor."""
+    run.states_t = torch.as_tensor(np.asarray(run.states), dtype=dtype)
+    zs = np.asarray(run.zs)
+    zs_t = torch.as_tensor(zs.reshape(-1) if flat else zs, dtype=torch.float32)
+    with torch.no_grad() if not grad else contextlib.nullcontext():
+        run.log_probs = run.policy.log_prob(run.states_t, zs_t)
+    run.G_t = torch.as_tensor(run.G)
+
+
+def mse(err):
+    return (err**2).mean()
+
+
+def critic(run, loss=mse, zero_grad=True, step=True, again=False):
+    """The critic's values and its update: ``loss`` of the errors, with or without zero_grad and step; with
+    ``again`` the values are computed again after the step."""
+    if run.value is None:
+        return
+    run.values = run.value(run.states_t)
+    run.value_loss = loss(torch.as_tensor(run.G, dtype=torch.float32) - run.values)
+    if step:
+        if zero_grad:
+            run.value_opt.zero_grad()
+        run.value_loss.backward()
+        run.value_opt.step()
+    if again:
+        run.values = run.value(run.states_t)
+
+
+def critic_left_to_the_joint_backward(run):
+    """The critic's values and loss, its update left to one backward through both losses."""
+    critic(run, step=False)
+
+
+def loss(run, b=None):
+    """The notebook's reinforce_loss (with ``b`` for config.baseline_value, for the "b 20" slip)."""
+    b = run.config.baseline_value if b is None else b
+    run.loss = reinforce_loss(run.log_probs, run.G_t, run.config.baseline, b, run.values)
+
+
+def flipped_loss(run):
+    loss(run)
+    run.loss = -run.loss
+
+
+def unbiased_std_loss(run):
+    w = (run.G_t - run.G_t.mean()) / (run.G_t.std() + 1e-8)
+    run.loss = -(run.log_probs * w.float()).mean()
+
+
+def values_not_detached_loss(run):
+    run.loss = -(run.log_probs * (run.G_t.float() - run.values)).mean()
+
+
+def update(run):
+    run.opt.zero_grad()
+    run.loss.backward()
+    run.opt.step()
+
+
+def joint_update(run):
+    """One backward through the policy's and the critic's losses, both steps, then the sync."""
+    run.opt.zero_grad()
+    run.value_opt.zero_grad()
+    (run.loss + run.value_loss).backward()
+    run.opt.step()
+    run.value_opt.step()
+    run.policy.sync()
+
+
+def graph_kept(run):
+    run.running = run.running + run.loss
+    run.opt.zero_grad()
+    run.running.backward()
+    run.opt.step()
+
+
+def no_zero_grad(run):
+    run.loss.backward()
+    run.opt.step()
+
+
+def zero_grad_between(run):
+    run.loss.backward()
+    run.opt.zero_grad()
+    run.opt.step()
+
+
+def step_before_backward(run):
+    run.opt.step()
+    run.opt.zero_grad()
+    run.loss.backward()
+
+
+def no_step(run):
+    run.opt.zero_grad()
+    run.loss.backward()
+
+
+def sync_before_step(run):
+    run.opt.zero_grad()
+    run.loss.backward()
+    run.policy.sync()
+    run.opt.step()
+
+
+def record(run):
+    run.episode_returns.append(float(sum(run.rewards)))
+
+
+def nothing(*args):
+    return None
+
+
+RIGHT = {
+    "episodes": lambda run, episodes: episodes,
+    "reset": reset,
+    "clear": clear,
+    "play": play,
+    "rng": lambda run: run.rng,
+    "act": lambda run, rng: run.policy.sample(run.obs, rng),
+    "stored": lambda before, after: before,
+    "done": lambda terminated, truncated: terminated or truncated,
+    "each_step": nothing,
+    "returns": returns_to_go,
+    "log_probs": log_probs,
+    "critic": critic,
+    "loss": loss,
+    "update": update,
+    "sync": lambda run: run.policy.sync(),
+    "record": record,
+    "result": lambda run: run.episode_returns,
+}
+"""The solved exercise cell, step by step."""
+
+EPISODE = ("reset", "clear", "play", "returns", "log_probs", "critic", "loss", "update", "sync", "record")
+"""The steps of ``RIGHT`` each episode takes, in this order."""
+
+SLIPS = {
+    # the episodes
+    "deterministic": {"act": deterministic},
+    "state after": {"stored": lambda before, after: after},
+    "lists kept": {"clear": nothing},
+    "ignore truncated": {"done": lambda terminated, truncated: terminated},
+    "unseeded reset": {"reset": lambda run: setattr(run, "obs", run.env.reset()[0])},
+    "reset seed 0": {"reset": lambda run: setattr(run, "obs", (run.env.reset(seed=0) if run.episode == 0
+                                                                else run.env.reset())[0])},
+    "reseed every episode": {"reset": lambda run: setattr(run, "obs", run.env.reset(seed=run.seed)[0])},
+    "no reset": {"reset": lambda run: reset(run) if run.episode == 0 else None},
+    "extra reset": {"reset": extra_reset},
+    "own rng": {"rng": lambda run: np.random.default_rng()},
+    # the returns-to-go and the loss
+    "gamma 1": {"returns": partial(returns_to_go, gamma=1.0)},
+    "gamma 0.98": {"returns": partial(returns_to_go, gamma=0.98)},
+    "gamma 0.99": {"returns": partial(returns_to_go, gamma=0.99)},
+    "total return": {"returns": total_return},
+    "b 20": {"loss": partial(loss, b=20.0)},
+    "z flat": {"log_probs": partial(log_probs, flat=True)},
+    "float64": {"log_probs": partial(log_probs, dtype=torch.float64)},
+    "no grad": {"log_probs": partial(log_probs, grad=False)},
+    # the update
+    "sign": {"loss": flipped_loss},
+    "no zero_grad": {"update": no_zero_grad},
+    "zero_grad between": {"update": zero_grad_between},
+    "no step": {"update": no_step},
+    "step before backward": {"update": step_before_backward},
+    "graph kept": {"update": graph_kept},
+    "no sync": {"sync": nothing},
+    "sync before step": {"update": sync_before_step, "sync": nothing},
+    # what it returns
+    "length": {"record": lambda run: run.episode_returns.append(float(len(run.rewards)))},
+    "G_0": {"record": lambda run: run.episode_returns.append(float(run.G[0]))},
+    "config.episodes": {"episodes": lambda run, episodes: run.config.episodes},
+    "append per step": {"each_step": record, "record": nothing},
+    "tensors": {"record": lambda run: run.episode_returns.append(torch.tensor(float(sum(run.rewards))))},
+    "no return": {"result": nothing},
+}
+"""Each slip: the steps of ``RIGHT`` it does otherwise."""
+
+SLIPS_OF_A_BASELINE = {
+    "unbiased std": ("normalised", {"loss": unbiased_std_loss}),
+    "value not detached": ("value", {"critic": critic_left_to_the_joint_backward, "loss": values_not_detached_loss,
+                                     "update": joint_update, "sync": nothing}),
+    "value not detached after its step": ("value", {"loss": values_not_detached_loss}),
+    "no critic step": ("value", {"critic": partial(critic, step=False)}),
+    "critic no zero_grad": ("value", {"critic": partial(critic, zero_grad=False)}),
+    "critic sum": ("value", {"critic": partial(critic, loss=lambda err: (err**2).sum())}),
+    "critic abs": ("value", {"critic": partial(critic, loss=lambda err: err.abs().mean())}),
+    "critic unsquared": ("value", {"critic": partial(critic, loss=lambda err: err.mean())}),
+    "values after step": ("value", {"critic": partial(critic, again=True)}),
+}
+"""The slips that only change the loop for one baseline: (that baseline, the steps done otherwise)."""
+
+
+def steps_of(config, slip):
+    """The table of steps of the loop with ``slip`` (None: the right loop) for ``config``."""
+    baseline, steps = SLIPS_OF_A_BASELINE.get(slip, (config.baseline, SLIPS.get(slip, {})))
+    return {**RIGHT, **steps} if baseline == config.baseline else RIGHT
+
+
 def student(config, seed, episodes, slip=None):
     """The solved exercise cell, with one ``slip`` switched on (None: the right loop)."""
-    torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
-    env = make_env(config.env_id, config.env_kwargs, config.wrappers)
-    policy = make_policy(config.policy, n_obs=4, **config.policy_kwargs)
-    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
-    value = value_opt = None
-    if config.baseline == "value":
-        value = ValueBaseline(4)
-        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
-    episode_returns = []
-    gamma = {"gamma 1": 1.0, "gamma 0.98": 0.98, "gamma 0.99": 0.99}.get(slip, config.gamma)
-    n = config.episodes if slip == "config.episodes" else episodes
-    states, zs, rewards = [], [], []  # (the "lists kept" slip: created once, outside the loop)
-    running = 0.0
-    if slip == "extra reset":
-        obs, _ = env.reset(seed=seed)
-    for episode in range(n):
-        if slip == "unseeded reset":
-            obs, _ = env.reset()
-        elif slip == "reset seed 0":
-            obs, _ = env.reset(seed=0) if episode == 0 else env.reset()
-        elif slip == "reseed every episode":
-            obs, _ = env.reset(seed=seed)
-        elif slip == "no reset":
-            if episode == 0:
-                obs, _ = env.reset(seed=seed)
-        elif slip == "extra reset":
-            obs, _ = env.reset()
-        else:
-            obs, _ = env.reset(seed=seed) if episode == 0 else env.reset()
-        if slip != "lists kept":
-            states, zs, rewards = [], [], []
-        step_rng = np.random.default_rng() if slip == "own rng" else rng
-        done = False
-        while not done:
-            if slip == "deterministic":
-                z = action = policy.deterministic(obs)
-            else:
-                z, action = policy.sample(obs, step_rng)
-            if slip != "state after":
-                states.append(obs)
-            obs, reward, terminated, truncated, _ = env.step(action)
-            if slip == "state after":
-                states.append(obs)
-            zs.append(z)
-            rewards.append(reward)
-            done = terminated if slip == "ignore truncated" else terminated or truncated
-            if slip == "append per step":
-                episode_returns.append(float(sum(rewards)))
-        G = discounted_returns(rewards, gamma)
-        if slip == "total return":
-            G = np.full(len(rewards), float(sum(rewards)))
-        states_t = torch.as_tensor(np.asarray(states), dtype=torch.float64 if slip == "float64" else torch.float32)
-        zs_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)
-        if slip == "z flat":
-            zs_t = torch.as_tensor(np.asarray(zs).reshape(-1), dtype=torch.float32)
-        if slip == "no grad":
-            with torch.no_grad():
-                log_probs = policy.log_prob(states_t, zs_t)
-        else:
-            log_probs = policy.log_prob(states_t, zs_t)
-        G_t = torch.as_tensor(G)
-        values = None
-        if value is not None:
-            values = value(states_t)
-            err = torch.as_tensor(G, dtype=torch.float32) - values
-            value_loss = {"critic sum": (err**2).sum(), "critic abs": err.abs().mean(),
-                          "critic unsquared": err.mean()}.get(slip, (err**2).mean())
-            if slip == "value not detached":
-                loss = -(log_probs * (G_t.float() - values)).mean()
-                opt.zero_grad()
-                value_opt.zero_grad()
-                (loss + value_loss).backward()
-                opt.step()
-                value_opt.step()
-                policy.sync()
-                episode_returns.append(float(sum(rewards)))
-                continue
-            if slip != "no critic step":
-                if slip != "critic no zero_grad":
-                    value_opt.zero_grad()
-                value_loss.backward()
-                value_opt.step()
-            if slip == "values after step":
-                values = value(states_t)
-            if slip == "value not detached after its step":
-                loss = -(log_probs * (G_t.float() - values)).mean()
-        if slip == "unbiased std" and config.baseline == "normalised":
-            w = (G_t - G_t.mean()) / (G_t.std() + 1e-8)
-            loss = -(log_probs * w.float()).mean()
-        elif slip != "value not detached after its step" or value is None:
-            b = 20.0 if slip == "b 20" else config.baseline_value
-            loss = reinforce_loss(log_probs, G_t, config.baseline, b, values)
-        if slip == "sign":
-            loss = -loss
-        if slip == "graph kept":
-            running = running + loss
-            opt.zero_grad()
-            running.backward()
-            opt.step()
-        elif slip == "no zero_grad":
-            loss.backward()
-            opt.step()
-        elif slip == "zero_grad between":
-            loss.backward()
-            opt.zero_grad()
-            opt.step()
-        elif slip == "step before backward":
-            opt.step()
-            opt.zero_grad()
-            loss.backward()
-        elif slip == "no step":
-            opt.zero_grad()
-            loss.backward()
-        else:
-            opt.zero_grad()
-            loss.backward()
-            if slip == "sync before step":
-                policy.sync()
-            opt.step()
-        if slip not in ("no sync", "sync before step"):
-            policy.sync()
-        if slip == "length":
-            episode_returns.append(float(len(rewards)))
-        elif slip == "G_0":
-            episode_returns.append(float(G[0]))
-        elif slip == "tensors":
-            episode_returns.append(torch.tensor(float(sum(rewards))))
-        elif slip != "append per step":
-            episode_returns.append(float(sum(rewards)))
-    return None if slip == "no return" else episode_returns
+    run = Run(config, seed, steps_of(config, slip))
+    set_up(run)
+    for episode in range(run.do["episodes"](run, episodes)):
+        run.episode = episode
+        for step in EPISODE:
+            run.do[step](run)
+    return run.do["result"](run)
 
 
 def with_slip(slip):

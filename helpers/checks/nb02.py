@@ -23,9 +23,11 @@ When an answer is wrong, the case recomputes the usual slips (an off-by-one in
 the discount, a forward instead of a backward sum, a flipped sign, a sum for
 the mean, half of the normalisation, a critic that is not detached, gradients
 never cleared, a policy copy never synced...) and names the one the answer
-matches, in one line. The loop's slips are replayed by ``_simulate``; the
-check also watches which seeds the env is reset with and whether the policy's
-numpy copy is synced (two slips the returns alone cannot tell apart).
+matches, in one line (``helpers.checks.diagnose``: the form first, then the
+slips, then where the answer differs). The loop's slips are replayed by
+``_simulate`` and matched with ``first_slip``; the check also watches which
+seeds the env is reset with and whether the policy's numpy copy is synced (two
+slips the returns alone cannot tell apart).
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ import numpy as np
 import torch
 
 from helpers.checks import Case, compare
+from helpers.checks.diagnose import diagnose, first_slip
 from helpers.policies import ValueBaseline
 from helpers.registry import POLICIES, make_policy
 from helpers.reinforce import ReinforceConfig, train
@@ -59,12 +62,8 @@ __all__ = [
 ATOL, RTOL = 1e-6, 1e-5
 
 
-def _close(a: np.ndarray, b: np.ndarray, atol: float = ATOL, rtol: float = RTOL) -> bool:
-    return a.shape == b.shape and bool(np.allclose(a, b, atol=atol, rtol=rtol))
-
-
 # ------------------------------------------------------ 1. discounted returns
-def _returns_slips(r: np.ndarray, gamma: float) -> dict[str, np.ndarray]:
+def _returns_slips(r: np.ndarray, gamma: float) -> list[tuple[str, np.ndarray]]:
     """What the usual slips return for rewards ``r`` and discount ``gamma``, each with its hint."""
     T = len(r)
     ref = reference_discounted_returns(r, gamma)
@@ -72,42 +71,39 @@ def _returns_slips(r: np.ndarray, gamma: float) -> dict[str, np.ndarray]:
     k_minus_t = t[None, :] - t[:, None]  # [t, k] -> k - t
     later = k_minus_t >= 0
     earlier = k_minus_t <= 0
-    slips: dict[str, np.ndarray] = {
-        "off by one in the discount: G_t = r_t + gamma r_{t+1} + ..., the first reward r_t is not discounted "
-        "(gamma^(k-t), not gamma^(k-t+1))": gamma * ref,
-        "no discount: G_t = r_t + gamma G_{t+1}, multiply the future return by gamma at each step back": np.cumsum(
-            r[::-1]
-        )[::-1],
-        "gamma multiplies the reward instead of the future return: G_t = r_t + gamma * G_{t+1}, not "
-        "gamma * r_t + G_{t+1}": gamma * np.cumsum(r[::-1])[::-1],
-        "right numbers in reverse order: you built G backwards (G_{T-1} first) and did not reverse it at the "
-        "end": ref[::-1].copy(),
-        "the discount is counted from the start of the episode (gamma^k); the return-to-go discounts from t, "
-        "gamma^(k-t)": (np.where(later, gamma ** np.maximum(t, 0)[None, :], 0.0) * r[None, :]).sum(1),
-        "the discount is counted from the end of the episode: the nearest reward r_t has gamma^0, later rewards "
-        "more powers of gamma": (np.where(later, gamma ** (T - 1 - t)[None, :], 0.0) * r[None, :]).sum(1),
-        "you summed from the START of the episode up to t: G_t sums the rewards from t to the END, so loop "
-        "backwards": (np.where(earlier, gamma ** np.abs(k_minus_t).astype(float), 0.0) * r[None, :]).sum(1),
-        "you summed from the START of the episode up to t (with gamma^k): G_t sums the rewards from t to the END, "
-        "so loop backwards": (np.where(earlier, gamma ** t.astype(float)[None, :], 0.0) * r[None, :]).sum(1),
-        "every entry is G_0: each G_t restarts at step t and only sums the rewards from t on": np.full(T, ref[0])
-        if T
-        else ref,
-        "you stored G[t] before adding r_t, so each G[t] holds the return from t+1 on (and G[T-1] is 0): update "
-        "the running return first, then store it": np.append(ref[1:], 0.0) if T else ref,
-    }
-    for hard in (0.98, 0.99, 0.9):
-        if abs(hard - gamma) > 1e-9:
-            slips[f"the result ignores the gamma argument (it looks like gamma = {hard} was written in)"] = (
-                reference_discounted_returns(r, hard)
-            )
+    slips: list[tuple[str, np.ndarray]] = [
+        ("off by one in the discount: G_t = r_t + gamma r_{t+1} + ..., the first reward r_t is not discounted "
+         "(gamma^(k-t), not gamma^(k-t+1))", gamma * ref),
+        ("no discount: G_t = r_t + gamma G_{t+1}, multiply the future return by gamma at each step back",
+         np.cumsum(r[::-1])[::-1]),
+        ("gamma multiplies the reward instead of the future return: G_t = r_t + gamma * G_{t+1}, not "
+         "gamma * r_t + G_{t+1}", gamma * np.cumsum(r[::-1])[::-1]),
+        ("right numbers in reverse order: you built G backwards (G_{T-1} first) and did not reverse it at the "
+         "end", ref[::-1].copy()),
+        ("the discount is counted from the start of the episode (gamma^k); the return-to-go discounts from t, "
+         "gamma^(k-t)", (np.where(later, gamma ** np.maximum(t, 0)[None, :], 0.0) * r[None, :]).sum(1)),
+        ("the discount is counted from the end of the episode: the nearest reward r_t has gamma^0, later rewards "
+         "more powers of gamma", (np.where(later, gamma ** (T - 1 - t)[None, :], 0.0) * r[None, :]).sum(1)),
+        ("you summed from the START of the episode up to t: G_t sums the rewards from t to the END, so loop "
+         "backwards", (np.where(earlier, gamma ** np.abs(k_minus_t).astype(float), 0.0) * r[None, :]).sum(1)),
+        ("you summed from the START of the episode up to t (with gamma^k): G_t sums the rewards from t to the END, "
+         "so loop backwards", (np.where(earlier, gamma ** t.astype(float)[None, :], 0.0) * r[None, :]).sum(1)),
+        ("every entry is G_0: each G_t restarts at step t and only sums the rewards from t on",
+         np.full(T, ref[0]) if T else ref),
+        ("you stored G[t] before adding r_t, so each G[t] holds the return from t+1 on (and G[T-1] is 0): update "
+         "the running return first, then store it", np.append(ref[1:], 0.0) if T else ref),
+    ]
+    slips += [
+        (f"the result ignores the gamma argument (it looks like gamma = {hard} was written in)",
+         reference_discounted_returns(r, hard))
+        for hard in (0.98, 0.99, 0.9)
+        if abs(hard - gamma) > 1e-9
+    ]
     return slips
 
 
-def _diagnose_returns(fn: Callable[..., object], rewards: object, gamma: float, where: str) -> str | None:
-    r = np.asarray(rewards, dtype=np.float64)
-    want = reference_discounted_returns(r, gamma)
-    got = fn(list(rewards) if isinstance(rewards, list) else np.array(rewards), gamma)  # a copy per call
+def _returns_type_hint(got: object, want: np.ndarray, where: str) -> str | None:
+    """The hint if ``got`` is not a numpy array (None, a tensor, a string, one number, a list...), else None."""
     if got is None:
         return "discounted_returns returned None: return the array of returns G_t"
     if isinstance(got, torch.Tensor):
@@ -115,19 +111,10 @@ def _diagnose_returns(fn: Callable[..., object], rewards: object, gamma: float, 
     if isinstance(got, (str, bytes)):
         return (
             f"discounted_returns returned a {type(got).__name__} ({str(got)[:30]!r}), not numbers: return a numpy "
-            f"array of floats, shape ({len(r)},)"
+            f"array of floats, shape ({len(want)},)"
         )
-    one_number = isinstance(got, (numbers.Real, np.number)) or (
-        isinstance(got, np.ndarray) and got.size == 1 and len(r) > 1 and np.issubdtype(got.dtype, np.number)
-    )
-    if one_number:
-        value = float(np.real(np.asarray(got).reshape(-1)[0]))
-        if np.isclose(value, want[0], atol=ATOL, rtol=RTOL):
-            return (
-                "you returned only G_0, the return of the whole episode: return G_t for every step t, "
-                f"an array of shape ({len(r)},)"
-            )
-        return f"discounted_returns returned one number, expected an array of shape ({len(r)},) {where}"
+    if _is_one_number(got, len(want)):
+        return _one_number_hint(got, want, where)
     if isinstance(got, (list, tuple)):
         return (
             "return a numpy array (np.array(...)), not a Python list: the next cells compute G - b and "
@@ -135,8 +122,31 @@ def _diagnose_returns(fn: Callable[..., object], rewards: object, gamma: float, 
         )
     if not isinstance(got, np.ndarray):
         return f"discounted_returns should return a numpy array, got {type(got).__name__}"
+    return None
+
+
+def _is_one_number(got: object, T: int) -> bool:
+    """Is ``got`` a single number (a Python or numpy scalar, or a one-element array when T > 1)?"""
+    return isinstance(got, (numbers.Real, np.number)) or (
+        isinstance(got, np.ndarray) and got.size == 1 and T > 1 and np.issubdtype(got.dtype, np.number)
+    )
+
+
+def _one_number_hint(got: object, want: np.ndarray, where: str) -> str:
+    """The hint for one number where the array of G_t was expected (G_0 alone, or some other number)."""
+    value = float(np.real(np.asarray(got).reshape(-1)[0]))
+    if np.isclose(value, want[0], atol=ATOL, rtol=RTOL):
+        return (
+            "you returned only G_0, the return of the whole episode: return G_t for every step t, "
+            f"an array of shape ({len(want)},)"
+        )
+    return f"discounted_returns returned one number, expected an array of shape ({len(want)},) {where}"
+
+
+def _returns_array_hint(got: np.ndarray, want: np.ndarray, where: str) -> str | None:
+    """The hint if the array ``got`` has the wrong shape or is not of floats, else None."""
     if got.shape != want.shape:
-        return f"discounted_returns returned shape {got.shape}, expected ({len(r)},): one G_t per step {where}"
+        return f"discounted_returns returned shape {got.shape}, expected ({len(want)},): one G_t per step {where}"
     if np.issubdtype(got.dtype, np.integer):
         return (
             f"your array has dtype {got.dtype}, so the discounted returns were rounded to whole numbers: create "
@@ -144,20 +154,28 @@ def _diagnose_returns(fn: Callable[..., object], rewards: object, gamma: float, 
         )
     if not np.issubdtype(got.dtype, np.floating):
         return f"your array has dtype {got.dtype}: the returns G_t should be floats (np.zeros(len(rewards)), filled)"
-    got64 = got.astype(np.float64)
-    if not np.all(np.isfinite(got64)):
-        return f"discounted_returns returned NaN or infinity {where}"
-    if _close(got64, want):
-        return None
-    for hint, value in _returns_slips(r, gamma).items():
-        if _close(got64, value) and not _close(value, want):
-            return hint
-    return compare(got64, want, f"G {where}")
+    return None
+
+
+def _check_returns(fn: Callable[..., object], rewards: object, gamma: float, where: str) -> str | None:
+    """None if ``fn`` gives the returns-to-go of ``rewards``; else its form's hint, its slip's, or where it differs."""
+    r = np.asarray(rewards, dtype=np.float64)
+    want = reference_discounted_returns(r, gamma)
+    got = fn(list(rewards) if isinstance(rewards, list) else np.array(rewards), gamma)  # a copy per call
+    hint = _returns_type_hint(got, want, where)
+    if hint is None:
+        assert isinstance(got, np.ndarray)
+        hint = _returns_array_hint(got, want, where)
+    if hint is not None:
+        return hint
+    assert isinstance(got, np.ndarray)
+    return diagnose(got.astype(np.float64), want, _returns_slips(r, gamma), f"G {where}", atol=ATOL, rtol=RTOL,
+                    nonfinite=f"discounted_returns returned NaN or infinity {where}")
 
 
 def _returns_case(rewards: object, gamma: float, where: str) -> Case:
     def case(fn: Callable[..., object]) -> str | None:
-        return _diagnose_returns(fn, rewards, gamma, where)
+        return _check_returns(fn, rewards, gamma, where)
 
     case.__name__ = f"case_returns_{where.replace(' ', '_')}"
     return case
@@ -181,7 +199,7 @@ def case_returns_one_step(fn: Callable[..., object]) -> str | None:
     got = fn(np.array([5.0]), 0.9)
     if isinstance(got, np.ndarray) and got.shape == (1,) and np.issubdtype(got.dtype, np.floating):
         return None if np.isclose(got[0], 5.0) else f"for the one-step episode [5.0] G should be [5.0], got {got}"
-    return _diagnose_returns(fn, np.array([5.0]), 0.9, "for the one-step episode [5.0]")
+    return _check_returns(fn, np.array([5.0]), 0.9, "for the one-step episode [5.0]")
 
 
 _RNG = np.random.default_rng(2023)
@@ -293,13 +311,8 @@ def _episode(seed: int, T: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tenso
     return log_probs, G, values
 
 
-def _diagnose_loss(fn: Callable[..., object], baseline: str, b: float, seed: int, T: int, where: str) -> str | None:
-    lp0, G0, v0 = _episode(seed, T)
-    log_probs = lp0.clone().requires_grad_(True)
-    returns = G0.clone()
-    values = v0.clone().requires_grad_(True) if baseline == "value" else None
-    got = fn(log_probs, returns, baseline, b=b, values=values)
-
+def _loss_form_hint(got: object, returns: torch.Tensor, G0: torch.Tensor) -> str | None:
+    """The hint if ``got`` cannot be the loss (not a one-number tensor with a gradient) or the returns changed."""
     if got is None:
         return "reinforce_loss returned None: return the loss, a 0-d torch tensor"
     if not isinstance(got, torch.Tensor):
@@ -322,24 +335,17 @@ def _diagnose_loss(fn: Callable[..., object], baseline: str, b: float, seed: int
             "no gradient reaches log_probs: keep the loss a torch expression of log_probs (no .detach(), .item() "
             "or numpy on them)"
         )
-    lp_np, G_np = lp0.numpy().astype(np.float64), G0.numpy()
-    v_np = v0.numpy().astype(np.float64) if baseline == "value" else None
-    value = float(got.detach().double().reshape(()))
-    want = float(reference_reinforce_loss(lp0.double(), G0, baseline, b, v0))
-    if not np.isfinite(value):
-        return f"the loss is {value} {where}"
-    if not np.isclose(value, want, atol=1e-5, rtol=1e-4):
-        for hint, slip in _loss_slips(G_np, lp_np, baseline, b, v_np):
-            if np.isclose(value, slip, atol=1e-5, rtol=1e-4) and not np.isclose(slip, want, rtol=1e-4):
-                return hint
-        return f"the loss is wrong {where}: got {value:.6g}, expected {want:.6g}"
+    return None
 
+
+def _loss_gradient_hint(got: torch.Tensor, log_probs: torch.Tensor, values: torch.Tensor | None, w: np.ndarray,
+                        where: str) -> str | None:
+    """The hint if the right loss value does not have the right gradient: -w_t / T into log_probs, none into V."""
     inputs = (log_probs, values) if values is not None else (log_probs,)
     grads = torch.autograd.grad(got.reshape(()), inputs, allow_unused=True)
     if grads[0] is None:
         return "no gradient reaches log_probs: keep the loss a torch expression of log_probs"
-    w = _weights(G_np, baseline, b, v_np)
-    hint = compare(grads[0], -w / T, f"the gradient of your loss with respect to log_probs {where}", 1e-6, 1e-3)
+    hint = compare(grads[0], -w / len(w), f"the gradient of your loss with respect to log_probs {where}", 1e-6, 1e-3)
     if hint:
         return hint + " (it should be -w_t / T: the weights are constants)"
     if values is not None and grads[1] is not None and bool(grads[1].abs().max() > 0):
@@ -350,11 +356,32 @@ def _diagnose_loss(fn: Callable[..., object], baseline: str, b: float, seed: int
     return None
 
 
+def _check_loss(fn: Callable[..., object], baseline: str, b: float, seed: int, T: int, where: str) -> str | None:
+    """None if ``fn``'s loss and its gradient are the reference's; else the form's hint, the slip's, or the values."""
+    lp0, G0, v0 = _episode(seed, T)
+    log_probs = lp0.clone().requires_grad_(True)
+    returns = G0.clone()
+    values = v0.clone().requires_grad_(True) if baseline == "value" else None
+    got = fn(log_probs, returns, baseline, b=b, values=values)
+    hint = _loss_form_hint(got, returns, G0)
+    if hint is not None:
+        return hint
+    assert isinstance(got, torch.Tensor)
+    lp_np, G_np = lp0.numpy().astype(np.float64), G0.numpy()
+    v_np = v0.numpy().astype(np.float64) if baseline == "value" else None
+    value = float(got.detach().double().reshape(()))
+    want = float(reference_reinforce_loss(lp0.double(), G0, baseline, b, v0))
+    hint = diagnose(value, want, _loss_slips(G_np, lp_np, baseline, b, v_np), f"the loss {where}", atol=1e-5,
+                    rtol=1e-4, nonfinite=f"the loss is {value} {where}",
+                    otherwise=lambda _: f"the loss is wrong {where}: got {value:.6g}, expected {want:.6g}")
+    return hint or _loss_gradient_hint(got, log_probs, values, _weights(G_np, baseline, b, v_np), where)
+
+
 def _loss_case(baseline: str, b: float, seed: int, T: int) -> Case:
     where = f"for baseline={baseline!r}" + (f" with b = {b:g}" if baseline == "constant" else "") + f", T = {T}"
 
     def case(fn: Callable[..., object]) -> str | None:
-        return _diagnose_loss(fn, baseline, b, seed, T, where)
+        return _check_loss(fn, baseline, b, seed, T, where)
 
     case.__name__ = f"case_loss_{baseline}_{seed}"
     return case
@@ -433,103 +460,156 @@ def reference_reinforce(config: ReinforceConfig, seed: int, episodes: int) -> li
     return list(train(replace(config, episodes=episodes, test_episodes=0), seed)["returns"])
 
 
-def _simulate(config: ReinforceConfig, seed: int, episodes: int, slip: str | None = None) -> list[float]:
-    """``train``'s loop written out as exercise 3 asks for it, with one of the usual slips (``LOOP_SLIPS``).
+@dataclass
+class _Trainer:
+    """What ``_simulate`` trains with: the env, the policy and its optimiser, the critic and its (or None), the rng."""
 
-    With ``slip=None`` it gives ``train``'s returns exactly (a test says so).
-    """
+    env: Any
+    policy: Any
+    opt: torch.optim.Optimizer
+    rng: np.random.Generator
+    value: ValueBaseline | None = None
+    value_opt: torch.optim.Optimizer | None = None
+
+
+def _set_up(config: ReinforceConfig, seed: int) -> _Trainer:
+    """The cell's given lines: the seeds, the env, the policy and, for baseline='value', the critic."""
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     env = make_env(config.env_id, config.env_kwargs, config.wrappers)
     n_obs = int(np.prod(env.observation_space.shape))
     policy = make_policy(config.policy, n_obs=n_obs, **config.policy_kwargs)
-    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
-    value = value_opt = None
+    trainer = _Trainer(env, policy, torch.optim.Adam(policy.parameters(), lr=config.lr), rng)
     if config.baseline == "value":
-        value = ValueBaseline(n_obs)
-        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
+        trainer.value = ValueBaseline(n_obs)
+        trainer.value_opt = torch.optim.Adam(trainer.value.parameters(), lr=config.value_lr)
+    return trainer
+
+
+def _collect(tr: _Trainer, obs: np.ndarray, slip: str | None, states: list[np.ndarray], zs: list[np.ndarray],
+             rewards: list[float]) -> np.ndarray:
+    """Play one episode from ``obs``, appending to the lists; the observation it ended with."""
+    done = False
+    while not done:
+        if slip == "deterministic":
+            z = action = tr.policy.deterministic(obs)
+        else:
+            z, action = tr.policy.sample(obs, tr.rng)
+        before = obs
+        obs, r, terminated, truncated, _ = tr.env.step(action)
+        states.append(obs if slip == "state_after" else before)
+        zs.append(z)
+        rewards.append(r)
+        done = terminated or (truncated and slip != "ignore_truncated")
+    return obs
+
+
+def _returns_to_go(rewards: list[float], gamma: float, slip: str | None) -> np.ndarray:
+    """The weights' returns G_t of the episode (the whole return at every step, for the "total_return" slip)."""
+    if slip == "total_return":
+        return np.full(len(rewards), float(np.sum(rewards)))
+    return reference_discounted_returns(rewards, gamma)
+
+
+def _log_probs(tr: _Trainer, states: list[np.ndarray], zs: list[np.ndarray],
+               slip: str | None) -> tuple[torch.Tensor, torch.Tensor]:
+    """The states as a float32 tensor and log pi of the episode's z's in them."""
+    obs_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)
+    z_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)
+    if slip == "z_flat":
+        z_t = z_t.reshape(-1)  # (T,) against the (T, 1) means: log_prob broadcasts to (T, T), then sums a row
+    return obs_t, tr.policy.log_prob(obs_t, z_t)
+
+
+def _critic_step(tr: _Trainer, obs_t: torch.Tensor, G: np.ndarray,
+                 slip: str | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """The critic's update; the values V(s_t) the policy's loss uses, and the critic's loss if it is left to the
+    policy's backward (the "value_not_detached" slip: one backward through both), else None."""
+    assert tr.value is not None and tr.value_opt is not None
+    v = tr.value(obs_t)
+    err = torch.as_tensor(G, dtype=torch.float32) - v
+    critic = {"critic_sum": (err**2).sum(), "critic_abs": err.abs().mean(), "critic_unsquared": err.mean()}
+    value_loss = critic.get(slip or "", (err**2).mean())
+    if slip == "value_not_detached":
+        return v, value_loss  # one backward through both losses, the policy's weights not detached
+    if slip != "no_critic_step":
+        if slip != "critic_no_zero_grad":
+            tr.value_opt.zero_grad()
+        value_loss.backward()
+        tr.value_opt.step()
+    return (tr.value(obs_t) if slip == "values_after_step" else v), None
+
+
+def _policy_loss(config: ReinforceConfig, log_probs: torch.Tensor, G: np.ndarray, b: float,
+                 values: torch.Tensor | None, joint: torch.Tensor | None, slip: str | None) -> torch.Tensor:
+    """The policy's loss: ``reinforce_loss``, or the slip's own (a T - 1 std, values not detached, the sign)."""
+    if slip == "unbiased_std" and config.baseline == "normalised":
+        w = (G - G.mean()) / (G.std(ddof=1) + 1e-8)
+        loss = -(log_probs * torch.as_tensor(w, dtype=log_probs.dtype)).mean()
+    elif joint is not None and values is not None:
+        loss = -(log_probs * (torch.as_tensor(G, dtype=torch.float32) - values)).mean()
+    else:
+        loss = reference_reinforce_loss(log_probs, G, config.baseline, b, values)
+    return -loss if slip == "sign" else loss
+
+
+def _update(tr: _Trainer, loss: torch.Tensor, joint: torch.Tensor | None, slip: str | None) -> None:
+    """zero_grad, backward, step and sync, in the slip's order (the critic's too, if ``joint`` carries its loss)."""
+    if joint is not None and tr.value_opt is not None:
+        tr.opt.zero_grad()
+        tr.value_opt.zero_grad()
+        (loss + joint).backward()
+        tr.opt.step()
+        tr.value_opt.step()
+        tr.policy.sync()
+    elif slip == "frozen":  # no step, or a policy that never syncs: the same episodes
+        pass
+    elif slip == "sync_before_step":
+        tr.opt.zero_grad()
+        loss.backward()
+        tr.policy.sync()
+        tr.opt.step()
+    else:
+        if slip != "no_zero_grad":
+            tr.opt.zero_grad()
+        loss.backward()
+        tr.opt.step()
+        tr.policy.sync()
+
+
+_RECORDED: dict[str, Callable[[list[float], np.ndarray], float]] = {
+    "length": lambda rewards, G: float(len(rewards)),
+    "discounted": lambda rewards, G: float(G[0]),
+}
+"""What the slips that append something else than the episode's return append."""
+
+
+def _simulate(config: ReinforceConfig, seed: int, episodes: int, slip: str | None = None) -> list[float]:
+    """``train``'s loop written out as exercise 3 asks for it, with one of the usual slips (``LOOP_SLIPS``).
+
+    With ``slip=None`` it gives ``train``'s returns exactly (a test says so).
+    """
+    tr = _set_up(config, seed)
     gamma = {"gamma_one": 1.0, "gamma_0.98": 0.98, "gamma_0.99": 0.99}.get(slip or "", config.gamma)
     b = 20.0 if slip == "b_20" else config.baseline_value
+    record = _RECORDED.get(slip or "", lambda rewards, G: float(np.sum(rewards)))
     out: list[float] = []
     states: list[np.ndarray] = []
     zs: list[np.ndarray] = []
     rewards: list[float] = []
-    obs, _ = env.reset(seed=seed)
+    obs, _ = tr.env.reset(seed=seed)
     for episode in range(episodes):
         if episode > 0:
-            obs, _ = env.reset()
+            obs, _ = tr.env.reset()
         if slip != "lists_kept":
             states, zs, rewards = [], [], []
-        done = False
-        while not done:
-            if slip == "deterministic":
-                z = action = policy.deterministic(obs)
-            else:
-                z, action = policy.sample(obs, rng)
-            before = obs
-            obs, r, terminated, truncated, _ = env.step(action)
-            states.append(obs if slip == "state_after" else before)
-            zs.append(z)
-            rewards.append(r)
-            done = terminated or (truncated and slip != "ignore_truncated")
-        G = reference_discounted_returns(rewards, gamma)
-        if slip == "total_return":
-            G = np.full(len(rewards), float(np.sum(rewards)))
-        obs_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)
-        z_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)
-        if slip == "z_flat":
-            z_t = z_t.reshape(-1)  # (T,) against the (T, 1) means: log_prob broadcasts to (T, T), then sums a row
-        log_probs = policy.log_prob(obs_t, z_t)
-        values = joint = None
-        if value is not None and value_opt is not None:
-            v = value(obs_t)
-            err = torch.as_tensor(G, dtype=torch.float32) - v
-            critic = {"critic_sum": (err**2).sum(), "critic_abs": err.abs().mean(), "critic_unsquared": err.mean()}
-            value_loss = critic.get(slip or "", (err**2).mean())
-            if slip == "value_not_detached":
-                joint = value_loss  # one backward through both losses, the policy's weights not detached
-            elif slip != "no_critic_step":
-                if slip != "critic_no_zero_grad":
-                    value_opt.zero_grad()
-                value_loss.backward()
-                value_opt.step()
-            values = value(obs_t) if slip == "values_after_step" else v
-        if slip == "unbiased_std" and config.baseline == "normalised":
-            w = (G - G.mean()) / (G.std(ddof=1) + 1e-8)
-            loss = -(log_probs * torch.as_tensor(w, dtype=log_probs.dtype)).mean()
-        elif joint is not None and values is not None:
-            loss = -(log_probs * (torch.as_tensor(G, dtype=torch.float32) - values)).mean()
-        else:
-            loss = reference_reinforce_loss(log_probs, G, config.baseline, b, values)
-        if slip == "sign":
-            loss = -loss
-        if joint is not None and value_opt is not None:
-            opt.zero_grad()
-            value_opt.zero_grad()
-            (loss + joint).backward()
-            opt.step()
-            value_opt.step()
-            policy.sync()
-        elif slip == "frozen":  # no step, or a policy that never syncs: the same episodes
-            pass
-        elif slip == "sync_before_step":
-            opt.zero_grad()
-            loss.backward()
-            policy.sync()
-            opt.step()
-        else:
-            if slip != "no_zero_grad":
-                opt.zero_grad()
-            loss.backward()
-            opt.step()
-            policy.sync()
-        if slip == "length":
-            out.append(float(len(rewards)))
-        elif slip == "discounted":
-            out.append(float(G[0]))
-        else:
-            out.append(float(np.sum(rewards)))
-    env.close()
+        obs = _collect(tr, obs, slip, states, zs, rewards)
+        G = _returns_to_go(rewards, gamma, slip)
+        obs_t, log_probs = _log_probs(tr, states, zs, slip)
+        values, joint = _critic_step(tr, obs_t, G, slip) if tr.value is not None else (None, None)
+        _update(tr, _policy_loss(config, log_probs, G, b, values, joint, slip), joint, slip)
+        out.append(record(rewards, G))
+    tr.env.close()
     return out
 
 
@@ -728,67 +808,60 @@ def _agree(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and bool(np.all(np.abs(a - b) <= RTOL_LOOP * np.maximum(1.0, np.abs(b))))
 
 
-def _diagnose_loop(
-    fn: Callable[..., object], config: ReinforceConfig, seed: int, episodes: int, where: str
-) -> str | None:
+def _run_loop(fn: Callable[..., object], config: ReinforceConfig, seed: int,
+              episodes: int) -> tuple[np.ndarray | None, str | None, _Seen]:
+    """Run the student's loop, watched, with a config whose ``episodes`` is not the argument's: its returns as an
+    array, or the hint for the error it raised or for what it returned, and what the watch saw."""
     given = replace(config, episodes=episodes + 2)  # the argument says how many; config.episodes must not
-    want = np.array(reference_reinforce(config, seed, episodes))
+    with _watching(config) as seen:
+        try:
+            got = fn(given, seed, episodes)
+        except RuntimeError as exc:
+            hint = _runtime_hint(exc, config)
+            if hint is None:
+                raise
+            return None, hint, seen
+    arr, hint = _as_returns(got, episodes, given.episodes)
+    return arr, hint, seen
 
-    def run() -> tuple[np.ndarray | None, str | None, _Seen]:
-        with _watching(config) as seen:
-            try:
-                got = fn(given, seed, episodes)
-            except RuntimeError as exc:
-                hint = _runtime_hint(exc, config)
-                if hint is None:
-                    raise
-                return None, hint, seen
-        arr, hint = _as_returns(got, episodes, given.episodes)
-        return arr, hint, seen
 
-    got, hint, seen = run()
-    if hint:
-        return hint
-    assert got is not None
-    if _agree(got, want):
+def _reset_hint(resets: list[int | None], seed: int, episodes: int) -> str | None:
+    """The hint if the env was not reset as ``train`` does (seed=seed first, then no seed), else None."""
+    if not resets:
         return None
-
-    # the resets: their seeds are watched
-    first = seen.resets[0] if seen.resets else None
-    if seen.resets and first is None:
+    if resets[0] is None:
         return (
             "the first reset had no seed, so the episodes start where chance puts them: reset the env with "
             "seed=seed before the first episode, as train does (later resets without a seed)"
         )
-    if seen.resets and first != seed:
-        return f"the first reset used seed={first}, not the seed argument (= {seed} here): env.reset(seed=seed)"
-    if len(seen.resets) == episodes + 1:
+    if resets[0] != seed:
+        return f"the first reset used seed={resets[0]}, not the seed argument (= {seed} here): env.reset(seed=seed)"
+    if len(resets) == episodes + 1:
         return (
             "the env was reset once more than there are episodes, so the first episode did not start from the "
             "seeded reset: reset with seed=seed for the first episode, without a seed for each later one"
         )
-    if len(seen.resets) > 1 and all(s == seed for s in seen.resets):
+    if len(resets) > 1 and all(s == seed for s in resets):
         return (
             "every episode was reset with seed=seed, so every episode starts from the same state: seed only the "
             "first reset, and reset without a seed after it"
         )
-    again, _, _ = run()
-    if again is None or not _agree(again, got):
-        return (
-            "two runs from the same seed gave different returns: something in your loop is not seeded: draw every "
-            "action with policy.sample(obs, rng), using the rng made from seed, and nothing else at random"
-        )
+    return None
 
+
+def _loop_slips(config: ReinforceConfig, seed: int, episodes: int, seen: _Seen) -> Iterator[tuple[str, np.ndarray]]:
+    """Each slip that can show with ``config`` and runs there, with its hint and returns (replayed when needed)."""
     for slip in _slips_for(config):
         try:
             value = np.array(_simulate(config, seed, episodes, slip))
         except Exception:  # noqa: BLE001 - a slip that cannot run here cannot be the student's
             continue
-        if _agree(got, value) and not _agree(value, want):
-            if slip == "frozen" and seen.syncs <= 1:  # the policy syncs once when it is built
-                return NO_SYNC_HINT
-            return LOOP_SLIPS[slip]
+        no_sync = slip == "frozen" and seen.syncs <= 1  # the policy syncs once when it is built
+        yield (NO_SYNC_HINT if no_sync else LOOP_SLIPS[slip]), value
 
+
+def _parting_hint(got: np.ndarray, want: np.ndarray, where: str) -> str:
+    """Where the student's returns first differ from train's, and what that episode points to."""
     k = int(np.argmax(np.abs(got - want) > RTOL_LOOP * np.maximum(1.0, np.abs(want))))
     if k == 0:
         return (
@@ -803,9 +876,36 @@ def _diagnose_loop(
     )
 
 
+UNSEEDED_HINT = (
+    "two runs from the same seed gave different returns: something in your loop is not seeded: draw every "
+    "action with policy.sample(obs, rng), using the rng made from seed, and nothing else at random"
+)
+
+
+def _check_loop(fn: Callable[..., object], config: ReinforceConfig, seed: int, episodes: int,
+                where: str) -> str | None:
+    """None if ``fn`` trains as ``train`` does; else the hint of its error, its resets, its seeding, its slip,
+    or the episode where the two runs part."""
+    want = np.array(reference_reinforce(config, seed, episodes))
+    got, hint, seen = _run_loop(fn, config, seed, episodes)
+    if hint:
+        return hint
+    assert got is not None
+    if _agree(got, want):
+        return None
+    hint = _reset_hint(seen.resets, seed, episodes)
+    if hint:
+        return hint
+    again, _, _ = _run_loop(fn, config, seed, episodes)
+    if again is None or not _agree(again, got):
+        return UNSEEDED_HINT
+    return (first_slip(got, want, _loop_slips(config, seed, episodes, seen), _agree)
+            or _parting_hint(got, want, where))
+
+
 def _loop_case(name: str, config: ReinforceConfig, seed: int, episodes: int, where: str) -> Case:
     def case(fn: Callable[..., object]) -> str | None:
-        return _diagnose_loop(fn, config, seed, episodes, where)
+        return _check_loop(fn, config, seed, episodes, where)
 
     case.__name__ = f"case_loop_{name}"
     return case
