@@ -15,7 +15,8 @@ draw (``policy.sample``, an untrained policy), each for as many steps as
 ``train`` took on that seed. The table gives medians over the seeds and their
 spread (min-max); the floors' cost per episode is at ``train``'s mean episode
 length. Speed is printed, never asserted: the machine may be shared, so the load
-average is printed too.
+average is printed too, and the ratio in CPU time of the process (blind to the
+time spent waiting for a CPU) beside the one in wall time.
 
 The two loops draw from different random streams, so their episodes (and
 lengths) differ; each update costs about the same whatever the episode's
@@ -114,13 +115,14 @@ def floor_env_forward(steps: int, seed: int) -> list[int]:
 
 
 def timed(fn, *args) -> dict[str, float]:
-    t0 = time.perf_counter()
+    """Wall time (what the tables show) and CPU time of the process (blind to waiting for a CPU) of one run."""
+    c0, t0 = time.process_time(), time.perf_counter()
     lengths = fn(*args)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = sum(lengths)
-    return {"seconds": seconds, "steps": steps, "episodes": len(lengths), "steps_per_s": steps / seconds,
-            "us_per_step": 1e6 * seconds / steps, "ms_per_episode": 1e3 * seconds / len(lengths),
-            "mean_length": steps / len(lengths)}
+    return {"seconds": seconds, "cpu_seconds": cpu, "steps": steps, "episodes": len(lengths),
+            "steps_per_s": steps / seconds, "us_per_step": 1e6 * seconds / steps, "cpu_us_per_step": 1e6 * cpu / steps,
+            "ms_per_episode": 1e3 * seconds / len(lengths), "mean_length": steps / len(lengths)}
 
 
 def spread(values: list[float], fmt: str) -> str:
@@ -147,23 +149,21 @@ def main() -> None:
     floor_env_forward(1000, WARMUP_SEED)
 
     runs: dict[str, list[dict[str, float]]] = {"template": [], "helpers": [], "env": [], "env_forward": []}
+    cpu_best: dict[str, list[float]] = {name: [] for name in runs}  # per seed, the least CPU time per step
     print(f"\n{'seed':>4} {'template steps/s':>17} {'helpers steps/s':>16} {'ratio':>6} "
           f"{'floor: env':>11} {'env + forward':>14}")
     for i, seed in enumerate(args.seeds):
-        best: dict[str, dict[str, float]] = {}
+        tries: dict[str, list[dict[str, float]]] = {name: [] for name in runs}
         for k in range(args.repeats):
             order = [("template", template_train), ("helpers", helpers_train)]
             for name, fn in order if (i + k) % 2 == 0 else order[::-1]:
-                r = timed(fn, args.episodes, seed)
-                if name not in best or r["seconds"] < best[name]["seconds"]:
-                    best[name] = r
+                tries[name].append(timed(fn, args.episodes, seed))
             floors = [("env", floor_env), ("env_forward", floor_env_forward)]
             for name, fn in floors if (i + k) % 2 == 0 else floors[::-1]:
-                r = timed(fn, best["helpers"]["steps"], seed)
-                if name not in best or r["seconds"] < best[name]["seconds"]:
-                    best[name] = r
-        for name in runs:
-            runs[name].append(best[name])
+                tries[name].append(timed(fn, tries["helpers"][0]["steps"], seed))
+        for name, rs in tries.items():
+            runs[name].append(min(rs, key=lambda r: r["seconds"]))
+            cpu_best[name].append(min(r["cpu_us_per_step"] for r in rs))
         a, b = runs["template"][-1]["steps_per_s"], runs["helpers"][-1]["steps_per_s"]
         print(f"{seed:>4} {a:>17,.0f} {b:>16,.0f} {b / a:>6.1f} "
               f"{runs['env'][-1]['steps_per_s']:>11,.0f} {runs['env_forward'][-1]['steps_per_s']:>14,.0f}")
@@ -195,6 +195,10 @@ def main() -> None:
           f"{med['helpers'] / med['env_forward']:.1f}x and {med['helpers'] / med['env']:.1f}x the floor; the "
           f"{med['helpers'] - med['env_forward']:.1f} us/step beyond it is bookkeeping and the update, "
           f"{(med['helpers'] - med['env_forward']) * mean_length / 1e3:.2f} ms per episode of {mean_length:.0f} steps")
+    cpu = {name: float(np.median(v)) for name, v in cpu_best.items()}
+    print(f"in CPU time (us/step, median of the seeds' best): template {cpu['template']:.1f}, helpers "
+          f"{cpu['helpers']:.1f}, ratio {cpu['template'] / cpu['helpers']:.1f}x; floor {cpu['env_forward']:.1f} "
+          f"(env.step + policy.sample), {cpu['env']:.1f} (env.step alone)")
     load = os.getloadavg()
     print(f"load average at the end {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
