@@ -125,6 +125,20 @@ def test_strict_mode_raises_and_fallback_returns_reference(monkeypatch, capsys):
 
 
 # ============================================================== the SB3 callback
+def mean_reaches(recent, threshold, ge):
+    """Is the mean of ``recent`` (-inf if empty) >= ``threshold`` (> if not ``ge``)?"""
+    m = float(np.mean(recent)) if recent else -np.inf
+    return m >= threshold if ge else m > threshold
+
+
+def step_flag(reached, *, swapped, return_none):
+    """What ``_on_step`` returns: False once ``reached`` (True with ``swapped``; None for "go on" with
+    ``return_none``), else True."""
+    if return_none:
+        return None if not reached else False
+    return reached if swapped else not reached
+
+
 def make_callback(*, all_infos=True, use_n_calls=False, key="r", window_mean=True, full_window=True, ge=True,
                   swapped=False, return_none=False, wait_gt=False, sum_over_window=False, last=0, late=False,
                   exit_in_loop=False, log=False, container=list):
@@ -145,8 +159,7 @@ def make_callback(*, all_infos=True, use_n_calls=False, key="r", window_mean=Tru
                 return len(recent) > 0 and sum(recent) / self.window >= self.threshold
             else:
                 full = len(self.returns) >= self.window if full_window else len(recent) > 0
-            m = float(np.mean(recent)) if recent else -np.inf
-            return full and (m >= self.threshold if ge else m > self.threshold)
+            return full and mean_reaches(recent, self.threshold, ge)
 
         def _on_step(self):
             before = self._reached()
@@ -160,9 +173,7 @@ def make_callback(*, all_infos=True, use_n_calls=False, key="r", window_mean=Tru
             reached = before if late else self._reached()
             if log and self.returns:
                 self.logger.record("rollout/mean_last_returns", float(np.mean(list(self.returns)[-self.window:])))
-            if return_none:
-                return None if not reached else False
-            return reached if swapped else not reached
+            return step_flag(reached, swapped=swapped, return_none=return_none)
 
     return CB
 

@@ -96,37 +96,49 @@ def third_party_imports(root: Path = REPO_ROOT, package: str = PACKAGE) -> list[
 
 def knots(graph: dict[str, set[str]]) -> list[set[str]]:
     """The strongly connected components of ``graph`` with more than one module: the modules on a cycle."""
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    stack: list[str] = []
-    on_stack: set[str] = set()
-    components: list[set[str]] = []
-
-    def connect(v: str) -> None:  # Tarjan's algorithm
-        index[v] = low[v] = len(index)
-        stack.append(v)
-        on_stack.add(v)
-        for w in sorted(graph[v]):
-            if w not in index:
-                connect(w)
-                low[v] = min(low[v], low[w])
-            elif w in on_stack:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            component = set()
-            while True:
-                w = stack.pop()
-                on_stack.discard(w)
-                component.add(w)
-                if w == v:
-                    break
-            if len(component) > 1:
-                components.append(component)
-
+    tarjan = Tarjan(graph)
     for v in sorted(graph):
-        if v not in index:
-            connect(v)
-    return sorted(components, key=min)
+        if v not in tarjan.index:
+            tarjan.connect(v)
+    return sorted(tarjan.components, key=min)
+
+
+class Tarjan:
+    """Tarjan's algorithm on ``graph``: ``connect`` visits a module and collects the components it closes."""
+
+    def __init__(self, graph: dict[str, set[str]]) -> None:
+        self.graph = graph
+        self.index: dict[str, int] = {}
+        self.low: dict[str, int] = {}
+        self.stack: list[str] = []
+        self.on_stack: set[str] = set()
+        self.components: list[set[str]] = []
+
+    def connect(self, v: str) -> None:
+        """Number ``v``, visit what it imports, and close its component if ``v`` is its root."""
+        self.index[v] = self.low[v] = len(self.index)
+        self.stack.append(v)
+        self.on_stack.add(v)
+        for w in sorted(self.graph[v]):
+            if w not in self.index:
+                self.connect(w)
+                self.low[v] = min(self.low[v], self.low[w])
+            elif w in self.on_stack:
+                self.low[v] = min(self.low[v], self.index[w])
+        if self.low[v] == self.index[v]:
+            self.close(v)
+
+    def close(self, v: str) -> None:
+        """Pop the component whose root is ``v`` off the stack; keep it if it has more than one module."""
+        component = set()
+        while True:
+            w = self.stack.pop()
+            self.on_stack.discard(w)
+            component.add(w)
+            if w == v:
+                break
+        if len(component) > 1:
+            self.components.append(component)
 
 
 def shortest_cycle(graph: dict[str, set[str]], knot: set[str]) -> list[str]:

@@ -379,24 +379,47 @@ def rendered(cells: Iterable[dict]) -> dict[str, int]:
 
 
 def _output_problems(i: int, out: dict) -> list[Problem]:
+    """What is wrong with output ``out`` of cell ``i``: its errors, widgets, images, players, figures shown as text."""
+    return [problem for kind in _OUTPUT_CHECKS for problem in kind(i, out)]
+
+
+def _error_problems(i: int, out: dict) -> list[Problem]:
+    """An error output, or a traceback printed on a stream."""
     found = []
-    text = out["text"]
     if out["type"] == "error":
         found.append(Problem(i, "error", f"{out['ename']}: {out['evalue']}"[:300]))
-    if out["type"] == "stream" and "Traceback" in text:
-        found.append(Problem(i, "traceback", f"a traceback on {out['name'] or 'a stream'}: {text[-300:]!r}"))
+    if out["type"] == "stream" and "Traceback" in out["text"]:
+        found.append(Problem(i, "traceback", f"a traceback on {out['name'] or 'a stream'}: {out['text'][-300:]!r}"))
+    return found
+
+
+def _widget_problems(i: int, out: dict) -> list[Problem]:
+    """A widget that failed, is still loading, or was displayed without a view."""
+    text = out["text"]
     if "Error displaying widget" in text:
-        found.append(Problem(i, "widget", text.strip().splitlines()[0][:200]))
-    elif "Loading widget..." in text:
-        found.append(Problem(i, "widget", "still 'Loading widget...'"))
-    elif "application/vnd.jupyter.widget-view+json" in out["mimes"] and not out["widgetView"]:
+        return [Problem(i, "widget", text.strip().splitlines()[0][:200])]
+    if "Loading widget..." in text:
+        return [Problem(i, "widget", "still 'Loading widget...'")]
+    if "application/vnd.jupyter.widget-view+json" in out["mimes"] and not out["widgetView"]:
         shown = out["domMime"] or out["preferred"] or "nothing"
-        found.append(Problem(i, "widget", f"a widget was displayed but no widget view rendered (shown: {shown})"))
+        return [Problem(i, "widget", f"a widget was displayed but no widget view rendered (shown: {shown})")]
+    return []
+
+
+def _image_problems(i: int, out: dict) -> list[Problem]:
+    """An image/png output without an <img>, and every <img> that did not load."""
+    found = []
     if out["preferred"] == "image/png" and not out["images"]:
         found.append(Problem(i, "image", "an image/png output has no <img>"))
     for img in out["images"]:  # figures, and pictures inside widgets (the tuner's plot)
         if not img["ok"]:
             found.append(Problem(i, "image", f"an <img> did not load (natural size {img['w']}x{img['h']})"))
+    return found
+
+
+def _animation_problems(i: int, out: dict) -> list[Problem]:
+    """An episode player that is missing, shows no frame or one, or lacks its controls."""
+    found = []
     if out["htmlAnimation"] and not out["animations"]:
         found.append(Problem(i, "animation", "an episode player was sent but is not on the page"))
     for anim in out["animations"]:
@@ -407,9 +430,18 @@ def _output_problems(i: int, out: dict) -> list[Problem]:
             found.append(Problem(i, "animation", f"the episode player has {anim['frames']} frame(s)"))
         if missing:
             found.append(Problem(i, "animation", f"the episode player lacks its controls: {', '.join(missing)}"))
-    if out["preferred"] == "text/plain" and FIGURE_AS_TEXT.match(out["plain"].strip()):
-        found.append(Problem(i, "figure as text", f"{out['plain'].strip()} shown as text, not drawn"))
     return found
+
+
+def _figure_text_problems(i: int, out: dict) -> list[Problem]:
+    """A figure shown as its text repr instead of drawn."""
+    if out["preferred"] == "text/plain" and FIGURE_AS_TEXT.match(out["plain"].strip()):
+        return [Problem(i, "figure as text", f"{out['plain'].strip()} shown as text, not drawn")]
+    return []
+
+
+_OUTPUT_CHECKS = (_error_problems, _widget_problems, _image_problems, _animation_problems, _figure_text_problems)
+"""The checks of one output, in the order their problems are listed."""
 
 
 @dataclass
