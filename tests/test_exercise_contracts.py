@@ -3,8 +3,8 @@
 A check that accepts an answer the later cells cannot use (a numpy array where a
 cell calls ``torch.stack``, an array of one element where a cell formats a number)
 hands the student a notebook that breaks further down. Here each exercise of
-notebooks 00, 01, 03, 04 and 05 gets a few answers of different types,
-precisions and shapes, written as a student would write the exercise cell.
+notebooks 00 to 05 gets a few answers of different types, precisions and
+shapes, written as a student would write the exercise cell.
 For each answer the solved notebook's own cells run in one namespace, in order,
 with the exercise cell's source replaced by the answer:
 
@@ -13,11 +13,18 @@ with the exercise cell's source replaced by the answer:
   the ``gap`` of the replay that called ``euler_step``), and the earlier cells
   those need (found from the names each cell reads and binds, with
   ``symtable``); the studies and long training cells, which use none of the
-  exercise functions, are left out, so the whole file runs in a few seconds;
+  exercise functions, are left out, so the whole file runs in a few seconds
+  (notebook 02's loop, ``reinforce``, is used by two training cells, which do
+  run: in fast mode they train 240 short episodes each, under a second);
 * the check runs under ``PG_STRICT=1``: an answer it rejects raises
   ``ExerciseFailed`` in the check cell (these answers are listed as rejected,
   with the words of the hint), and an answer it accepts must then run every
   later cell without error.
+
+``GAPS`` lists the answers a check accepts today that a later cell cannot use:
+each is expected to fail with ``LaterCellFailed`` (a strict xfail), so that the
+day the check rejects it, or the cell accepts it, the test says to move it into
+``ANSWERS``.
 
 ``test_a_check_that_lets_a_wrong_type_through_fails_here`` shows that the test can
 fail: with a check weakened to compare values only (what the checks did before),
@@ -49,6 +56,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 SOLUTIONS = Path(__file__).resolve().parent.parent / "notebooks" / "solutions"
 NOTEBOOK_OF = {
     "euler_step": "00_cartpole_environment",
+    "discounted_returns": "02_reinforce",
+    "reinforce_loss": "02_reinforce",
+    "reinforce": "02_reinforce",
     "gaussian_log_prob": "01_policy_gradient_theory",
     "gaussian_score_mu": "01_policy_gradient_theory",
     "optimal_baseline": "01_policy_gradient_theory",
@@ -290,6 +300,60 @@ TD = """\
 r, v, vn = (np.asarray(x, dtype=np.float64) for x in (rewards, values, next_values))
 delta = r + gamma * vn * (1.0 - np.asarray(terminated, dtype=np.float64)) - v
 """
+RETURNS = """\
+out, g = [], 0.0
+for r in reversed(rewards):
+    g = r + gamma * g
+    out.append(g)
+"""
+WEIGHTS = """\
+if baseline == "none":
+    w = returns
+elif baseline == "constant":
+    w = returns - b
+elif baseline == "normalised":
+    w = (returns - returns.mean()) / (returns.std(correction=0) + 1e-8)
+elif baseline == "value":
+    w = returns - values.detach()
+else:
+    raise ValueError(f"unknown baseline {baseline!r}")
+"""
+LOOP = """\
+for episode in range(episodes):
+    obs, _ = env.reset(seed=seed) if episode == 0 else env.reset()
+    states, zs, rewards, done = [], [], [], False
+    while not done:
+        z, action = policy.sample(obs, rng)
+        states.append(obs)
+        zs.append(z)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        rewards.append(reward)
+        done = terminated or truncated
+    G = discounted_returns(rewards, config.gamma)
+    states_t = torch.tensor(np.array(states), dtype=torch.float32)
+    zs_t = torch.tensor(np.array(zs), dtype=torch.float32)
+    values = None
+    if value is not None:
+        values = value(states_t)
+        value_loss = torch.nn.functional.mse_loss(values, torch.as_tensor(G, dtype=torch.float32))
+        value_opt.zero_grad()
+        value_loss.backward()
+        value_opt.step()
+    loss = reinforce_loss(policy.log_prob(states_t, zs_t), torch.as_tensor(G), config.baseline,
+                          config.baseline_value, values)
+    opt.zero_grad()
+    loss.backward()
+    opt.step()
+    policy.sync()
+    APPEND
+"""
+
+
+def loop(append: str = "episode_returns.append(float(sum(rewards)))", end: str = "") -> str:
+    """The REINFORCE loop as a student might write it, with its own line that records each episode's return."""
+    return LOOP.replace("APPEND", append) + end
+
+
 CALLBACK = """\
 for info in self.locals["infos"]:
     if "episode" in info:
@@ -311,6 +375,49 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
             "return np.asarray(state, dtype=float) + TAU * deriv", None),
         "copies the state it was given": (EULER + "s = state.copy()\nreturn tuple(nxt) if s is not None else s",
                                           "replay"),
+    },
+    "discounted_returns": {
+        "solution": (None, None),
+        "a reversed list, as an array": (RETURNS + "return np.array(out[::-1])", None),
+        "float32": ("G = np.zeros(len(rewards), dtype=np.float32)\ng = 0.0\n"
+                    "for t in reversed(range(len(rewards))):\n    g = rewards[t] + gamma * g\n    G[t] = g\n"
+                    "return G", None),
+        "a matrix of discounts": ("r = np.asarray(rewards, dtype=np.float64)\nt = np.arange(len(r))\n"
+                                  "k_minus_t = t[None, :] - t[:, None]\n"
+                                  "return np.where(k_minus_t >= 0, gamma ** np.maximum(k_minus_t, 0), 0.0) @ r",
+                                  None),
+        "a list": (RETURNS + "return out[::-1]", "not a Python list"),
+        "a torch tensor": (RETURNS + "return torch.tensor(out[::-1])", "not a torch tensor"),
+        "ints, from zeros_like": ("G = np.zeros_like(rewards)\ng = 0.0\n"
+                                  "for t in reversed(range(len(rewards))):\n    g = rewards[t] + gamma * g\n"
+                                  "    G[t] = g\nreturn G", "rounded to whole numbers"),
+    },
+    "reinforce_loss": {
+        "solution": (None, None),
+        "weights in numpy": ("G = returns.numpy()\n"
+                             "if baseline == 'none':\n    w = G\n"
+                             "elif baseline == 'constant':\n    w = G - b\n"
+                             "elif baseline == 'normalised':\n    w = (G - G.mean()) / (G.std() + 1e-8)\n"
+                             "elif baseline == 'value':\n    w = G - values.detach().numpy()\n"
+                             "else:\n    raise ValueError(baseline)\n"
+                             "return -(log_probs * torch.as_tensor(w, dtype=log_probs.dtype)).mean()", None),
+        "float64 weights, not cast": (WEIGHTS + "return -(log_probs * w).mean()", None),
+        "a tensor of shape (1,)": (WEIGHTS + "return -(log_probs * w.to(log_probs.dtype)).mean().reshape(1)", None),
+        "a Python float": (WEIGHTS + "return -(log_probs * w.to(log_probs.dtype)).mean().item()",
+                           "return the torch tensor itself"),
+        "a numpy number": (WEIGHTS + "return -(log_probs * w.to(log_probs.dtype)).mean().detach().numpy()",
+                           "return the torch tensor itself"),
+        "detached": (WEIGHTS + "return -(log_probs.detach() * w.to(log_probs.dtype)).mean()",
+                     "no gradient reaches log_probs"),
+    },
+    "reinforce": {
+        "solution": (None, None),
+        "numpy floats": (loop("episode_returns.append(np.sum(rewards))"), None),
+        "a numpy array": (loop(end="return np.array(episode_returns)"), None),
+        "a tuple": (loop(end="return tuple(episode_returns)"), None),
+        "a list of tensors": (loop("episode_returns.append(torch.tensor(rewards).sum())"), "torch tensors"),
+        "a tensor": (loop(end="return torch.tensor(episode_returns)"), "returned a Tensor"),
+        "a dict, as train's": (loop(end='return {"returns": episode_returns}'), "returned a dict"),
     },
     "gaussian_log_prob": {
         "solution": (None, None),
@@ -428,7 +535,25 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
                     "            and np.mean(list(self.returns)[-self.window:]) >= self.threshold)", "keep it a list"),
     },
 }
+GAPS: dict[str, dict[str, tuple[str, str]]] = {
+    # name -> id -> (body of the exercise cell, what breaks): accepted by the check, refused by a later cell
+    "discounted_returns": {
+        "a reversed view, np.array(out)[::-1]": (
+            RETURNS + "return np.array(out)[::-1]",
+            "cell 16's torch.as_tensor(G) refuses the negative strides of a reversed view (and so does the loop's, "
+            "exercise 3): the check should ask for a copy, np.array(out[::-1]) or G[::-1].copy()"),
+        "scipy's lfilter, reversed": (
+            "return lfilter([1.0], [1.0, -gamma], np.asarray(rewards, dtype=np.float64)[::-1])[::-1]",
+            "the same negative strides as np.array(out)[::-1]"),
+    },
+    "reinforce": {
+        "a deque": (loop(end="return collections.deque(episode_returns)"),
+                    "the check takes any sized sequence of numbers, but cell 25 slices each run, r[-100:]"),
+    },
+}
 CELL_IMPORTS = {  # an import a student would add to the exercise cell (notebook 01 does not import numpy)
+    ("discounted_returns", "scipy's lfilter, reversed"): "from scipy.signal import lfilter\n\n",
+    ("reinforce", "a deque"): "import collections\n\n",
     ("StopAtMeanReturn", "a deque"): "import collections\n\n",
     ("gaussian_log_prob", "np.log on sigma"): "import numpy as np\n\n",
     ("optimal_baseline", "a numpy number"): "import numpy as np\n\n",
@@ -437,7 +562,7 @@ CELL_IMPORTS = {  # an import a student would add to the exercise cell (notebook
 
 
 def answer_source(name: str, answer_id: str) -> str | None:
-    body, _ = ANSWERS[name][answer_id]
+    body = ANSWERS[name][answer_id][0] if answer_id in ANSWERS[name] else GAPS[name][answer_id][0]
     if body is None:
         return None
     return CELL_IMPORTS.get((name, answer_id), "") + replace_body(name, body)
@@ -445,12 +570,14 @@ def answer_source(name: str, answer_id: str) -> str | None:
 
 ACCEPTED = [(n, a) for n, table in ANSWERS.items() for a, (_, words) in table.items() if words is None]
 REJECTED = [(n, a) for n, table in ANSWERS.items() for a, (_, words) in table.items() if words is not None]
+KNOWN_GAPS = [(n, a) for n, table in GAPS.items() for a in table]
 
 
 def test_every_exercise_of_these_notebooks_is_covered():
-    assert set(ANSWERS) == set(NOTEBOOK_OF) == {n for n, (m, _, _) in EXERCISES.items() if m != "nb02"}
+    assert set(ANSWERS) == set(NOTEBOOK_OF) == set(EXERCISES)
     for name in ANSWERS:
         assert len([a for a, (_, w) in ANSWERS[name].items() if w is None]) >= 3, name
+        assert not set(GAPS.get(name, {})) & set(ANSWERS[name]), name
 
 
 @pytest.mark.parametrize("name", list(NOTEBOOK_OF))
@@ -461,7 +588,8 @@ def test_the_plan_runs_the_cells_that_use_the_exercise(name):
     callers = [k for k in range(p.check + 1, len(code)) if name in code[k].reads]
     assert callers, f"no later cell of {NOTEBOOK_OF[name]} uses {name}"
     assert set(callers) <= set(p.users)
-    assert not any(re.search(r"\bnb0\d\.(study|sb3|reinforce|actor_critic)\(", code[k].source) for k in p.run)
+    studies = r"\b(nb0\d|study)\.(study|sb3|reinforce|actor_critic|variants|lr_sweep|centre_and_scale|untrained)\("
+    assert not any(re.search(studies, code[k].source) for k in p.run)
 
 
 @pytest.mark.parametrize("name, answer_id", ACCEPTED, ids=[f"{n}: {a}" for n, a in ACCEPTED])
@@ -474,6 +602,17 @@ def test_an_accepted_answer_runs_the_later_cells(name, answer_id):
 def test_an_answer_the_later_cells_cannot_use_is_rejected_by_the_check(name, answer_id):
     with pytest.raises(ExerciseFailed, match=re.escape(ANSWERS[name][answer_id][1])):
         run_with(name, answer_source(name, answer_id))
+
+
+@pytest.mark.parametrize(
+    "name, answer_id",
+    [pytest.param(n, a, marks=pytest.mark.xfail(raises=LaterCellFailed, strict=True, reason=GAPS[n][a][1]))
+     for n, a in KNOWN_GAPS],
+    ids=[f"{n}: {a}" for n, a in KNOWN_GAPS],
+)
+def test_a_known_gap_an_accepted_answer_a_later_cell_cannot_use(name, answer_id):
+    """Accepted by the check, broken further down (``GAPS``); once either side is fixed, move it into ``ANSWERS``."""
+    run_with(name, answer_source(name, answer_id))
 
 
 # ------------------------------------------------------------ the test can fail
