@@ -21,11 +21,6 @@ with the exercise cell's source replaced by the answer:
   with the words of the hint), and an answer it accepts must then run every
   later cell without error.
 
-``GAPS`` lists the answers a check accepts today that a later cell cannot use:
-each is expected to fail with ``LaterCellFailed`` (a strict xfail), so that the
-day the check rejects it, or the cell accepts it, the test says to move it into
-``ANSWERS``.
-
 ``test_a_check_that_lets_a_wrong_type_through_fails_here`` shows that the test can
 fail: with a check weakened to compare values only (what the checks did before),
 the wrong-type answers pass the check and break a later cell of the notebook.
@@ -391,6 +386,11 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "ints, from zeros_like": ("G = np.zeros_like(rewards)\ng = 0.0\n"
                                   "for t in reversed(range(len(rewards))):\n    g = rewards[t] + gamma * g\n"
                                   "    G[t] = g\nreturn G", "rounded to whole numbers"),
+
+        "a reversed view, np.array(out)[::-1]": (RETURNS + "return np.array(out)[::-1]", "reversed view"),
+        "scipy's lfilter, reversed": (
+            "return lfilter([1.0], [1.0, -gamma], np.asarray(rewards, dtype=np.float64)[::-1])[::-1]",
+            "reversed view"),
     },
     "reinforce_loss": {
         "solution": (None, None),
@@ -418,6 +418,7 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "a list of tensors": (loop("episode_returns.append(torch.tensor(rewards).sum())"), "torch tensors"),
         "a tensor": (loop(end="return torch.tensor(episode_returns)"), "returned a Tensor"),
         "a dict, as train's": (loop(end='return {"returns": episode_returns}'), "returned a dict"),
+        "a deque": (loop(end="return collections.deque(episode_returns)"), "return a list"),
     },
     "gaussian_log_prob": {
         "solution": (None, None),
@@ -535,22 +536,6 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
                     "            and np.mean(list(self.returns)[-self.window:]) >= self.threshold)", "keep it a list"),
     },
 }
-GAPS: dict[str, dict[str, tuple[str, str]]] = {
-    # name -> id -> (body of the exercise cell, what breaks): accepted by the check, refused by a later cell
-    "discounted_returns": {
-        "a reversed view, np.array(out)[::-1]": (
-            RETURNS + "return np.array(out)[::-1]",
-            "cell 16's torch.as_tensor(G) refuses the negative strides of a reversed view (and so does the loop's, "
-            "exercise 3): the check should ask for a copy, np.array(out[::-1]) or G[::-1].copy()"),
-        "scipy's lfilter, reversed": (
-            "return lfilter([1.0], [1.0, -gamma], np.asarray(rewards, dtype=np.float64)[::-1])[::-1]",
-            "the same negative strides as np.array(out)[::-1]"),
-    },
-    "reinforce": {
-        "a deque": (loop(end="return collections.deque(episode_returns)"),
-                    "the check takes any sized sequence of numbers, but cell 25 slices each run, r[-100:]"),
-    },
-}
 CELL_IMPORTS = {  # an import a student would add to the exercise cell (notebook 01 does not import numpy)
     ("discounted_returns", "scipy's lfilter, reversed"): "from scipy.signal import lfilter\n\n",
     ("reinforce", "a deque"): "import collections\n\n",
@@ -562,7 +547,7 @@ CELL_IMPORTS = {  # an import a student would add to the exercise cell (notebook
 
 
 def answer_source(name: str, answer_id: str) -> str | None:
-    body = ANSWERS[name][answer_id][0] if answer_id in ANSWERS[name] else GAPS[name][answer_id][0]
+    body = ANSWERS[name][answer_id][0]
     if body is None:
         return None
     return CELL_IMPORTS.get((name, answer_id), "") + replace_body(name, body)
@@ -570,14 +555,12 @@ def answer_source(name: str, answer_id: str) -> str | None:
 
 ACCEPTED = [(n, a) for n, table in ANSWERS.items() for a, (_, words) in table.items() if words is None]
 REJECTED = [(n, a) for n, table in ANSWERS.items() for a, (_, words) in table.items() if words is not None]
-KNOWN_GAPS = [(n, a) for n, table in GAPS.items() for a in table]
 
 
 def test_every_exercise_of_these_notebooks_is_covered():
     assert set(ANSWERS) == set(NOTEBOOK_OF) == set(EXERCISES)
     for name in ANSWERS:
         assert len([a for a, (_, w) in ANSWERS[name].items() if w is None]) >= 3, name
-        assert not set(GAPS.get(name, {})) & set(ANSWERS[name]), name
 
 
 @pytest.mark.parametrize("name", list(NOTEBOOK_OF))
@@ -602,17 +585,6 @@ def test_an_accepted_answer_runs_the_later_cells(name, answer_id):
 def test_an_answer_the_later_cells_cannot_use_is_rejected_by_the_check(name, answer_id):
     with pytest.raises(ExerciseFailed, match=re.escape(ANSWERS[name][answer_id][1])):
         run_with(name, answer_source(name, answer_id))
-
-
-@pytest.mark.parametrize(
-    "name, answer_id",
-    [pytest.param(n, a, marks=pytest.mark.xfail(raises=LaterCellFailed, strict=True, reason=GAPS[n][a][1]))
-     for n, a in KNOWN_GAPS],
-    ids=[f"{n}: {a}" for n, a in KNOWN_GAPS],
-)
-def test_a_known_gap_an_accepted_answer_a_later_cell_cannot_use(name, answer_id):
-    """Accepted by the check, broken further down (``GAPS``); once either side is fixed, move it into ``ANSWERS``."""
-    run_with(name, answer_source(name, answer_id))
 
 
 # ------------------------------------------------------------ the test can fail

@@ -122,6 +122,11 @@ def _returns_type_hint(got: object, want: np.ndarray, where: str) -> str | None:
         )
     if not isinstance(got, np.ndarray):
         return f"discounted_returns should return a numpy array, got {type(got).__name__}"
+    if any(stride < 0 for stride in got.strides):
+        return (
+            "you returned a reversed view of an array (a [::-1] slice): return a copy, np.array(G[::-1]) or "
+            "G[::-1].copy(); torch.as_tensor(G), in the next cells and in your loop, refuses negative strides"
+        )
     return None
 
 
@@ -777,6 +782,11 @@ def _as_returns(got: object, episodes: int, config_episodes: int) -> tuple[np.nd
         return None, (
             f"reinforce returned a {type(got).__name__}: return a list with one float per episode (each episode's "
             "return)"
+        )
+    if not isinstance(got, (list, tuple, np.ndarray)):
+        return None, (
+            f"reinforce returned a {type(got).__name__}: return a list (one float per episode); the later cells "
+            "slice it, returns[-100:]"
         )
     items = list(got)  # type: ignore[call-overload]
     for item in items:
