@@ -148,7 +148,6 @@ class LabServer:
             env.pop(var, None)  # the student notebooks, as a student runs them
         env.update(
             PG_MODE="fast",
-            PG_CACHE_DIR=str(workdir / "pg-cache"),
             JUPYTER_CONFIG_DIR=str(config_dir),
             JUPYTER_DATA_DIR=str(workdir / "jupyter-data"),
             JUPYTER_RUNTIME_DIR=str(workdir / "jupyter-runtime"),
