@@ -25,6 +25,7 @@ from __future__ import annotations
 import importlib
 import sys
 import traceback
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
@@ -110,7 +111,11 @@ def lookup(name: str) -> tuple[Any, Sequence[Case]]:
 def exercise(name: str, student_fn: F) -> F:
     """Check ``student_fn`` against exercise ``name``; return it if right, else say why and return the reference."""
     reference, cases = lookup(name)
-    verdict = evaluate(name, student_fn, cases)
+    # The verdict alone speaks: a warning the student's code prints on the hidden inputs would land on stderr,
+    # where nbgrader reads a failed test (no points for a right answer).
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        verdict = evaluate(name, student_fn, cases)
     if verdict.passed:
         print(f"[ok] {name}: {verdict.message}.")
         return student_fn
