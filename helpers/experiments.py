@@ -2,7 +2,12 @@
 
 * Jobs run through joblib (``n_jobs`` processes; ``backend`` can be any joblib
   backend, so a Ray or Dask cluster can take over, see the README), with a
-  progress bar over finished jobs.
+  progress bar over finished jobs. By default, full mode uses every core and
+  fast mode runs the jobs one after another in this process: a fast-mode job
+  takes less time than starting a worker process (which imports torch). A job
+  run in this process leaves its global state as it found it (the random
+  generators of torch, numpy and ``random``, torch's thread count), so a
+  notebook's later cells do not depend on whether a study was cached.
 * Each result is cached in its own file ``<cache>/<name>/<key>.json``, where
   the key is the SHA-256 of the job's full description (the function's name,
   the config as plain data, the seed and ``CACHE_VERSION``). Files are written
@@ -16,13 +21,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import os
+import random
 import tempfile
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,7 +37,7 @@ from typing import Any
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
-from helpers.config import cache_dir
+from helpers.config import budget, cache_dir
 
 CACHE_VERSION = 1
 """Bump to invalidate every cached result (e.g. after a change of the trainers)."""
@@ -123,8 +130,25 @@ def store(path: Path, job: Job, result: dict[str, Any]) -> None:
         raise
 
 
+@contextlib.contextmanager
+def isolated() -> Iterator[None]:
+    """Restore the global random generators (torch, numpy, ``random``) and torch's threads on exit."""
+    import numpy as np
+    import torch
+
+    states = torch.random.get_rng_state(), np.random.get_state(), random.getstate(), torch.get_num_threads()
+    try:
+        yield
+    finally:
+        torch.random.set_rng_state(states[0])
+        np.random.set_state(states[1])
+        random.setstate(states[2])
+        torch.set_num_threads(states[3])
+
+
 def _run_and_store(job: Job, path: Path | None) -> dict[str, Any]:
-    result = job.fn(job.config, job.seed)
+    with isolated():
+        result = job.fn(job.config, job.seed)
     if path is not None:
         store(path, job, result)
     return json.loads(_canonical(result))
@@ -135,7 +159,7 @@ def run(
     configs: Sequence[Any] | Any,
     seeds: Sequence[int],
     name: str = "runs",
-    n_jobs: int = -1,
+    n_jobs: int | None = None,
     backend: str | None = None,
     cache: bool = True,
     root: Path | None = None,
@@ -145,7 +169,8 @@ def run(
 
     Cached results are loaded, damaged ones recomputed, missing ones computed
     in parallel. ``configs`` may be a single config (then the outer list has
-    one element).
+    one element). ``n_jobs`` is joblib's; None means every core in full mode
+    and this process in fast mode (module docstring).
     """
     single = not isinstance(configs, (list, tuple))
     configs = [configs] if single else list(configs)
@@ -166,7 +191,7 @@ def run(
     SEEN["cached"].update(f"{name}/{jobs[i].key()}" for i in results)
     if todo:
         paths = [cache_path(jobs[i], name, root) if cache else None for i in todo]
-        workers = 1 if len(todo) == 1 else n_jobs
+        workers = 1 if len(todo) == 1 else (budget(fast=1, full=-1) if n_jobs is None else n_jobs)
         parallel = Parallel(n_jobs=workers, backend=backend, return_as="generator")
         outputs = parallel(delayed(_run_and_store)(jobs[i], p) for i, p in zip(todo, paths, strict=True))
         bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=name, disable=not progress)

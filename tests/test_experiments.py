@@ -123,3 +123,50 @@ def test_parallel_runs_give_the_same_results_as_inline(tmp_path: Path):
 def test_mean_and_spread():
     assert mean_and_spread([1.0, 3.0]) == (2.0, pytest.approx(2**0.5))
     assert mean_and_spread([4.0]) == (4.0, 0.0)
+
+
+def where_and_draws(config: dict, seed: int) -> dict:
+    """Which process ran the job, and what it drew after seeding the global generators (as the trainers do)."""
+    import os
+    import random
+
+    import numpy as np
+    import torch
+
+    torch.manual_seed(seed)
+    np.random.seed(seed)
+    random.seed(seed)
+    torch.set_num_threads(1)
+    return {"pid": os.getpid(), "draw": float(torch.rand(()))}
+
+
+@pytest.mark.parametrize(("mode", "in_process"), [("fast", True), ("full", False)])
+def test_fast_mode_runs_jobs_in_this_process_and_full_mode_in_workers(mode, in_process, tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.setenv("PG_MODE", mode)
+    res = run(where_and_draws, [{"a": 0}], seeds=[0, 1], root=tmp_path, cache=False, progress=False)
+    assert [r["pid"] == os.getpid() for r in res[0]] == [in_process] * 2
+
+
+def test_a_job_in_this_process_leaves_the_global_generators_and_threads_as_they_were(tmp_path, monkeypatch):
+    import random
+
+    import numpy as np
+    import torch
+
+    monkeypatch.setenv("PG_MODE", "fast")
+    threads = torch.get_num_threads()
+    torch.set_num_threads(2)  # the job sets 1
+    torch.manual_seed(123)
+    np.random.seed(123)
+    random.seed(123)
+    expected = float(torch.rand(())), float(np.random.rand()), random.random()
+    torch.manual_seed(123)
+    np.random.seed(123)
+    random.seed(123)
+    run(where_and_draws, [{"a": 0}], seeds=[0, 1], root=tmp_path, cache=False, progress=False)
+    got = float(torch.rand(())), float(np.random.rand()), random.random()
+    left, _ = torch.get_num_threads(), torch.set_num_threads(threads)
+    assert got == expected
+    assert left == 2

@@ -84,8 +84,7 @@ def methods() -> dict[str, ReinforceConfig]:
 def study(progress: bool = True) -> dict[str, list[dict[str, Any]]]:
     """Run (or load from the cache) every method on every seed: ``{label: [result per seed]}``."""
     ms = methods()
-    grid = run(train_discrete, list(ms.values()), seeds(), name=CACHE_NAME, progress=progress,
-               n_jobs=budget(fast=1, full=-1))  # fast runs are shorter than starting worker processes
+    grid = run(train_discrete, list(ms.values()), seeds(), name=CACHE_NAME, progress=progress)
     return dict(zip(ms, grid, strict=True))
 
 

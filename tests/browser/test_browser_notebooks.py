@@ -2,8 +2,9 @@
 
 nbmake proves the cells run; these tests prove the student sees them work:
 no traceback, every widget rendered, the episode player with its frames and
-controls, every figure drawn. Plus a student's round trip through an
-exercise: a wrong answer gets its hint, the right one gets ``[ok]``.
+controls, every figure drawn. Then, in the same kernel, a student's round
+trip through some of its exercises: a wrong answer gets its hint, the right
+one gets ``[ok]``.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from labdriver import RUN_ALL_S, rendered, require_browser
+from labdriver import rendered, require_browser
 
 require_browser()
 
@@ -30,22 +31,6 @@ MUST_SHOW = {
 def _problem_report(name: str, problems: list, shot: Path) -> str:
     lines = [f"{name} in JupyterLab shows {len(problems)} problem(s):"] + [f"  {p}" for p in problems]
     return "\n".join(lines + [f"screenshot: {shot}"])
-
-
-@pytest.mark.parametrize(
-    "name",
-    STUDENT_NOTEBOOKS or [pytest.param("", marks=pytest.mark.skip(reason="no student notebooks in notebooks/ yet"))],
-    ids=lambda name: Path(name).stem,
-)
-def test_student_notebook_runs_and_renders(name: str, open_notebook, screenshot_path: Path):
-    nb = open_notebook(f"notebooks/{name}")
-    nb.run_all()
-    shot = nb.screenshot(screenshot_path)
-    problems = nb.problems()
-    assert not problems, _problem_report(name, problems, shot)
-    counts = rendered(nb.inspect())
-    short = {k: f"{counts[k]} < {v}" for k, v in MUST_SHOW.get(name, {}).items() if counts[k] < v}
-    assert not short, f"{name} should show more: {short} (screenshot: {shot})"
 
 
 # ----------------------------------------------------------------- round trip
@@ -165,25 +150,14 @@ def _verdict(output: str, name: str) -> str:
     raise AssertionError(f"the check printed no verdict for {name}; its output was:\n{output}")
 
 
-@pytest.mark.parametrize("trip", ROUND_TRIPS, ids=lambda t: t.id)
-def test_student_round_trip_through_an_exercise(trip: RoundTrip, open_notebook, lab_root: Path, screenshot_path):
-    if not (lab_root / trip.notebook).exists():
-        pytest.skip(f"{trip.notebook} does not exist yet")
+def _round_trip(nb, trip: RoundTrip, lab_root: Path) -> None:
+    """A wrong answer, then the right one, typed into the exercise of a notebook that has been run."""
     right = trip.right or _solved_cell(trip, lab_root)
-    nb = open_notebook(trip.notebook)
     exercise = nb.find_cell(rf"def {trip.name}\(", "NotImplementedError")
     check = nb.find_cell(rf"exercise\(\s*[\"']{trip.name}[\"']")
 
-    # Everything above the exercise, as a student who reached it has run it.
-    nb.select(exercise)
-    nb.menu("Run", "notebook:run-all-above")
-    nb.wait_idle(timeout=RUN_ALL_S)
-    problems = [p for p in nb.problems() if 0 <= p.cell < exercise]
-    assert not problems, f"cells above the exercise are broken: {problems}"
-
-    # Not done yet: the check says so, in one line, and the notebook goes on with the reference.
-    nb.run_cell(exercise)
-    output = nb.run_cell(check)
+    # Not done yet: the check said so in one line when the notebook ran, and the notebook went on with the reference.
+    output = "\n".join(o["text"] for o in nb.inspect()[check]["outputs"])
     first = _verdict(output, trip.name)
     assert first.startswith(f"[not yet] {trip.name}: not attempted yet"), first
     assert "uses the reference" in output, output
@@ -195,12 +169,38 @@ def test_student_round_trip_through_an_exercise(trip: RoundTrip, open_notebook, 
     assert wrong.startswith(f"[not yet] {trip.name}: "), wrong
     hint = wrong.removeprefix(f"[not yet] {trip.name}: ")
     assert not hint.startswith(("not attempted yet", "your function raised")), f"a generic message, not a hint: {wrong}"
-    assert re.search(trip.hint, hint), f"the hint {hint!r} does not match {trip.hint!r}"
+    assert re.search(trip.hint, hint), f"{trip.id}: the hint {hint!r} does not match {trip.hint!r}"
 
     # The right answer passes.
     nb.type_into(exercise, right)
     nb.run_cell(exercise)
     ok = _verdict(nb.run_cell(check), trip.name)
-    nb.screenshot(screenshot_path)
-    assert ok.startswith(f"[ok] {trip.name}: "), ok
-    assert not [p for p in nb.problems() if p.cell in (exercise, check)]
+    assert ok.startswith(f"[ok] {trip.name}: "), f"{trip.id}: {ok}"
+    assert not [p for p in nb.problems() if p.cell in (exercise, check)], trip.id
+
+
+def test_every_round_trip_is_in_a_student_notebook():
+    assert {Path(t.notebook).name for t in ROUND_TRIPS} <= set(STUDENT_NOTEBOOKS)
+
+
+@pytest.mark.parametrize(
+    "name",
+    STUDENT_NOTEBOOKS or [pytest.param("", marks=pytest.mark.skip(reason="no student notebooks in notebooks/ yet"))],
+    ids=lambda name: Path(name).stem,
+)
+def test_student_notebook_runs_and_renders(name: str, open_notebook, lab_root: Path, screenshot_path: Path):
+    """Run All, as a student does first; then, in the same kernel, the round trips through its exercises."""
+    nb = open_notebook(f"notebooks/{name}")
+    nb.run_all()
+    shot = nb.screenshot(screenshot_path)
+    problems = nb.problems()
+    assert not problems, _problem_report(name, problems, shot)
+    counts = rendered(nb.inspect())
+    short = {k: f"{counts[k]} < {v}" for k, v in MUST_SHOW.get(name, {}).items() if counts[k] < v}
+    assert not short, f"{name} should show more: {short} (screenshot: {shot})"
+    trips = [t for t in ROUND_TRIPS if Path(t.notebook).name == name]
+    if trips:
+        shot.unlink()  # a failing round trip's report then shows the page as it failed
+        for trip in trips:
+            _round_trip(nb, trip, lab_root)
+        nb.screenshot(screenshot_path)
