@@ -13,7 +13,10 @@
   the config as plain data, the seed and ``CACHE_VERSION``). Files are written
   atomically (a temporary file, then ``os.replace``), by the worker that
   computed them, so an interrupted sweep keeps every finished job and resumes
-  with the rest.
+  with the rest. When two processes compute the same job at once (two
+  notebooks, the test suite's workers), the first file written wins: the
+  second process drops its own result and returns the stored one, so whatever
+  reads the cache later sees the numbers its first reader saw.
 * A cache file is trusted only if it parses, names the same job, and its
   checksum matches its result; otherwise it is reported, recomputed and
   overwritten, never plotted. Plain data only: never pickle.
@@ -113,8 +116,12 @@ def load(path: Path, job: Job) -> dict[str, Any]:
     return blob["result"]
 
 
-def store(path: Path, job: Job, result: dict[str, Any]) -> None:
-    """Write ``result`` atomically: a reader sees the old file or the whole new one."""
+def store(path: Path, job: Job, result: dict[str, Any], replace: bool = True) -> dict[str, Any]:
+    """Write ``result`` atomically (a reader sees no file or a whole one); return the result now stored.
+
+    With ``replace=False`` a sound file already there (another process finished
+    the same job first) is kept, and its result returned instead of ``result``.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     plain = json.loads(_canonical(result))
     blob = {"job": json.loads(_canonical(job.description())), "result": plain, "checksum": _checksum(plain)}
@@ -124,10 +131,21 @@ def store(path: Path, job: Job, result: dict[str, Any]) -> None:
             json.dump(blob, f, allow_nan=True)
             f.flush()
             os.fsync(f.fileno())
+        if not replace:
+            try:
+                os.link(tmp, path)  # atomic, and fails if the file exists
+                return plain
+            except FileExistsError:
+                try:
+                    return load(path, job)
+                except DamagedCache:
+                    pass  # not sound: replaced below
+            except OSError:
+                pass  # no hard links on this file system: replace
         os.replace(tmp, path)
-    except BaseException:
+        return plain
+    finally:
         Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 @contextlib.contextmanager
@@ -146,12 +164,10 @@ def isolated() -> Iterator[None]:
         torch.set_num_threads(states[3])
 
 
-def _run_and_store(job: Job, path: Path | None) -> dict[str, Any]:
+def _run_and_store(job: Job, path: Path | None, replace: bool) -> dict[str, Any]:
     with isolated():
         result = job.fn(job.config, job.seed)
-    if path is not None:
-        store(path, job, result)
-    return json.loads(_canonical(result))
+    return store(path, job, result, replace) if path is not None else json.loads(_canonical(result))
 
 
 def run(
@@ -177,6 +193,7 @@ def run(
     jobs = [Job(fn, c, int(s)) for c in configs for s in seeds]
     results: dict[int, dict[str, Any]] = {}
     todo: list[int] = []
+    damaged: set[int] = set()
     for i, job in enumerate(jobs):
         path = cache_path(job, name, root)
         if cache and path.exists():
@@ -185,6 +202,7 @@ def run(
                 continue
             except DamagedCache as exc:
                 warnings.warn(f"recomputing a damaged cache file: {exc}", stacklevel=2)
+                damaged.add(i)
         todo.append(i)
 
     SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in todo)
@@ -193,7 +211,7 @@ def run(
         paths = [cache_path(jobs[i], name, root) if cache else None for i in todo]
         workers = 1 if len(todo) == 1 else (budget(fast=1, full=-1) if n_jobs is None else n_jobs)
         parallel = Parallel(n_jobs=workers, backend=backend, return_as="generator")
-        outputs = parallel(delayed(_run_and_store)(jobs[i], p) for i, p in zip(todo, paths, strict=True))
+        outputs = parallel(delayed(_run_and_store)(jobs[i], p, i in damaged) for i, p in zip(todo, paths, strict=True))
         bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=name, disable=not progress)
         for i, out in zip(todo, outputs, strict=True):
             results[i] = out

@@ -170,3 +170,33 @@ def test_a_job_in_this_process_leaves_the_global_generators_and_threads_as_they_
     left, _ = torch.get_num_threads(), torch.set_num_threads(threads)
     assert got == expected
     assert left == 2
+
+
+RACE_ROOT: dict = {}
+
+
+def raced_train(config: dict, seed: int) -> dict:
+    """A job that another process finishes first: its file appears while this one computes."""
+    other = {"returns": [-1.0], "seed": seed}
+    store(cache_path(Job(raced_train, config, seed), "runs", RACE_ROOT["root"]), Job(raced_train, config, seed), other)
+    return {"returns": [float(seed)], "seed": seed}
+
+
+def test_the_first_result_stored_wins_and_every_caller_gets_it(tmp_path: Path):
+    RACE_ROOT["root"] = tmp_path
+    res = run(raced_train, [{"a": 0}], seeds=[3], root=tmp_path, n_jobs=1, progress=False)
+    assert res[0][0]["returns"] == [-1.0], "the caller should get the result already stored, not its own"
+    path = cache_path(Job(raced_train, {"a": 0}, 3), "runs", tmp_path)
+    assert load(path, Job(raced_train, {"a": 0}, 3))["returns"] == [-1.0]
+    assert not list(tmp_path.rglob(".tmp-*")), "a temporary file was left behind"
+
+
+def test_store_replaces_by_default_and_keeps_a_sound_file_when_asked(tmp_path: Path):
+    job = Job(fake_train, {"a": 1}, 0)
+    p = cache_path(job, "x", tmp_path)
+    assert store(p, job, {"v": 1}) == {"v": 1}
+    assert store(p, job, {"v": 2}, replace=False) == {"v": 1}
+    assert load(p, job) == {"v": 1}
+    p.write_text("{not json")
+    assert store(p, job, {"v": 3}, replace=False) == {"v": 3}, "a damaged file is not kept"
+    assert store(p, job, {"v": 4}) == {"v": 4} and load(p, job) == {"v": 4}

@@ -6,7 +6,8 @@ the student notebooks (they must equal notebooks/*.ipynb), three students
 hand in notebooks 00 and 02 (solved; one wrong answer per notebook, with every
 check cell replaced by ``pass``; untouched) and a fourth notebook 00 solved
 with its check cell deleted; ``autograde`` scores them in fast mode and
-``generate_feedback`` writes the pages they get back.
+``generate_feedback`` writes the pages they get back. Each notebook is graded
+in a course of its own, so the two gradings can run side by side.
 """
 
 from __future__ import annotations
@@ -32,7 +33,6 @@ WRONG = {
     "00_cartpole_environment": ("euler_step", "f = min(max(float(force), -1.0), 1.0)", "f = float(force)", "clip"),
     "02_reinforce": ("discounted_returns", "g = rewards[t] + gamma * g", "g = rewards[t] + g", "gamma"),
 }
-pytestmark = pytest.mark.xdist_group("nbgrader")
 
 
 def nbgrader(course: Path, *args: str) -> subprocess.CompletedProcess:
@@ -102,20 +102,13 @@ def scores(course: Path) -> dict[tuple[str, str], tuple[float, float]]:
     out = {}
     with Gradebook(f"sqlite:///{course / 'gradebook.db'}") as gb:
         for student in ("solved", "one_wrong", "untouched", "deleted_checks"):
-            for name in GRADED:
+            for name in WRONG:
                 try:
                     nb = gb.find_submission_notebook(name, "pg", student)
                 except MissingEntry:
                     continue
                 out[student, name] = (nb.code_score, nb.max_code_score)
     return out
-
-
-@pytest.fixture(scope="module")
-def course(tmp_path_factory) -> Path:
-    course = make_course(tmp_path_factory.mktemp("course"), "pg", GRADED)
-    nbgrader(course, "generate_assignment", "pg", "--force")
-    return course
 
 
 def test_generate_assignment_releases_the_committed_student_notebooks(tmp_path):
@@ -128,33 +121,35 @@ def test_generate_assignment_releases_the_committed_student_notebooks(tmp_path):
         assert released == committed, f"notebooks/{name}.ipynb is not nbgrader's release: python -m helpers.exercises"
 
 
-def test_autograde_and_feedback(course: Path):
-    for name in GRADED:
-        submit(course, "solved", name, solution_sources(name))
-        submit(course, "one_wrong", name, wrong_fill(name), edit_checks=True)
-        submit(course, "untouched", name, {})
-    submit(course, "deleted_checks", GRADED[0], solution_sources(GRADED[0]), delete_checks=True)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xdist_group(f"nbgrader-{n}")) for n in GRADED])
+def test_autograde_and_feedback(name: str, tmp_path: Path):
+    course = make_course(tmp_path, "pg", [name])
+    nbgrader(course, "generate_assignment", "pg", "--force")
+    submit(course, "solved", name, solution_sources(name))
+    submit(course, "one_wrong", name, wrong_fill(name), edit_checks=True)
+    submit(course, "untouched", name, {})
+    if name == GRADED[0]:
+        submit(course, "deleted_checks", name, solution_sources(name), delete_checks=True)
     nbgrader(course, "autograde", "pg", "--create")
     nbgrader(course, "generate_feedback", "pg")
 
     got = scores(course)
-    for name in GRADED:
-        maximum = got["solved", name][1]
-        assert maximum >= 1
-        assert got["solved", name] == (maximum, maximum), name
-        # one check fails: its points are lost although the student replaced every check cell with `pass`
-        assert got["one_wrong", name] == (maximum - 1, maximum), name
-        assert got["untouched", name] == (0, maximum), name
-    # right answers whose check cells were deleted: the checks are not there to pass, so no points
-    assert got["deleted_checks", GRADED[0]] == (0, got["solved", GRADED[0]][1])
+    maximum = got["solved", name][1]
+    assert maximum >= 1
+    assert got["solved", name] == (maximum, maximum)
+    # one check fails: its points are lost although the student replaced every check cell with `pass`
+    assert got["one_wrong", name] == (maximum - 1, maximum)
+    assert got["untouched", name] == (0, maximum)
+    if name == GRADED[0]:
+        # right answers whose check cells were deleted: the checks are not there to pass, so no points
+        assert got["deleted_checks", name] == (0, maximum)
 
-    for name in GRADED:
-        exercise, _, slip, words = WRONG[name]
-        printed = check_output(course, "one_wrong", name, exercise)
-        hint = printed.splitlines()[0] if printed else ""
-        assert hint.startswith(f"[not yet] {exercise}: ") and words in hint, f"{name}: {slip!r} got {printed!r}"
-        assert "not attempted" not in hint and "raised" not in hint, hint
-        page = html.unescape((course / "feedback" / "one_wrong" / "pg" / f"{name}.html").read_text())
-        assert hint in page, f"{name}: the hint is not in the feedback page"
-        untouched = html.unescape((course / "feedback" / "untouched" / "pg" / f"{name}.html").read_text())
-        assert f"[not yet] {exercise}: not attempted yet" in untouched
+    exercise, _, slip, words = WRONG[name]
+    printed = check_output(course, "one_wrong", name, exercise)
+    hint = printed.splitlines()[0] if printed else ""
+    assert hint.startswith(f"[not yet] {exercise}: ") and words in hint, f"{name}: {slip!r} got {printed!r}"
+    assert "not attempted" not in hint and "raised" not in hint, hint
+    page = html.unescape((course / "feedback" / "one_wrong" / "pg" / f"{name}.html").read_text())
+    assert hint in page, f"{name}: the hint is not in the feedback page"
+    untouched = html.unescape((course / "feedback" / "untouched" / "pg" / f"{name}.html").read_text())
+    assert f"[not yet] {exercise}: not attempted yet" in untouched
