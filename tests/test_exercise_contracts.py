@@ -84,80 +84,102 @@ def names(source: str) -> tuple[frozenset[str], frozenset[str]]:
     iterable before its variable); names local to a comprehension, a lambda or a function do not
     count, and the module-level names a function or class body reads count where it is defined.
     """
-    tree = ast.parse(source)
-    top = symtable.symtable(source, "<cell>", "exec")
-    scopes: dict[str, set[str]] = {}  # function or class name -> module-level names its body reads
-    for table in top.get_children():
+    reader = _Reader(_body_reads(source))
+    reader.scan(ast.parse(source).body, set())
+    return frozenset(reader.binds), frozenset(reader.reads)
+
+
+def _body_reads(source: str) -> dict[str, set[str]]:
+    """Function or class name -> the module-level names its body (and what it nests) reads."""
+    scopes: dict[str, set[str]] = {}
+    for table in symtable.symtable(source, "<cell>", "exec").get_children():
         found, stack = set(), [table]
         while stack:
             t = stack.pop()
             found |= {s.get_name() for s in t.get_symbols() if s.is_global() and s.is_referenced()}
             stack.extend(t.get_children())
         scopes.setdefault(table.get_name(), set()).update(found)
-    binds: set[str] = set()
-    reads: set[str] = set()
+    return scopes
 
-    def read(node: ast.AST | None, bound: set[str]) -> None:
+
+class _Reader:
+    """Walks a cell's statements in execution order; ``bound`` is what the cell has bound so far."""
+
+    def __init__(self, scopes: dict[str, set[str]]) -> None:
+        self.scopes = scopes
+        self.binds: set[str] = set()
+        self.reads: set[str] = set()
+
+    def read(self, node: ast.AST | None, bound: set[str]) -> None:
         if node is not None:
-            reads.update(_loads(node) - bound)
+            self.reads.update(_loads(node) - bound)
 
-    def bind(target: ast.AST, bound: set[str]) -> None:
+    def bind(self, target: ast.AST, bound: set[str]) -> None:
         new = {n.id for n in ast.walk(target) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
         bound |= new
-        binds.update(new)
+        self.binds.update(new)
 
-    def scan(stmts: list[ast.stmt], bound: set[str]) -> None:
+    def bind_name(self, name: str, bound: set[str]) -> None:
+        bound.add(name)
+        self.binds.add(name)
+
+    def scan(self, stmts: list[ast.stmt], bound: set[str]) -> None:
         for st in stmts:
-            if isinstance(st, ast.Assign | ast.AnnAssign | ast.AugAssign):
-                read(st.value, bound)
-                targets = st.targets if isinstance(st, ast.Assign) else [st.target]
-                for t in targets:
-                    read(t, bound)  # subscripts and attributes read their object; AugAssign reads the name
-                    if isinstance(st, ast.AugAssign) and isinstance(t, ast.Name):
-                        reads.update({t.id} - bound)
-                    bind(t, bound)
-            elif isinstance(st, ast.For | ast.AsyncFor):
-                read(st.iter, bound)
-                bind(st.target, bound)
-                scan(st.body, bound)
-                scan(st.orelse, bound)
-            elif isinstance(st, ast.While | ast.If):
-                read(st.test, bound)
-                scan(st.body, bound)
-                scan(st.orelse, bound)
-            elif isinstance(st, ast.With | ast.AsyncWith):
-                for item in st.items:
-                    read(item.context_expr, bound)
-                    if item.optional_vars is not None:
-                        bind(item.optional_vars, bound)
-                scan(st.body, bound)
-            elif isinstance(st, ast.Try):
-                scan(st.body, bound)
-                for h in st.handlers:
-                    read(h.type, bound)
-                    if h.name:
-                        bound.add(h.name)
-                    scan(h.body, bound)
-                scan(st.orelse, bound)
-                scan(st.finalbody, bound)
-            elif isinstance(st, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
-                for d in st.decorator_list:
-                    read(d, bound)
-                for b in getattr(st, "bases", []):
-                    read(b, bound)
-                reads.update(scopes.get(st.name, set()) - bound)
-                bound.add(st.name)
-                binds.add(st.name)
-            elif isinstance(st, ast.Import | ast.ImportFrom):
-                for alias in st.names:
-                    name = (alias.asname or alias.name).split(".")[0]
-                    bound.add(name)
-                    binds.add(name)
-            else:
-                read(st, bound)
+            getattr(self, f"_{type(st).__name__.removeprefix('Async')}", self.read)(st, bound)
 
-    scan(tree.body, set())
-    return frozenset(binds), frozenset(reads)
+    def _Assign(self, st: ast.Assign | ast.AnnAssign | ast.AugAssign, bound: set[str]) -> None:
+        self.read(st.value, bound)
+        for t in st.targets if isinstance(st, ast.Assign) else [st.target]:
+            self.read(t, bound)  # subscripts and attributes read their object; AugAssign reads the name
+            if isinstance(st, ast.AugAssign) and isinstance(t, ast.Name):
+                self.reads.update({t.id} - bound)
+            self.bind(t, bound)
+
+    _AnnAssign = _AugAssign = _Assign
+
+    def _For(self, st: ast.For | ast.AsyncFor, bound: set[str]) -> None:
+        self.read(st.iter, bound)
+        self.bind(st.target, bound)
+        self.scan(st.body, bound)
+        self.scan(st.orelse, bound)
+
+    def _While(self, st: ast.While | ast.If, bound: set[str]) -> None:
+        self.read(st.test, bound)
+        self.scan(st.body, bound)
+        self.scan(st.orelse, bound)
+
+    _If = _While
+
+    def _With(self, st: ast.With | ast.AsyncWith, bound: set[str]) -> None:
+        for item in st.items:
+            self.read(item.context_expr, bound)
+            if item.optional_vars is not None:
+                self.bind(item.optional_vars, bound)
+        self.scan(st.body, bound)
+
+    def _Try(self, st: ast.Try, bound: set[str]) -> None:
+        self.scan(st.body, bound)
+        for h in st.handlers:
+            self.read(h.type, bound)
+            if h.name:
+                bound.add(h.name)
+            self.scan(h.body, bound)
+        self.scan(st.orelse, bound)
+        self.scan(st.finalbody, bound)
+
+    def _FunctionDef(self, st: ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef, bound: set[str]) -> None:
+        for d in [*st.decorator_list, *getattr(st, "bases", [])]:
+            self.read(d, bound)
+        self.reads.update(self.scopes.get(st.name, set()) - bound)
+        self.bind_name(st.name, bound)
+
+    _ClassDef = _FunctionDef
+
+    def _Import(self, st: ast.Import | ast.ImportFrom, bound: set[str]) -> None:
+        for alias in st.names:
+            self.bind_name((alias.asname or alias.name).split(".")[0], bound)
+
+    _ImportFrom = _Import
 
 
 def _loads(node: ast.AST) -> set[str]:
