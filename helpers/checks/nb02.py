@@ -776,42 +776,57 @@ def _runtime_hint(exc: RuntimeError, config: ReinforceConfig) -> str | None:
 
 def _as_returns(got: object, episodes: int, config_episodes: int) -> tuple[np.ndarray | None, str | None]:
     """The student's returns as a float array, or a hint about their type and number."""
-    if got is None:
-        return None, "reinforce returned None: return episode_returns, the list of the episodes' returns"
-    if isinstance(got, (str, bytes, dict)) or not hasattr(got, "__len__") or isinstance(got, torch.Tensor):
-        return None, (
-            f"reinforce returned a {type(got).__name__}: return a list with one float per episode (each episode's "
-            "return)"
-        )
-    if not isinstance(got, (list, tuple, np.ndarray)):
-        return None, (
-            f"reinforce returned a {type(got).__name__}: return a list (one float per episode); the later cells "
-            "slice it, returns[-100:]"
-        )
-    items = list(got)  # type: ignore[call-overload]
-    for item in items:
-        if isinstance(item, torch.Tensor):
-            return None, "the returns in your list are torch tensors: append float(...) of each episode's return"
-        if isinstance(item, (bool, np.bool_)) or not isinstance(item, (numbers.Real, np.integer, np.floating)):
-            return None, (
-                f"each entry of the list should be one number, the episode's return; got a {type(item).__name__}"
-            )
-    if len(items) != episodes:
-        if len(items) == config_episodes:
-            return None, (
-                f"you trained for config.episodes (= {config_episodes}) episodes; train for episodes "
-                f"(= {episodes}), the function's argument"
-            )
-        if len(items) > episodes:
-            return None, (
-                f"reinforce returned {len(items)} values for {episodes} episodes: append one return per episode, "
-                "after the episode has ended"
-            )
-        return None, f"reinforce returned {len(items)} values for {episodes} episodes: one return per episode"
+    hint = _container_hint(got)
+    if hint is None:
+        items = list(got)  # type: ignore[call-overload]  # a list, tuple or array: _container_hint said so
+        hint = _entries_hint(items) or _count_hint(len(items), episodes, config_episodes)
+    if hint:
+        return None, hint
     arr = np.array([float(x) for x in items], dtype=np.float64)
     if not np.all(np.isfinite(arr)):
         return None, "a return is NaN or infinite: each episode's return is the sum of its rewards"
     return arr, None
+
+
+def _container_hint(got: object) -> str | None:
+    if got is None:
+        return "reinforce returned None: return episode_returns, the list of the episodes' returns"
+    if isinstance(got, (str, bytes, dict)) or not hasattr(got, "__len__") or isinstance(got, torch.Tensor):
+        return (
+            f"reinforce returned a {type(got).__name__}: return a list with one float per episode (each episode's "
+            "return)"
+        )
+    if not isinstance(got, (list, tuple, np.ndarray)):
+        return (
+            f"reinforce returned a {type(got).__name__}: return a list (one float per episode); the later cells "
+            "slice it, returns[-100:]"
+        )
+    return None
+
+
+def _entries_hint(items: list) -> str | None:
+    for item in items:
+        if isinstance(item, torch.Tensor):
+            return "the returns in your list are torch tensors: append float(...) of each episode's return"
+        if isinstance(item, (bool, np.bool_)) or not isinstance(item, (numbers.Real, np.integer, np.floating)):
+            return f"each entry of the list should be one number, the episode's return; got a {type(item).__name__}"
+    return None
+
+
+def _count_hint(n: int, episodes: int, config_episodes: int) -> str | None:
+    if n == episodes:
+        return None
+    if n == config_episodes:
+        return (
+            f"you trained for config.episodes (= {config_episodes}) episodes; train for episodes "
+            f"(= {episodes}), the function's argument"
+        )
+    if n > episodes:
+        return (
+            f"reinforce returned {n} values for {episodes} episodes: append one return per episode, "
+            "after the episode has ended"
+        )
+    return f"reinforce returned {n} values for {episodes} episodes: one return per episode"
 
 
 def _agree(a: np.ndarray, b: np.ndarray) -> bool:
