@@ -1,0 +1,232 @@
+"""The numbers of the solved notebooks' prose and README.md that are not values of the committed tables.
+
+Read by ``tests/test_prose_numbers.py``. Every entry names the words around its numbers (a passage of the prose
+as it reads with maths and code left out, whitespace free), so a new number elsewhere cannot hide behind an old
+value; an entry that matches nothing fails the test.
+
+* ``REFERENCES``: patterns of structure (numbered lists, headings, references to notebooks, sections, equations,
+  citations), for every source.
+* ``GIVEN[source]``: (reason, [passages]): numbers that are no result of the committed run.
+* ``DERIVED[source]``: (passage, expression): a result computed from the tables (``table(name, row, column)``)
+  or from ``helpers.theory``'s closed forms; the number in the passage must equal the expression, as rounded.
+* ``UNTIED[source]``: (what the tables lack, [passages]): results of the full run that no committed table holds;
+  each needs a new table column or row, so a full run of ``python -m helpers.report``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from pathlib import Path
+
+REFERENCES = [
+    (r"^\s*\d{1,2}\.(?=\s)", "a numbered list's marker"),
+    (r"^#+\s+\d+(?:\.\d+)*\.?(?=\s)", "a heading's section number"),
+    (r"\b[Nn]otebooks?\s+\d\d(?:(?:,|\s+and|\s+or|-)\s*\d\d)*", "a reference to a notebook"),
+    (r"\b[Ss]ections?\s+\d+(?:\.\d+)?(?:(?:,|\s+and|\s+or)\s+\d+(?:\.\d+)?)*", "a reference to a section"),
+    (r"\beqs?\.\s*\(?\d+[a-z]?(?:\.\d+)?\)?(?:(?:,|\s+and|\s+or)\s+\d+(?:\.\d+)?)*", "a reference to an equation"),
+    (r"\([1-9](?:\.\d)?[a-z]?\)", "an equation's or an item's label"),
+    (r"§\d+(?:\.\d+)?", "a section of Sutton & Barto"),
+    (r"[A-Z][\w.]*(?:\s+et\s+al\.)?,?\s+\(?(?:19|20)\d\d\b", "a citation's year"),
+    (r"\b(?:[Ee]xercises?|Task|Figures?)\s+\d+(?:-\d+)?", "an exercise, task or figure of the course"),
+]
+
+README = "README"
+COURSE = "the course's settings (COURSE_FACTS: the homework, its env and its template)"
+BUDGET = "a budget or a protocol of the runs (helpers/config.py, helpers/studies), not a result"
+ILLUSTRATION = "a number of an example or a definition in the text, not a measurement"
+ENV = "a constant of the environment (helpers/envs.py; the course's cart-pole)"
+PRINTED = "printed by a cell of this notebook in every mode (a deterministic computation, not a training run)"
+
+GIVEN: dict[str, list[tuple[str, list[str]]]] = {
+    "00": [
+        (ENV, ["(4.8 m and 24°)", "reward** of 1", "at most 500.", "reaching 500 steps", "| 9.8 m/s² |",
+               "| 1.0 kg |", "| 0.1 kg |", "| 0.5 m, **half**", "| 0.02 s |", "(50 steps = 1 s)", "cut at 500 steps",
+               "The reward is 1 per step", "A reward of +1 per step", "maximum return of 500"]),
+        ("the index of an observation's component, and the origin of x", ["| 0 |", "| 1 |", "| 2 |", "| 3 |",
+                                                                           "0 at the track's centre"]),
+        ("the course's bound of 1 N, and 10 N for contrast (the env's force_bound)",
+         ["±1 N", "±10 N", "(seed 0, ±1 N)"]),
+        (ILLUSTRATION, ["asks for 3 N gets 1 N", "much more than 1 N", "(5.7°)", "From a tilt of 0.1 rad"]),
+        (PRINTED + " (section 3's returns, section 4's episodes from a tilt, the replay of section 2)",
+         ["for the full 500 steps on every seed", "within 50 steps or so", "reproduced a 500-step episode",
+          "never asks for more than 3 N", "requests up to 10 N", "falls after 45 steps", "survives all 500"]),
+    ],
+    "01": [
+        ("a confidence level (95 % intervals), a setting of the estimators", ["95 % confidence interval",
+                                                                             "about 95 % of the time",
+                                                                             "a 95 % interval", "about 95 % of them",
+                                                                             "short of 95 %", "the 95 % intervals",
+                                                                             "close to 95 % of the time",
+                                                                             "about 95 % of the batches"]),
+        (BUDGET, ["batches of 1,000 samples", "batches of 1,000.", "(1,000,000 samples,"]),
+        (ILLUSTRATION, ["every reward about 20", "a 0-d tensor", "CartPole's 500 steps"]),
+        ("closed form: with gamma = 0.98 the second step's weight is 1/0.98 = 1.02", ["only 2 % too much"]),
+        ("closed form of the two-step problem, printed by section 6's table (its target column) in every mode",
+         ["(2.5 instead of 4 in the table)"]),
+    ],
+    "02": [
+        (COURSE, ["(1000 training episodes, then 100 deterministic test episodes)", "a 4-64-1 ReLU network",
+                  "1000 episodes, and a test on 100 episodes", "course's 1000 episodes", "the 100-episode running",
+                  "the course's test of 100 deterministic episodes", "After 1000 episodes", "at most ±1 N",
+                  "× 1000 training episodes", "Each variant, every seed: 1000 training episodes", "±1 std band"]),
+        (BUDGET, ["× 1000 episodes per variant (the two sweeps of section 6 use the first 3 and 5 of them), "
+                  "the fast mode 2 seeds", "seeds 0-2 in the full mode (3 of", "40 episodes on 2 seeds",
+                  "seeds 0-4 and 5-9",
+                  "(5 seeds, the figure of section 6.4)", "(3 seeds each)"]),
+        (ILLUSTRATION, ["mean is exactly 0", "The reward is 1 on every step", "falls to 1 on the last step",
+                        "a 0-d tensor", "(0.5: no difference; 1: every seed", "three centres (0,",
+                        "a 20-step failure and a 400-step success"]),
+        ("closed form: 1/(1 - gamma) = 50 for gamma = 0.98", ["nears 50 on most steps"]),
+    ],
+    "03": [
+        (COURSE + "; the bounds of this notebook's methods (helpers/studies/nb03.py)",
+         ["1 N", "10 N", "1 → 10 N", "from 1 to 10 N", "+1 per step", "+1-for-survival", "N(0, 1) weights",
+          "within 1000 episodes", "(1000 episodes, several seeds)", "(100 deterministic episodes",
+          "(1000 episodes, 4 seeds", "(4 seeds, 1000 episodes)", "4 seeds each"]),
+        (ILLUSTRATION, ["Requests of 1.2 N and 6 N", "rounds to exactly 1", "a request of 25 N"]),
+        ("the exercise check's inputs (helpers/checks)", ["up to 50 in float32 and 400 in float64"]),
+        (PRINTED + " (the quadrature and the comparison of section 2)",
+         ["integrates to 1.0000 by quadrature (the uncorrected one to 1.124 or 0.324)",
+          "the difference printed above is 0"]),
+    ],
+    "04": [
+        ("the action space of CartPole-v1 (Gymnasium)", ["action 0 pushes the cart left with 10 N, action 1",
+                                                          "Reward +1 per step, at most 500 steps",
+                                                          "Its 10 N pushes", "+-1 N force"]),
+        ("the network of the course, with two outputs", ["a 4-64-2 network"]),
+        (BUDGET + " (helpers/studies/nb04.py)", ["500 episodes x 5 seeds", "(5 seeds, 500 episodes)",
+                                                  "(500 episodes, 5 seeds)", "out of 200 in the full run",
+                                                  "100 episodes in full mode", "over the last 50 episodes",
+                                                  "T = 1**", "T = 0.1**",
+                                                  "eps = 0.2, rho-weighted", "eps = 0.05, rho-weighted",
+                                                  "eps = 0.2, uncorrected", "at eps = 0.05", "at eps = 0.2"]),
+        (ILLUSTRATION, ["0 for deterministic", "rounds to 0", "start near 0", "exercises 1 and 2"]),
+    ],
+    "05": [
+        (ENV, ["12 degrees", "at step 500 is worth 1", "is 1 after the time limit", "0 after a fall"]),
+        (COURSE + " (the template's REINFORCE, and the course's SAC budget)",
+         ["(4-64-1 network", "SAC for 25k steps", "about 50k steps", "reports spread (25 to 500)",
+          "at 25k: SAC 431 ± 48, PPO 168 ± 65", "reported 434 ± 53 and 499 ± 5"]),
+        ("the threshold of \"solved\" (helpers/sb3, the studies of nb05)",
+         ["reach 475", "reaches 475", "reached 475", "reaching 475", "475 after", "return of 475", "steps to 475",
+          "seconds to 475", "To 475", "below 475"]),
+        (BUDGET + " (helpers/studies/nb05.py, helpers.sb3.SETTINGS)",
+         ["5 seeds x 100k env steps", "Every 2,500 env steps", "(4 envs)", "(full mode: 5 seeds", "5 seeds of 15k",
+          "on all 5 seeds", "all 5 seeds", "all 5 PPO seeds", "(5 seeds per method", "5 seeds: enough",
+          "at 5k steps", "at 10k", "from 5k steps", "after 30 s of", "after 50k steps", "between 30k and 50k steps",
+          "at 50k", "to 50k steps", "the 3 seeds that got there", "(4 seeds)", "on 3 seeds of 5",
+          "starting at 1", "this 2-core machine"]),
+    ],
+    README: [
+        ("the supported Pythons (pyproject.toml; tests/test_repo.py checks them)",
+         ["Python 3.11, 3.12 and 3.13", "on 3.11, and the unit tests and notebook 00 on 3.12 and 3.13"]),
+        (COURSE, ["+-1 N", "[-1, 1] N", "steps of 0.02 s", "|x| > 2.4 m", "a reward of 1 on every step",
+                  "not confined to [-1, 1]", "mean return of 475"]),
+        ("a confidence level of notebook 01", ["(95% confidence intervals", "its 95% band"]),
+        ("nbgrader's settings (nbgrader_config.py) and its points", ["limit of 120 s", "the limit to 3600",
+                                                                     "(1 point)"]),
+        (BUDGET, ["(0, b = 20, the episode mean)", "(0 to 40, 5 seeds each)"]),
+        ("the machine of the run (figures/results.md)", ["2-core machine, otherwise idle"]),
+    ],
+}
+
+DERIVED: dict[str, list[tuple[str, str]]] = {
+    README: [
+        ("19 min", "record(r'\\*\\*(\\d+) min \\d+ s\\*\\*')"),
+        ("min 9 s", "record(r'\\*\\*\\d+ min (\\d+) s\\*\\*')"),
+    ],
+    "01": [
+        ("is 270 at", "theory.quadratic_gaussian_variance([0.0], **P, param='mu')[0]"),
+        (", 18 at", "theory.quadratic_gaussian_variance([18.0], **P, param='mu')[0]"),
+        ("and 14 at", "theory.quadratic_gaussian_variance([16.0], **P, param='mu')[0]"),
+        ("⟨m⟩, 456,", "theory.quadratic_gaussian_variance([0.0], **P, param='log_sigma')[0]"),
+        ("96 and", "theory.quadratic_gaussian_variance([18.0], **P, param='log_sigma')[0]"),
+        ("and 64.", "theory.quadratic_gaussian_variance([14.0], **P, param='log_sigma')[0]"),
+        ("about 19 (resp.", "theory.quadratic_gaussian_variance([0.0], **P, param='mu')[0]"
+                            " / theory.quadratic_gaussian_variance([16.0], **P, param='mu')[0]"),
+        ("resp. 7)", "theory.quadratic_gaussian_variance([0.0], **P, param='log_sigma')[0]"
+                     " / theory.quadratic_gaussian_variance([14.0], **P, param='log_sigma')[0]"),
+        ("= 16 and", "theory.quadratic_gaussian_optimal_baseline(**P, param='mu')"),
+        ("and 14 against", "theory.quadratic_gaussian_optimal_baseline(**P, param='log_sigma')"),
+    ],
+    "02": [
+        ("about 8 times", "t('02_lr_sweep', {'variant': '(b) constant b = 20', 'lr': '0.005'}, 'median grad norm') / "
+                          "t('02_lr_sweep', {'variant': '(c) normalised returns', 'lr': '0.005'}, 'median grad norm')"),
+    ],
+    "03": [
+        ("clips 76 %", "100 * t('03_bounding', 'Gaussian, clipped at 1 N (course)', 'clipped steps in training')"),
+        ("(10 % of its training steps", "100 * t('03_bounding', 'Gaussian, bound 1 -> 10 N (curriculum)', "
+                                        "'clipped steps in training')"),
+        ("/ 0.03", "t('03_bounding', 'Gaussian, 10 N, r - 0.2 F^2', 'work per episode (J)')"),
+        ("to ± 0.02 N", "t('03_bounding', 'Gaussian, 10 N, r - 0.02 F^2', 'mean abs(F) std')"),
+    ],
+    "04": [
+        ("all 5 seeds test", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
+        ("all 5 seeds at the maximum", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
+        ("Only 1 seed", "t('04_discrete', 'softmax, T = 0.1', 'seeds at 500')"),
+        ("(1 seed at", "t('04_discrete', 'softmax, T = 10', 'seeds at 500')"),
+        ("0.12 nats", "H(0.05)"),
+        ("0.33 at", "H(0.2)"),
+    ],
+    "05": [
+        ("5x longer", "t('05_comparison', 'SAC, SB3 defaults', 'train_seconds')"
+                      " / t('05_comparison', 'PPO, SB3 defaults', 'train_seconds')"),
+        ("27x slower", "t('05_comparison', 'PPO, SB3 defaults', 'steps_per_second')"
+                       " / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second')"),
+        ("about 11 minutes", "50_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
+        ("by ±0.", "t('05_comparison', 'PPO, SB3 defaults', 'test_std')"),
+        ("about 23 minutes", "100_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
+    ],
+}
+"""Results computed from the tables (``t``) or from closed forms: ``theory`` is ``helpers.theory``, ``P`` notebook
+01's one-step problem, ``H(eps)`` the entropy (nats) of epsilon-greedy over two actions, ``record(pattern)`` a number
+of the run's record in ``figures/results.md``."""
+
+UNTIED: dict[str, list[tuple[str, list[str]]]] = {
+    "05": [
+        ("the actor-critic with the time limit treated as a fall: 05_comparison has no row for it (test reward, "
+         "worst seed, share of later evaluations still solved)",
+         ["test reward 442.0 ± 71.7 (worst seed 327), 79% of the later evaluations"]),
+    ],
+}
+
+MAX_UNTIED = 3
+"""The untied numbers may not grow: a new result goes into a table."""
+
+P = dict(a_star=1.0, c=20.0, mu=0.0, sigma=1.0)
+"""Notebook 01's one-step problem: r(a) = c - (a - a_star)^2, a ~ N(mu, sigma^2)."""
+
+
+def H(eps: float) -> float:
+    """The entropy, in nats, of epsilon-greedy over two actions: eps/2 on the other action."""
+    p = eps / 2
+    return -(p * math.log(p) + (1 - p) * math.log(1 - p))
+
+
+def table(name: str, row: str | dict[str, str], column: str, figures: Path) -> float:
+    """The number in ``figures/<name>.csv``, in ``column``, at the row whose first cell is ``row`` (or whose cells are
+    those of the dict ``row``); ``3/5`` reads as 3, ``98%`` as 98."""
+    with (figures / f"{name}.csv").open(newline="") as f:
+        for r in csv.DictReader(f):
+            keys = row if isinstance(row, dict) else {next(iter(r)): row}
+            if all(r[k] == v for k, v in keys.items()):
+                return float(r[column].replace(",", "").rstrip("%").split("/")[0])
+    raise KeyError(f"{name}: no row {row!r}")
+
+
+def evaluate(expression: str, figures: Path) -> float:
+    from helpers import theory
+
+    def t(name: str, row: str | dict[str, str], column: str) -> float:
+        return table(name, row, column, figures)
+
+    def record(pattern: str) -> float:
+        """A number of the run's record in ``figures/results.md``: the first group of ``pattern``."""
+        match = re.search(pattern, (figures / "results.md").read_text())
+        if match is None:
+            raise KeyError(f"results.md: no {pattern!r}")
+        return float(match[1].replace(",", ""))
+
+    return float(eval(expression, {"t": t, "theory": theory, "math": math, "P": P, "H": H, "record": record}))
