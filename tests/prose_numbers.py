@@ -49,7 +49,8 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         ("the course's bound of 1 N, and 10 N for contrast (the env's force_bound)",
          ["±1 N", "±10 N", "(seed 0, ±1 N)"]),
         (ILLUSTRATION, ["asks for 3 N gets 1 N", "much more than 1 N", "(5.7°)", "From a tilt of 0.1 rad"]),
-        (PRINTED + " (section 3's returns, section 4's episodes from a tilt, the replay of section 2)",
+        (PRINTED + " (section 3's returns, the replay of section 2, section 4's episodes from a tilt: "
+                   "tests/test_prose_numbers.py checks these)",
          ["for the full 500 steps on every seed", "within 50 steps or so", "reproduced a 500-step episode",
           "never asks for more than 3 N", "requests up to 10 N", "falls after 45 steps", "survives all 500"]),
     ],

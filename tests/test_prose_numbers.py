@@ -6,9 +6,10 @@ README.md is one of:
 
 * a **result**: it equals, at the precision it is written with, a value of the tables of its own notebook
   (``figures/NN_*.csv`` for notebook NN; README.md may quote every table and the run's record in
-  ``figures/results.md``). Forms: ``343``, ``52,512``, ``55.0k`` (thousands), ``98%`` or ``76 %`` (a cell written
-  so, or a share times 100), ``3/5`` (a cell written so), ``A ± B`` / ``A +- B`` (a mean and the standard
-  deviation beside it in one row, or a cell written so);
+  ``figures/results.md``). Forms: ``343``, ``52,512``, ``55.0k`` (thousands), ``98%`` (a cell written so),
+  ``3/5`` (a cell written so), ``A ± B`` / ``A +- B`` (a mean and the standard deviation beside it in one row, or a
+  cell written so). A lone number of one significant digit (``1``, ``0.2``) does not tie by its value alone, nor
+  does a share quoted as a percentage or a ratio (``27x``): they are DERIVED;
 * a **derived result**: listed in ``DERIVED`` of ``tests/prose_numbers.py`` with the expression over the tables
   (or over ``helpers.theory``'s closed forms) that gives it;
 * a **given** number: listed in ``GIVEN`` by the words around it, with a reason (the course's constants and
@@ -463,3 +464,20 @@ def test_a_listed_entry_that_matches_nothing_fails():
     claims = Claims()
     claims.GIVEN["00"] = CLAIMS.GIVEN.get("00", []) + claims.GIVEN["00"]
     assert classify("00", claims=claims).unused == ["a passage the notebook does not have 12345"]
+
+
+# --- the given numbers notebook 00 prints: checked here too -------------------------------------------------------
+
+
+def test_notebook_00s_tilted_start_is_what_its_prose_says():
+    """Section 4's episodes from a tilt of 0.1 rad, quoted in its text and summary (listed as given: printed)."""
+    import gymnasium as gym
+    import numpy as np
+
+    from helpers.rollout import linear_controller, rollout
+
+    tilted = {"state": [0.0, 0.0, 0.1, 0.0]}
+    bound_1 = rollout(gym.make("ContinuousCartPole-v0"), linear_controller(), options=tilted)
+    bound_10 = rollout(gym.make("ContinuousCartPole-v0", force_bound=10.0), linear_controller(), options=tilted)
+    assert bound_1.length == 45 and round(float(np.abs(bound_1.actions).max())) == 10  # "falls after 45 steps"
+    assert bound_10.ret == 500 and round(float(np.abs(bound_10.actions).max())) == 3  # "never more than 3 N"
