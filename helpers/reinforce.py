@@ -22,6 +22,10 @@ scaling, for notebook 02's fair comparison (std over the episode's steps):
 As in the course template, the gamma^t factor of the policy-gradient theorem
 is left out (notebook 01 discusses this).
 
+``train`` is this box, one line per step of it, and notebook 02's exercise
+line for line: ``collect_episode``, ``discounted_returns`` (eq. 1 of the
+notebook), the critic's ``value_step`` for (d), ``reinforce_loss`` (eq. 2),
+one Adam step (eq. 3), then ``record_episode`` keeps what the figures need.
 The episode is collected with the policy's numpy copy (no autograd graph per
 step) and the log-probabilities of all T steps are computed in one batch:
 ``obs (T, n)``, ``z (T, d)``, ``log_prob (T,)``, ``w (T,)``.
@@ -36,6 +40,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch import nn
 from tqdm.auto import tqdm
 
 from helpers.policies import Policy, ValueBaseline
@@ -121,6 +126,7 @@ def reinforce_loss(
     baseline: str,
     b: float = 20.0,
     values: torch.Tensor | np.ndarray | None = None,
+    rho: torch.Tensor | np.ndarray | None = None,
 ) -> torch.Tensor:
     """REINFORCE's loss for one episode, -(1/T) sum_t w_t log pi(A_t|S_t), a 0-d tensor (the course's mean).
 
@@ -128,7 +134,10 @@ def reinforce_loss(
     G_t; w_t = ``episode_weights(G, baseline, b, values)`` is a constant: the
     values ``V(S_t) (T,)`` of the 'value' baseline are detached, so this loss
     moves only the policy (the critic has its own loss, (G_t - V(S_t))^2).
-    The reference of notebook 02's exercise; ``train`` computes the same.
+    ``rho (T,)``, if given, are the importance weights pi(A_t|S_t) / b(A_t|S_t)
+    of a policy that acted with another behaviour b (``Policy.importance_weights``),
+    held constant too: w_t <- rho_t w_t. The reference of notebook 02's exercise,
+    and the loss of ``train``.
     """
     def plain(x: torch.Tensor | np.ndarray) -> np.ndarray:
         return np.asarray(x.detach().cpu().numpy() if isinstance(x, torch.Tensor) else x, dtype=np.float64)
@@ -136,8 +145,14 @@ def reinforce_loss(
     G = plain(returns)
     if log_probs.shape != G.shape:
         raise ValueError(f"log_probs {tuple(log_probs.shape)} and returns {G.shape} must both have shape (T,)")
-    w = episode_weights(G, baseline, b, None if values is None else plain(values))
-    return -(log_probs * torch.as_tensor(w, dtype=log_probs.dtype)).mean()
+    w = torch.as_tensor(episode_weights(G, baseline, b, None if values is None else plain(values)),
+                        dtype=log_probs.dtype)
+    if rho is not None:  # off-policy behaviour (e.g. epsilon-greedy): w_t <- rho_t w_t
+        rho = torch.as_tensor(rho, dtype=log_probs.dtype).detach()
+        if rho.shape != G.shape:
+            raise ValueError(f"rho {tuple(rho.shape)} must have the shape of the returns {G.shape}, (T,)")
+        w = w * rho
+    return -(log_probs * w).mean()
 
 
 def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, episodes: int, seed: int) -> np.ndarray:
@@ -156,20 +171,80 @@ def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, 
     return out
 
 
+RECORDS = ("returns", "lengths", "grad_norms", "mean_abs_requested_force", "mean_abs_applied_force", "clip_fraction")
+"""The per-episode lists of ``train``'s result (the policy's ``diagnostics`` add their own keys after these)."""
+
+
+def collect_episode(
+    env: Any, policy: Policy, obs: np.ndarray, rng: np.random.Generator
+) -> tuple[list[np.ndarray], list[np.ndarray], list[float], list[dict[str, Any]]]:
+    """Play one episode from ``obs`` with ``policy.sample``: the states S_t, the draws z_t (what ``log_prob``
+    needs of A_t), the rewards R_{t+1} and the env's ``info`` dicts (the continuous env's forces), T of each."""
+    states, zs, rewards, infos = [], [], [], []
+    sample, step = policy.sample, env.step
+    done = False
+    while not done:
+        z, action = sample(obs, rng)
+        states.append(obs)
+        zs.append(z)
+        obs, reward, terminated, truncated, info = step(action)
+        rewards.append(reward)
+        infos.append(info)
+        done = terminated or truncated
+    return states, zs, rewards, infos
+
+
+def value_step(value: ValueBaseline, value_opt: torch.optim.Optimizer, states_t: torch.Tensor,
+               G: np.ndarray) -> torch.Tensor:
+    """One Adam step of the critic on mean_t (G_t - V_w(S_t))^2; the values ``V_w(S_t) (T,)`` from before it."""
+    values = value(states_t)
+    value_loss = ((torch.as_tensor(G, dtype=torch.float32) - values) ** 2).mean()
+    value_opt.zero_grad()
+    value_loss.backward()
+    value_opt.step()
+    return values
+
+
+def grad_norm(module: nn.Module) -> float:
+    """The L2 norm of the gradient, sqrt(sum over the parameters p of ||grad p||^2)."""
+    return float(torch.sqrt(sum((p.grad**2).sum() for p in module.parameters() if p.grad is not None)))
+
+
+def record_episode(log: dict[str, list[float]], rewards: list[float], infos: list[dict[str, Any]], norm: float,
+           diagnostics: dict[str, float]) -> dict[str, float]:
+    """Append one episode to ``train``'s ``log``: its return, length and gradient norm, the requested and applied
+    forces of the continuous env (its ``info``), the policy's ``diagnostics``; the summary ``on_episode`` gets."""
+    ret = float(np.sum(rewards))
+    log["returns"].append(ret)
+    log["lengths"].append(len(rewards))
+    log["grad_norms"].append(norm)
+    forced = [info for info in infos if "force" in info]
+    if forced:
+        req = np.abs([info["requested_force"] for info in forced])
+        app = np.abs([info["force"] for info in forced])
+        log["mean_abs_requested_force"].append(float(req.mean()))
+        log["mean_abs_applied_force"].append(float(app.mean()))
+        log["clip_fraction"].append(float(np.mean(req != app)))
+    for key, val in diagnostics.items():
+        log.setdefault(key, []).append(val)
+    return {"return": ret, "length": len(rewards), "grad_norm": norm}
+
+
 def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
           on_episode: Callable[[int, dict[str, float]], None] | None = None,
           on_update: Callable[[int, Policy], None] | None = None) -> dict[str, Any]:
     """Train REINFORCE with ``config`` from ``seed``; return plain data (JSON-ready).
 
-    Per training episode: ``returns`` (undiscounted, the course's 'reward'),
-    ``lengths``, ``grad_norms`` (L2 norm of the policy gradient before the
-    step), ``mean_abs_requested_force`` / ``mean_abs_applied_force`` and
-    ``clip_fraction`` (continuous env only), and whatever the policy's optional
-    ``diagnostics(obs, z) -> dict`` reports (e.g. ``entropy``). A policy with
-    ``importance_weights(obs, z) -> (T,)`` (off-policy behaviour) has them
-    multiplied into w_t. After training: ``test_returns``
-    (``test_episodes`` deterministic episodes), ``test_return`` (their mean),
-    ``train_seconds``. Same seed, same machine: the same numbers.
+    The loop is the module docstring's box, notebook 02's exercise line for
+    line. Per training episode: ``returns`` (undiscounted, the course's
+    'reward'), ``lengths``, ``grad_norms`` (L2 norm of the policy gradient
+    before the step), ``mean_abs_requested_force`` / ``mean_abs_applied_force``
+    and ``clip_fraction`` (continuous env only), and whatever the policy's
+    ``diagnostics(obs, z)`` reports (e.g. ``entropy``). A policy whose
+    ``importance_weights(obs, z)`` are not None (off-policy behaviour) has them
+    multiplied into w_t. After training: ``test_returns`` (``test_episodes``
+    deterministic episodes), ``test_return`` (their mean), ``train_seconds``.
+    Same seed, same machine: the same numbers.
 
     ``on_update(steps, policy)``, if given, is called after every update with
     the env steps taken so far and the updated policy (e.g. to evaluate it
@@ -189,68 +264,28 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
         value = ValueBaseline(n_obs)
         value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
 
-    log: dict[str, list[float]] = {k: [] for k in (
-        "returns", "lengths", "grad_norms", "mean_abs_requested_force", "mean_abs_applied_force", "clip_fraction")}
+    log: dict[str, list[float]] = {key: [] for key in RECORDS}
     t0 = time.perf_counter()
     hook_seconds, steps = 0.0, 0
-    obs, _ = env.reset(seed=seed)
     for episode in tqdm(range(config.episodes), disable=not progress, desc=f"REINFORCE {config.baseline}"):
-        if episode > 0:
-            obs, _ = env.reset()
-        # --- collect one episode with the numpy copy of the policy (no graph)
-        states, samples, rewards, requested, applied = [], [], [], [], []
-        done = False
-        while not done:
-            z, action = policy.sample(obs, rng)
-            states.append(obs)
-            samples.append(z)
-            obs, r, terminated, truncated, info = env.step(action)
-            rewards.append(r)
-            if "force" in info:
-                requested.append(info["requested_force"])
-                applied.append(info["force"])
-            done = terminated or truncated
-
-        # --- returns-to-go and weights, shapes (T,)
-        G = discounted_returns(rewards, config.gamma)
-        obs_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)  # (T, n)
-        z_t = torch.as_tensor(np.asarray(samples), dtype=torch.float32)  # (T, d)
-        values = None
-        if value is not None:
-            v = value(obs_t)  # (T,)
-            value_loss = ((torch.as_tensor(G, dtype=torch.float32) - v) ** 2).mean()
-            value_opt.zero_grad()
-            value_loss.backward()
-            value_opt.step()
-            values = v.detach().numpy().astype(np.float64)
-        w = torch.as_tensor(episode_weights(G, config.baseline, config.baseline_value, values), dtype=torch.float32)
-        if hasattr(policy, "importance_weights"):  # off-policy behaviour (e.g. epsilon-greedy): w_t <- rho_t w_t
-            w = w * policy.importance_weights(obs_t, z_t)
-
-        if hasattr(policy, "diagnostics"):  # optional records of the policy that acted (e.g. its entropy)
-            for key, val in policy.diagnostics(obs_t, z_t).items():
-                log.setdefault(key, []).append(val)
-
-        # --- one policy-gradient step on loss = -mean_t w_t log pi(A_t|S_t)
-        loss = -(policy.log_prob(obs_t, z_t) * w).mean()
+        obs, _ = env.reset(seed=seed) if episode == 0 else env.reset()
+        states, zs, rewards, infos = collect_episode(env, policy, obs, rng)  # one episode with the current policy
+        G = discounted_returns(rewards, config.gamma)  # eq. (1), the returns-to-go G_t, (T,)
+        states_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)  # (T, n)
+        zs_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)  # (T, d)
+        values = value_step(value, value_opt, states_t, G) if value is not None else None  # (d): V_w(S_t), (T,)
+        loss = reinforce_loss(policy.log_prob(states_t, zs_t), torch.as_tensor(G), config.baseline,
+                              config.baseline_value, values, policy.importance_weights(states_t, zs_t))  # eq. (2)
+        diagnostics = policy.diagnostics(states_t, zs_t)  # of the policy that acted, before its step
         opt.zero_grad()
         loss.backward()
-        grad_norm = torch.sqrt(sum((p.grad**2).sum() for p in policy.parameters() if p.grad is not None))
-        opt.step()
-        policy.sync()
+        norm = grad_norm(policy)  # of the gradient of eq. (2), before the step
+        opt.step()  # eq. (3), with Adam
+        policy.sync()  # the numpy copy the policy acts with
+        summary = record_episode(log, rewards, infos, norm, diagnostics)
 
-        ret = float(np.sum(rewards))
-        log["returns"].append(ret)
-        log["lengths"].append(len(rewards))
-        log["grad_norms"].append(float(grad_norm))
-        if applied:
-            req = np.abs(requested)
-            app = np.abs(applied)
-            log["mean_abs_requested_force"].append(float(req.mean()))
-            log["mean_abs_applied_force"].append(float(app.mean()))
-            log["clip_fraction"].append(float(np.mean(req != app)))
         if on_episode is not None:
-            on_episode(episode, {"return": ret, "length": len(rewards), "grad_norm": float(grad_norm)})
+            on_episode(episode, summary)
         steps += len(rewards)
         if on_update is not None:
             h0 = time.perf_counter()

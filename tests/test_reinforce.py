@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
 from torch.distributions import Normal
 
-from helpers.policies import GaussianPolicy, NumpyMLP, mlp
+import helpers.reinforce as R
+from helpers.discrete import EpsilonGreedyPolicy, SoftmaxPolicy
+from helpers.policies import GaussianPolicy, NumpyMLP, Policy, ValueBaseline, mlp
 from helpers.registry import make_policy
-from helpers.reinforce import ReinforceConfig, episode_weights, train
+from helpers.reinforce import ReinforceConfig, episode_weights, reinforce_loss, train
 from helpers.returns import discounted_returns, normalise
+from helpers.wrappers import make_env
 
 
 def test_discounted_returns_by_hand():
@@ -83,6 +87,108 @@ def test_sync_after_step_refreshes_numpy_copy():
     np.testing.assert_array_equal(p.deterministic(x), before)  # stale until sync
     p.sync()
     np.testing.assert_allclose(p.deterministic(x), before + 1.0, rtol=1e-6)
+
+
+def test_policy_defaults_are_on_policy_and_record_nothing():
+    obs, z = torch.zeros(3, 4), torch.zeros(3, 2)
+    for p in (Policy(), GaussianPolicy(), SoftmaxPolicy()):
+        assert p.importance_weights(obs, z[:, :1] if isinstance(p, GaussianPolicy) else z) is None
+    assert Policy().diagnostics(obs, z) == {} and GaussianPolicy().diagnostics(obs, z[:, :1]) == {}
+    assert SoftmaxPolicy().diagnostics(obs, z).keys() == {"entropy"}  # the discrete policies override both
+    eg = EpsilonGreedyPolicy(epsilon=0.5)
+    z = torch.tensor([[0.0, 0.75], [1.0, 0.25], [1.0, 0.75]])
+    rho = eg.importance_weights(obs, z)
+    assert rho.shape == (3,) and torch.equal(rho, eg.log_prob(obs, z).exp() / z[:, 1])
+    assert eg.diagnostics(obs, z).keys() == {"entropy", "softmax_entropy", "mean_rho"}
+
+
+def test_reinforce_loss_with_rho_is_the_inline_formula_bit_for_bit():
+    """w_t <- rho_t w_t in float32, as train computed it inline before: -(log_prob * (w * rho)).mean()."""
+    torch.manual_seed(6)
+    G = discounted_returns(np.ones(40), 0.98)
+    v = torch.randn(40) + 20
+    rho = torch.rand(40) * 3
+    for baseline in ("none", "constant", "normalised", "value", "centred", "scaled", "constant_scaled"):
+        values = v.numpy().astype(np.float64) if baseline == "value" else None
+        w = torch.as_tensor(episode_weights(G, baseline, 7.0, values), dtype=torch.float32)
+        for r in (None, rho, torch.ones(40)):
+            lp = torch.randn(40, requires_grad=True)
+            want = -(lp * (w if r is None else w * r)).mean()
+            (want_grad,) = torch.autograd.grad(want, lp)
+            got = reinforce_loss(lp, G, baseline, 7.0, v, r)
+            (got_grad,) = torch.autograd.grad(got, lp)
+            assert got.item() == want.item() and torch.equal(got_grad, want_grad), (baseline, r is None)
+    rho_grad = rho.clone().requires_grad_()
+    reinforce_loss(torch.randn(40, requires_grad=True), G, "none", rho=rho_grad).backward()
+    assert rho_grad.grad is None  # rho is a constant of the loss, as w is
+    with pytest.raises(ValueError, match="rho"):
+        reinforce_loss(torch.zeros(40), G, "none", rho=torch.ones(39))
+
+
+def _box(config: ReinforceConfig, seed: int, episodes: int) -> tuple[list[float], list[float]]:
+    """train's loop written out plainly, its loss from reinforce_loss: the returns and gradient norms."""
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    env = make_env(config.env_id, config.env_kwargs, config.wrappers)
+    policy = make_policy(config.policy, n_obs=4, **config.policy_kwargs)
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    value = ValueBaseline(4) if config.baseline == "value" else None
+    value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr) if value is not None else None
+    returns, norms = [], []
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=seed) if episode == 0 else env.reset()
+        states, zs, rewards, done = [], [], [], False
+        while not done:
+            z, action = policy.sample(obs, rng)
+            states.append(obs)
+            zs.append(z)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            rewards.append(reward)
+            done = terminated or truncated
+        G = discounted_returns(rewards, config.gamma)
+        states_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)
+        zs_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)
+        values = None
+        if value is not None:
+            values = value(states_t)
+            value_loss = ((torch.as_tensor(G, dtype=torch.float32) - values) ** 2).mean()
+            value_opt.zero_grad()
+            value_loss.backward()
+            value_opt.step()
+        rho = policy.importance_weights(states_t, zs_t)
+        loss = reinforce_loss(policy.log_prob(states_t, zs_t), G, config.baseline, config.baseline_value, values, rho)
+        opt.zero_grad()
+        loss.backward()
+        norms.append(float(torch.sqrt(sum((p.grad**2).sum() for p in policy.parameters()))))
+        opt.step()
+        policy.sync()
+        returns.append(float(np.sum(rewards)))
+    return returns, norms
+
+
+@pytest.mark.parametrize("config", [
+    ReinforceConfig(baseline="value", wrappers=(("action_penalty", {"coef": 0.05, "kind": "power"}),)),
+    ReinforceConfig(baseline="normalised", env_id="CartPole-v1", policy="egreedy", policy_kwargs={"epsilon": 0.3}),
+], ids=["gaussian-value-penalty", "egreedy-importance"])
+def test_train_is_the_box_with_reinforce_loss_bit_for_bit(config):
+    """train's returns and gradient norms are those of the plain loop through reinforce_loss (rho included)."""
+    r = train(replace(config, episodes=5, test_episodes=0), seed=2)
+    returns, norms = _box(config, seed=2, episodes=5)
+    assert r["returns"] == returns and r["grad_norms"] == norms
+
+
+def test_train_takes_its_loss_from_reinforce_loss(monkeypatch):
+    """One formula, one place: a reinforce_loss that doubles the loss doubles train's first gradient, exactly."""
+    cfg = ReinforceConfig(baseline="normalised", episodes=3, test_episodes=0)
+    plain = train(cfg, seed=1)["grad_norms"]
+    calls = []
+
+    def doubled(*args, **kwargs):
+        calls.append(args)
+        return 2 * reinforce_loss(*args, **kwargs)
+
+    monkeypatch.setattr(R, "reinforce_loss", doubled)
+    assert train(cfg, seed=1)["grad_norms"][0] == 2 * plain[0] and len(calls) == 3
 
 
 def test_bad_config_and_policy():
