@@ -26,6 +26,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from helpers.evaluation import run_episode
+
 PENALTY_KINDS = ("force2", "abs_force", "power")
 
 
@@ -150,24 +152,22 @@ def episode_forces(
     ``work`` = sum_t |F_t x_dot_t| tau (J), the mechanical work the actuator did.
     ``deterministic=False`` samples with ``rng`` instead (``policy.sample``).
     """
+    if not deterministic and rng is None:
+        raise ValueError("deterministic=False needs an rng")
     tau = float(getattr(env.unwrapped, "tau", 0.02))
-    obs, _ = env.reset(seed=seed)
     out: dict[str, list[float]] = {"requested": [], "applied": [], "x_dot": [], "mean_action": []}
-    done = False
-    while not done:
+
+    def act(obs: np.ndarray) -> Any:
         mean_action = policy.deterministic(obs)
-        if deterministic:
-            action = mean_action
-        else:
-            if rng is None:
-                raise ValueError("deterministic=False needs an rng")
-            _, action = policy.sample(obs, rng)
         out["x_dot"].append(float(obs[1]))
         out["mean_action"].append(float(np.asarray(mean_action).reshape(-1)[0]))
-        obs, _, terminated, truncated, info = env.step(action)
+        return mean_action if deterministic else policy.sample(obs, rng)[1]
+
+    def record(_obs: np.ndarray, _action: Any, _reward: float, _next: np.ndarray, info: dict[str, Any]) -> None:
         out["requested"].append(float(info["requested_force"]))
         out["applied"].append(float(info["force"]))
-        done = terminated or truncated
+
+    run_episode(env, act, seed, on_step=record)
     applied = np.asarray(out["applied"])
     return {
         **out,

@@ -38,6 +38,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from helpers.evaluation import evaluate
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
 from helpers.returns import discounted_returns, normalise
@@ -141,17 +142,12 @@ def reinforce_loss(
 
 
 def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, episodes: int, seed: int) -> np.ndarray:
-    """Returns of ``episodes`` deterministic episodes (action = the policy's mean), the course's test."""
+    """Returns of ``episodes`` deterministic episodes (action = the policy's mean), the course's test.
+
+    ``helpers.evaluation.evaluate`` on a fresh env: episode i from ``reset(seed=seed + i)``.
+    """
     env = make_env(env_id, env_kwargs, wrappers)
-    out = np.empty(episodes)
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
-        total, done = 0.0, False
-        while not done:
-            obs, r, terminated, truncated, _ = env.step(policy.deterministic(obs))
-            total += float(r)
-            done = terminated or truncated
-        out[i] = total
+    out = evaluate(env, policy, episodes, seed)
     env.close()
     return out
 

@@ -1,7 +1,9 @@
 """Run one episode of a policy and keep what happened, step by step.
 
 A policy here is any function from an observation ``s = [x, x_dot, theta,
-theta_dot]`` to an action (one force in newtons, shape ``(1,)``).
+theta_dot]`` to an action (one force in newtons, shape ``(1,)``); a helpers
+policy or an SB3 model acts with its deterministic action
+(``helpers.evaluation.run_episode`` runs the episode).
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+from helpers.evaluation import run_episode
 
 Policy = Callable[[np.ndarray], np.ndarray | float | int]
 
@@ -75,29 +79,34 @@ def rollout(
             f"render=True needs an env made with render_mode='rgb_array', this one has "
             f"render_mode={getattr(env, 'render_mode', None)!r}"
         )
-    obs, _ = env.reset(seed=seed, options=options)
-    states, actions, forces, rewards = [obs], [], [], []
-    frames = [env.render()] if render else []
-    terminated = truncated = False
-    while not (terminated or truncated):
-        if max_steps is not None and len(rewards) >= max_steps:
-            break
-        action = policy(obs)
-        obs, reward, terminated, truncated, info = env.step(action)
-        a = float(np.asarray(action).reshape(-1)[0])
+    states: list[np.ndarray] = []
+    actions: list[float] = []
+    forces: list[float] = []
+    rewards: list[float] = []
+    frames: list[np.ndarray] = []
+
+    def start(obs: np.ndarray, _info: dict[str, Any]) -> None:
         states.append(obs)
-        actions.append(float(info.get("requested_force", a)))
-        forces.append(float(info.get("force", a)))
-        rewards.append(float(reward))
         if render:
             frames.append(env.render())
+
+    def record(_obs: np.ndarray, action: Any, reward: float, next_obs: np.ndarray, info: dict[str, Any]) -> None:
+        a = float(np.asarray(action).reshape(-1)[0])
+        states.append(next_obs)
+        actions.append(float(info.get("requested_force", a)))
+        forces.append(float(info.get("force", a)))
+        rewards.append(reward)
+        if render:
+            frames.append(env.render())
+
+    end = run_episode(env, policy, seed, options=options, max_steps=max_steps, on_reset=start, on_step=record)
     return Episode(
         states=np.asarray(states, dtype=np.float64),
         actions=np.asarray(actions, dtype=np.float64),
         forces=np.asarray(forces, dtype=np.float64),
         rewards=np.asarray(rewards, dtype=np.float64),
-        terminated=bool(terminated),
-        truncated=bool(truncated),
+        terminated=end.terminated,
+        truncated=end.truncated,
         frames=frames,
     )
 

@@ -28,6 +28,7 @@ from matplotlib.figure import Figure
 
 from helpers import discrete as D
 from helpers.config import budget
+from helpers.evaluation import run_episode
 from helpers.experiments import mean_and_spread, run
 from helpers.plotting import learning_curves, style
 from helpers.reinforce import ReinforceConfig, train
@@ -213,16 +214,18 @@ def episode_log_ratios(
     """
     rng = np.random.default_rng(seed)
     env = make_env(ENV_ID)
+    log_w = [0.0]  # the running sum of log(pi / b) of the episode being played
+
+    def act(obs: np.ndarray) -> int:
+        z, a = policy.sample(obs, rng)
+        log_w[0] += float(D.log_softmax(policy.preferences(obs), policy.temperature)[a] - np.log(z[1]))
+        return a
+
     out, lengths = np.empty(episodes), np.empty(episodes, dtype=int)
     for i in range(episodes):
-        obs, _ = env.reset(seed=seed * 100_000 + i)
-        total, done, t = 0.0, False, 0
-        while not done:
-            z, a = policy.sample(obs, rng)
-            total += float(D.log_softmax(policy.preferences(obs), policy.temperature)[a] - np.log(z[1]))
-            obs, _, terminated, truncated, _ = env.step(a)
-            done, t = terminated or truncated, t + 1
-        out[i], lengths[i] = total, t
+        log_w[0] = 0.0
+        lengths[i] = run_episode(env, act, seed=seed * 100_000 + i).length
+        out[i] = log_w[0]
     env.close()
     return out, lengths
 

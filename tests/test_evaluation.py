@@ -1,0 +1,150 @@
+"""helpers.evaluation: one episode of any kind of policy, the course's test, the evaluation during training."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from helpers.evaluation import EvalEpisodes, Evaluator, action_fn, evaluate, run_episode
+from helpers.policies import GaussianPolicy
+from helpers.reinforce import test_policy as reinforce_test
+from helpers.rollout import linear_controller, rollout
+from helpers.wrappers import make_env
+
+
+def by_hand(env, act, seed):
+    """The loop every module used to write for itself: (sum of rewards step by step, length)."""
+    obs, _ = env.reset(seed=seed)
+    total, n, done = 0.0, 0, False
+    while not done:
+        obs, r, terminated, truncated, _ = env.step(act(obs))
+        total += float(r)
+        n += 1
+        done = terminated or truncated
+    return total, n
+
+
+def policy(seed: int = 0) -> GaussianPolicy:
+    torch.manual_seed(seed)
+    return GaussianPolicy()
+
+
+# ------------------------------------------------------------------ one episode, each kind of policy
+def test_a_function_is_called_as_it_is():
+    env = make_env("ContinuousCartPole-v0")
+    ep = run_episode(env, linear_controller(), seed=3)
+    assert (ep.ret, ep.length) == by_hand(env, linear_controller(), 3)
+    assert ep.truncated and not ep.terminated and ep.length == 500  # the controller balances
+
+
+def test_a_helpers_policy_acts_with_its_deterministic_action_or_samples():
+    env = make_env("ContinuousCartPole-v0")
+    p = policy()
+    assert run_episode(env, p, seed=1) == (*by_hand(env, p.deterministic, 1), True, False)
+    got = run_episode(env, p, seed=1, deterministic=False, rng=np.random.default_rng(4))
+    rng = np.random.default_rng(4)
+    assert (got.ret, got.length) == by_hand(env, lambda obs: p.sample(obs, rng)[1], 1)
+    with pytest.raises(ValueError, match="rng"):
+        run_episode(env, p, seed=1, deterministic=False)
+
+
+def test_an_sb3_model_acts_with_predict():
+    from helpers.sb3 import SETTINGS, make_model
+
+    model = make_model("ppo", SETTINGS["ppo"]["default"], seed=0)
+    env = make_env("ContinuousCartPole-v0")
+    ep = run_episode(env, model, seed=2)
+    assert (ep.ret, ep.length) == by_hand(env, lambda obs: model.predict(obs, deterministic=True)[0], 2)
+    stochastic = run_episode(env, model, seed=2, deterministic=False)
+    assert stochastic.ret != ep.ret  # predict(deterministic=False) samples
+    model.get_env().close()
+
+
+def test_not_a_policy():
+    with pytest.raises(TypeError, match="not a policy"):
+        action_fn(3.0)
+
+
+def test_callbacks_see_every_step_and_max_steps_stops_early():
+    env = make_env("ContinuousCartPole-v0")
+    seen: list = []
+    ep = run_episode(env, lambda obs: np.array([0.5]), seed=0, max_steps=4,
+                     on_reset=lambda obs, info: seen.append(("reset", obs.copy())),
+                     on_step=lambda obs, a, r, nxt, info: seen.append((obs.copy(), r, nxt.copy(), info["force"])))
+    assert ep.length == 4 and not ep.terminated and not ep.truncated and ep.ret == 4.0
+    assert seen[0][0] == "reset" and len(seen) == 5
+    np.testing.assert_array_equal(seen[1][0], seen[0][1])  # the first step starts from the reset's observation
+    for before, after in zip(seen[1:], seen[2:], strict=False):
+        np.testing.assert_array_equal(after[0], before[2])  # each step starts where the last one ended
+    assert all(s[3] == 0.5 for s in seen[1:])
+
+
+def test_the_return_is_added_up_step_by_step():
+    """Penalised rewards: the same float as ``total += r`` in step order (not a pairwise np.sum)."""
+    env = make_env("ContinuousCartPole-v0", {"force_bound": 10.0}, [("action_penalty", {"coef": 0.013})])
+    rewards: list[float] = []
+    ep = run_episode(env, linear_controller(), seed=0, on_step=lambda o, a, r, n, i: rewards.append(r))
+    total = 0.0
+    for r in rewards:
+        total += r
+    assert ep.ret == total and ep.ret == by_hand(env, linear_controller(), 0)[0]
+
+
+def test_rollout_keeps_its_episode_record():
+    env = make_env("ContinuousCartPole-v0")
+    ep, stats = rollout(env, linear_controller(), seed=5), run_episode(env, linear_controller(), seed=5)
+    assert ep.length == stats.length and ep.ret == stats.ret and ep.truncated == stats.truncated
+    assert ep.states.shape == (ep.length + 1, 4)
+
+
+# ------------------------------------------------------------------ the test, the evaluation stream
+def test_evaluate_is_the_course_test_episode_i_from_seed_plus_i():
+    env = make_env("ContinuousCartPole-v0")
+    p = policy(1)
+    got = evaluate(env, p, 3, seed=7)
+    assert got.tolist() == [by_hand(env, p.deterministic, 7 + i)[0] for i in range(3)]
+    np.testing.assert_array_equal(reinforce_test(p, "ContinuousCartPole-v0", {}, (), 3, seed=7), got)
+
+
+def test_eval_episodes_seed_the_first_reset_only():
+    env = make_env("ContinuousCartPole-v0")
+    p = policy(2)
+    stream = EvalEpisodes(env, episodes=2, seed=11)
+    first, second = stream(p), stream(p)
+    env2 = make_env("ContinuousCartPole-v0")
+    want = [run_episode(env2, p, seed=11).ret] + [run_episode(env2, p).ret for _ in range(3)]
+    assert first.tolist() + second.tolist() == want
+    assert second.tolist() != first.tolist()  # the stream ran on: other start states
+
+
+def test_evaluator_schedule_clock_and_end_of_the_curve():
+    calls: list[int] = []
+
+    def episodes(steps_seen):
+        calls.append(steps_seen)
+        return np.array([float(steps_seen), float(steps_seen) + 2.0])
+
+    ev = Evaluator(episodes, every=100, target=101.0)
+    ev.start()
+    solved = [ev(s, s) for s in (0, 40, 100, 130, 250)]
+    assert calls == [0, 100, 250] and ev.evaluations.steps == [0, 100, 250]
+    assert ev.evaluations.mean == [1.0, 101.0, 251.0] and ev.evaluations.std == [1.0, 1.0, 1.0]
+    assert solved == [False, False, True, True, True] and ev.solved
+    assert (ev.evaluations.solved_step, ev.evaluations.solved_seconds) == (100, ev.evaluations.seconds[1])
+    ev.finish(250, 250)
+    assert len(calls) == 3  # the curve already ends there
+    ev.finish(260, 260)
+    assert ev.evaluations.steps[-1] == 260 and ev(261, 261, force=True) and ev.evaluations.steps[-1] == 261
+    assert ev.paused >= 0.0 and ev.seconds() >= ev.evaluations.seconds[-1]
+
+
+def test_the_evaluator_clock_stops_while_it_evaluates():
+    import time
+
+    ev = Evaluator(lambda _: (time.sleep(0.2), np.zeros(1))[1], every=1)
+    ev.start()
+    ev(0, None)
+    ev(1, None)
+    assert ev.paused >= 0.4 and ev.seconds() < 0.2
+    assert ev.evaluations.seconds[1] < 0.2
