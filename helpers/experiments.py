@@ -32,7 +32,7 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
@@ -42,7 +42,10 @@ from helpers.config import budget, cache_dir
 CACHE_VERSION = 1
 """Bump to invalidate every cached result (e.g. after a change of the trainers)."""
 
-JobFn = Callable[..., dict[str, Any]]
+JobFn = Callable[..., Any]
+"""``fn(config, seed)``: a dict of plain data, or a record with ``to_dict()`` (a ``helpers.results.TrainResult``)."""
+
+T = TypeVar("T")
 
 SEEN: dict[str, set[str]] = {"computed": set(), "cached": set()}
 """Keys of the jobs :func:`run` computed, and read from a cache it did not write, in this process."""
@@ -79,6 +82,8 @@ def _canonical(obj: Any) -> str:
 
 
 def _jsonable(obj: Any) -> Any:
+    if hasattr(obj, "to_dict"):
+        return obj.to_dict()
     if hasattr(obj, "tolist"):
         return obj.tolist()
     if isinstance(obj, tuple):
@@ -113,7 +118,7 @@ def load(path: Path, job: Job) -> dict[str, Any]:
     return blob["result"]
 
 
-def store(path: Path, job: Job, result: dict[str, Any]) -> None:
+def store(path: Path, job: Job, result: Any) -> None:
     """Write ``result`` atomically: a reader sees the old file or the whole new one."""
     path.parent.mkdir(parents=True, exist_ok=True)
     plain = json.loads(_canonical(result))
@@ -147,6 +152,7 @@ def isolated() -> Iterator[None]:
 
 
 def _run_and_store(job: Job, path: Path | None) -> dict[str, Any]:
+    """The job's result as the plain data a cache file holds (stored there too, if ``path``)."""
     with isolated():
         result = job.fn(job.config, job.seed)
     if path is not None:
@@ -164,13 +170,16 @@ def run(
     cache: bool = True,
     root: Path | None = None,
     progress: bool = True,
-) -> list[list[dict[str, Any]]]:
+    parse: Callable[[dict[str, Any]], T] | None = None,
+) -> list[list[T]] | list[list[dict[str, Any]]]:
     """Run ``fn(config, seed)`` for every config and seed; results[i][j] is config i, seed j.
 
     Cached results are loaded, damaged ones recomputed, missing ones computed
     in parallel. ``configs`` may be a single config (then the outer list has
     one element). ``n_jobs`` is joblib's; None means every core in full mode
-    and this process in fast mode (module docstring).
+    and this process in fast mode (module docstring). Every result, computed or
+    cached, is the plain data of the cache file; ``parse`` turns each into what
+    the caller reads (the studies pass ``TrainResult.from_dict``).
     """
     single = not isinstance(configs, (list, tuple))
     configs = [configs] if single else list(configs)
@@ -201,7 +210,7 @@ def run(
         bar.close()
     n = len(seeds)
     grid = [[results[k * n + j] for j in range(n)] for k in range(len(configs))]
-    return grid
+    return grid if parse is None else [[parse(r) for r in row] for row in grid]
 
 
 def mean_and_spread(values: Sequence[float]) -> tuple[float, float]:

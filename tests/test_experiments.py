@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from helpers.experiments import DamagedCache, Job, cache_path, load, mean_and_spread, run, store
+from helpers.results import TrainResult
 
 CALLS: list = []
 
@@ -29,6 +30,14 @@ def fake_train(config: dict, seed: int) -> dict:
 def counting_train(config: dict, seed: int) -> dict:
     CALLS.append((config["a"], seed))
     return fake_train(config, seed)
+
+
+def record_train(config: dict, seed: int) -> TrainResult:
+    """A cheap job that returns a record, as the trainers do."""
+    CALLS.append((config["a"], seed))
+    returns = [float(config["a"] * seed + i) for i in range(3)]
+    return TrainResult(steps=30, seconds=0.5, returns=returns, lengths=[10, 10, 10], test_returns=[1.0, 2.0],
+                       extras={"seed": seed})
 
 
 def test_results_grid_and_cache_files(tmp_path: Path):
@@ -118,6 +127,21 @@ def test_parallel_runs_give_the_same_results_as_inline(tmp_path: Path):
     cfg = ReinforceConfig(episodes=8, test_episodes=2)
     par = run(train, [cfg], seeds=[0, 1], root=tmp_path, n_jobs=2, progress=False)
     assert par[0][1]["returns"] == train(cfg, 1)["returns"]
+
+
+def test_a_record_is_stored_as_plain_data_and_parsed_back_computed_or_cached(tmp_path: Path):
+    """A job may return a TrainResult: the cache holds its to_dict(), and parse gives the record back either way."""
+    want = [[record_train({"a": 2}, 0), record_train({"a": 2}, 1)]]
+    CALLS.clear()
+    fresh = run(record_train, [{"a": 2}], seeds=[0, 1], root=tmp_path, n_jobs=1, progress=False,
+                parse=TrainResult.from_dict)
+    cached = run(record_train, [{"a": 2}], seeds=[0, 1], root=tmp_path, n_jobs=1, progress=False,
+                 parse=TrainResult.from_dict)
+    assert len(CALLS) == 2 and fresh == cached == want and isinstance(cached[0][0], TrainResult)
+    blob = json.loads(next((tmp_path / "runs").glob("*.json")).read_text())
+    assert blob["result"]["extras"] == {"seed": blob["job"]["seed"]}
+    plain = run(record_train, [{"a": 2}], seeds=[0], root=tmp_path, n_jobs=1, progress=False)
+    assert plain[0][0] == want[0][0].to_dict()  # no parse: the plain data
 
 
 def test_mean_and_spread():
