@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 from joblib import Parallel, delayed
 
-from helpers.sb3 import SB3Run, train
+from helpers.results import TrainResult
+from helpers.sb3 import summary, train
 
 
 def one_run(algo: str, settings: str, seed: int, args: argparse.Namespace) -> dict[str, Any]:
@@ -44,7 +45,7 @@ def one_run(algo: str, settings: str, seed: int, args: argparse.Namespace) -> di
         max_seconds=args.ppo_max_seconds if algo == "ppo" else args.sac_max_seconds,
         n_test_episodes=args.test_episodes,
     )
-    print(f"  {run.summary()}", flush=True)
+    print(f"  {summary(run)}", flush=True)
     return run.to_dict()
 
 
@@ -56,7 +57,7 @@ def spread(values: list[float], fmt: str) -> str:
     return f"{a.mean():{fmt}} +- {a.std():{fmt}} [{a.min():{fmt}}, {a.max():{fmt}}]"
 
 
-def table(runs: list[SB3Run]) -> str:
+def table(runs: list[TrainResult]) -> str:
     """One row per (algo, settings): seeds solved, steps and seconds to solve, speed, test reward."""
     n_test = max(len(r.test_returns) for r in runs)
     header = (
@@ -64,23 +65,23 @@ def table(runs: list[SB3Run]) -> str:
         f"{'train seconds to solve':<32}{'steps/s':>8}  {f'test reward ({n_test} ep.)':<22}"
     )
     lines = [header, "-" * len(header)]
-    groups: dict[tuple[str, str], list[SB3Run]] = {}
+    groups: dict[tuple[str, str], list[TrainResult]] = {}
     for r in runs:
-        groups.setdefault((r.algo, r.settings), []).append(r)
+        groups.setdefault((r.extras["algo"], r.extras["settings"]), []).append(r)
     for (algo, settings), rs in groups.items():
-        solved = [r for r in rs if r.solved]
+        solved = [r for r in rs if r.solved_step is not None]
         steps = spread([float(r.solved_step) for r in solved], ",.0f")  # type: ignore[arg-type]
         secs = spread([float(r.solved_seconds) for r in solved], ".1f")  # type: ignore[arg-type]
-        speed = np.mean([r.train_steps / r.train_seconds for r in rs])
-        tests = [r.test_mean for r in rs if r.test_returns]
+        speed = np.mean([r.steps / r.seconds for r in rs])
+        tests = [r.test_return for r in rs if r.test_returns]
         test = f"{np.mean(tests):.1f} +- {np.std(tests):.1f}" if tests else "-"
         name = f"{algo.upper():<5}{settings:<9}{len(solved):>3}/{len(rs):<3}"
         lines.append(f"{name}  {steps:<44}{secs:<32}{speed:>8.0f}  {test}")
-        unsolved = [r for r in rs if not r.solved]
+        unsolved = [r for r in rs if r.solved_step is None]
         if unsolved:
             best = ", ".join(
-                f"seed {r.seed}: best {max(r.eval_mean):.0f} in {r.train_steps:,} steps / {r.train_seconds:.0f} s"
-                f" (stopped by {r.stop_reason})"
+                f"seed {r.extras['seed']}: best {max(r.evaluations.mean):.0f} in {r.steps:,} steps / "
+                f"{r.seconds:.0f} s (stopped by {r.extras['stop_reason']})"
                 for r in unsolved
             )
             lines.append(f"{'':<14}not solved: {best}")
@@ -102,7 +103,7 @@ def main() -> None:
     parser.add_argument("--test-episodes", type=int, default=100, help="final test episodes (0 to skip)")
     parser.add_argument("--target", type=float, default=475.0, help="mean return that counts as solved")
     parser.add_argument("--jobs", type=int, default=1, help="runs in parallel (joblib); 1 for clean timings")
-    parser.add_argument("--json", default=None, help="write every run (SB3Run.to_dict) to this file")
+    parser.add_argument("--json", default=None, help="write every run (TrainResult.to_dict) to this file")
     args = parser.parse_args()
     if args.seeds < 1 or args.jobs < 1:
         parser.error("--seeds and --jobs must be at least 1")
@@ -112,11 +113,11 @@ def main() -> None:
     jobs = [(a, s, seed) for seed in range(args.seeds) for a in args.algos for s in args.settings]
     start = time.perf_counter()
     dicts = Parallel(n_jobs=args.jobs)(delayed(one_run)(a, s, seed, args) for a, s, seed in jobs)
-    runs = [SB3Run.from_dict(d) for d in dicts]
+    runs = [TrainResult.from_dict(d) for d in dicts]
     wall = time.perf_counter() - start
     print(f"\nload average after: {os.getloadavg()[0]:.2f}; {len(runs)} runs in {wall:.0f} s of wall time\n")
     order = {(a, s): i for i, (a, s) in enumerate((a, s) for a in args.algos for s in args.settings)}
-    print(table(sorted(runs, key=lambda r: order[(r.algo, r.settings)])))
+    print(table(sorted(runs, key=lambda r: order[(r.extras["algo"], r.extras["settings"])])))
     if args.json:
         with open(args.json, "w") as f:
             json.dump([r.to_dict() for r in runs], f)

@@ -20,14 +20,13 @@ for a batch of N transitions: ``obs, next_obs (N, 4)``, ``z (N, 1)``,
 ``rewards, terminated (N,)``, ``values, next_values, delta (N,)``.
 
 During training the deterministic policy (action = the Gaussian's mean) is
-evaluated every ``eval_every`` env steps on a separate env (:class:`Evaluator`),
+evaluated every ``eval_every`` env steps on a separate env (``helpers.evaluation.Evaluator``),
 with a clock that stops while it evaluates, so curves over env steps and over
 wall seconds compare with those of ``helpers.sb3``.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, NamedTuple
 
@@ -35,13 +34,12 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
 from helpers.reinforce import test_policy
+from helpers.results import TrainResult
 from helpers.wrappers import make_env
-
-SOLVED_RETURN = 475.0
-"""Mean deterministic return counted as solved (as ``helpers.sb3``)."""
 
 
 # --------------------------------------------------------------------- the TD advantage
@@ -212,84 +210,18 @@ def critic_values_mean(critic: ValueBaseline, batch: Batch) -> float:
         return float(critic(torch.as_tensor(batch.obs, dtype=torch.float32)).mean())
 
 
-# ----------------------------------------------------------------------- evaluation
-class Evaluator:
-    """Evaluate a policy's deterministic action every ``every`` env steps; a training clock that pauses meanwhile.
-
-    The evaluation env is seeded once (``seed``) and its random stream runs on,
-    as SB3's ``EvalCallback`` does. Records ``eval_steps``, ``eval_seconds``
-    (training seconds, evaluation excluded), ``eval_mean``, ``eval_std`` and the
-    first step and second at which the mean reached ``target``.
-    """
-
-    def __init__(self, env_id: str, env_kwargs: dict, wrappers: tuple, every: int, episodes: int, seed: int,
-                 target: float = SOLVED_RETURN) -> None:
-        self.env = make_env(env_id, env_kwargs, wrappers)
-        self.seed, self.every, self.episodes, self.target = seed, every, episodes, target
-        self._seeded = False
-        self._next = 0
-        self._t0 = time.perf_counter()
-        self._paused = 0.0
-        self.record: dict[str, Any] = {"eval_steps": [], "eval_seconds": [], "eval_mean": [], "eval_std": [],
-                                       "solved_step": None, "solved_seconds": None}
-
-    def start(self) -> None:
-        """Start the training clock."""
-        self._t0, self._paused = time.perf_counter(), 0.0
-
-    def seconds(self) -> float:
-        """Training seconds so far (time spent evaluating left out)."""
-        return time.perf_counter() - self._t0 - self._paused
-
-    def returns(self, policy: Policy) -> np.ndarray:
-        out = np.empty(self.episodes)
-        for i in range(self.episodes):
-            if self._seeded:
-                obs, _ = self.env.reset()
-            else:
-                obs, _ = self.env.reset(seed=self.seed)
-                self._seeded = True
-            total, done = 0.0, False
-            while not done:
-                obs, r, terminated, truncated, _ = self.env.step(policy.deterministic(obs))
-                total += float(r)
-                done = terminated or truncated
-            out[i] = total
-        return out
-
-    def __call__(self, steps: int, policy: Policy, force: bool = False) -> bool:
-        """Evaluate if ``steps`` reached the next evaluation point (or ``force``); True once solved."""
-        if steps >= self._next or force:
-            seconds = self.seconds()
-            t0 = time.perf_counter()
-            ret = self.returns(policy)
-            self._paused += time.perf_counter() - t0
-            rec = self.record
-            rec["eval_steps"].append(int(steps))
-            rec["eval_seconds"].append(float(seconds))
-            rec["eval_mean"].append(float(ret.mean()))
-            rec["eval_std"].append(float(ret.std()))
-            if rec["solved_step"] is None and ret.mean() >= self.target:
-                rec["solved_step"], rec["solved_seconds"] = int(steps), float(seconds)
-            while self._next <= steps:
-                self._next += self.every
-        return self.record["solved_step"] is not None
-
-    def close(self) -> None:
-        self.env.close()
-
-
 # --------------------------------------------------------------------------- trainer
-def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> dict[str, Any]:
-    """Train the batched one-step actor-critic with ``config`` from ``seed``; plain data (JSON-ready).
+def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> TrainResult:
+    """Train the batched one-step actor-critic with ``config`` from ``seed``; a ``helpers.results.TrainResult``.
 
-    Returns the evaluation curve (``eval_steps``, ``eval_seconds``, ``eval_mean``,
-    ``eval_std``; the first point at step 0), ``solved_step``/``solved_seconds``
-    (None if never solved), the training episodes (``returns``, ``lengths``,
-    ``episode_end_steps``, ``episode_end_seconds``), per update ``critic_losses``,
-    ``values`` (mean V_w(s) over the batch, after the update) and ``sigmas``
-    (the policy's standard deviation), ``steps``, ``train_seconds`` (evaluation
-    left out) and the course's test (``test_returns``, ``test_return``).
+    Returns the evaluation curve (``evaluations``; the first point at step 0,
+    ``solved_step``/``solved_seconds`` None if never solved), the training
+    episodes (``returns``, ``lengths``), ``steps``, ``seconds`` (evaluation
+    left out) and the course's test (``test_returns``). In ``extras``: per
+    episode ``episode_end_steps`` and ``episode_end_seconds``; per update
+    ``critic_losses``, ``values`` (mean V_w(s) over the batch, after the
+    update) and ``sigmas`` (the policy's standard deviation); ``stop_reason``
+    ("budget" or "target").
     """
     torch.set_num_threads(1)
     torch.manual_seed(seed)
@@ -300,8 +232,9 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> d
     critic = ValueBaseline(n_obs, config.critic_hidden)
     actor_opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
     critic_opt = torch.optim.Adam(critic.parameters(), lr=config.critic_lr)
-    evaluator = Evaluator(config.env_id, config.env_kwargs, config.wrappers, config.eval_every,
-                          config.eval_episodes, seed=10_000 + seed, target=config.target)
+    eval_env = make_env(config.env_id, config.env_kwargs, config.wrappers)
+    evaluator = Evaluator(EvalEpisodes(eval_env, config.eval_episodes, seed=10_000 + seed), config.eval_every,
+                          target=config.target)
     collector = Collector(env, seed)
     log: dict[str, list[float]] = {k: [] for k in (
         "returns", "lengths", "episode_end_steps", "episode_end_seconds", "critic_losses", "values", "sigmas")}
@@ -340,19 +273,13 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> d
             break
     bar.close()
     train_seconds = evaluator.seconds()
-    if evaluator.record["eval_steps"][-1] != steps:
-        evaluator(steps, policy, force=True)  # the curve ends where training ended
-    evaluator.close()
+    evaluator.finish(steps, policy)  # the curve ends where training ended
+    eval_env.close()
     env.close()
 
     test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
                        seed=20_000 + 1000 * seed) if config.test_episodes else np.array([])
-    return {
-        **log,
-        **evaluator.record,
-        "stop_reason": stop_reason,
-        "steps": steps,
-        "train_seconds": train_seconds,
-        "test_returns": test.tolist(),
-        "test_return": float(test.mean()) if len(test) else float("nan"),
-    }
+    extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
+    return TrainResult(steps=steps, seconds=train_seconds, returns=log["returns"], lengths=log["lengths"],
+                       evaluations=evaluator.evaluations, test_returns=test.tolist(),
+                       extras={**extras, "stop_reason": stop_reason})

@@ -39,8 +39,8 @@ from tqdm.auto import tqdm
 
 from helpers.config import budget, cache_dir
 
-CACHE_VERSION = 1
-"""Bump to invalidate every cached result (e.g. after a change of the trainers)."""
+CACHE_VERSION = 2
+"""Bump to invalidate every cached result (e.g. after a change of the trainers). 2: ``helpers.results.TrainResult``."""
 
 JobFn = Callable[..., Any]
 """``fn(config, seed)``: a dict of plain data, or a record with ``to_dict()`` (a ``helpers.results.TrainResult``)."""

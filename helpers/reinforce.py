@@ -41,6 +41,7 @@ from tqdm.auto import tqdm
 from helpers.evaluation import evaluate
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
+from helpers.results import TrainResult
 from helpers.returns import discounted_returns, normalise
 from helpers.wrappers import make_env
 
@@ -154,22 +155,23 @@ def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, 
 
 def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
           on_episode: Callable[[int, dict[str, float]], None] | None = None,
-          on_update: Callable[[int, Policy], None] | None = None) -> dict[str, Any]:
-    """Train REINFORCE with ``config`` from ``seed``; return plain data (JSON-ready).
+          on_update: Callable[[int, Policy], None] | None = None) -> TrainResult:
+    """Train REINFORCE with ``config`` from ``seed``; a ``helpers.results.TrainResult``.
 
-    Per training episode: ``returns`` (undiscounted, the course's 'reward'),
-    ``lengths``, ``grad_norms`` (L2 norm of the policy gradient before the
-    step), ``mean_abs_requested_force`` / ``mean_abs_applied_force`` and
-    ``clip_fraction`` (continuous env only), and whatever the policy's optional
-    ``diagnostics(obs, z) -> dict`` reports (e.g. ``entropy``). A policy with
-    ``importance_weights(obs, z) -> (T,)`` (off-policy behaviour) has them
-    multiplied into w_t. After training: ``test_returns``
-    (``test_episodes`` deterministic episodes), ``test_return`` (their mean),
-    ``train_seconds``. Same seed, same machine: the same numbers.
+    Per training episode: ``returns`` (undiscounted, the course's 'reward') and
+    ``lengths``; in ``extras``, ``grad_norms`` (L2 norm of the policy gradient
+    before the step), ``mean_abs_requested_force`` / ``mean_abs_applied_force``
+    and ``clip_fraction`` (continuous env only, else empty), and whatever the
+    policy's optional ``diagnostics(obs, z) -> dict`` reports (e.g.
+    ``entropy``). A policy with ``importance_weights(obs, z) -> (T,)``
+    (off-policy behaviour) has them multiplied into w_t. After training:
+    ``test_returns`` (``test_episodes`` deterministic episodes), ``steps``,
+    ``seconds`` (training); no ``evaluations``. Same seed, same machine: the
+    same numbers.
 
     ``on_update(steps, policy)``, if given, is called after every update with
     the env steps taken so far and the updated policy (e.g. to evaluate it
-    during training); the time spent in it is left out of ``train_seconds``
+    during training); the time spent in it is left out of ``seconds``
     and it must not draw from the training's random streams.
     """
     torch.set_num_threads(1)
@@ -257,10 +259,6 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
 
     test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
                        seed=10_000 + 1000 * seed) if config.test_episodes else np.array([])
-    return {
-        **log,
-        "test_returns": test.tolist(),
-        "test_return": float(test.mean()) if len(test) else float("nan"),
-        "train_seconds": train_seconds,
-        "steps": int(np.sum(log["lengths"])),
-    }
+    extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
+    return TrainResult(steps=int(np.sum(log["lengths"])), seconds=train_seconds, returns=log["returns"],
+                       lengths=log["lengths"], test_returns=test.tolist(), extras=extras)

@@ -12,14 +12,15 @@ from helpers.actor_critic import (
     ActorCriticConfig,
     Batch,
     Collector,
-    Evaluator,
     losses,
     td_advantage,
     train,
 )
+from helpers.evaluation import EvalEpisodes, Evaluator
 from helpers.policies import GaussianPolicy, Policy, ValueBaseline
 from helpers.reinforce import ReinforceConfig
 from helpers.reinforce import train as reinforce_train
+from helpers.results import TrainResult
 from helpers.wrappers import make_env
 
 
@@ -148,37 +149,40 @@ def test_actor_loss_is_minus_mean_delta_log_prob_with_delta_held_fixed():
 
 # ---------------------------------------------------------------------- evaluator
 def test_evaluator_schedule_and_solved_point():
-    ev = Evaluator("ContinuousCartPole-v0", {"max_episode_steps": 20}, (), every=100, episodes=2, seed=5, target=20.0)
+    env = make_env("ContinuousCartPole-v0", {"max_episode_steps": 20})
+    ev = Evaluator(EvalEpisodes(env, episodes=2, seed=5), every=100, target=20.0)
     ev.start()
     for steps in (0, 50, 100, 130, 250):
         ev(steps, ConstantPolicy(0.0))
-    assert ev.record["eval_steps"] == [0, 100, 250]
-    assert ev.record["eval_mean"] == [20.0, 20.0, 20.0]  # 20 balanced steps, then the time limit
-    assert ev.record["solved_step"] == 0
-    ev.close()
+    assert ev.evaluations.steps == [0, 100, 250]
+    assert ev.evaluations.mean == [20.0, 20.0, 20.0]  # 20 balanced steps, then the time limit
+    assert ev.evaluations.solved_step == 0
+    env.close()
 
 
 # ------------------------------------------------------------------------ trainer
 TINY = ActorCriticConfig(total_steps=600, n_steps=32, eval_every=200, eval_episodes=2, test_episodes=3)
 
 
-def test_train_returns_plain_data_and_is_seeded():
+def test_train_returns_a_train_result_and_is_seeded():
     a, b = train(TINY, seed=4), train(TINY, seed=4)
-    json.dumps(a)
-    assert a["steps"] == 600 and a["eval_steps"][0] == 0 and a["eval_steps"][-1] == 600
-    assert len(a["critic_losses"]) == len(a["values"]) == len(a["sigmas"]) == 19  # ceil(600 / 32)
-    assert len(a["returns"]) == len(a["lengths"]) == len(a["episode_end_steps"]) == len(a["episode_end_seconds"])
-    assert sum(a["lengths"]) <= 600 and len(a["test_returns"]) == 3
-    for key in ("returns", "eval_mean", "critic_losses", "sigmas", "test_returns"):
-        assert a[key] == b[key], key
-    assert train(TINY, seed=5)["returns"] != a["returns"]
+    assert isinstance(a, TrainResult) and TrainResult.from_dict(json.loads(json.dumps(a.to_dict()))) == a
+    assert a.steps == 600 and a.evaluations.steps[0] == 0 and a.evaluations.steps[-1] == 600
+    x = a.extras
+    assert len(x["critic_losses"]) == len(x["values"]) == len(x["sigmas"]) == 19  # ceil(600 / 32)
+    assert len(a.returns) == len(a.lengths) == len(x["episode_end_steps"]) == len(x["episode_end_seconds"])
+    assert sum(a.lengths) <= 600 and len(a.test_returns) == 3 and x["stop_reason"] == "budget"
+    assert (a.returns, a.evaluations.mean, a.test_returns) == (b.returns, b.evaluations.mean, b.test_returns)
+    for key in ("critic_losses", "sigmas"):
+        assert x[key] == b.extras[key], key
+    assert train(TINY, seed=5).returns != a.returns
 
 
 def test_train_stops_on_target():
     cfg = ActorCriticConfig(total_steps=5000, n_steps=16, eval_every=100, eval_episodes=1, test_episodes=0,
                             target=1.0, stop_on_target=True)
     out = train(cfg, seed=0)
-    assert out["solved_step"] == 0 and out["stop_reason"] == "target" and out["steps"] == 16
+    assert out.solved_step == 0 and out.extras["stop_reason"] == "target" and out.steps == 16
 
 
 def test_config_validation():
@@ -198,6 +202,6 @@ def test_reinforce_on_update_hook_sees_steps_and_policy_and_changes_nothing():
     with_hook = reinforce_train(cfg, 1, on_update=lambda steps, policy: seen.append((steps, policy.deterministic(
         np.zeros(4)).copy())))
     plain = reinforce_train(cfg, 1)
-    assert with_hook["returns"] == plain["returns"] and with_hook["test_returns"] == plain["test_returns"]
-    assert [s for s, _ in seen] == list(np.cumsum(plain["lengths"]))
+    assert with_hook.returns == plain.returns and with_hook.test_returns == plain.test_returns
+    assert [s for s, _ in seen] == list(np.cumsum(plain.lengths))
     assert not np.allclose(seen[0][1], seen[-1][1])  # the policy the hook sees is the one being trained

@@ -188,8 +188,8 @@ def test_bounded_policies_train_and_are_never_clipped(policy, kwargs):
     cfg = ReinforceConfig(baseline="value", episodes=5, test_episodes=2, policy=policy,
                           policy_kwargs={"hidden": 16, **kwargs})
     r = train(cfg, seed=0)
-    assert len(r["returns"]) == 5 and all(c == 0.0 for c in r["clip_fraction"])
-    assert all(f <= 1.0 for f in r["mean_abs_requested_force"])
+    assert len(r.returns) == 5 and all(c == 0.0 for c in r.extras["clip_fraction"])
+    assert all(f <= 1.0 for f in r.extras["mean_abs_requested_force"])
 
 
 # ------------------------------------------------------------- penalty wrapper
@@ -357,18 +357,19 @@ def test_run_bounds_tiny_budget_with_a_penalty():
                         wrappers=(("action_penalty", {"coef": 0.05}),), policy_kwargs={"hidden": 8}),
         test_episodes=3, record_every=3)
     r = nb03.run_bounds(spec, seed=0)
-    assert [s["episode"] for s in r["snapshots"]] == [1, 3, 6]
-    assert all(len(s["requested"]) == len(s["applied"]) == len(s["mean_action"]) for s in r["snapshots"])
-    assert len(r["test_returns"]) == 3 and all(float(x).is_integer() for x in r["test_returns"])  # steps survived
-    assert r["test_return"] == pytest.approx(np.mean(r["test_returns"]))
-    assert len(r["test_mean_abs_force"]) == len(r["test_work"]) == 3
-    assert all(ret < n for ret, n in zip(r["returns"], r["lengths"], strict=True))  # training reward penalised
+    x = r.extras
+    assert [s["episode"] for s in x["snapshots"]] == [1, 3, 6]
+    assert all(len(s["requested"]) == len(s["applied"]) == len(s["mean_action"]) for s in x["snapshots"])
+    assert len(r.test_returns) == 3 and all(float(t).is_integer() for t in r.test_returns)  # steps survived
+    assert r.test_return == pytest.approx(np.mean(r.test_returns))
+    assert len(x["test_mean_abs_force"]) == len(x["test_work"]) == 3
+    assert all(ret < n for ret, n in zip(r.returns, r.lengths, strict=True))  # training reward penalised
 
 
 def test_run_bounds_is_reproducible_and_records_nothing_by_default():
     spec = nb03.BoundsRun(ReinforceConfig(baseline="value", episodes=4, policy_kwargs={"hidden": 8}), test_episodes=2)
     a, b = nb03.run_bounds(spec, 3), nb03.run_bounds(spec, 3)
-    assert a["snapshots"] == [] and a["returns"] == b["returns"] and a["test_returns"] == b["test_returns"]
+    assert a.extras["snapshots"] == [] and a.returns == b.returns and a.test_returns == b.test_returns
 
 
 def test_methods_share_seeds_and_differ_only_in_the_bounding():

@@ -134,17 +134,17 @@ def test_train_on_cartpole_v1_records_entropy():
     cfg = ReinforceConfig(env_id="CartPole-v1", policy="softmax", policy_kwargs={"temperature": 1.0},
                           baseline="normalised", episodes=6, test_episodes=2)
     r = train(cfg, seed=0)
-    assert len(r["entropy"]) == 6 and all(0 <= e <= math.log(2) + 1e-6 for e in r["entropy"])
-    assert r["mean_abs_requested_force"] == []  # CartPole-v1 reports no force
+    assert len(r.extras["entropy"]) == 6 and all(0 <= e <= math.log(2) + 1e-6 for e in r.extras["entropy"])
+    assert r.extras["mean_abs_requested_force"] == []  # CartPole-v1 reports no force
     eg = train(ReinforceConfig(env_id="CartPole-v1", policy="egreedy", policy_kwargs={"epsilon": 0.2},
                                baseline="normalised", episodes=4, test_episodes=1), seed=0)
-    assert {"entropy", "softmax_entropy", "mean_rho"} <= eg.keys()
-    assert eg["entropy"][0] == pytest.approx(D.bernoulli_entropy(0.9))
+    assert {"entropy", "softmax_entropy", "mean_rho"} <= eg.extras.keys()
+    assert eg.extras["entropy"][0] == pytest.approx(D.bernoulli_entropy(0.9))
 
 
 def test_gaussian_runs_record_nothing_new():
     r = train(ReinforceConfig(episodes=3, test_episodes=1), seed=0)
-    assert "entropy" not in r and "mean_rho" not in r
+    assert "entropy" not in r.extras and "mean_rho" not in r.extras
 
 
 def test_softmax_learns_cartpole_v1():
@@ -152,7 +152,7 @@ def test_softmax_learns_cartpole_v1():
     for seed in (0, 2):
         cfg = ReinforceConfig(env_id="CartPole-v1", policy="softmax", policy_kwargs={}, baseline="normalised",
                               episodes=150, test_episodes=0)
-        returns = np.array(train(cfg, seed=seed)["returns"])
+        returns = np.array(train(cfg, seed=seed).returns)
         assert returns[-30:].mean() > 3 * returns[:30].mean()
 
 

@@ -2,15 +2,21 @@
 
 from __future__ import annotations
 
+import ast
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
 
-from helpers.evaluation import EvalEpisodes, Evaluator, action_fn, evaluate, run_episode
+from helpers import evaluation
+from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator, action_fn, evaluate, run_episode
 from helpers.policies import GaussianPolicy
 from helpers.reinforce import test_policy as reinforce_test
 from helpers.rollout import linear_controller, rollout
 from helpers.wrappers import make_env
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 def by_hand(env, act, seed):
@@ -148,3 +154,48 @@ def test_the_evaluator_clock_stops_while_it_evaluates():
     ev(1, None)
     assert ev.paused >= 0.4 and ev.seconds() < 0.2
     assert ev.evaluations.seconds[1] < 0.2
+
+
+# ------------------------------------------------------------------ one path, one threshold
+def _env_step_calls() -> set[str]:
+    """``module:function`` of every ``<...>env.step(...)`` call in helpers/."""
+    found = set()
+    for path in sorted((REPO_ROOT / "helpers").rglob("*.py")):
+        module = ".".join(path.relative_to(REPO_ROOT).with_suffix("").parts)
+
+        def visit(node: ast.AST, where: list[str], module: str = module) -> None:
+            for child in ast.iter_child_nodes(node):
+                inner = where + [child.name] if isinstance(child, (ast.FunctionDef, ast.ClassDef)) else where
+                if (isinstance(child, ast.Call) and isinstance(child.func, ast.Attribute)
+                        and child.func.attr == "step" and ast.unparse(child.func.value).endswith("env")):
+                    found.add(f"{module}:{'.'.join(inner)}")
+                visit(child, inner)
+
+        visit(ast.parse(path.read_text()), [])
+    return found
+
+
+def test_episodes_are_run_in_one_place():
+    """Only run_episode steps an env to the end of an episode; the others are the trainers' collectors
+    (whose steps are training data), the wrappers' own ``step`` and the exercise checks' replicas."""
+    assert _env_step_calls() == {
+        "helpers.evaluation:run_episode",
+        "helpers.reinforce:train",
+        "helpers.actor_critic:Collector.collect",
+        "helpers.bounds:ActionPenalty.step",
+        "helpers.bounds:ForceCurriculum.step",
+        "helpers.checks.nb00:_env_step",
+        "helpers.checks.nb02:_collect",
+    }
+
+
+def test_the_solved_threshold_is_defined_once():
+    from helpers import actor_critic, sb3
+    from helpers.studies import nb05
+
+    assert SOLVED_RETURN == 475.0
+    assert actor_critic.SOLVED_RETURN is sb3.SOLVED_RETURN is nb05.SOLVED_RETURN is evaluation.SOLVED_RETURN
+    defined = [str(p.relative_to(REPO_ROOT)) for p in (REPO_ROOT / "helpers").rglob("*.py")
+               if any(isinstance(n, ast.Assign) and any(getattr(t, "id", None) == "SOLVED_RETURN" for t in n.targets)
+                      for n in ast.walk(ast.parse(p.read_text())))]
+    assert defined == ["helpers/evaluation.py"]

@@ -417,7 +417,7 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "a tuple": (loop(end="return tuple(episode_returns)"), None),
         "a list of tensors": (loop("episode_returns.append(torch.tensor(rewards).sum())"), "torch tensors"),
         "a tensor": (loop(end="return torch.tensor(episode_returns)"), "returned a Tensor"),
-        "a dict, as train's": (loop(end='return {"returns": episode_returns}'), "returned a dict"),
+        "a dict": (loop(end='return {"returns": episode_returns}'), "returned a dict"),
         "a deque": (loop(end="return collections.deque(episode_returns)"), "return a list"),
     },
     "gaussian_log_prob": {

@@ -125,8 +125,9 @@ def test_parallel_runs_give_the_same_results_as_inline(tmp_path: Path):
     from helpers.reinforce import ReinforceConfig, train
 
     cfg = ReinforceConfig(episodes=8, test_episodes=2)
-    par = run(train, [cfg], seeds=[0, 1], root=tmp_path, n_jobs=2, progress=False)
-    assert par[0][1]["returns"] == train(cfg, 1)["returns"]
+    par = run(train, [cfg], seeds=[0, 1], root=tmp_path, n_jobs=2, progress=False, parse=TrainResult.from_dict)
+    inline = train(cfg, 1)
+    assert (par[0][1].returns, par[0][1].test_returns) == (inline.returns, inline.test_returns)
 
 
 def test_a_record_is_stored_as_plain_data_and_parsed_back_computed_or_cached(tmp_path: Path):

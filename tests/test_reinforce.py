@@ -12,6 +12,7 @@ from torch.distributions import Normal
 from helpers.policies import GaussianPolicy, NumpyMLP, mlp
 from helpers.registry import make_policy
 from helpers.reinforce import ReinforceConfig, episode_weights, train
+from helpers.results import TrainResult
 from helpers.returns import discounted_returns, normalise
 
 
@@ -99,20 +100,22 @@ def test_bad_config_and_policy():
 @pytest.mark.parametrize("baseline", ["none", "constant", "normalised", "value"])
 def test_train_tiny_budget(baseline):
     r = train(ReinforceConfig(baseline=baseline, episodes=5, test_episodes=3), seed=0)
-    assert len(r["returns"]) == len(r["lengths"]) == len(r["grad_norms"]) == 5
-    assert r["returns"] == r["lengths"]  # reward 1 per step
-    assert r["steps"] == sum(r["lengths"])
-    assert len(r["test_returns"]) == 3 and r["test_return"] == np.mean(r["test_returns"])
-    assert all(0 <= c <= 1 for c in r["clip_fraction"])
-    assert all(a <= q + 1e-12 for a, q in zip(r["mean_abs_applied_force"], r["mean_abs_requested_force"], strict=True))
+    assert isinstance(r, TrainResult) and r.evaluations is None and r.solved_step is None
+    x = r.extras
+    assert len(r.returns) == len(r.lengths) == len(x["grad_norms"]) == 5
+    assert r.returns == r.lengths  # reward 1 per step
+    assert r.steps == sum(r.lengths) and r.seconds > 0
+    assert len(r.test_returns) == 3 and r.test_return == np.mean(r.test_returns)
+    assert all(0 <= c <= 1 for c in x["clip_fraction"])
+    assert all(a <= q + 1e-12 for a, q in zip(x["mean_abs_applied_force"], x["mean_abs_requested_force"], strict=True))
+    assert sorted(x) == ["clip_fraction", "grad_norms", "mean_abs_applied_force", "mean_abs_requested_force"]
 
 
 def test_same_seed_same_curve_other_seed_other_curve():
     cfg = ReinforceConfig(baseline="constant", episodes=20, test_episodes=2)
     a, b, c = train(cfg, 4), train(cfg, 4), train(cfg, 5)
-    for key in ("returns", "grad_norms", "test_returns"):
-        assert a[key] == b[key]
-    assert a["returns"] != c["returns"]
+    assert (a.returns, a.extras["grad_norms"], a.test_returns) == (b.returns, b.extras["grad_norms"], b.test_returns)
+    assert a.returns != c.returns
 
 
 def test_learning_happens():
@@ -120,7 +123,7 @@ def test_learning_happens():
     for seed in range(3):
         trained = train(ReinforceConfig(baseline="value", episodes=300, test_episodes=10), seed=seed)
         untrained = train(ReinforceConfig(baseline="value", episodes=1, test_episodes=10), seed=seed)
-        assert trained["test_return"] > 2 * untrained["test_return"]
+        assert trained.test_return > 2 * untrained.test_return
 
 
 def test_descending_the_loss_raises_the_log_prob_of_good_actions():
@@ -207,5 +210,6 @@ PINNED = {
 def test_short_run_is_pinned(baseline):
     returns, test_returns, grad_norms = PINNED[baseline]
     r = train(ReinforceConfig(baseline=baseline, episodes=6, test_episodes=2), seed=0)
-    assert r["returns"] == returns and r["lengths"] == returns and r["test_returns"] == test_returns
-    np.testing.assert_allclose(r["grad_norms"], grad_norms, rtol=1e-5)  # 6 digits kept; another BLAS may round apart
+    assert r.returns == returns and r.lengths == returns and r.test_returns == test_returns
+    # 6 digits kept; another BLAS may round apart
+    np.testing.assert_allclose(r.extras["grad_norms"], grad_norms, rtol=1e-5)

@@ -519,7 +519,7 @@ def test_the_check_is_fast():
 def test_simulate_without_a_slip_is_train(baseline):
     for config in (ReinforceConfig(baseline=baseline, test_episodes=0),
                    ReinforceConfig(baseline=baseline, test_episodes=0, wrappers=PENALTY, gamma=0.9)):
-        assert _simulate(config, 3, 6) == train(replace(config, episodes=6), 3)["returns"]
+        assert _simulate(config, 3, 6) == train(replace(config, episodes=6), 3).returns
 
 
 def test_every_slip_shows_in_some_case():
@@ -569,7 +569,7 @@ def test_the_watch_leaves_the_classes_as_they_were():
 
 def test_the_reference_is_trains_returns_and_whose_says_so():
     config = replace(ReinforceConfig(baseline="constant"), episodes=1000)
-    assert reference_reinforce(config, 2, 5) == train(replace(config, episodes=5, test_episodes=0), 2)["returns"]
+    assert reference_reinforce(config, 2, 5) == train(replace(config, episodes=5, test_episodes=0), 2).returns
     assert EXERCISES["reinforce"][0] == "nb02"
     reference, _ = lookup("reinforce")
     assert whose(reference) == "reference" and whose(with_slip(None)) == "yours"

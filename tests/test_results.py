@@ -1,4 +1,4 @@
-"""helpers.results: the record of a training run, its JSON round trip and its checks."""
+"""helpers.results: the one record every trainer returns, its JSON round trip and its checks."""
 
 from __future__ import annotations
 
@@ -8,6 +8,10 @@ import math
 
 import pytest
 
+from helpers.actor_critic import ActorCriticConfig
+from helpers.actor_critic import train as train_actor_critic
+from helpers.reinforce import ReinforceConfig
+from helpers.reinforce import train as train_reinforce
 from helpers.results import Evaluations, TrainResult
 
 
@@ -69,3 +73,16 @@ def test_from_dict_rejects_damaged_data():
         TrainResult.from_dict({**d, "steps": -1})
     with pytest.raises(ValueError, match="needs a dict"):
         TrainResult.from_dict("not a dict")  # type: ignore[arg-type]
+
+
+def test_every_trainer_returns_one_with_the_same_names():
+    """REINFORCE and the actor-critic (and helpers.sb3.train, tests/test_sb3.py) return a TrainResult."""
+    rf = train_reinforce(ReinforceConfig(episodes=3, test_episodes=2), seed=0)
+    ac = train_actor_critic(ActorCriticConfig(total_steps=64, n_steps=32, eval_every=32, eval_episodes=1,
+                                              test_episodes=2), seed=0)
+    for r in (rf, ac):
+        assert isinstance(r, TrainResult)
+        assert r.steps > 0 and r.seconds > 0 and len(r.test_returns) == 2 and len(r.returns) == len(r.lengths)
+        assert TrainResult.from_dict(json.loads(json.dumps(r.to_dict()))).to_dict() == r.to_dict()
+    assert rf.steps == sum(rf.lengths) and rf.evaluations is None
+    assert ac.steps == 64 and ac.evaluations.steps == [0, 32, 64]

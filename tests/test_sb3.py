@@ -17,6 +17,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from helpers.envs import make
+from helpers.results import TrainResult
 from helpers.rollout import linear_controller
 from helpers.sb3 import (
     EVAL_ENVS,
@@ -24,12 +25,12 @@ from helpers.sb3 import (
     TUNING,
     PPOConfig,
     SACConfig,
-    SB3Run,
     field_docs,
     format_table,
     get_config,
     make_model,
     settings_table,
+    summary,
     train,
 )
 
@@ -37,7 +38,7 @@ from helpers.sb3 import (
 SMALL_PPO = {"n_steps": 64, "batch_size": 32, "n_epochs": 2}
 
 
-def tiny(algo: str, seed: int = 0, **kwargs) -> SB3Run:
+def tiny(algo: str, seed: int = 0, **kwargs) -> TrainResult:
     args = {
         "settings": "default",
         "seed": seed,
@@ -53,79 +54,83 @@ def tiny(algo: str, seed: int = 0, **kwargs) -> SB3Run:
 
 
 @pytest.fixture(scope="module", params=["ppo", "sac"])
-def run(request) -> SB3Run:
+def run(request) -> TrainResult:
     return tiny(request.param)
 
 
 # ------------------------------------------------------------------------- fields
-def test_curve_fields_have_consistent_lengths(run: SB3Run):
-    n = len(run.eval_steps)
+def test_curve_fields_have_consistent_lengths(run: TrainResult):
+    ev = run.evaluations
+    n = len(ev.steps)
     assert n >= 2
-    assert len(run.eval_seconds) == len(run.eval_mean) == len(run.eval_std) == n
-    assert run.eval_steps[0] == 0 and 0.0 <= run.eval_seconds[0] < 0.5
-    assert all(b > a for a, b in zip(run.eval_steps, run.eval_steps[1:], strict=False))
-    assert all(b >= a for a, b in zip(run.eval_seconds, run.eval_seconds[1:], strict=False))
-    assert run.eval_steps[-1] == run.train_steps
-    m = len(run.episode_returns)
+    assert len(ev.seconds) == len(ev.mean) == len(ev.std) == n
+    assert ev.steps[0] == 0 and 0.0 <= ev.seconds[0] < 0.5
+    assert all(b > a for a, b in zip(ev.steps, ev.steps[1:], strict=False))
+    assert all(b >= a for a, b in zip(ev.seconds, ev.seconds[1:], strict=False))
+    assert ev.steps[-1] == run.steps
+    m = len(run.returns)
     assert m >= 1
-    assert len(run.episode_lengths) == len(run.episode_end_steps) == len(run.episode_end_seconds) == m
-    assert all(b >= a for a, b in zip(run.episode_end_steps, run.episode_end_steps[1:], strict=False))
+    ends = run.extras["episode_end_steps"]
+    assert len(run.lengths) == len(ends) == len(run.extras["episode_end_seconds"]) == m
+    assert all(b >= a for a, b in zip(ends, ends[1:], strict=False))
 
 
-def test_evaluations_every_eval_every_steps(run: SB3Run):
+def test_evaluations_every_eval_every_steps(run: TrainResult):
     # one env, so evaluations land exactly on multiples of eval_every
-    assert run.eval_steps == list(range(0, run.train_steps + 1, run.eval_every))
+    assert run.evaluations.steps == list(range(0, run.steps + 1, run.extras["eval_every"]))
 
 
-def test_values_make_sense_for_this_env(run: SB3Run):
+def test_values_make_sense_for_this_env(run: TrainResult):
     # reward 1 per step: a return is a length, the Monitor's and the test's alike
-    assert run.episode_returns == [float(n) for n in run.episode_lengths]
-    assert sum(run.episode_lengths) <= run.train_steps
-    assert all(1 <= n <= 500 for n in run.episode_lengths)
-    assert all(1 <= m <= 500 for m in run.eval_mean)
-    assert len(run.test_returns) == len(run.test_lengths) == 3
-    assert run.test_returns == [float(n) for n in run.test_lengths]
-    assert run.test_mean == pytest.approx(np.mean(run.test_returns))
-    assert run.train_seconds > 0 and run.eval_wall_seconds > 0
-    assert run.stop_reason == "budget" and run.solved_step is None and not run.solved
-    assert run.settings == ("custom" if run.algo == "ppo" else "default")
-    assert "Average test reward" in run.summary()
+    x = run.extras
+    assert run.returns == [float(n) for n in run.lengths]
+    assert sum(run.lengths) <= run.steps
+    assert all(1 <= n <= 500 for n in run.lengths)
+    assert all(1 <= m <= 500 for m in run.evaluations.mean)
+    assert len(run.test_returns) == len(x["test_lengths"]) == 3
+    assert run.test_returns == [float(n) for n in x["test_lengths"]]
+    assert run.test_return == pytest.approx(np.mean(run.test_returns))
+    assert run.seconds > 0 and x["eval_wall_seconds"] > 0
+    assert x["stop_reason"] == "budget" and run.solved_step is None
+    assert x["settings"] == ("custom" if x["algo"] == "ppo" else "default")
+    assert "Average test reward" in summary(run) and f"({run.steps} steps" in summary(run)
 
 
 def test_train_steps_match_the_budget():
-    assert tiny("sac").train_steps == 256
+    assert tiny("sac").steps == 256
     # PPO finishes its rollout: the budget rounded up to a multiple of n_steps * n_envs
-    assert tiny("ppo", overrides={**SMALL_PPO, "n_steps": 96}).train_steps == 288
+    assert tiny("ppo", overrides={**SMALL_PPO, "n_steps": 96}).steps == 288
 
 
 # ---------------------------------------------------------------------- plain data
-def test_json_round_trip(run: SB3Run):
+def test_json_round_trip(run: TrainResult):
     text = json.dumps(run.to_dict())
-    back = SB3Run.from_dict(json.loads(text))
+    back = TrainResult.from_dict(json.loads(text))
     assert back == run
-    assert back.test_mean == run.test_mean
+    assert back.test_return == run.test_return
 
 
-def test_from_dict_rejects_damaged_data(run: SB3Run):
+def test_from_dict_rejects_damaged_data(run: TrainResult):
     data = run.to_dict()
     with pytest.raises(ValueError, match="missing"):
-        SB3Run.from_dict({k: v for k, v in data.items() if k != "eval_mean"})
+        TrainResult.from_dict({k: v for k, v in data.items() if k != "evaluations"})
     with pytest.raises(ValueError, match="unknown"):
-        SB3Run.from_dict({**data, "extra": 1})
+        TrainResult.from_dict({**data, "extra": 1})
+    ev = data["evaluations"]
     with pytest.raises(ValueError, match="different lengths"):
-        SB3Run.from_dict({**data, "eval_mean": data["eval_mean"][:-1]})
+        TrainResult.from_dict({**data, "evaluations": {**ev, "mean": ev["mean"][:-1]}})
     with pytest.raises(ValueError, match="needs a dict"):
-        SB3Run.from_dict([1, 2])  # type: ignore[arg-type]
+        TrainResult.from_dict([1, 2])  # type: ignore[arg-type]
 
 
 # -------------------------------------------------------------------------- seeding
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_same_seed_same_curve(algo: str):
     a, b, c = tiny(algo, seed=3), tiny(algo, seed=3), tiny(algo, seed=4)
-    assert a.eval_mean == b.eval_mean and a.eval_std == b.eval_std
-    assert a.episode_returns == b.episode_returns
+    assert a.evaluations.mean == b.evaluations.mean and a.evaluations.std == b.evaluations.std
+    assert a.returns == b.returns
     assert a.test_returns == b.test_returns
-    assert (a.episode_returns, a.eval_mean) != (c.episode_returns, c.eval_mean)
+    assert (a.returns, a.evaluations.mean) != (c.returns, c.evaluations.mean)
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
@@ -134,15 +139,16 @@ def test_first_evaluation_is_the_deterministic_initial_policy(algo: str, eval_en
     """Step 0 of the curve: evaluate_policy(deterministic=True) of the seeded model on ``eval_envs`` copies
     of the env, copy i seeded seed + 10_000 + i."""
     r = tiny(algo, seed=5, eval_envs=eval_envs)
-    assert r.eval_envs == eval_envs
-    model = make_model(algo, get_config(algo, "default", r.config), seed=5)  # run.config rebuilds the config
+    assert r.extras["eval_envs"] == eval_envs
+    model = make_model(algo, get_config(algo, "default", r.extras["config"]), seed=5)  # it rebuilds the config
 
     def eval_env():
         return make_vec_env(make, n_envs=eval_envs, seed=5 + 10_000, vec_env_cls=DummyVecEnv)
 
-    mean, std = evaluate_policy(model, eval_env(), n_eval_episodes=r.n_eval_episodes, deterministic=True)
-    assert (r.eval_mean[0], r.eval_std[0]) == (mean, std)
-    stochastic = evaluate_policy(model, eval_env(), n_eval_episodes=r.n_eval_episodes, deterministic=False)
+    n = r.extras["n_eval_episodes"]
+    mean, std = evaluate_policy(model, eval_env(), n_eval_episodes=n, deterministic=True)
+    assert (r.evaluations.mean[0], r.evaluations.std[0]) == (mean, std)
+    stochastic = evaluate_policy(model, eval_env(), n_eval_episodes=n, deterministic=False)
     assert stochastic != (mean, std)
 
 
@@ -150,7 +156,7 @@ def test_test_episodes_shared_between_the_copies():
     """100 test episodes on 10 copies (the default), or a number the copies do not divide: exactly as many
     returns as asked, and more copies than episodes is allowed (one per episode)."""
     r = tiny("sac", n_test_episodes=7, eval_envs=3)
-    assert len(r.test_returns) == len(r.test_lengths) == 7
+    assert len(r.test_returns) == len(r.extras["test_lengths"]) == 7
     assert len(tiny("sac", n_test_episodes=2, eval_envs=10).test_returns) == 2
     assert train.__kwdefaults__["eval_envs"] == EVAL_ENVS == 10
 
@@ -158,32 +164,31 @@ def test_test_episodes_shared_between_the_copies():
 def test_training_changes_the_policy():
     """The evaluations after updates differ from the one before: training did something."""
     r = tiny("sac", total_timesteps=400, eval_every=200)
-    assert len(set(r.eval_mean)) > 1
+    assert len(set(r.evaluations.mean)) > 1
 
 
 # ----------------------------------------------------------------------- stopping
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_early_stop_at_a_low_target(algo: str):
     r = tiny(algo, target=1.0, stop_on_target=True, total_timesteps=2000)
-    assert r.stop_reason == "target"
+    assert r.extras["stop_reason"] == "target"
     assert r.solved_step == 0 and r.solved_seconds is not None and r.solved_seconds < 0.5
-    assert r.train_steps < 2000
-    assert r.solved
+    assert r.steps < 2000
 
 
 def test_no_stop_without_asking():
     r = tiny("sac", target=1.0, stop_on_target=False)
-    assert r.solved_step == 0 and r.stop_reason == "budget" and r.train_steps == 256
+    assert r.solved_step == 0 and r.extras["stop_reason"] == "budget" and r.steps == 256
 
 
 def test_unreachable_target_is_not_solved():
     r = tiny("sac", target=501.0, stop_on_target=True)
-    assert r.stop_reason == "budget" and r.solved_step is None and r.solved_seconds is None
+    assert r.extras["stop_reason"] == "budget" and r.solved_step is None and r.solved_seconds is None
 
 
 def test_time_cap_stops_training():
     r = tiny("sac", max_seconds=1e-9, total_timesteps=5000)
-    assert r.stop_reason == "time" and r.train_steps < 5000
+    assert r.extras["stop_reason"] == "time" and r.steps < 5000
 
 
 # ------------------------------------------------------------------------ settings
@@ -250,8 +255,8 @@ def test_overrides_and_custom_configs():
     assert c.learning_rate == 5e-4 and c.net_arch == (32,) and c.gamma == SETTINGS["sac"]["tuned"].gamma
     assert get_config("ppo", PPOConfig(n_steps=128)).n_steps == 128
     r = tiny("sac", settings=SACConfig(net_arch=(16,), learning_starts=50), total_timesteps=100, eval_every=50)
-    assert r.settings == "custom" and r.config["net_arch"] == [16]
-    json.dumps(r.config)
+    assert r.extras["settings"] == "custom" and r.extras["config"]["net_arch"] == [16]
+    json.dumps(r.extras["config"])
 
 
 # ---------------------------------------------------------------------- truncation

@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from helpers.reinforce import ReinforceConfig  # noqa: E402
+from helpers.results import TrainResult  # noqa: E402
 from helpers.studies import FIGURES, TABLES  # noqa: E402
 from helpers.studies import nb02 as study  # noqa: E402
 
@@ -49,8 +50,8 @@ def test_configs_are_the_course_template_and_shared_between_studies():
 
 
 def fake_runs(test_returns):
-    return [{"test_return": t, "returns": [1.0, 2.0], "lengths": [10, 30], "grad_norms": [1.0, 3.0]}
-            for t in test_returns]
+    return [TrainResult(steps=40, seconds=1.0, returns=[1.0, 2.0], lengths=[10, 30], test_returns=[t],
+                        extras={"grad_norms": [1.0, 3.0]}) for t in test_returns]
 
 
 def test_summaries_and_the_course_columns():
@@ -116,7 +117,7 @@ def tiny_cache(tmp_path_factory: pytest.TempPathFactory):
 def test_studies_run_on_a_tiny_budget(tiny_cache):
     res = study.variants()
     assert list(res) == list(study.VARIANTS)
-    assert all(len(runs) == 2 and len(runs[0]["returns"]) == 6 for runs in res.values())
+    assert all(len(runs) == 2 and len(runs[0].returns) == 6 for runs in res.values())
     sweep = study.lr_sweep()
     assert sweep["constant"][5e-3][0] == res["constant"][0]  # the same cached run
     grid = study.centre_and_scale()
@@ -124,7 +125,7 @@ def test_studies_run_on_a_tiny_budget(tiny_cache):
     bs = study.baseline_sweep()
     assert bs[0.0] == res["none"] and bs[20.0] == res["constant"]
     before = study.untrained()
-    assert len(before) == 2 and all(len(r["returns"]) == 1 for r in before)
+    assert len(before) == 2 and all(len(r.returns) == 1 for r in before)
 
 
 @pytest.mark.parametrize("name", FIGURE_NAMES)

@@ -13,19 +13,18 @@ matplotlib.use("Agg")
 
 from helpers import sb3  # noqa: E402
 from helpers.reinforce import ReinforceConfig  # noqa: E402
+from helpers.results import Evaluations, TrainResult  # noqa: E402
 from helpers.studies import FIGURES, TABLES, nb05  # noqa: E402
 
 
 def fake_run(steps, means, seconds=None, test=500.0, total=None):
-    """A result dict with the fields the summaries read."""
+    """A result with the fields the summaries read."""
     seconds = seconds if seconds is not None else [s / 1000 for s in steps]
     solved = next((i for i, m in enumerate(means) if m >= 475), None)
-    return {
-        "eval_steps": list(steps), "eval_seconds": list(seconds), "eval_mean": list(means),
-        "solved_step": None if solved is None else steps[solved],
-        "solved_seconds": None if solved is None else seconds[solved],
-        "test_returns": [test] * 4, "train_seconds": seconds[-1], "steps": total or steps[-1],
-    }
+    ev = Evaluations(list(steps), list(seconds), list(means), [0.0] * len(means),
+                     solved_step=None if solved is None else steps[solved],
+                     solved_seconds=None if solved is None else seconds[solved])
+    return TrainResult(steps=total or steps[-1], seconds=seconds[-1], evaluations=ev, test_returns=[test] * 4)
 
 
 def test_report_registry_has_the_figures_and_tables():
@@ -39,16 +38,17 @@ def test_reinforce_with_evaluation_keeps_the_training_and_adds_a_curve():
     cfg = ReinforceConfig(baseline="constant", episodes=6, test_episodes=2)
     job = nb05.ReinforceEval(cfg, eval_every=50, eval_episodes=1)
     out = nb05.train_reinforce(job, seed=2)
-    json.dumps(out)
+    assert TrainResult.from_dict(json.loads(json.dumps(out.to_dict()))) == out
     from helpers.reinforce import train
 
     plain = train(cfg, 2)
-    assert out["returns"] == plain["returns"] and out["test_returns"] == plain["test_returns"]
-    assert out["eval_steps"][0] == plain["lengths"][0]  # after the first episode
-    assert out["eval_steps"][-1] == plain["steps"]  # and after the last
-    assert out["episode_end_steps"] == list(np.cumsum(plain["lengths"]))
-    assert len(out["eval_mean"]) == len(out["eval_seconds"]) == len(out["eval_steps"])
-    assert "solved_step" in out
+    assert out.returns == plain.returns and out.test_returns == plain.test_returns
+    assert plain.evaluations is None and out.evaluations is not None
+    assert out.evaluations.steps[0] == plain.lengths[0]  # after the first episode
+    assert out.evaluations.steps[-1] == plain.steps  # and after the last
+    assert out.extras["episode_end_steps"] == list(np.cumsum(plain.lengths))
+    assert len(out.evaluations.mean) == len(out.evaluations.seconds) == len(out.evaluations.steps)
+    assert out.extras["grad_norms"] == plain.extras["grad_norms"]
 
 
 def test_sb3_job_key_holds_the_resolved_settings():

@@ -462,7 +462,7 @@ order (a float32 G, torch's mean for numpy's) stays within 3e-7 over a case; the
 
 def reference_reinforce(config: ReinforceConfig, seed: int, episodes: int) -> list[float]:
     """The training returns of ``helpers.reinforce.train`` for ``episodes`` episodes: exercise 3's reference."""
-    return list(train(replace(config, episodes=episodes, test_episodes=0), seed)["returns"])
+    return list(train(replace(config, episodes=episodes, test_episodes=0), seed).returns)
 
 
 @dataclass

@@ -9,9 +9,10 @@ and explains how SB3 treats the actions and the time limit, and where in its sou
 - :mod:`helpers.sb3.settings`: :class:`PPOConfig`/:class:`SACConfig`, SB3's defaults and
   our tuned settings (``SETTINGS``, and how they were found: ``TUNING``), ``get_config``,
   ``settings_table`` for a notebook;
-- :mod:`helpers.sb3.training`: ``train`` runs one training and returns an ``SB3Run``
-  (lists and numbers only, ``to_dict``/``from_dict`` for a JSON cache), with
-  ``make_model``, ``make_eval_env`` and the ``EvalCallback`` it uses.
+- :mod:`helpers.sb3.training`: ``train`` runs one training and returns a
+  ``helpers.results.TrainResult`` (as the course's own trainers; ``to_dict``/``from_dict``
+  for a JSON cache), with ``make_model``, ``make_eval_env`` and the ``EvalCallback`` it
+  uses; ``summary`` puts a result in one line.
 
 Every public name of both is importable from ``helpers.sb3``.
 """
@@ -33,7 +34,16 @@ from helpers.sb3.settings import (
     get_config,
     settings_table,
 )
-from helpers.sb3.training import EVAL_ENVS, SOLVED_RETURN, EvalCallback, SB3Run, make_eval_env, make_model, train
+from helpers.sb3.training import (
+    EVAL_ENVS,
+    SOLVED_RETURN,
+    EvalCallback,
+    evaluation_episodes,
+    make_eval_env,
+    make_model,
+    summary,
+    train,
+)
 
 __all__ = [
     "ALGOS",
@@ -49,14 +59,15 @@ __all__ = [
     "EvalCallback",
     "PPOConfig",
     "SACConfig",
-    "SB3Run",
     "SettingsName",
     "Tuning",
     "field_docs",
     "format_table",
+    "evaluation_episodes",
     "get_config",
     "make_eval_env",
     "make_model",
     "settings_table",
+    "summary",
     "train",
 ]

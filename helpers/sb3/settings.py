@@ -283,7 +283,7 @@ def get_config(
 
     ``overrides`` maps field names of :class:`PPOConfig`/:class:`SACConfig` to values,
     e.g. ``{"learning_rate": 1e-3}``; an unknown name raises a ``ValueError``.
-    ``get_config(run.algo, "default", run.config)`` rebuilds the config of an ``SB3Run``.
+    ``get_config(x["algo"], "default", x["config"])`` rebuilds the config of a ``train`` result's ``extras`` x.
     """
     algo = _check_algo(algo)
     cls = _CONFIG_CLASSES[algo]

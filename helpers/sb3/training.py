@@ -1,8 +1,10 @@
-"""Training SB3's PPO and SAC: the model, the evaluation callback and envs, :func:`train`, and its record.
+"""Training SB3's PPO and SAC: the model, the evaluation callback and envs, :func:`train`.
 
 :func:`train` builds the model (:func:`make_model`) and the evaluation envs
-(:func:`make_eval_env`), trains with an :class:`EvalCallback` and returns an
-:class:`SB3Run`: lists and numbers only, ``to_dict``/``from_dict`` for a JSON cache.
+(:func:`make_eval_env`), trains with an :class:`EvalCallback` (which runs the
+``helpers.evaluation.Evaluator`` every trainer uses, with SB3's ``evaluate_policy``
+for the episodes) and returns a ``helpers.results.TrainResult``, as the course's
+own trainers do; :func:`summary` puts it in one line.
 
 Timing: wall-clock seconds of training (environment steps and gradient updates), from
 the start of ``learn`` (after the model is built), evaluation time excluded. Seeds fix
@@ -15,8 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -30,204 +31,90 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from helpers.envs import make
+from helpers.evaluation import SOLVED_RETURN, Evaluator
+from helpers.results import TrainResult
 from helpers.sb3.settings import Algo, Config, PPOConfig, SettingsName, _check_algo, _check_positive_int, get_config
 
-SOLVED_RETURN = 475.0
-"""The usual "solved" threshold for 500-step CartPole: mean deterministic return >= 475."""
 EVAL_ENVS = 10
 """Evaluation episodes run on up to this many copies of the env at once (one batched forward pass per step)."""
 
 _ALGO_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC}
 
 
-# ---------------------------------------------------------------------------- result
-@dataclass
-class SB3Run:
-    """One training run of :func:`train`: its settings, learning curves and final test, as plain data.
-
-    Evaluation curve (one entry per evaluation, the first at step 0, before training):
-    ``eval_steps``, ``eval_seconds``, ``eval_mean``, ``eval_std``. Training episodes
-    (from SB3's ``Monitor``, in the order they ended): ``episode_returns``,
-    ``episode_lengths``, ``episode_end_steps``, ``episode_end_seconds``. Seconds are
-    wall-clock seconds of training, evaluation time excluded.
-    """
-
-    algo: str
-    """"ppo" or "sac"."""
-    settings: str
-    """"default", "tuned", or "custom" for a config passed as is or with overrides."""
-    config: dict[str, Any]
-    """The PPOConfig/SACConfig fields used (net_arch as a list)."""
-    seed: int
-    """Seed of SB3 (python, numpy, torch) and of the training env; eval/test copy i uses seed + 10_000/20_000 + i."""
-    total_timesteps: int
-    """The training budget in env steps (training may stop earlier)."""
-    eval_every: int
-    """Env steps between two evaluations."""
-    n_eval_episodes: int
-    """Deterministic episodes per evaluation."""
-    target: float
-    """Mean deterministic return counted as solved."""
-    stop_on_target: bool
-    """Whether training stopped at the first evaluation reaching ``target``."""
-    max_seconds: float | None
-    """Training-time cap in seconds, or None."""
-    eval_envs: int = 1
-    """Copies of the env each evaluation and the test ran on at once."""
-    eval_steps: list[int] = field(default_factory=list)
-    """Env steps done at each evaluation."""
-    eval_seconds: list[float] = field(default_factory=list)
-    """Training seconds at each evaluation (evaluation time excluded)."""
-    eval_mean: list[float] = field(default_factory=list)
-    """Mean return of the deterministic policy at each evaluation."""
-    eval_std: list[float] = field(default_factory=list)
-    """Standard deviation of those returns."""
-    episode_returns: list[float] = field(default_factory=list)
-    """Return of each training episode (stochastic policy, exploration included)."""
-    episode_lengths: list[int] = field(default_factory=list)
-    """Length of each training episode."""
-    episode_end_steps: list[int] = field(default_factory=list)
-    """Env steps done when each training episode ended."""
-    episode_end_seconds: list[float] = field(default_factory=list)
-    """Training seconds when each training episode ended."""
-    solved_step: int | None = None
-    """Env steps at the first evaluation with mean >= target, or None."""
-    solved_seconds: float | None = None
-    """Training seconds at that evaluation, or None."""
-    stop_reason: str = "budget"
-    """Why training ended: "budget" (total_timesteps), "target" or "time" (max_seconds)."""
-    train_steps: int = 0
-    """Env steps done in all."""
-    train_seconds: float = 0.0
-    """Training seconds in all (evaluation time excluded)."""
-    eval_wall_seconds: float = 0.0
-    """Seconds spent in the evaluations during training."""
-    test_returns: list[float] = field(default_factory=list)
-    """Returns of the final test: n_test_episodes deterministic episodes on fresh envs."""
-    test_lengths: list[int] = field(default_factory=list)
-    """Lengths of the final test episodes."""
-    versions: dict[str, str] = field(default_factory=dict)
-    """Library versions the run was made with."""
-
-    @property
-    def solved(self) -> bool:
-        return self.solved_step is not None
-
-    @property
-    def test_mean(self) -> float:
-        """The course's "Average test reward" (NaN without a test)."""
-        return float(np.mean(self.test_returns)) if self.test_returns else float("nan")
-
-    @property
-    def test_std(self) -> float:
-        return float(np.std(self.test_returns)) if self.test_returns else float("nan")
-
-    @property
-    def test_mean_length(self) -> float:
-        """The course's "episode length" (NaN without a test)."""
-        return float(np.mean(self.test_lengths)) if self.test_lengths else float("nan")
-
-    def summary(self) -> str:
-        """One line in the course's words: test reward and episode length, steps, seconds."""
-        solved = f"solved at {self.solved_step} steps / {self.solved_seconds:.1f} s" if self.solved else "not solved"
-        return (
-            f"{self.algo.upper()} {self.settings} seed {self.seed}: Average test reward: {self.test_mean:.2f} "
-            f"+- {self.test_std:.2f} episode length: {self.test_mean_length:.1f} "
-            f"({self.train_steps} steps, {self.train_seconds:.1f} s of training, {solved})"
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data for ``json.dumps`` (lists, numbers, strings, None)."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> SB3Run:
-        """The inverse of :meth:`to_dict`; missing or unknown keys raise a ``ValueError``."""
-        if not isinstance(data, dict):
-            raise ValueError(f"SB3Run.from_dict needs a dict, got {type(data).__name__}")
-        names = {f.name for f in dataclasses.fields(cls)}
-        missing, unknown = sorted(names - set(data)), sorted(set(data) - names)
-        if missing or unknown:
-            raise ValueError(f"not an SB3Run dict: missing {missing}, unknown {unknown}")
-        run = cls(**data)
-        lengths = {len(run.eval_steps), len(run.eval_seconds), len(run.eval_mean), len(run.eval_std)}
-        ep = {len(run.episode_returns), len(run.episode_lengths), len(run.episode_end_steps)}
-        if len(lengths) != 1 or len(ep | {len(run.episode_end_seconds)}) != 1:
-            raise ValueError("not an SB3Run dict: curve lists of different lengths")
-        return run
-
-
 # -------------------------------------------------------------------------- callback
 class EvalCallback(BaseCallback):
-    """Every ``eval_every`` env steps, evaluate the deterministic policy and record it into ``run``.
+    """Runs ``evaluator`` (``helpers.evaluation.Evaluator``) every ``evaluator.every`` env steps during ``learn``.
 
-    Also reads the training episodes off ``info["episode"]`` (SB3's ``Monitor``),
-    keeps a training clock that stops during evaluations, and stops training
-    (``_on_step`` returns False) at the target if ``run.stop_on_target``, or when the
-    clock passes ``run.max_seconds``.
+    Also reads the training episodes off ``info["episode"]`` (SB3's ``Monitor``)
+    into ``returns``, ``lengths``, ``episode_end_steps`` and
+    ``episode_end_seconds``, and stops training (``_on_step`` returns False) at
+    the target if ``stop_on_target``, or when the evaluator's training clock
+    passes ``max_seconds``; ``stop_reason`` says which ("budget" otherwise).
     """
 
-    def __init__(self, run: SB3Run, eval_env: VecEnv) -> None:
+    def __init__(self, evaluator: Evaluator, stop_on_target: bool = False, max_seconds: float | None = None) -> None:
         super().__init__(verbose=0)
-        self.run = run
-        self.eval_env = eval_env
-        self._t0 = 0.0
-        self._eval_time = 0.0
-        self._next_eval = run.eval_every
-        self._last_eval_step = -1
-
-    def train_seconds(self) -> float:
-        """Wall seconds since training started, minus the time spent evaluating."""
-        return time.perf_counter() - self._t0 - self._eval_time
-
-    def _evaluate(self) -> None:
-        run = self.run
-        seconds = self.train_seconds()
-        start = time.perf_counter()
-        mean, std = evaluate_policy(
-            self.model, self.eval_env, n_eval_episodes=run.n_eval_episodes, deterministic=True, warn=False
-        )
-        self._eval_time += time.perf_counter() - start
-        run.eval_steps.append(int(self.num_timesteps))
-        run.eval_seconds.append(float(seconds))
-        run.eval_mean.append(float(mean))
-        run.eval_std.append(float(std))
-        self._last_eval_step = int(self.num_timesteps)
-        if run.solved_step is None and mean >= run.target:
-            run.solved_step, run.solved_seconds = int(self.num_timesteps), float(seconds)
+        self.evaluator = evaluator
+        self.stop_on_target, self.max_seconds = stop_on_target, max_seconds
+        self.returns: list[float] = []
+        self.lengths: list[int] = []
+        self.episode_end_steps: list[int] = []
+        self.episode_end_seconds: list[float] = []
+        self.stop_reason = "budget"
+        self.train_steps, self.train_seconds, self.eval_wall_seconds = 0, 0.0, 0.0
 
     def _on_training_start(self) -> None:
-        self._t0 = time.perf_counter()
-        self._evaluate()  # the curve starts at step 0, before any update
+        self.evaluator.start()
+        self.evaluator(int(self.num_timesteps), self.model)  # the curve starts at step 0, before any update
 
     def _on_step(self) -> bool:
-        run = self.run
         for info in self.locals["infos"]:
             episode = info.get("episode")
             if episode is not None:
-                run.episode_returns.append(float(episode["r"]))
-                run.episode_lengths.append(int(episode["l"]))
-                run.episode_end_steps.append(int(self.num_timesteps))
-                run.episode_end_seconds.append(float(self.train_seconds()))
-        if self.num_timesteps >= self._next_eval:
-            self._evaluate()
-            while self._next_eval <= self.num_timesteps:
-                self._next_eval += run.eval_every
-        if run.stop_on_target and run.solved_step is not None:
+                self.returns.append(float(episode["r"]))
+                self.lengths.append(int(episode["l"]))
+                self.episode_end_steps.append(int(self.num_timesteps))
+                self.episode_end_seconds.append(float(self.evaluator.seconds()))
+        solved = self.evaluator(int(self.num_timesteps), self.model)
+        if self.stop_on_target and solved:
             # SB3 cannot stop before the first step: a target met at step 0 stops after it
-            run.stop_reason = "target"
+            self.stop_reason = "target"
             return False
-        if run.max_seconds is not None and self.train_seconds() >= run.max_seconds:
-            run.stop_reason = "time"
+        if self.max_seconds is not None and self.evaluator.seconds() >= self.max_seconds:
+            self.stop_reason = "time"
             return False
         return True
 
     def _on_training_end(self) -> None:
-        self.run.train_seconds = float(self.train_seconds())
-        self.run.train_steps = int(self.num_timesteps)
-        self.run.eval_wall_seconds = float(self._eval_time)
-        if self._last_eval_step != self.num_timesteps:
-            self._evaluate()  # the curve ends where training ended
+        self.train_seconds = float(self.evaluator.seconds())
+        self.train_steps = int(self.num_timesteps)
+        self.eval_wall_seconds = float(self.evaluator.paused)
+        self.evaluator.finish(self.train_steps, self.model)  # the curve ends where training ended
+
+
+def evaluation_episodes(eval_env: VecEnv, n_episodes: int) -> Callable[[BaseAlgorithm], np.ndarray]:
+    """The returns of ``n_episodes`` deterministic episodes of a model on ``eval_env`` (SB3's ``evaluate_policy``)."""
+
+    def episodes(model: BaseAlgorithm) -> np.ndarray:
+        returns, _ = evaluate_policy(model, eval_env, n_eval_episodes=n_episodes, deterministic=True,
+                                     return_episode_rewards=True, warn=False)
+        return np.asarray(returns, dtype=np.float64)
+
+    return episodes
+
+
+def summary(result: TrainResult) -> str:
+    """One line in the course's words about a :func:`train` result: test reward and episode length, steps, seconds."""
+    x = result.extras
+    solved = (f"solved at {result.solved_step} steps / {result.solved_seconds:.1f} s" if result.solved_step is not None
+              else "not solved")
+    test_std = float(np.std(result.test_returns)) if result.test_returns else float("nan")
+    test_length = float(np.mean(x["test_lengths"])) if x["test_lengths"] else float("nan")
+    return (
+        f"{x['algo'].upper()} {x['settings']} seed {x['seed']}: Average test reward: {result.test_return:.2f} "
+        f"+- {test_std:.2f} episode length: {test_length:.1f} "
+        f"({result.steps} steps, {result.seconds:.1f} s of training, {solved})"
+    )
 
 
 # ----------------------------------------------------------------------------- train
@@ -265,8 +152,8 @@ def train(
     overrides: dict[str, Any] | None = None,
     progress_bar: bool = False,
     verbose: int = 0,
-) -> SB3Run:
-    """Train SB3's ``algo`` on ``ContinuousCartPole-v0`` and return its curves and test as an :class:`SB3Run`.
+) -> TrainResult:
+    """Train SB3's ``algo`` on ``ContinuousCartPole-v0``; its curves and test as a ``helpers.results.TrainResult``.
 
     Args:
         algo: ``"ppo"`` (Schulman et al. 2017) or ``"sac"`` (Haarnoja et al. 2018).
@@ -292,7 +179,16 @@ def train(
         verbose: SB3's verbosity (0 silent, 1 training logs).
 
     Returns:
-        An :class:`SB3Run`; ``run.to_dict()`` is JSON-serialisable.
+        A ``TrainResult`` (``to_dict()`` is JSON-serialisable): ``steps``, ``seconds``, the training
+        episodes (``returns``, ``lengths``, from SB3's ``Monitor``), ``evaluations`` (the first at
+        step 0, the last where training ended), ``test_returns``. In ``extras``: the run's settings
+        (``algo``, ``settings``: "default", "tuned", or "custom" for a config passed as is or with
+        overrides, ``config``: the PPOConfig/SACConfig fields, ``seed``, ``total_timesteps``,
+        ``eval_every``, ``n_eval_episodes``, ``target``, ``stop_on_target``, ``max_seconds``,
+        ``eval_envs``: copies each evaluation and the test ran on, ``versions`` of the libraries),
+        per training episode ``episode_end_steps`` and ``episode_end_seconds``, ``test_lengths``,
+        ``stop_reason`` ("budget", "target" or "time") and ``eval_wall_seconds`` (seconds spent
+        in the evaluations during training).
     """
     algo = _check_algo(algo)
     config = get_config(algo, settings, overrides)
@@ -315,39 +211,51 @@ def train(
     torch.set_num_threads(1)
     config_dict = dataclasses.asdict(config)
     config_dict["net_arch"] = list(config.net_arch)
-    run = SB3Run(
-        algo=algo,
-        settings=name,
-        config=config_dict,
-        seed=int(seed),
-        total_timesteps=int(total_timesteps),
-        eval_every=int(eval_every),
-        n_eval_episodes=int(n_eval_episodes),
-        target=float(target),
-        stop_on_target=bool(stop_on_target),
-        max_seconds=None if max_seconds is None else float(max_seconds),
-        eval_envs=int(eval_envs),
-        versions={
+    eval_envs = int(eval_envs)
+    extras: dict[str, Any] = {
+        "algo": algo,
+        "settings": name,
+        "config": config_dict,
+        "seed": int(seed),
+        "total_timesteps": int(total_timesteps),
+        "eval_every": int(eval_every),
+        "n_eval_episodes": int(n_eval_episodes),
+        "target": float(target),
+        "stop_on_target": bool(stop_on_target),
+        "max_seconds": None if max_seconds is None else float(max_seconds),
+        "eval_envs": eval_envs,
+        "versions": {
             "stable_baselines3": stable_baselines3.__version__,
             "torch": torch.__version__,
             "numpy": np.__version__,
         },
-    )
+    }
     model = make_model(algo, config, int(seed), verbose=verbose)
-    eval_env = make_eval_env(int(seed) + 10_000, min(run.eval_envs, int(n_eval_episodes)))
+    eval_env = make_eval_env(int(seed) + 10_000, min(eval_envs, int(n_eval_episodes)))
+    evaluator = Evaluator(evaluation_episodes(eval_env, int(n_eval_episodes)), int(eval_every), float(target))
+    callback = EvalCallback(evaluator, bool(stop_on_target), extras["max_seconds"])
+    test_returns: list[float] = []
+    test_lengths: list[int] = []
     try:
-        model.learn(
-            total_timesteps=int(total_timesteps), callback=EvalCallback(run, eval_env), progress_bar=progress_bar
-        )
+        model.learn(total_timesteps=int(total_timesteps), callback=callback, progress_bar=progress_bar)
         if n_test_episodes:
-            test_env = make_eval_env(int(seed) + 20_000, min(run.eval_envs, int(n_test_episodes)))
+            test_env = make_eval_env(int(seed) + 20_000, min(eval_envs, int(n_test_episodes)))
             returns, lengths = evaluate_policy(
                 model, test_env, n_eval_episodes=int(n_test_episodes), deterministic=True, return_episode_rewards=True
             )
             test_env.close()
-            run.test_returns = [float(r) for r in returns]  # type: ignore[union-attr]
-            run.test_lengths = [int(n) for n in lengths]  # type: ignore[union-attr]
+            test_returns = [float(r) for r in returns]  # type: ignore[union-attr]
+            test_lengths = [int(n) for n in lengths]  # type: ignore[union-attr]
     finally:
         eval_env.close()
         model.get_env().close()  # type: ignore[union-attr]
-    return run
+    extras.update(
+        episode_end_steps=callback.episode_end_steps,
+        episode_end_seconds=callback.episode_end_seconds,
+        test_lengths=test_lengths,
+        stop_reason=callback.stop_reason,
+        eval_wall_seconds=callback.eval_wall_seconds,
+    )
+    return TrainResult(steps=callback.train_steps, seconds=callback.train_seconds, returns=callback.returns,
+                       lengths=callback.lengths, evaluations=evaluator.evaluations, test_returns=test_returns,
+                       extras=extras)

@@ -35,13 +35,14 @@ from helpers import plotting
 from helpers.config import budget
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, episode_weights, train
+from helpers.results import TrainResult
 from helpers.returns import discounted_returns
 from helpers.stats import superiority  # noqa: F401 (the notebook calls study.superiority)
 from helpers.studies import figure, table
 
 K = TypeVar("K", bound=Hashable)
-Runs = list[dict[str, Any]]
-"""The results of one config over the seeds (``train``'s dicts)."""
+Runs = list[TrainResult]
+"""The results of one config over the seeds (``train``'s)."""
 
 CACHE_NAME = "nb02"
 
@@ -115,7 +116,8 @@ def config(baseline: str = "none", b: Budget | None = None, **changes: Any) -> R
 def run_grid(configs: Mapping[K, ReinforceConfig], seeds: Sequence[int], progress: bool = True) -> dict[K, Runs]:
     """``train`` for every config and seed through the cached runner; {key: [result per seed]}."""
     keys = list(configs)
-    results = run(train, [configs[k] for k in keys], seeds=list(seeds), name=CACHE_NAME, progress=progress)
+    results = run(train, [configs[k] for k in keys], seeds=list(seeds), name=CACHE_NAME, progress=progress,
+                  parse=TrainResult.from_dict)
     return dict(zip(keys, results, strict=True))
 
 
@@ -155,7 +157,7 @@ def baseline_sweep(b: Budget | None = None, values: Sequence[float] = BASELINE_V
 # ------------------------------------------------------------------ summaries
 def test_rewards(runs: Runs) -> np.ndarray:
     """The course's test reward (mean of the deterministic test episodes) of each seed."""
-    return np.array([r["test_return"] for r in runs], dtype=np.float64)
+    return np.array([r.test_return for r in runs], dtype=np.float64)
 
 
 def summarise(runs: Runs) -> dict[str, float | int]:
@@ -190,7 +192,7 @@ def lr_sweep_rows(sweep: Mapping[str, Mapping[float, Runs]] | None = None) -> li
     rows = []
     for v, by_lr in sweep.items():
         for lr, runs in by_lr.items():
-            gn = float(np.median([np.median(r["grad_norms"]) for r in runs]))
+            gn = float(np.median([np.median(r.extras["grad_norms"]) for r in runs]))
             rows.append({"variant": VARIANTS[v], "lr": f"{lr:g}", **summarise(runs), "median grad norm": gn})
     return rows
 
@@ -270,8 +272,8 @@ def variant_figure(variant: str, results: Mapping[str, Runs] | None = None) -> F
     results = results if results is not None else variants()
     runs = results[variant]
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
-    n = min(len(r["returns"]) for r in runs)
-    ys = np.array([plotting.running_mean(r["returns"][:n], 100) for r in runs])
+    n = min(len(r.returns) for r in runs)
+    ys = np.array([plotting.running_mean(r.returns[:n], 100) for r in runs])
     plotting.band(ax, np.arange(1, n + 1), ys, VARIANTS[variant], list(VARIANTS).index(variant))  # the variant's style
     ax.set(xlabel="training episode", ylabel="training return (100-episode running mean)", ylim=(0, 510))
     ax.legend(fontsize=8)
@@ -321,7 +323,7 @@ def fig_variants() -> Figure:
     """All four variants: learning curves, and test rewards per seed beside the course's single runs."""
     results = variants()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 4.2), gridspec_kw={"width_ratios": [1.35, 1]})
-    plotting.learning_curves(ax, {VARIANTS[v]: [r["returns"] for r in runs] for v, runs in results.items()})
+    plotting.learning_curves(ax, {VARIANTS[v]: [r.returns for r in runs] for v, runs in results.items()})
     ax.set(ylabel="training return (100-episode running mean)", title="learning curves (mean ± std over seeds)")
     for i, runs in enumerate(results.values()):
         _strip(ax2, i, test_rewards(runs), i, None)
@@ -372,8 +374,8 @@ def fig_lr_sweep() -> Figure:
     _lr_axis(ax, sweep)
     for i, (v, by_lr) in enumerate(sweep.items()):
         runs = by_lr[5e-3] if 5e-3 in by_lr else next(iter(by_lr.values()))
-        n = min(len(r["grad_norms"]) for r in runs)
-        ys = np.array([plotting.running_mean(r["grad_norms"][:n], 100) for r in runs])
+        n = min(len(r.extras["grad_norms"]) for r in runs)
+        ys = np.array([plotting.running_mean(r.extras["grad_norms"][:n], 100) for r in runs])
         plotting.band(ax2, np.arange(1, n + 1), ys, VARIANTS[v], i, seeds=False)
     ax2.set_yscale("log")
     ax2.set(xlabel="training episode", ylabel="‖∇θ loss‖ before Adam (100-episode running mean)",
@@ -416,7 +418,7 @@ def fig_baseline_sweep() -> Figure:
         _strip(ax, bv, test_rewards(sweep[bv]), 1, "constant b" if k == 0 else None, width=1.2)
     means = [mean_and_spread(test_rewards(sweep[bv]))[0] for bv in bs]
     ax.plot(bs, means, color=plotting.style(1)["color"], ls="--", lw=1)
-    G = np.concatenate([episode_weights_of_lengths(r["lengths"], "none") for r in main["constant"]])
+    G = np.concatenate([episode_weights_of_lengths(r.lengths, "none") for r in main["constant"]])
     ax.axvline(G.mean(), color="0.3", ls=":", lw=1.5, label=f"mean G_t the b = 20 runs saw ({G.mean():.0f})")
     v = summarise(main["value"])
     s3 = plotting.style(3)
@@ -433,8 +435,8 @@ def fig_baseline_sweep() -> Figure:
 def fig_normalised_returns() -> Figure:
     """The weights real episodes got: normalised returns (not confined to [-1, 1]) against G_t - 20."""
     main = variants()
-    w_norm = np.concatenate([episode_weights_of_lengths(r["lengths"], "normalised") for r in main["normalised"]])
-    w_b20 = np.concatenate([episode_weights_of_lengths(r["lengths"], "constant") for r in main["constant"]])
+    w_norm = np.concatenate([episode_weights_of_lengths(r.lengths, "normalised") for r in main["normalised"]])
+    w_b20 = np.concatenate([episode_weights_of_lengths(r.lengths, "constant") for r in main["constant"]])
     fig, axes = plt.subplots(1, 3, figsize=(14, 3.9))
     ax = axes[0]
     ax.hist(w_norm, bins=80, color=plotting.style(2)["color"], alpha=0.8)

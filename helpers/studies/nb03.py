@@ -45,6 +45,7 @@ from helpers.config import budget
 from helpers.distributions import scaled_beta_density, squashed_density
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, train
+from helpers.results import TrainResult
 from helpers.studies import figure, table
 from helpers.wrappers import make_env
 
@@ -85,13 +86,14 @@ class BoundsRun:
         return d
 
 
-def run_bounds(spec: BoundsRun, seed: int) -> dict[str, Any]:
-    """Train ``spec.reinforce`` from ``seed``; add snapshots and the force-aware test (plain data).
+def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
+    """Train ``spec.reinforce`` from ``seed``; add snapshots and the force-aware test.
 
-    Adds to ``train``'s result: ``snapshots`` (list of dicts with ``episode``,
-    ``requested``, ``applied``, ``mean_action``), and ``test_returns`` (steps
-    survived), ``test_return``, ``test_mean_abs_force`` and ``test_max_abs_force`` (N)
-    and ``test_work`` (J), per test episode.
+    ``train``'s result with ``test_returns`` (steps survived, the unpenalised
+    return) and, added to its ``extras``: ``snapshots`` (list of dicts with
+    ``episode``, ``requested``, ``applied``, ``mean_action``), and per test
+    episode ``test_mean_abs_force`` and ``test_max_abs_force`` (N) and
+    ``test_work`` (J).
     """
     cfg = spec.reinforce
     test_kwargs = cfg.env_kwargs if spec.test_env_kwargs is None else spec.test_env_kwargs
@@ -114,15 +116,9 @@ def run_bounds(spec: BoundsRun, seed: int) -> dict[str, Any]:
     result = train(replace(cfg, test_episodes=0), seed, on_update=on_update)
     test = evaluate_forces(trained[0], probe_env, spec.test_episodes, seed=10_000 + 1000 * seed)
     probe_env.close()
-    result.update(
-        snapshots=snapshots,
-        test_returns=test["lengths"],
-        test_return=float(np.mean(test["lengths"])),
-        test_mean_abs_force=test["mean_abs_force"],
-        test_max_abs_force=test["max_abs_force"],
-        test_work=test["work"],
-    )
-    return result
+    extras = {**result.extras, "snapshots": snapshots, "test_mean_abs_force": test["mean_abs_force"],
+              "test_max_abs_force": test["max_abs_force"], "test_work": test["work"]}
+    return replace(result, test_returns=[float(n) for n in test["lengths"]], extras=extras)
 
 
 @dataclass(frozen=True)
@@ -171,10 +167,10 @@ def methods(n_episodes: int | None = None) -> list[Method]:
     ]
 
 
-def study(only: list[str] | None = None, n_episodes: int | None = None) -> dict[str, list[dict[str, Any]]]:
+def study(only: list[str] | None = None, n_episodes: int | None = None) -> dict[str, list[TrainResult]]:
     """Run (or load from the cache) every method on every seed: ``{name: [result per seed]}``."""
     ms = [m for m in methods(n_episodes) if only is None or m.name in only]
-    grid = run(run_bounds, [m.spec for m in ms], seeds(), name="nb03_bounds")
+    grid = run(run_bounds, [m.spec for m in ms], seeds(), name="nb03_bounds", parse=TrainResult.from_dict)
     return {m.name: row for m, row in zip(ms, grid, strict=True)}
 
 
@@ -214,31 +210,31 @@ def invisible_score_fraction(mu: np.ndarray, sigma: float, bound: float) -> floa
     return float(np.mean(np.exp(log_p_hi) * var_hi + np.exp(log_p_lo) * var_lo))
 
 
-def saturation_over_training(results: list[dict[str, Any]], sigma: float = math.sqrt(SIGMA2),
+def saturation_over_training(results: list[TrainResult], sigma: float = math.sqrt(SIGMA2),
                              bound: float = 1.0) -> dict[str, np.ndarray]:
     """Per snapshot and seed: ``episode``, P(|a| > B) and the invisible score share (Gaussian policies)."""
-    eps = np.array([s["episode"] for s in results[0]["snapshots"]])
-    mass = np.array([[float(np.mean(outside_mass(s["mean_action"], sigma, bound))) for s in r["snapshots"]]
+    eps = np.array([s["episode"] for s in results[0].extras["snapshots"]])
+    mass = np.array([[float(np.mean(outside_mass(s["mean_action"], sigma, bound))) for s in r.extras["snapshots"]]
                      for r in results])
-    noise = np.array([[invisible_score_fraction(s["mean_action"], sigma, bound) for s in r["snapshots"]]
+    noise = np.array([[invisible_score_fraction(s["mean_action"], sigma, bound) for s in r.extras["snapshots"]]
                       for r in results])
     return {"episode": eps, "outside_mass": mass, "invisible_score": noise}
 
 
-def summary_rows(results: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
     """One row per method: test reward, mean |F|, work and power of the final policy (mean, std, n)."""
     labels = {m.name: (m.label, m.group) for m in methods(1)}
     tau = 0.02
     rows = []
     for name, runs in results.items():
-        test = [r["test_return"] for r in runs]
-        force = [float(np.mean(r["test_mean_abs_force"])) for r in runs]
-        work = [float(np.mean(r["test_work"])) for r in runs]
-        power = [float(np.sum(r["test_work"]) / (np.sum(r["test_returns"]) * tau)) for r in runs]
-        clip = [float(np.mean(r["clip_fraction"])) for r in runs]
-        peak_req = [max(float(np.max(np.abs(sn["requested"]))) for sn in r["snapshots"]) if r["snapshots"] else math.nan
-                    for r in runs]
-        peak_test = [float(np.max(r["test_max_abs_force"])) for r in runs]
+        test = [r.test_return for r in runs]
+        force = [float(np.mean(r.extras["test_mean_abs_force"])) for r in runs]
+        work = [float(np.mean(r.extras["test_work"])) for r in runs]
+        power = [float(np.sum(r.extras["test_work"]) / (np.sum(r.test_returns) * tau)) for r in runs]
+        clip = [float(np.mean(r.extras["clip_fraction"])) for r in runs]
+        peak_req = [max(float(np.max(np.abs(sn["requested"]))) for sn in r.extras["snapshots"])
+                    if r.extras["snapshots"] else math.nan for r in runs]
+        peak_test = [float(np.max(r.extras["test_max_abs_force"])) for r in runs]
         (tm, ts), (fm, fs), (wm, ws), (pm, ps) = (mean_and_spread(v) for v in (test, force, work, power))
         rows.append({
             "method": labels.get(name, (name, ""))[0],
@@ -260,17 +256,17 @@ def _after(updates: int) -> str:
     return f"after {updates} update" + ("" if updates == 1 else "s")
 
 
-def plot_requested_vs_applied(results: list[dict[str, Any]], label: str, bound: float = 1.0,
+def plot_requested_vs_applied(results: list[TrainResult], label: str, bound: float = 1.0,
                               n_points: int = 3) -> Figure:
     """Histograms of requested and applied force at a few points of training, and saturation over training."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
-    snaps = results[0]["snapshots"]
+    snaps = results[0].extras["snapshots"]
     idx = np.unique(np.linspace(0, len(snaps) - 1, n_points).round().astype(int))
     lim = 12.0
     bins = np.linspace(-lim, lim, 61)
     for j, i in enumerate(idx):
-        req = np.concatenate([r["snapshots"][i]["requested"] for r in results])
-        app = np.concatenate([r["snapshots"][i]["applied"] for r in results])
+        req = np.concatenate([r.extras["snapshots"][i]["requested"] for r in results])
+        app = np.concatenate([r.extras["snapshots"][i]["applied"] for r in results])
         st = plotting.style(j)
         ep = snaps[i]["episode"]
         beyond = np.mean(np.abs(req) > lim)
@@ -294,7 +290,7 @@ def plot_requested_vs_applied(results: list[dict[str, Any]], label: str, bound: 
     sat = saturation_over_training(results, bound=bound)
     plotting.band(axes[2], sat["episode"], sat["outside_mass"], "P(|a| > B) under N(mu(s), 5)", 0)
     plotting.band(axes[2], sat["episode"], sat["invisible_score"], "share of score variance the env cannot see", 1)
-    clip = np.array([plotting.running_mean(r["clip_fraction"], 50) for r in results])
+    clip = np.array([plotting.running_mean(r.extras["clip_fraction"], 50) for r in results])
     plotting.band(axes[2], np.arange(1, clip.shape[1] + 1), clip, "clipped steps (50-episode mean)", 2, seeds=False)
     axes[2].set(xlabel="training episode", ylabel="fraction", ylim=(0, 1),
                 title="(c) saturation over training (visited states)")
@@ -303,14 +299,14 @@ def plot_requested_vs_applied(results: list[dict[str, Any]], label: str, bound: 
     return fig
 
 
-def plot_learning_curves(results: dict[str, list[dict[str, Any]]], groups: dict[str, list[str]]) -> Figure:
+def plot_learning_curves(results: dict[str, list[TrainResult]], groups: dict[str, list[str]]) -> Figure:
     """Episode length (steps survived, the unpenalised return) over training, one panel per group."""
     labels = method_labels()
     fig, axes = plt.subplots(1, len(groups), figsize=(6.5 * len(groups), 4.2), squeeze=False)
-    n = len(next(iter(results.values()))[0]["lengths"])
+    n = len(next(iter(results.values()))[0].lengths)
     window = max(min(100, n // 5), 1)
     for ax, (title, names) in zip(axes[0], groups.items(), strict=True):
-        curves = {labels[k]: [r["lengths"] for r in results[k]] for k in names if k in results}
+        curves = {labels[k]: [r.lengths for r in results[k]] for k in names if k in results}
         plotting.learning_curves(ax, curves, window=window,
                                  ylabel=f"steps survived ({window}-episode running mean)")
         ax.set(title=title, ylim=(0, 520))
@@ -318,16 +314,16 @@ def plot_learning_curves(results: dict[str, list[dict[str, Any]]], groups: dict[
     return fig
 
 
-def plot_force_energy(results: dict[str, list[dict[str, Any]]]) -> Figure:
+def plot_force_energy(results: dict[str, list[TrainResult]]) -> Figure:
     """Test reward, mean |F| and mean mechanical power of each method's final policy (seeds as dots)."""
     labels = method_labels()
     names = list(results)
     tau = 0.02
     metrics = [
-        ("test reward (steps, 100 deterministic episodes)", lambda r: r["test_return"]),
-        ("mean |F| in test (N)", lambda r: float(np.mean(r["test_mean_abs_force"]))),
+        ("test reward (steps, 100 deterministic episodes)", lambda r: r.test_return),
+        ("mean |F| in test (N)", lambda r: float(np.mean(r.extras["test_mean_abs_force"]))),
         ("mean mechanical power |F x_dot| in test (W)",
-         lambda r: float(np.sum(r["test_work"]) / (np.sum(r["test_returns"]) * tau))),
+         lambda r: float(np.sum(r.extras["test_work"]) / (np.sum(r.test_returns) * tau))),
     ]
     fig, axes = plt.subplots(1, 3, figsize=(15, 0.45 * len(names) + 1.8), sharey=True)
     y = np.arange(len(names))

@@ -18,7 +18,7 @@ seeds, full 500 episodes x 5 seeds.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import matplotlib.pyplot as plt
@@ -32,6 +32,7 @@ from helpers.evaluation import run_episode
 from helpers.experiments import mean_and_spread, run
 from helpers.plotting import learning_curves, style
 from helpers.reinforce import ReinforceConfig, train
+from helpers.results import TrainResult
 from helpers.stats import effective_sample_size
 from helpers.studies import figure, table
 from helpers.wrappers import make_env
@@ -45,7 +46,7 @@ SOFTMAX_T1 = "softmax, T = 1"
 LN2 = float(np.log(2.0))
 
 
-def train_discrete(config: ReinforceConfig, seed: int) -> dict[str, Any]:
+def train_discrete(config: ReinforceConfig, seed: int) -> TrainResult:
     """``helpers.reinforce.train``; importable from a worker process with the discrete policies registered."""
     return train(config, seed)
 
@@ -82,10 +83,11 @@ def methods() -> dict[str, ReinforceConfig]:
     return out
 
 
-def study(progress: bool = True) -> dict[str, list[dict[str, Any]]]:
+def study(progress: bool = True) -> dict[str, list[TrainResult]]:
     """Run (or load from the cache) every method on every seed: ``{label: [result per seed]}``."""
     ms = methods()
-    grid = run(train_discrete, list(ms.values()), seeds(), name=CACHE_NAME, progress=progress)
+    grid = run(train_discrete, list(ms.values()), seeds(), name=CACHE_NAME, progress=progress,
+               parse=TrainResult.from_dict)
     return dict(zip(ms, grid, strict=True))
 
 
@@ -104,9 +106,13 @@ def short_label(label: str) -> str:
     return label.split(", ", 1)[1].replace(", ", "\n")
 
 
-def trained_entropy(result: dict[str, Any]) -> list[float]:
-    """Per-episode mean entropy of the softmax pi being trained, over the visited states (nats)."""
-    return result.get("softmax_entropy", result["entropy"])
+def trained_entropy(result: TrainResult) -> list[float]:
+    """Per-episode mean entropy of the softmax pi being trained, over the visited states (nats).
+
+    The softmax's ``entropy``; epsilon-greedy's ``entropy`` is its acting distribution's, so its
+    ``softmax_entropy`` (``helpers.discrete``, the policies' ``diagnostics``).
+    """
+    return result.extras.get("softmax_entropy", result.extras["entropy"])
 
 
 # ------------------------------------------------------------------ pictures of the softmax
@@ -260,12 +266,17 @@ def figure_egreedy_gradient() -> Figure:
     return egreedy_gradient_figure()
 
 
-def _curves(results: dict[str, list[dict[str, Any]]], labels: Sequence[str], key: str) -> dict[str, list[list]]:
-    return {k: [key(r) if callable(key) else r[key] for r in results[k]] for k in labels}
+def _curves(results: dict[str, list[TrainResult]], labels: Sequence[str],
+            curve: Callable[[TrainResult], list[float]]) -> dict[str, list[list]]:
+    return {k: [curve(r) for r in results[k]] for k in labels}
+
+
+def _returns(result: TrainResult) -> list[float]:
+    return result.returns
 
 
 @figure("04_entropy")
-def figure_entropy(results: dict[str, list[dict[str, Any]]] | None = None) -> Figure:
+def figure_entropy(results: dict[str, list[TrainResult]] | None = None) -> Figure:
     """Entropy of pi over the visited states, and the return, over training at T = 0.1, 1, 10."""
     results = results or study()
     labels = temperature_labels()
@@ -276,7 +287,7 @@ def figure_entropy(results: dict[str, list[dict[str, Any]]] | None = None) -> Fi
     axes[0].set_ylim(bottom=0)
     axes[0].legend(fontsize=8)
     axes[0].set_title("(a) from exploration to exploitation")
-    learning_curves(axes[1], _curves(results, labels, "returns"), window(),
+    learning_curves(axes[1], _curves(results, labels, _returns), window(),
                     ylabel=f"return ({window()}-episode running mean)")
     axes[1].set_title("(b) return, CartPole-v1 (max 500)")
     fig.tight_layout()
@@ -284,12 +295,12 @@ def figure_entropy(results: dict[str, list[dict[str, Any]]] | None = None) -> Fi
 
 
 @figure("04_softmax_vs_egreedy")
-def figure_softmax_vs_egreedy(results: dict[str, list[dict[str, Any]]] | None = None) -> Figure:
+def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = None) -> Figure:
     """Learning curves, entropy of the trained softmax, and test reward: softmax vs epsilon-greedy."""
     results = results or study()
     labels = comparison_labels()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), gridspec_kw={"width_ratios": [1.2, 1.2, 1]})
-    learning_curves(axes[0], _curves(results, labels, "returns"), window(),
+    learning_curves(axes[0], _curves(results, labels, _returns), window(),
                     ylabel=f"return ({window()}-episode running mean)")
     axes[0].set_title("(a) training return (behaviour policy)")
     learning_curves(axes[1], _curves(results, labels, trained_entropy), window(),
@@ -303,7 +314,7 @@ def figure_softmax_vs_egreedy(results: dict[str, list[dict[str, Any]]] | None = 
     ax = axes[2]
     for i, k in enumerate(labels):
         s = style(i)
-        tests = [r["test_return"] for r in results[k]]
+        tests = [r.test_return for r in results[k]]
         jitter = np.linspace(-0.15, 0.15, len(tests)) if len(tests) > 1 else [0.0]
         ax.plot(i + np.asarray(jitter), tests, ls="none", marker=s["marker"], color=s["color"], alpha=0.7)
         m, sd = mean_and_spread(tests)
@@ -316,14 +327,14 @@ def figure_softmax_vs_egreedy(results: dict[str, list[dict[str, Any]]] | None = 
 
 
 @table("04_discrete")
-def table_discrete(results: dict[str, list[dict[str, Any]]] | None = None) -> list[dict[str, Any]]:
+def table_discrete(results: dict[str, list[TrainResult]] | None = None) -> list[dict[str, Any]]:
     """Test reward (argmax action) per method: mean, std over seeds, n; the late entropy and return."""
     results = results or study()
     rows = []
     last = window()
     for k, rs in results.items():
-        m, s = mean_and_spread([r["test_return"] for r in rs])
-        late_ret = mean_and_spread([float(np.mean(r["returns"][-last:])) for r in rs])[0]
+        m, s = mean_and_spread([r.test_return for r in rs])
+        late_ret = mean_and_spread([float(np.mean(r.returns[-last:])) for r in rs])[0]
         late_ent = mean_and_spread([float(np.mean(trained_entropy(r)[-last:])) for r in rs])[0]
         rows.append({
             "method": k,
@@ -332,7 +343,7 @@ def table_discrete(results: dict[str, list[dict[str, Any]]] | None = None) -> li
             "n seeds": len(rs),
             f"training return, last {last} ep.": late_ret,
             f"entropy of pi, last {last} ep. (nats)": late_ent,
-            "seeds at 500": sum(r["test_return"] >= 499.5 for r in rs),
-            "train s per seed": mean_and_spread([r["train_seconds"] for r in rs])[0],
+            "seeds at 500": sum(r.test_return >= 499.5 for r in rs),
+            "train s per seed": mean_and_spread([r.seconds for r in rs])[0],
         })
     return rows

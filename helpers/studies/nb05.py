@@ -41,15 +41,18 @@ from matplotlib.figure import Figure
 
 from helpers import plotting
 from helpers import sb3 as sb3_module
-from helpers.actor_critic import SOLVED_RETURN, ActorCriticConfig, Evaluator
+from helpers.actor_critic import ActorCriticConfig
 from helpers.actor_critic import train as train_actor_critic
 from helpers.config import budget
+from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig
 from helpers.reinforce import train as reinforce_train
+from helpers.results import Evaluations, TrainResult
 from helpers.studies import figure, table
+from helpers.wrappers import make_env
 
-Runs = list[dict[str, Any]]
+Runs = list[TrainResult]
 CACHE_NAME = "nb05"
 
 METHODS: dict[str, str] = {
@@ -154,16 +157,18 @@ class ReinforceEval:
         return {"reinforce": self.config.to_dict(), "eval_every": self.eval_every, "eval_episodes": self.eval_episodes}
 
 
-def train_reinforce(job: ReinforceEval, seed: int) -> dict[str, Any]:
-    """``helpers.reinforce.train`` plus the evaluation curve (``eval_steps``, ``eval_seconds``, ``eval_mean``...).
+def train_reinforce(job: ReinforceEval, seed: int) -> TrainResult:
+    """``helpers.reinforce.train`` plus the evaluation curve (``evaluations``), as the other methods have.
 
     The evaluator runs in the ``on_update`` hook (its time is left out of both
     clocks) on its own env and random stream, so the training itself is the
     one notebook 02 runs. The first point is after the first episode, the
-    last after the last one.
+    last after the last one. ``extras`` gains ``episode_end_steps`` and
+    ``episode_end_seconds``.
     """
     cfg = job.config
-    ev = Evaluator(cfg.env_id, cfg.env_kwargs, cfg.wrappers, job.eval_every, job.eval_episodes, seed=10_000 + seed)
+    eval_env = make_env(cfg.env_id, cfg.env_kwargs, cfg.wrappers)
+    ev = Evaluator(EvalEpisodes(eval_env, job.eval_episodes, seed=10_000 + seed), job.eval_every)
     ends: dict[str, list[float]] = {"episode_end_steps": [], "episode_end_seconds": []}
     n = 0
 
@@ -176,8 +181,8 @@ def train_reinforce(job: ReinforceEval, seed: int) -> dict[str, Any]:
 
     ev.start()
     out = reinforce_train(cfg, seed, on_update=on_update)
-    ev.close()
-    return {**out, **ends, **ev.record}
+    eval_env.close()
+    return replace(out, evaluations=ev.evaluations, extras={**out.extras, **ends})
 
 
 @dataclass(frozen=True)
@@ -205,14 +210,13 @@ class SB3Job:
         return d
 
 
-def train_sb3(job: SB3Job, seed: int) -> dict[str, Any]:
-    """``helpers.sb3.train(...).to_dict()`` (plain data) for the cached runner."""
-    result = sb3_module.train(
+def train_sb3(job: SB3Job, seed: int) -> TrainResult:
+    """``helpers.sb3.train`` with the job's settings, for the cached runner."""
+    return sb3_module.train(
         job.algo, job.settings, seed=seed, total_timesteps=job.total_timesteps,  # type: ignore[arg-type]
         eval_every=job.eval_every, n_eval_episodes=job.n_eval_episodes, n_test_episodes=job.n_test_episodes,
         eval_envs=job.eval_envs,
     )
-    return result.to_dict()
 
 
 # ------------------------------------------------------------------------ studies
@@ -227,7 +231,8 @@ def actor_critic(b: Budget | None = None, progress: bool = True) -> dict[str, Ru
     """{"bootstrap": the actor-critic, "truncation as a fall": the slip}, runs over the seeds."""
     b = b or default_budget()
     cfgs = {"bootstrap": ac_config(b), "truncation as a fall": ac_config(b, bootstrap_truncation=False)}
-    res = run(train_actor_critic, list(cfgs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress)
+    res = run(train_actor_critic, list(cfgs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress,
+              parse=TrainResult.from_dict)
     return dict(zip(cfgs, res, strict=True))
 
 
@@ -239,7 +244,8 @@ def reinforce(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]
         "reinforce_b20": ReinforceEval(replace(base, baseline="constant", baseline_value=20.0), b.eval_every),
         "reinforce_value": ReinforceEval(replace(base, baseline="value"), b.eval_every),
     }
-    res = run(train_reinforce, list(jobs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress)
+    res = run(train_reinforce, list(jobs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress,
+              parse=TrainResult.from_dict)
     return dict(zip(jobs, res, strict=True))
 
 
@@ -248,7 +254,8 @@ def sb3(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
     b = b or default_budget()
     jobs = {k: SB3Job(algo, settings, b.sb3_steps[k], b.sb3_eval_every[k], n_test_episodes=b.test_episodes)
             for k, (algo, settings) in SB3_METHODS.items()}
-    res = run(train_sb3, list(jobs.values()), seeds=list(b.sb3_seeds), name=CACHE_NAME, progress=progress)
+    res = run(train_sb3, list(jobs.values()), seeds=list(b.sb3_seeds), name=CACHE_NAME, progress=progress,
+              parse=TrainResult.from_dict)
     return dict(zip(jobs, res, strict=True))
 
 
@@ -264,39 +271,35 @@ def _ordered(results: Mapping[str, Runs]) -> dict[str, Runs]:
     return {k: results[k] for k in sorted(results, key=style_index)}
 
 
-def total_steps(r: dict[str, Any]) -> int:
-    """Env steps a run trained for (the trainers name it differently)."""
-    return int(r["train_steps"] if "train_steps" in r else r["steps"])
-
-
-def test_reward(r: dict[str, Any]) -> float:
-    """The course's test reward of a run: the mean return of its deterministic test episodes."""
-    return float(np.mean(r["test_returns"])) if r["test_returns"] else float("nan")
-
-
-def stayed_solved(r: dict[str, Any], target: float = SOLVED_RETURN) -> float:
+def stayed_solved(r: TrainResult, target: float = SOLVED_RETURN) -> float:
     """Share of the evaluations after the first solved one that are still >= target (NaN if never solved)."""
-    if r["solved_step"] is None:
+    if r.evaluations is None or r.solved_step is None:
         return float("nan")
-    means = np.asarray(r["eval_mean"])
+    means = np.asarray(r.evaluations.mean)
     i = int(np.argmax(means >= target))
     return float(np.mean(means[i:] >= target))
+
+
+def _evaluations(r: TrainResult) -> Evaluations:
+    if r.evaluations is None:
+        raise ValueError("a run without an evaluation curve (every method of this notebook has one)")
+    return r.evaluations
 
 
 def curve(runs: Runs, x: str = "steps", n: int = 200) -> tuple[np.ndarray, np.ndarray]:
     """Evaluation curves of the seeds on one grid: x = ``"steps"`` (env steps) or ``"seconds"`` (training)."""
     if x not in ("steps", "seconds"):
         raise ValueError(f"x must be 'steps' or 'seconds', got {x!r}")
-    xs = [np.asarray(r[f"eval_{x}"], dtype=float) for r in runs]
-    return plotting.on_grid(xs, [r["eval_mean"] for r in runs], n=n)
+    xs = [np.asarray(getattr(_evaluations(r), x), dtype=float) for r in runs]
+    return plotting.on_grid(xs, [_evaluations(r).mean for r in runs], n=n)
 
 
 def value_at(runs: Runs, point: float, x: str = "steps") -> np.ndarray:
     """Each seed's evaluation return interpolated at ``point`` (NaN where the run ended before it)."""
     out = []
     for r in runs:
-        xs = np.asarray(r[f"eval_{x}"], dtype=float)
-        out.append(float(np.interp(point, xs, r["eval_mean"])) if point <= xs[-1] else float("nan"))
+        xs = np.asarray(getattr(_evaluations(r), x), dtype=float)
+        out.append(float(np.interp(point, xs, _evaluations(r).mean)) if point <= xs[-1] else float("nan"))
     return np.array(out)
 
 
@@ -314,19 +317,19 @@ def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str,
     results = results if results is not None else all_methods(progress=False)
     rows = []
     for key, runs in _ordered(results).items():
-        tests = [test_reward(r) for r in runs]
-        solved = [r for r in runs if r["solved_step"] is not None]
+        tests = [r.test_return for r in runs]
+        solved = [r for r in runs if r.solved_step is not None]
         t_m, t_s = _mean_sd(tests)
-        st_m, st_s = _mean_sd([r["solved_step"] for r in solved])
-        se_m, se_s = _mean_sd([r["solved_seconds"] for r in solved])
-        tr_m, _ = _mean_sd([r["train_seconds"] for r in runs])
+        st_m, st_s = _mean_sd([r.solved_step for r in solved])
+        se_m, se_s = _mean_sd([r.solved_seconds for r in solved])
+        tr_m, _ = _mean_sd([r.seconds for r in runs])
         stay = [stayed_solved(r) for r in solved]
         rows.append({
             "method": METHODS.get(key, key),
             "n_seeds": len(runs),
-            "budget_steps": int(np.mean([total_steps(r) for r in runs])),
+            "budget_steps": int(np.mean([r.steps for r in runs])),
             "train_seconds": round(tr_m, 1),
-            "steps_per_second": round(float(np.mean([total_steps(r) / r["train_seconds"] for r in runs]))),
+            "steps_per_second": round(float(np.mean([r.steps / r.seconds for r in runs]))),
             "test_mean": round(t_m, 1),
             "test_std": round(t_s, 1),
             "test_min": round(float(np.min(tests)), 1),
@@ -394,7 +397,7 @@ def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
     """
     results = results if results is not None else sb3(progress=False)
     ppo, sac = results["ppo_default"], results["sac_default"]
-    sac_end = min(total_steps(r) for r in sac)
+    sac_end = min(r.steps for r in sac)
     early = [p for p in (2_000, 5_000, 10_000, sac_end) if p <= sac_end]
     lines = ["**Claim 1a, SAC is faster at first** (evaluation return at equal env steps, SAC vs PPO, both SB3 "
              "defaults): " + "; ".join(f"{p:,} steps: SAC {_at(sac, p)} vs PPO {_at(ppo, p)}" for p in early) + "."]
@@ -404,19 +407,19 @@ def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
         f"**Claim 1b, PPO catches up after about 50k steps**: *not tested by these runs.* SAC's defaults stop at "
         f"{sac_end:,} steps, so a crossover after 50k steps cannot be observed. What the runs do show: SAC's mean "
         f"return at the end of its budget is {level:.0f}, and PPO's mean curve first reaches that level at "
-        + (f"{catch:,.0f} steps" if catch is not None else f"no point of its {min(total_steps(r) for r in ppo):,} "
+        + (f"{catch:,.0f} steps" if catch is not None else f"no point of its {min(r.steps for r in ppo):,} "
            "steps") + " (a level SAC might have left behind had it trained on).")
-    t_ppo, t_sac = [test_reward(r) for r in ppo], [test_reward(r) for r in sac]
-    s_ppo, s_sac = _mean_sd([r["train_seconds"] for r in ppo]), _mean_sd([r["train_seconds"] for r in sac])
+    t_ppo, t_sac = [r.test_return for r in ppo], [r.test_return for r in sac]
+    s_ppo, s_sac = _mean_sd([r.seconds for r in ppo]), _mean_sd([r.seconds for r in sac])
     sac_seconds = s_sac[0]
     lines.append(
         "**Claim 2, given enough time SAC yields a better mean return**: final test reward "
-        f"({len(sac[0]['test_returns'])} deterministic episodes), SAC after {sac_end:,} steps "
+        f"({len(sac[0].test_returns)} deterministic episodes), SAC after {sac_end:,} steps "
         f"{_fmt(*_mean_sd(t_sac))} in {s_sac[0]:.0f} ± {s_sac[1]:.0f} s, "
-        f"PPO after {min(total_steps(r) for r in ppo):,} steps {_fmt(*_mean_sd(t_ppo))} in "
+        f"PPO after {min(r.steps for r in ppo):,} steps {_fmt(*_mean_sd(t_ppo))} in "
         f"{s_ppo[0]:.0f} ± {s_ppo[1]:.0f} s. At equal wall time ({sac_seconds:.0f} s, SAC's whole run) PPO's "
-        f"evaluation return is {_at(ppo, min(sac_seconds, min(r['eval_seconds'][-1] for r in ppo)), 'seconds')}"
-        + (" (PPO's runs ended earlier: its last point)" if sac_seconds > min(r["eval_seconds"][-1] for r in ppo)
+        f"evaluation return is {_at(ppo, min(sac_seconds, min(_evaluations(r).seconds[-1] for r in ppo)), 'seconds')}"
+        + (" (PPO's runs ended earlier: its last point)" if sac_seconds > min(_evaluations(r).seconds[-1] for r in ppo)
            else "") + ".")
     return lines
 
@@ -479,10 +482,10 @@ def truncation_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     for i, (label, runs) in enumerate(results.items()):
         grid, ys = curve(runs, "steps")
         plotting.band(ax, grid, ys, label, i)
-        n = min(len(r["values"]) for r in runs)
-        n_steps = runs[0]["steps"] / len(runs[0]["values"])
+        n = min(len(r.extras["values"]) for r in runs)
+        n_steps = runs[0].steps / len(runs[0].extras["values"])
         x = (np.arange(n) + 1) * n_steps
-        ys2 = np.array([plotting.running_mean(r["values"][:n], 50) for r in runs])
+        ys2 = np.array([plotting.running_mean(r.extras["values"][:n], 50) for r in runs])
         plotting.band(ax2, x, ys2, label, i)
     gamma = ActorCriticConfig().gamma
     ax2.axhline(1 / (1 - gamma), color="0.4", lw=0.8, ls=":")
@@ -507,14 +510,14 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     for ax, (field, unit) in zip(axes, (("solved_step", "env steps"), ("solved_seconds", "training seconds")),
                                  strict=True):
         budget_key = "steps" if field == "solved_step" else "seconds"
-        ceiling = max(max(total_steps(r) if budget_key == "steps" else r["train_seconds"] for r in runs)
+        ceiling = max(max(getattr(r, budget_key) for r in runs)
                       for runs in results.values()) * 1.6
         labels = []
         for i, k in enumerate(keys):
             s = plotting.style(style_index(k))
             runs = results[k]
-            got = np.array([r[field] for r in runs if r[field] is not None], dtype=float)
-            missed = sum(r[field] is None for r in runs)
+            got = np.array([getattr(r, field) for r in runs if getattr(r, field) is not None], dtype=float)
+            missed = sum(getattr(r, field) is None for r in runs)
             jitter = np.linspace(-0.25, 0.25, len(runs)) if len(runs) > 1 else np.zeros(1)
             if len(got):
                 ax.scatter(i + jitter[: len(got)], got, color=s["color"], marker=s["marker"], s=22, alpha=0.8,
