@@ -76,7 +76,7 @@ def template_train(episodes: int, seed: int, gamma: float = 0.98, lr: float = 5e
 
 def helpers_train(episodes: int, seed: int) -> list[int]:
     """``helpers.reinforce.train`` with the template's settings and no test episodes; the episodes' lengths."""
-    return [int(n) for n in train(ReinforceConfig(episodes=episodes, test_episodes=0), seed)["lengths"]]
+    return [int(n) for n in train(ReinforceConfig(episodes=episodes, test_episodes=0), seed).lengths]
 
 
 def floor_env(steps: int, seed: int) -> list[int]:

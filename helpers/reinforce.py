@@ -43,8 +43,10 @@ import torch
 from torch import nn
 from tqdm.auto import tqdm
 
+from helpers.evaluation import evaluate
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
+from helpers.results import TrainResult
 from helpers.returns import discounted_returns, normalise
 from helpers.wrappers import make_env
 
@@ -156,17 +158,12 @@ def reinforce_loss(
 
 
 def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, episodes: int, seed: int) -> np.ndarray:
-    """Returns of ``episodes`` deterministic episodes (action = the policy's mean), the course's test."""
+    """Returns of ``episodes`` deterministic episodes (action = the policy's mean), the course's test.
+
+    ``helpers.evaluation.evaluate`` on a fresh env: episode i from ``reset(seed=seed + i)``.
+    """
     env = make_env(env_id, env_kwargs, wrappers)
-    out = np.empty(episodes)
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
-        total, done = 0.0, False
-        while not done:
-            obs, r, terminated, truncated, _ = env.step(policy.deterministic(obs))
-            total += float(r)
-            done = terminated or truncated
-        out[i] = total
+    out = evaluate(env, policy, episodes, seed)
     env.close()
     return out
 
@@ -232,23 +229,24 @@ def record_episode(log: dict[str, list[float]], rewards: list[float], infos: lis
 
 def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
           on_episode: Callable[[int, dict[str, float]], None] | None = None,
-          on_update: Callable[[int, Policy], None] | None = None) -> dict[str, Any]:
-    """Train REINFORCE with ``config`` from ``seed``; return plain data (JSON-ready).
+          on_update: Callable[[int, Policy], None] | None = None) -> TrainResult:
+    """Train REINFORCE with ``config`` from ``seed``; a ``helpers.results.TrainResult``.
 
     The loop is the module docstring's box, notebook 02's exercise line for
     line. Per training episode: ``returns`` (undiscounted, the course's
-    'reward'), ``lengths``, ``grad_norms`` (L2 norm of the policy gradient
-    before the step), ``mean_abs_requested_force`` / ``mean_abs_applied_force``
-    and ``clip_fraction`` (continuous env only), and whatever the policy's
-    ``diagnostics(obs, z)`` reports (e.g. ``entropy``). A policy whose
-    ``importance_weights(obs, z)`` are not None (off-policy behaviour) has them
-    multiplied into w_t. After training: ``test_returns`` (``test_episodes``
-    deterministic episodes), ``test_return`` (their mean), ``train_seconds``.
-    Same seed, same machine: the same numbers.
+    'reward') and ``lengths``; in ``extras``, ``grad_norms`` (L2 norm of the
+    policy gradient before the step), ``mean_abs_requested_force`` /
+    ``mean_abs_applied_force`` and ``clip_fraction`` (continuous env only, else
+    empty), and whatever the policy's ``diagnostics(obs, z)`` reports (e.g.
+    ``entropy``). A policy whose ``importance_weights(obs, z)`` are not None
+    (off-policy behaviour) has them multiplied into w_t. After training:
+    ``test_returns`` (``test_episodes`` deterministic episodes), ``steps``,
+    ``seconds`` (training); no ``evaluations``. Same seed, same machine: the
+    same numbers.
 
     ``on_update(steps, policy)``, if given, is called after every update with
     the env steps taken so far and the updated policy (e.g. to evaluate it
-    during training); the time spent in it is left out of ``train_seconds``
+    during training); the time spent in it is left out of ``seconds``
     and it must not draw from the training's random streams.
     """
     torch.set_num_threads(1)
@@ -296,10 +294,6 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
 
     test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
                        seed=10_000 + 1000 * seed) if config.test_episodes else np.array([])
-    return {
-        **log,
-        "test_returns": test.tolist(),
-        "test_return": float(test.mean()) if len(test) else float("nan"),
-        "train_seconds": train_seconds,
-        "steps": int(np.sum(log["lengths"])),
-    }
+    extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
+    return TrainResult(steps=int(np.sum(log["lengths"])), seconds=train_seconds, returns=log["returns"],
+                       lengths=log["lengths"], test_returns=test.tolist(), extras=extras)

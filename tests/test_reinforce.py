@@ -15,6 +15,7 @@ from helpers.discrete import EpsilonGreedyPolicy, SoftmaxPolicy
 from helpers.policies import GaussianPolicy, NumpyMLP, Policy, ValueBaseline, mlp
 from helpers.registry import make_policy
 from helpers.reinforce import ReinforceConfig, episode_weights, reinforce_loss, train
+from helpers.results import TrainResult
 from helpers.returns import discounted_returns, normalise
 from helpers.wrappers import make_env
 
@@ -174,13 +175,13 @@ def test_train_is_the_box_with_reinforce_loss_bit_for_bit(config):
     """train's returns and gradient norms are those of the plain loop through reinforce_loss (rho included)."""
     r = train(replace(config, episodes=5, test_episodes=0), seed=2)
     returns, norms = _box(config, seed=2, episodes=5)
-    assert r["returns"] == returns and r["grad_norms"] == norms
+    assert r.returns == returns and r.extras["grad_norms"] == norms
 
 
 def test_train_takes_its_loss_from_reinforce_loss(monkeypatch):
     """One formula, one place: a reinforce_loss that doubles the loss doubles train's first gradient, exactly."""
     cfg = ReinforceConfig(baseline="normalised", episodes=3, test_episodes=0)
-    plain = train(cfg, seed=1)["grad_norms"]
+    plain = train(cfg, seed=1).extras["grad_norms"]
     calls = []
 
     def doubled(*args, **kwargs):
@@ -188,7 +189,7 @@ def test_train_takes_its_loss_from_reinforce_loss(monkeypatch):
         return 2 * reinforce_loss(*args, **kwargs)
 
     monkeypatch.setattr(R, "reinforce_loss", doubled)
-    assert train(cfg, seed=1)["grad_norms"][0] == 2 * plain[0] and len(calls) == 3
+    assert train(cfg, seed=1).extras["grad_norms"][0] == 2 * plain[0] and len(calls) == 3
 
 
 def test_bad_config_and_policy():
@@ -205,20 +206,22 @@ def test_bad_config_and_policy():
 @pytest.mark.parametrize("baseline", ["none", "constant", "normalised", "value"])
 def test_train_tiny_budget(baseline):
     r = train(ReinforceConfig(baseline=baseline, episodes=5, test_episodes=3), seed=0)
-    assert len(r["returns"]) == len(r["lengths"]) == len(r["grad_norms"]) == 5
-    assert r["returns"] == r["lengths"]  # reward 1 per step
-    assert r["steps"] == sum(r["lengths"])
-    assert len(r["test_returns"]) == 3 and r["test_return"] == np.mean(r["test_returns"])
-    assert all(0 <= c <= 1 for c in r["clip_fraction"])
-    assert all(a <= q + 1e-12 for a, q in zip(r["mean_abs_applied_force"], r["mean_abs_requested_force"], strict=True))
+    assert isinstance(r, TrainResult) and r.evaluations is None and r.solved_step is None
+    x = r.extras
+    assert len(r.returns) == len(r.lengths) == len(x["grad_norms"]) == 5
+    assert r.returns == r.lengths  # reward 1 per step
+    assert r.steps == sum(r.lengths) and r.seconds > 0
+    assert len(r.test_returns) == 3 and r.test_return == np.mean(r.test_returns)
+    assert all(0 <= c <= 1 for c in x["clip_fraction"])
+    assert all(a <= q + 1e-12 for a, q in zip(x["mean_abs_applied_force"], x["mean_abs_requested_force"], strict=True))
+    assert sorted(x) == ["clip_fraction", "grad_norms", "mean_abs_applied_force", "mean_abs_requested_force"]
 
 
 def test_same_seed_same_curve_other_seed_other_curve():
     cfg = ReinforceConfig(baseline="constant", episodes=20, test_episodes=2)
     a, b, c = train(cfg, 4), train(cfg, 4), train(cfg, 5)
-    for key in ("returns", "grad_norms", "test_returns"):
-        assert a[key] == b[key]
-    assert a["returns"] != c["returns"]
+    assert (a.returns, a.extras["grad_norms"], a.test_returns) == (b.returns, b.extras["grad_norms"], b.test_returns)
+    assert a.returns != c.returns
 
 
 def test_learning_happens():
@@ -226,7 +229,7 @@ def test_learning_happens():
     for seed in range(3):
         trained = train(ReinforceConfig(baseline="value", episodes=300, test_episodes=10), seed=seed)
         untrained = train(ReinforceConfig(baseline="value", episodes=1, test_episodes=10), seed=seed)
-        assert trained["test_return"] > 2 * untrained["test_return"]
+        assert trained.test_return > 2 * untrained.test_return
 
 
 def test_descending_the_loss_raises_the_log_prob_of_good_actions():
@@ -313,5 +316,6 @@ PINNED = {
 def test_short_run_is_pinned(baseline):
     returns, test_returns, grad_norms = PINNED[baseline]
     r = train(ReinforceConfig(baseline=baseline, episodes=6, test_episodes=2), seed=0)
-    assert r["returns"] == returns and r["lengths"] == returns and r["test_returns"] == test_returns
-    np.testing.assert_allclose(r["grad_norms"], grad_norms, rtol=1e-5)  # 6 digits kept; another BLAS may round apart
+    assert r.returns == returns and r.lengths == returns and r.test_returns == test_returns
+    # 6 digits kept; another BLAS may round apart
+    np.testing.assert_allclose(r.extras["grad_norms"], grad_norms, rtol=1e-5)
