@@ -116,11 +116,11 @@ class SoftmaxPolicy(Policy):
         self.n_actions = n_actions
         self.temperature = float(temperature)
         self.pref_net = mlp(n_obs, hidden, n_actions, init)
-        self.sync()
+        self._pref_np = NumpyMLP(self.pref_net)
 
     # --- numpy side (acting)
     def sync(self) -> None:
-        self._pref_np = NumpyMLP(self.pref_net)
+        self._pref_np.refresh()
 
     def preferences(self, obs: np.ndarray) -> np.ndarray:
         """h(s, .) for one observation, shape ``(A,)`` (numpy copy)."""

@@ -148,10 +148,10 @@ class BetaPolicy(Policy):
         self.bound = _check_bound(bound)
         self.test_action = test_action
         self.net = mlp(n_obs, hidden, 2, init)
-        self.sync()
+        self._net_np = NumpyMLP(self.net)
 
     def sync(self) -> None:
-        self._net_np = NumpyMLP(self.net)
+        self._net_np.refresh()
 
     def _alpha_beta_np(self, obs: np.ndarray) -> tuple[float, float]:
         o = self._net_np(obs)

@@ -94,7 +94,7 @@ class ContinuousCartPoleEnv(gym.Env[np.ndarray, np.ndarray]):
                     f"action must have shape (1,) (one force in newtons), got shape {action.shape}"
                     + (" - did you pass a batch? take action[0]" if action.size == 1 else "")
                 )
-            force = float(action.reshape(()))
+            force = float(action.item())  # the one element as a Python float, as float(action.reshape(())) gives it
         elif isinstance(action, (float, int, np.floating, np.integer)) and not isinstance(action, bool):
             force = float(action)
         else:

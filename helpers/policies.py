@@ -43,9 +43,14 @@ def _tanh_(h: np.ndarray) -> np.ndarray:
     return np.tanh(h, out=h)
 
 
-def _float64(t: torch.Tensor) -> np.ndarray:
+def _host(t: torch.Tensor) -> np.ndarray:
+    """The tensor's values as a numpy array, without a copy when it is on the CPU."""
     t = t.detach()
-    return (t if t.device.type == "cpu" else t.cpu()).numpy().astype(np.float64)
+    return (t if t.device.type == "cpu" else t.cpu()).numpy()
+
+
+def _float64(t: torch.Tensor) -> np.ndarray:
+    return _host(t).astype(np.float64)
 
 
 class NumpyMLP:
@@ -55,16 +60,20 @@ class NumpyMLP:
     activation. Acting is the inner loop of every trainer, so the forward pass
     is lean: ``W.dot(x) + b`` (the same BLAS product as ``W @ x``, bit for bit,
     at about half the call overhead), each activation in place on the array the
-    ``Linear`` has just made.
+    ``Linear`` has just made. ``refresh()`` copies the network's current weights
+    into the same arrays (a policy's ``sync``, once per update).
     """
 
     def __init__(self, net: nn.Sequential) -> None:
         self.layers: list[tuple[np.ndarray, np.ndarray] | Callable[[np.ndarray], np.ndarray]] = []
+        self._linears: list[tuple[nn.Linear, np.ndarray, np.ndarray]] = []
         for layer in net:
             if isinstance(layer, nn.Linear):
                 if layer.bias is None:
                     raise TypeError("NumpyMLP copies Linear layers with a bias only")
-                self.layers.append((_float64(layer.weight), _float64(layer.bias)))
+                w, b = _float64(layer.weight), _float64(layer.bias)
+                self.layers.append((w, b))
+                self._linears.append((layer, w, b))
             elif isinstance(layer, nn.ReLU):
                 self.layers.append(_relu)
             elif isinstance(layer, nn.Tanh):
@@ -82,6 +91,13 @@ class NumpyMLP:
                 self._steps[-1][2].append(_relu_ if copied is _relu else _tanh_)
             else:
                 self._head.append(copied)
+
+    def refresh(self) -> None:
+        """Copy the current weights of the copied network into this copy's arrays, in place (float32 -> float64,
+        exactly as a new copy would convert them)."""
+        for layer, w, b in self._linears:
+            np.copyto(w, _host(layer.weight))
+            np.copyto(b, _host(layer.bias))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         for act in self._head:
@@ -155,10 +171,11 @@ class GaussianPolicy(Policy):
             self.log_sigma = nn.Parameter(log_sigma)
         else:
             self.register_buffer("log_sigma", log_sigma)
+        self._mean_np = NumpyMLP(self.mean_net)
         self.sync()
 
     def sync(self) -> None:
-        self._mean_np = NumpyMLP(self.mean_net)
+        self._mean_np.refresh()
         self._sigma_np = float(self.log_sigma.detach().exp())
 
     def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:

@@ -206,8 +206,13 @@ def value_step(value: ValueBaseline, value_opt: torch.optim.Optimizer, states_t:
 
 
 def grad_norm(module: nn.Module) -> float:
-    """The L2 norm of the gradient, sqrt(sum over the parameters p of ||grad p||^2)."""
-    return float(torch.sqrt(sum((p.grad**2).sum() for p in module.parameters() if p.grad is not None)))
+    """The L2 norm of the gradient, sqrt(sum over the parameters p of ||grad p||^2), in the parameters' float32.
+
+    The squares of all the gradients in one call (``_foreach_pow``, torch's ``grad**2`` on each, bit for bit),
+    then torch's sum of each and the sum of those, as ``torch.sqrt(sum((p.grad**2).sum() ...))`` takes them.
+    """
+    grads = [p.grad for p in module.parameters() if p.grad is not None]
+    return float(torch.sqrt(sum(sq.sum() for sq in torch._foreach_pow(grads, 2))))
 
 
 def record_episode(log: dict[str, list[float]], rewards: list[float], infos: list[dict[str, Any]], norm: float,
@@ -219,12 +224,12 @@ def record_episode(log: dict[str, list[float]], rewards: list[float], infos: lis
     log["lengths"].append(len(rewards))
     log["grad_norms"].append(norm)
     forced = [info for info in infos if "force" in info]
-    if forced:
+    if forced:  # the means as np.mean takes them (the sum, then / n), at less call overhead
         req = np.abs([info["requested_force"] for info in forced])
         app = np.abs([info["force"] for info in forced])
-        log["mean_abs_requested_force"].append(float(req.mean()))
-        log["mean_abs_applied_force"].append(float(app.mean()))
-        log["clip_fraction"].append(float(np.mean(req != app)))
+        log["mean_abs_requested_force"].append(float(req.sum() / len(req)))
+        log["mean_abs_applied_force"].append(float(app.sum() / len(app)))
+        log["clip_fraction"].append(np.count_nonzero(req != app) / len(req))
     for key, val in diagnostics.items():
         log.setdefault(key, []).append(val)
     return {"return": ret, "length": len(rewards), "grad_norm": norm}

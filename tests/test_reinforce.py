@@ -89,6 +89,38 @@ def test_sync_after_step_refreshes_numpy_copy():
     np.testing.assert_allclose(p.deterministic(x), before + 1.0, rtol=1e-6)
 
 
+@pytest.mark.parametrize("name", ["gaussian", "softmax", "beta"])
+def test_sync_refreshes_the_same_arrays_to_a_fresh_copys_bits(name):
+    """sync copies the new weights into the numpy copy's arrays in place: the numbers of a new NumpyMLP, bit for bit."""
+    torch.manual_seed(7)
+    p = make_policy(name)
+    m = p._pref_np if name == "softmax" else p._net_np if name == "beta" else p._mean_np
+    arrays = [a for layer in m.layers if isinstance(layer, tuple) for a in layer]
+    opt = torch.optim.Adam(p.parameters(), lr=0.1)
+    obs, z = torch.randn(9, 4), torch.rand(9, 2 if name == "softmax" else 1)
+    if name == "softmax":
+        z[:, 0] = (z[:, 0] > 0.5).float()
+    for _ in range(3):
+        opt.zero_grad()
+        (-p.log_prob(obs, z).mean()).backward()
+        opt.step()
+        p.sync()
+    fresh = NumpyMLP(p.pref_net if name == "softmax" else p.net if name == "beta" else p.mean_net)
+    again = [a for layer in m.layers if isinstance(layer, tuple) for a in layer]
+    assert all(a is b for a, b in zip(arrays, again, strict=True))  # the same arrays, refreshed
+    want = [a for layer in fresh.layers if isinstance(layer, tuple) for a in layer]
+    assert all(a.dtype == b.dtype and a.tobytes() == b.tobytes() for a, b in zip(again, want, strict=True))
+    assert not np.array_equal(want[0], _float64_of(p, name))  # the steps moved the weights: the test can fail
+
+
+def _float64_of(p, name):
+    """The first layer's weights before training (same seed), to show the weights moved."""
+    torch.manual_seed(7)
+    q = make_policy(name)
+    first = (q.pref_net if name == "softmax" else q.net if name == "beta" else q.mean_net)[0]
+    return first.weight.detach().numpy().astype(np.float64)
+
+
 def test_policy_defaults_are_on_policy_and_record_nothing():
     obs, z = torch.zeros(3, 4), torch.zeros(3, 2)
     for p in (Policy(), GaussianPolicy(), SoftmaxPolicy()):
