@@ -16,24 +16,19 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib
 import os
-import pkgutil
 import platform
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-STUDY_PACKAGE = "helpers.studies"
-
 
 def load_studies() -> tuple[dict, dict]:
-    """Import every ``helpers.studies.nbNN`` module; return the FIGURES and TABLES registries."""
-    studies = importlib.import_module(STUDY_PACKAGE)
-    for info in sorted(pkgutil.iter_modules(studies.__path__), key=lambda m: m.name):
-        importlib.import_module(f"{STUDY_PACKAGE}.{info.name}")
-    return studies.FIGURES, studies.TABLES
+    """Every study's figures and tables: ``helpers.studies.registry()``."""
+    from helpers.studies import registry
+
+    return registry()
 
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:

@@ -13,7 +13,7 @@ import pytest  # noqa: E402
 
 from helpers.reinforce import ReinforceConfig  # noqa: E402
 from helpers.results import TrainResult  # noqa: E402
-from helpers.studies import FIGURES, TABLES  # noqa: E402
+from helpers.studies import nb02  # noqa: E402
 from helpers.studies import nb02 as study  # noqa: E402
 
 FIGURE_NAMES = ["02_no_baseline", "02_constant_baseline", "02_normalised", "02_value_baseline", "02_variants",
@@ -23,8 +23,8 @@ TINY = study.Budget(episodes=6, seeds=(0, 1), test_episodes=2, lr_seeds=(0,), b_
 
 
 def test_everything_is_registered():
-    assert set(FIGURE_NAMES) <= set(FIGURES)
-    assert set(TABLE_NAMES) <= set(TABLES)
+    assert set(FIGURE_NAMES) <= set(nb02.FIGURES)
+    assert set(TABLE_NAMES) <= set(nb02.TABLES)
 
 
 def test_budgets_of_the_two_modes(monkeypatch):
@@ -130,7 +130,7 @@ def test_studies_run_on_a_tiny_budget(tiny_cache):
 
 @pytest.mark.parametrize("name", FIGURE_NAMES)
 def test_every_figure_draws_with_labelled_axes(tiny_cache, name):
-    fig = FIGURES[name]()
+    fig = nb02.FIGURES[name]()
     try:
         axes = [ax for ax in fig.axes if ax.has_data()]
         assert axes
@@ -142,5 +142,5 @@ def test_every_figure_draws_with_labelled_axes(tiny_cache, name):
 
 @pytest.mark.parametrize("name", TABLE_NAMES)
 def test_every_table_has_mean_spread_and_n(tiny_cache, name):
-    rows = TABLES[name]()
+    rows = nb02.TABLES[name]()
     assert rows and all({"mean", "std", "n"} <= r.keys() for r in rows)

@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 from helpers import sb3  # noqa: E402
 from helpers.reinforce import ReinforceConfig  # noqa: E402
 from helpers.results import Evaluations, TrainResult  # noqa: E402
-from helpers.studies import FIGURES, TABLES, nb05  # noqa: E402
+from helpers.studies import nb05  # noqa: E402
 
 
 def fake_run(steps, means, seconds=None, test=500.0, total=None):
@@ -29,9 +29,9 @@ def fake_run(steps, means, seconds=None, test=500.0, total=None):
 
 def test_report_registry_has_the_figures_and_tables():
     for name in ("05_ppo_sac_steps", "05_ppo_sac_seconds", "05_actor_critic_vs_reinforce", "05_time_to_solve"):
-        assert name in FIGURES
+        assert name in nb05.FIGURES
     for name in ("05_comparison", "05_settings"):
-        assert name in TABLES
+        assert name in nb05.TABLES
 
 
 def test_reinforce_with_evaluation_keeps_the_training_and_adds_a_curve():

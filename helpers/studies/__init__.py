@@ -1,46 +1,54 @@
 """The experiments behind the notebooks and the report, one module per notebook.
 
-Each module defines its studies as functions of the mode (budgets from
-``helpers.config.budget``) that run through the cached multi-seed runner, and
-figure functions that draw their results. The notebooks call them, and
-``python -m helpers.report`` calls the same functions for every figure in
-``FIGURES`` (no second copy of any experiment).
+Every module ``helpers/studies/nbNN.py`` has the same parts, in this order, so
+that reading one teaches how to read (and extend) the others:
 
-``FIGURES`` maps a figure name (``figures/<name>.png``) to a function that
-returns the matplotlib figure, running (or loading from the cache) what it needs.
-``TABLES`` maps a table name to a function returning a list of row dicts.
+1. **What it asks**: the module docstring names the notebook's questions.
+2. **Names**: ``CACHE_NAME`` (the cache folder of its runs; a module that
+   trains nothing has none) and the methods it compares, with their labels.
+3. **Budget**: ``Budget``, a frozen dataclass of everything the mode changes
+   (seeds, episodes, steps), and ``budget()``, which fills it from
+   ``helpers.config.budget(fast=..., full=...)``: fast and full side by side,
+   in one place.
+4. **Runs**: functions that build the configs and call
+   ``helpers.experiments.run(..., name=CACHE_NAME)``; each takes an optional
+   ``Budget``. The results are ``helpers.results.TrainResult`` records.
+5. **Rows**: ``*_rows`` functions, the tables' rows from the results; the
+   statistics come from ``helpers.stats``, never computed here.
+6. **Figures**: functions returning a matplotlib figure.
+7. **The report's entries**: ``FIGURES`` and ``TABLES``, plain mappings from a
+   name (``NN_...``, the file ``figures/NN_....png`` or ``.csv``) to the
+   function that makes it, at the end of the module.
+
+The notebooks call these functions, and ``python -m helpers.report`` calls the
+same ones for every entry of ``registry()`` (no second copy of any experiment).
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from typing import Any
 
 from matplotlib.figure import Figure
 
-FIGURES: dict[str, Callable[[], Figure]] = {}
-TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {}
+MODULES: tuple[str, ...] = ("nb01", "nb02", "nb03", "nb04", "nb05")
+"""The study modules, in the notebooks' order."""
 
 
-def figure(name: str) -> Callable[[Callable[[], Figure]], Callable[[], Figure]]:
-    """Decorator: register a report figure under ``name``."""
+def registry() -> tuple[dict[str, Callable[[], Figure]], dict[str, Callable[[], list[dict[str, Any]]]]]:
+    """Every study's ``FIGURES`` and ``TABLES``, merged (importing the modules).
 
-    def register(fn: Callable[[], Figure]) -> Callable[[], Figure]:
-        if name in FIGURES:
-            raise ValueError(f"figure {name!r} registered twice")
-        FIGURES[name] = fn
-        return fn
-
-    return register
-
-
-def table(name: str) -> Callable[[Callable[[], list[dict[str, Any]]]], Callable[[], list[dict[str, Any]]]]:
-    """Decorator: register a report table under ``name``."""
-
-    def register(fn: Callable[[], list[dict[str, Any]]]) -> Callable[[], list[dict[str, Any]]]:
-        if name in TABLES:
-            raise ValueError(f"table {name!r} registered twice")
-        TABLES[name] = fn
-        return fn
-
-    return register
+    A figure and a table may share a name (``NN_x.png`` beside ``NN_x.csv``); two figures, or two tables, may not.
+    """
+    figures: dict[str, Callable[[], Figure]] = {}
+    tables: dict[str, Callable[[], list[dict[str, Any]]]] = {}
+    for name in MODULES:
+        module = importlib.import_module(f"{__name__}.{name}")
+        for kind, merged in (("FIGURES", figures), ("TABLES", tables)):
+            entries = getattr(module, kind)
+            twice = set(entries) & set(merged)
+            if twice:
+                raise ValueError(f"helpers.studies.{name}.{kind}: {sorted(twice)} already registered")
+            merged.update(entries)
+    return figures, tables

@@ -10,21 +10,37 @@ agree with autograd.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
 import torch
 from matplotlib.figure import Figure
 
 from helpers import theory
 from helpers.config import budget
-from helpers.studies import figure
 
 A_STAR, C, MU, SIGMA = 1.0, 20.0, 0.0, 1.0
 EXACT_GRADIENT = (-2 * (MU - A_STAR), -2 * SIGMA**2)  # dJ/dmu, dJ/dlog sigma of J = C - (mu - a*)^2 - sigma^2
 PROBLEM = dict(a_star=A_STAR, c=C, mu=MU, sigma=SIGMA)
 
 
+@dataclass(frozen=True)
+class Budget:
+    """What the mode changes in this notebook's figures (they train nothing: no cache)."""
+
+    samples: int
+    """Actions drawn for the score-function estimates."""
+
+
+def default_budget() -> Budget:
+    """This mode's budget: fast and full side by side."""
+    return Budget(samples=budget(fast=20_000, full=1_000_000))
+
+
 def samples(seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
-    """Rewards (N,) and scores (N, 2) of N = budget(20k, 1M) actions."""
-    n = budget(fast=20_000, full=1_000_000)
+    """Rewards (N,) and scores (N, 2) of N = ``default_budget().samples`` actions."""
+    n = default_budget().samples
     gen = torch.Generator().manual_seed(seed)
     a = MU + SIGMA * torch.randn(n, generator=gen, dtype=torch.float64)
     z = (a - MU) / SIGMA
@@ -32,7 +48,6 @@ def samples(seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
     return C - (a - A_STAR) ** 2, scores
 
 
-@figure("01_baseline_variance")
 def baseline_variance_figure() -> Figure:
     """Variance of the single-sample estimate against a constant b, with b* and E[r] marked."""
     r, scores = samples()
@@ -46,7 +61,6 @@ def baseline_variance_figure() -> Figure:
     return theory.plot_baseline_variance(bs, empirical, exact, marks)
 
 
-@figure("01_convergence")
 def convergence_figure() -> Figure:
     """The running score-function estimate against n, with 95% CI bands, for b = 0 and b = b*."""
     r, scores = samples(seed=1)
@@ -59,3 +73,12 @@ def convergence_figure() -> Figure:
         "b = b*": theory.running_mean_ci((r[:, None] - b_star) * scores, counts),
     }
     return theory.plot_convergence(counts, series, EXACT_GRADIENT)
+
+
+FIGURES: dict[str, Callable[[], Figure]] = {
+    "01_baseline_variance": baseline_variance_figure,
+    "01_convergence": convergence_figure,
+}
+"""The report's figures of this notebook: name -> function drawing it."""
+TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {}
+"""The report's tables of this notebook: name -> function returning its rows."""

@@ -21,7 +21,7 @@ two cells of the centre/scale grid) is trained once.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Any, TypeVar
@@ -38,7 +38,6 @@ from helpers.reinforce import ReinforceConfig, episode_weights, train
 from helpers.results import TrainResult
 from helpers.returns import discounted_returns
 from helpers.stats import superiority  # noqa: F401 (the notebook calls study.superiority)
-from helpers.studies import figure, table
 
 K = TypeVar("K", bound=Hashable)
 Runs = list[TrainResult]
@@ -284,25 +283,21 @@ def variant_figure(variant: str, results: Mapping[str, Runs] | None = None) -> F
     return fig
 
 
-@figure("02_no_baseline")
 def fig_no_baseline() -> Figure:
     """The course report's Figure 1 (no baseline), over several seeds."""
     return variant_figure("none")
 
 
-@figure("02_constant_baseline")
 def fig_constant_baseline() -> Figure:
     """The course report's Figure 2 (b = 20), over several seeds."""
     return variant_figure("constant")
 
 
-@figure("02_normalised")
 def fig_normalised() -> Figure:
     """The course report's Figure 3 (normalised returns), over several seeds."""
     return variant_figure("normalised")
 
 
-@figure("02_value_baseline")
 def fig_value_baseline() -> Figure:
     """The learned state-value baseline, over several seeds."""
     return variant_figure("value")
@@ -318,7 +313,6 @@ def _strip(ax: Axes, x: float, values: np.ndarray, i: int, label: str | None, wi
                 mfc="white", label=label)
 
 
-@figure("02_variants")
 def fig_variants() -> Figure:
     """All four variants: learning curves, and test rewards per seed beside the course's single runs."""
     results = variants()
@@ -366,7 +360,6 @@ def _lr_axis(ax: Axes, sweep: Mapping[str, Mapping[float, Runs]]) -> None:
     ax.legend(fontsize=7)
 
 
-@figure("02_lr_sweep")
 def fig_lr_sweep() -> Figure:
     """Test reward against the learning rate per variant, and the gradient norms at the template's lr."""
     sweep = lr_sweep()
@@ -385,7 +378,6 @@ def fig_lr_sweep() -> Figure:
     return fig
 
 
-@figure("02_centre_scale")
 def fig_centre_scale() -> Figure:
     """Normalisation taken apart: where the zero of w_t is matters, the scale of w_t much less."""
     grid = centre_and_scale()
@@ -407,7 +399,6 @@ def fig_centre_scale() -> Figure:
     return fig
 
 
-@figure("02_baseline_sweep")
 def fig_baseline_sweep() -> Figure:
     """The constant baseline b from 0 to 40, against the return-to-go the b = 20 runs saw and the learned V(s)."""
     sweep = baseline_sweep()
@@ -431,7 +422,6 @@ def fig_baseline_sweep() -> Figure:
     return fig
 
 
-@figure("02_normalised_returns")
 def fig_normalised_returns() -> Figure:
     """The weights real episodes got: normalised returns (not confined to [-1, 1]) against G_t - 20."""
     main = variants()
@@ -470,19 +460,36 @@ def fig_normalised_returns() -> Figure:
 
 
 # ---------------------------------------------------------------------- tables
-@table("02_test_rewards")
 def table_test_rewards() -> list[dict[str, Any]]:
     """Our test reward per variant (mean, std, n, min, max over seeds) and the course's single-run reports."""
     return test_rewards_rows()
 
 
-@table("02_lr_sweep")
 def table_lr_sweep() -> list[dict[str, Any]]:
     """Test reward per variant and learning rate, with the median gradient norm."""
     return lr_sweep_rows()
 
 
-@table("02_centre_scale")
 def table_centre_scale() -> list[dict[str, Any]]:
     """Test reward of each (centre, scale) cell."""
     return centre_scale_rows()
+
+
+FIGURES: dict[str, Callable[[], Figure]] = {
+    "02_no_baseline": fig_no_baseline,
+    "02_constant_baseline": fig_constant_baseline,
+    "02_normalised": fig_normalised,
+    "02_value_baseline": fig_value_baseline,
+    "02_variants": fig_variants,
+    "02_lr_sweep": fig_lr_sweep,
+    "02_centre_scale": fig_centre_scale,
+    "02_baseline_sweep": fig_baseline_sweep,
+    "02_normalised_returns": fig_normalised_returns,
+}
+"""The report's figures of this notebook: name -> function drawing it."""
+TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
+    "02_test_rewards": table_test_rewards,
+    "02_lr_sweep": table_lr_sweep,
+    "02_centre_scale": table_centre_scale,
+}
+"""The report's tables of this notebook: name -> function returning its rows."""

@@ -31,6 +31,7 @@ data of the requested-versus-applied figures.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -46,11 +47,12 @@ from helpers.distributions import scaled_beta_density, squashed_density
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
-from helpers.studies import figure, table
 from helpers.wrappers import make_env
 
 SIGMA2 = 5.0
 """The course's fixed variance, for every Gaussian (before the squash for tanh)."""
+CACHE_NAME = "nb03_bounds"
+"""The cache folder of this notebook's runs."""
 PENALTY_COEF = 0.02
 """c of r - c F^2 (per N^2). The exploration noise alone costs c sigma^2 = 0.1 per step."""
 PENALTY_SWEEP = (0.05, 0.2)
@@ -59,12 +61,36 @@ POWER_COEF = 0.1
 """c of r - c |F x_dot| (per W)."""
 
 
+@dataclass(frozen=True)
+class Budget:
+    """What the mode changes in this notebook's runs."""
+
+    seeds: tuple[int, ...]
+    """Training seeds of every method."""
+    episodes: int
+    """Training episodes per run."""
+    test_episodes: int
+    """Deterministic test episodes after training."""
+    density_samples: int
+    """Samples of each histogram of ``plot_squash_density``."""
+
+
+def default_budget() -> Budget:
+    """This mode's budget: fast and full side by side."""
+    return Budget(
+        seeds=budget(fast=(0, 1), full=(0, 1, 2, 3)),
+        episodes=budget(fast=30, full=1000),
+        test_episodes=budget(fast=5, full=100),
+        density_samples=budget(fast=20_000, full=400_000),
+    )
+
+
 def episodes() -> int:
-    return budget(fast=30, full=1000)
+    return default_budget().episodes
 
 
 def seeds() -> list[int]:
-    return budget(fast=[0, 1], full=[0, 1, 2, 3])
+    return list(default_budget().seeds)
 
 
 @dataclass(frozen=True)
@@ -133,7 +159,7 @@ def methods(n_episodes: int | None = None) -> list[Method]:
     """The methods compared in notebook 03, all on the same seeds (module docstring)."""
     n = n_episodes or episodes()
     record = max(n // 20, 1)
-    test = budget(fast=5, full=100)
+    test = default_budget().test_episodes
     g = {"hidden": 64, "sigma2": SIGMA2, "init": "normal"}
 
     def rc(**kw: Any) -> ReinforceConfig:
@@ -170,7 +196,7 @@ def methods(n_episodes: int | None = None) -> list[Method]:
 def study(only: list[str] | None = None, n_episodes: int | None = None) -> dict[str, list[TrainResult]]:
     """Run (or load from the cache) every method on every seed: ``{name: [result per seed]}``."""
     ms = [m for m in methods(n_episodes) if only is None or m.name in only]
-    grid = run(run_bounds, [m.spec for m in ms], seeds(), name="nb03_bounds", parse=TrainResult.from_dict)
+    grid = run(run_bounds, [m.spec for m in ms], seeds(), name=CACHE_NAME, parse=TrainResult.from_dict)
     return {m.name: row for m, row in zip(ms, grid, strict=True)}
 
 
@@ -374,7 +400,7 @@ def beta_density_check(alpha: float, beta: float, bound: float, n_samples: int =
 
 def plot_squash_density(n_samples: int | None = None) -> Figure:
     """Eqs. 3.1-3.2 checked: the densities against histograms of samples, with their integrals."""
-    n = n_samples or budget(fast=20_000, full=400_000)
+    n = n_samples or default_budget().density_samples
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     cases = [("tanh: B = 2 N, u ~ N(0.5, 1)", squash_density_check(0.5, 1.0, 2.0, n), 2.0),
              ("tanh: B = 1 N, u ~ N(0.5, 5) (the course's sigma)",
@@ -403,27 +429,35 @@ GROUPS = {
 }
 
 
-@figure("03_requested_vs_applied")
 def figure_requested_vs_applied() -> Figure:
     res = study(["clip_1N"])
     return plot_requested_vs_applied(res["clip_1N"], method_labels()["clip_1N"])
 
 
-@figure("03_bounding_methods")
 def figure_bounding_methods() -> Figure:
     return plot_learning_curves(study(), GROUPS)
 
 
-@figure("03_force_energy")
 def figure_force_energy() -> Figure:
     return plot_force_energy(study())
 
 
-@figure("03_squash_density")
 def figure_squash_density() -> Figure:
     return plot_squash_density()
 
 
-@table("03_bounding")
 def table_bounding() -> list[dict[str, Any]]:
     return summary_rows(study())
+
+
+FIGURES: dict[str, Callable[[], Figure]] = {
+    "03_requested_vs_applied": figure_requested_vs_applied,
+    "03_bounding_methods": figure_bounding_methods,
+    "03_force_energy": figure_force_energy,
+    "03_squash_density": figure_squash_density,
+}
+"""The report's figures of this notebook: name -> function drawing it."""
+TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
+    "03_bounding": table_bounding,
+}
+"""The report's tables of this notebook: name -> function returning its rows."""

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import matplotlib.pyplot as plt
@@ -34,7 +35,6 @@ from helpers.plotting import learning_curves, style
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
 from helpers.stats import effective_sample_size
-from helpers.studies import figure, table
 from helpers.wrappers import make_env
 
 ENV_ID = "CartPole-v1"
@@ -51,13 +51,37 @@ def train_discrete(config: ReinforceConfig, seed: int) -> TrainResult:
     return train(config, seed)
 
 
+@dataclass(frozen=True)
+class Budget:
+    """What the mode changes in this notebook's runs."""
+
+    seeds: tuple[int, ...]
+    """Training seeds of every method."""
+    episodes: int
+    """Training episodes per run."""
+    test_episodes: int
+    """Deterministic test episodes after training."""
+    window: int
+    """Running-mean window of the curves, in episodes."""
+
+
+def default_budget() -> Budget:
+    """This mode's budget: fast and full side by side."""
+    return Budget(
+        seeds=tuple(range(budget(fast=2, full=5))),
+        episodes=budget(fast=40, full=500),
+        test_episodes=budget(fast=10, full=100),
+        window=budget(fast=10, full=50),
+    )
+
+
 def seeds() -> list[int]:
-    return list(range(budget(fast=2, full=5)))
+    return list(default_budget().seeds)
 
 
 def window() -> int:
     """Running-mean window of the curves (episodes)."""
-    return budget(fast=10, full=50)
+    return default_budget().window
 
 
 def config(policy: str = "softmax", **policy_kwargs: Any) -> ReinforceConfig:
@@ -68,8 +92,8 @@ def config(policy: str = "softmax", **policy_kwargs: Any) -> ReinforceConfig:
         policy=policy,
         policy_kwargs=kwargs,
         baseline="normalised",
-        episodes=budget(fast=40, full=500),
-        test_episodes=budget(fast=10, full=100),
+        episodes=default_budget().episodes,
+        test_episodes=default_budget().test_episodes,
     )
 
 
@@ -256,12 +280,10 @@ def log_ratio_figure(log_weights: np.ndarray, lengths: np.ndarray, epsilon: floa
 
 
 # ------------------------------------------------------------------ report figures
-@figure("04_temperature")
 def figure_temperature() -> Figure:
     return temperature_figure()
 
 
-@figure("04_egreedy_gradient")
 def figure_egreedy_gradient() -> Figure:
     return egreedy_gradient_figure()
 
@@ -275,7 +297,6 @@ def _returns(result: TrainResult) -> list[float]:
     return result.returns
 
 
-@figure("04_entropy")
 def figure_entropy(results: dict[str, list[TrainResult]] | None = None) -> Figure:
     """Entropy of pi over the visited states, and the return, over training at T = 0.1, 1, 10."""
     results = results or study()
@@ -294,7 +315,6 @@ def figure_entropy(results: dict[str, list[TrainResult]] | None = None) -> Figur
     return fig
 
 
-@figure("04_softmax_vs_egreedy")
 def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = None) -> Figure:
     """Learning curves, entropy of the trained softmax, and test reward: softmax vs epsilon-greedy."""
     results = results or study()
@@ -326,7 +346,6 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
     return fig
 
 
-@table("04_discrete")
 def table_discrete(results: dict[str, list[TrainResult]] | None = None) -> list[dict[str, Any]]:
     """Test reward (argmax action) per method: mean, std over seeds, n; the late entropy and return."""
     results = results or study()
@@ -347,3 +366,16 @@ def table_discrete(results: dict[str, list[TrainResult]] | None = None) -> list[
             "train s per seed": mean_and_spread([r.seconds for r in rs])[0],
         })
     return rows
+
+
+FIGURES: dict[str, Callable[[], Figure]] = {
+    "04_temperature": figure_temperature,
+    "04_egreedy_gradient": figure_egreedy_gradient,
+    "04_entropy": figure_entropy,
+    "04_softmax_vs_egreedy": figure_softmax_vs_egreedy,
+}
+"""The report's figures of this notebook: name -> function drawing it."""
+TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
+    "04_discrete": table_discrete,
+}
+"""The report's tables of this notebook: name -> function returning its rows."""

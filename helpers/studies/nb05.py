@@ -30,7 +30,7 @@ two runs at a time on two cores: compare them with each other, not across machin
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -49,7 +49,6 @@ from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig
 from helpers.reinforce import train as reinforce_train
 from helpers.results import Evaluations, TrainResult
-from helpers.studies import figure, table
 from helpers.wrappers import make_env
 
 Runs = list[TrainResult]
@@ -539,46 +538,39 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     return fig
 
 
-@figure("05_ppo_sac_steps")
 def fig_ppo_sac_steps() -> Figure:
     """PPO and SAC, SB3 defaults and tuned, against env steps (the course report's Figure 4, over seeds)."""
     return curves_figure(sb3(progress=False), SB3_ORDER, "steps",
                          "PPO and SAC against env steps (mean ± std over seeds, thin: each seed)", course=True)
 
 
-@figure("05_ppo_sac_seconds")
 def fig_ppo_sac_seconds() -> Figure:
     """The same runs against training wall-clock seconds (the course report's Figure 5, over seeds)."""
     return curves_figure(sb3(progress=False), SB3_ORDER, "seconds",
                          "PPO and SAC against wall-clock time (mean ± std over seeds, up to the fastest seed's end)")
 
 
-@figure("05_actor_critic_vs_reinforce")
 def fig_actor_critic_vs_reinforce() -> Figure:
     """The one-step actor-critic against REINFORCE, over env steps and over seconds."""
     return ac_vs_reinforce_figure()
 
 
-@figure("05_truncation")
 def fig_truncation() -> Figure:
     """The actor-critic bootstrapping at the time limit versus treating it as a fall."""
     return truncation_figure()
 
 
-@figure("05_time_to_solve")
 def fig_time_to_solve() -> Figure:
     """Env steps and seconds to a mean return of 475 for every method, per seed."""
     return time_to_solve_figure()
 
 
 # ------------------------------------------------------------------------- tables
-@table("05_comparison")
 def table_comparison() -> list[dict[str, Any]]:
     """Every method: test reward (mean, std, min over seeds), steps and seconds to 475, seeds solved, stability."""
     return comparison_rows()
 
 
-@table("05_settings")
 def table_settings() -> list[dict[str, Any]]:
     """SB3's default and the tuned settings of PPO and SAC, and the budgets of this study."""
     rows: list[dict[str, Any]] = [dict(r) for r in sb3_module.settings_table()]
@@ -594,7 +586,22 @@ def table_settings() -> list[dict[str, Any]]:
     return rows
 
 
-@table("05_claims")
 def table_claims() -> list[dict[str, Any]]:
     """Evaluation return of PPO and SAC at fixed env steps and at fixed training seconds (mean ± std over seeds)."""
     return returns_at_rows()
+
+
+FIGURES: dict[str, Callable[[], Figure]] = {
+    "05_ppo_sac_steps": fig_ppo_sac_steps,
+    "05_ppo_sac_seconds": fig_ppo_sac_seconds,
+    "05_actor_critic_vs_reinforce": fig_actor_critic_vs_reinforce,
+    "05_truncation": fig_truncation,
+    "05_time_to_solve": fig_time_to_solve,
+}
+"""The report's figures of this notebook: name -> function drawing it."""
+TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
+    "05_comparison": table_comparison,
+    "05_settings": table_settings,
+    "05_claims": table_claims,
+}
+"""The report's tables of this notebook: name -> function returning its rows."""
