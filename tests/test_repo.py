@@ -73,6 +73,13 @@ def test_a_solution_region_outside_a_solution_cell_is_refused_by_name(tmp_path: 
         generate(src=tmp_path / "solutions", dst=tmp_path)
 
 
+def test_ruff_checks_complexity():
+    import tomllib
+
+    lint = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["tool"]["ruff"]["lint"]
+    assert "C901" in lint["select"] and lint["mccabe"]["max-complexity"] <= 10
+
+
 def test_ruff_clean():
     ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
     result = subprocess.run([ruff, "check", str(REPO_ROOT)], capture_output=True, text=True)
