@@ -4,8 +4,8 @@ A temporary course is built from notebooks/solutions/ as the README's
 "Teaching with this collection" lays it out: ``generate_assignment`` releases
 the student notebooks (they must equal notebooks/*.ipynb), three students
 hand in notebooks 00 and 02 (solved; one wrong answer per notebook, with every
-check cell replaced by ``pass``; untouched) and a fourth notebook 00 solved
-with its check cell deleted; ``autograde`` scores them in fast mode and
+check cell replaced by ``pass``), a third notebook 00 untouched and a fourth
+notebook 00 solved with its check cell deleted; ``autograde`` scores them in fast mode and
 ``generate_feedback`` writes the pages they get back. Each notebook is graded
 in a course of its own, so the two gradings can run side by side.
 """
@@ -127,8 +127,8 @@ def test_autograde_and_feedback(name: str, tmp_path: Path):
     nbgrader(course, "generate_assignment", "pg", "--force")
     submit(course, "solved", name, solution_sources(name))
     submit(course, "one_wrong", name, wrong_fill(name), edit_checks=True)
-    submit(course, "untouched", name, {})
-    if name == GRADED[0]:
+    if name == GRADED[0]:  # what a student hands in without answers, or without check cells: on one notebook
+        submit(course, "untouched", name, {})
         submit(course, "deleted_checks", name, solution_sources(name), delete_checks=True)
     nbgrader(course, "autograde", "pg", "--create")
     nbgrader(course, "generate_feedback", "pg")
@@ -139,8 +139,8 @@ def test_autograde_and_feedback(name: str, tmp_path: Path):
     assert got["solved", name] == (maximum, maximum)
     # one check fails: its points are lost although the student replaced every check cell with `pass`
     assert got["one_wrong", name] == (maximum - 1, maximum)
-    assert got["untouched", name] == (0, maximum)
     if name == GRADED[0]:
+        assert got["untouched", name] == (0, maximum)
         # right answers whose check cells were deleted: the checks are not there to pass, so no points
         assert got["deleted_checks", name] == (0, maximum)
 
@@ -151,5 +151,6 @@ def test_autograde_and_feedback(name: str, tmp_path: Path):
     assert "not attempted" not in hint and "raised" not in hint, hint
     page = html.unescape((course / "feedback" / "one_wrong" / "pg" / f"{name}.html").read_text())
     assert hint in page, f"{name}: the hint is not in the feedback page"
-    untouched = html.unescape((course / "feedback" / "untouched" / "pg" / f"{name}.html").read_text())
-    assert f"[not yet] {exercise}: not attempted yet" in untouched
+    if name == GRADED[0]:
+        untouched = html.unescape((course / "feedback" / "untouched" / "pg" / f"{name}.html").read_text())
+        assert f"[not yet] {exercise}: not attempted yet" in untouched

@@ -50,6 +50,7 @@ SERVER_START_S = 120
 PAGE_LOAD_S = 180
 KERNEL_READY_S = 180
 RUN_ALL_S = 900  # a whole notebook, on a busy machine
+CELL_STALL_S = 3600 if os.environ.get("PG_MODE") == "full" else 60  # one cell, as nbmake's per-cell timeout
 CELL_S = 300
 SETTLE_S = 60
 ACTION_MS = 60_000  # Playwright's default for one click or wait
@@ -489,30 +490,38 @@ class Notebook:
         raise LabError(f"{self.path}: the kernel was not idle within {KERNEL_READY_S} s:\n{self.server.log_tail()}")
 
     # ------------------------------------------------------------------ running
-    def run_all(self, timeout: float = RUN_ALL_S) -> dict:
+    def run_all(self, timeout: float = RUN_ALL_S, stall: float = CELL_STALL_S) -> dict:
         """Run > Run All Cells, then wait until the kernel is idle and no cell is queued."""
         self.menu("Run", "runmenu:run-all")
-        return self.wait_idle(timeout, expect_all=True)
+        return self.wait_idle(timeout, expect_all=True, stall=stall)
 
     def menu(self, menu: str, command: str) -> None:
         """Click ``menu`` in the menu bar, then its item for ``command``."""
         self.page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(f"^{re.escape(menu)}$")).click()
         self.page.locator(f'.lm-Menu-item[data-command="{command}"]').click()
 
-    def wait_idle(self, timeout: float, expect_all: bool = False) -> dict:
+    def wait_idle(self, timeout: float, expect_all: bool = False, stall: float = CELL_STALL_S) -> dict:
         """Wait until nothing is queued and the kernel has been idle for a moment.
 
         A run that stops at an error leaves later cells unexecuted but idle; that
         ends the wait too (``problems`` then reports the cells that did not run).
+        A cell that runs for more than ``stall`` seconds (``CELL_STALL_S``: 60 in
+        fast mode, as nbmake's per-cell timeout) fails the wait, so a hang is
+        reported in a minute.
         """
         deadline = time.monotonic() + timeout
         time.sleep(0.5)
         idle_since = None
         state = self._state()
+        progress = (state["executed"], time.monotonic())  # a cell that runs for ``stall`` s fails, as in nbmake
         while time.monotonic() < deadline:
             state = self._state()
             if state["kernel"] in ("dead", "unknown"):
                 raise LabError(f"{self.path}: the kernel died ({state}):\n{self.server.log_tail()}")
+            if state["executed"] != progress[0]:
+                progress = (state["executed"], time.monotonic())
+            elif state["pending"] and time.monotonic() - progress[1] > stall:
+                raise LabError(f"{self.path}: a cell has run for more than {stall:.0f} s ({state})")
             done = state["pending"] == 0 and state["kernel"] == "idle"
             if done and expect_all and state["executed"] == state["code"]:
                 return state

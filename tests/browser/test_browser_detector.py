@@ -9,11 +9,12 @@ flagged (the static picture it falls back to is not the widget).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from labdriver import WIDGET_MANAGER, LabServer, rendered, require_browser, write_notebook
+from labdriver import WIDGET_MANAGER, LabError, LabServer, rendered, require_browser, write_notebook
 
 require_browser()
 
@@ -97,3 +98,13 @@ def test_missing_widget_manager_is_flagged(open_notebook, lab_root: Path, lab_wi
     problems = nb.problems()
     assert [(p.cell, p.kind) for p in problems] == [(TUNER_CELL, "widget")], "\n".join(map(str, problems))
     assert "shown: image/png" in problems[0].detail
+
+
+def test_a_cell_that_hangs_fails_the_run_instead_of_being_waited_out(open_notebook, lab_root: Path):
+    cells = [("code", "print('ran')"), ("code", "import time\n\ntime.sleep(600)")]
+    write_notebook(lab_root / "fixtures" / "hang.ipynb", cells)
+    nb = open_notebook("fixtures/hang.ipynb")
+    t0 = time.monotonic()
+    with pytest.raises(LabError, match="a cell has run for more than 3 s"):
+        nb.run_all(stall=3)
+    assert time.monotonic() - t0 < 60, "the stall was noticed late"

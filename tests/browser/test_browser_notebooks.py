@@ -198,9 +198,8 @@ def test_student_notebook_runs_and_renders(name: str, open_notebook, lab_root: P
     counts = rendered(nb.inspect())
     short = {k: f"{counts[k]} < {v}" for k, v in MUST_SHOW.get(name, {}).items() if counts[k] < v}
     assert not short, f"{name} should show more: {short} (screenshot: {shot})"
-    trips = [t for t in ROUND_TRIPS if Path(t.notebook).name == name]
-    if trips:
-        shot.unlink()  # a failing round trip's report then shows the page as it failed
-        for trip in trips:
+    for trip in (t for t in ROUND_TRIPS if Path(t.notebook).name == name):
+        try:
             _round_trip(nb, trip, lab_root)
-        nb.screenshot(screenshot_path)
+        except Exception as exc:  # the page as the round trip failed, beside the notebook's screenshot
+            raise AssertionError(f"{exc}\nscreenshot: {nb.screenshot(shot.with_name(f'{trip.id}.png'))}") from exc
