@@ -28,6 +28,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.xdist_group("imports")  # one worker: its module fixtures are set up once
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = "helpers"
 

@@ -25,12 +25,20 @@ def test_there_are_notebooks():
     assert any(p.name.startswith("00_") for p in NOTEBOOKS)
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: str(p.relative_to(REPO_ROOT)))
-def test_committed_notebooks_carry_no_outputs(path: Path):
+@pytest.fixture(scope="module")
+def unstripped() -> set[str]:
+    """The notebooks ``nbstripout --verify`` would strip (one run for all of them)."""
     result = subprocess.run(
-        [sys.executable, "-m", "nbstripout", "--verify", str(path)], capture_output=True, text=True
+        [sys.executable, "-m", "nbstripout", "--verify", *map(str, NOTEBOOKS)], capture_output=True, text=True
     )
-    assert result.returncode == 0, f"{path.name} has outputs: run `nbstripout {path}`"
+    dirty = set(re.findall(r"would have stripped (.+)", result.stdout))
+    assert (result.returncode == 0) == (not dirty), result.stdout + result.stderr
+    return dirty
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: str(p.relative_to(REPO_ROOT)))
+def test_committed_notebooks_carry_no_outputs(path: Path, unstripped: set[str]):
+    assert str(path) not in unstripped, f"{path.name} has outputs: run `nbstripout {path}`"
     nb = json.loads(path.read_text())
     assert all(c.get("execution_count") is None for c in nb["cells"] if c["cell_type"] == "code")
 

@@ -21,6 +21,8 @@ import pytest
 
 from helpers.report import load_studies
 
+pytestmark = pytest.mark.xdist_group("report")  # one worker: its module fixtures are set up once
+
 COUNTS = re.compile(r"(\d+) runs computed, (\d+) read from the cache")
 
 

@@ -34,6 +34,8 @@ from helpers.sb3 import (
     train,
 )
 
+pytestmark = pytest.mark.xdist_group("sb3")  # one worker: its module fixtures are set up once
+
 # Small PPO rollouts so a few hundred steps hold several updates.
 SMALL_PPO = {"n_steps": 64, "batch_size": 32, "n_epochs": 2}
 
