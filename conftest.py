@@ -52,14 +52,3 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         if item.path.suffix == ".ipynb" and item.path.parent.name == "notebooks" and item.path.name in in_browser:
             item.add_marker(skip)
-    items.sort(key=_order)
-
-
-def _order(item: pytest.Item) -> int:
-    """The browser tests first (the longest), then the notebooks, which fill the cache of fast-mode runs; the
-    report, which reads that cache, last (xdist hands tests out in this order)."""
-    if "browser" in item.path.parts:
-        return 0
-    if item.path.suffix == ".ipynb":
-        return 1
-    return 3 if item.path.name == "test_report.py" else 2
