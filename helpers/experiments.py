@@ -16,7 +16,10 @@
   with the rest. When two processes compute the same job at once (two
   notebooks, the test suite's workers), the first file written wins: the
   second process drops its own result and returns the stored one, so whatever
-  reads the cache later sees the numbers its first reader saw.
+  reads the cache later sees the numbers its first reader saw. Before it
+  computes a job, a process claims it (a ``.lock`` file beside the result); a
+  job claimed by another live process of the machine is waited for and read
+  instead of computed twice, and the claim of a process that died is taken over.
 * A cache file is trusted only if it parses, names the same job, and its
   checksum matches its result; otherwise it is reported, recomputed and
   overwritten, never plotted. Plain data only: never pickle.
@@ -30,7 +33,10 @@ import json
 import math
 import os
 import random
+import socket
+import sys
 import tempfile
+import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -176,6 +182,55 @@ def _run_and_store(job: Job, path: Path | None, replace: bool) -> dict[str, Any]
     return store(path, job, result, replace) if path is not None else json.loads(_canonical(result))
 
 
+def claim(path: Path) -> bool:
+    """Take the job whose result goes to ``path``: False if a live process of this machine is computing it.
+
+    The claim is the file ``<key>.lock`` beside the result (this machine's name and the process id), made
+    atomically; a claim whose process has died (an interrupted run) is taken over.
+    """
+    lock = path.with_suffix(".lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            if _claimed(lock):
+                return False
+            lock.unlink(missing_ok=True)
+            continue
+        with os.fdopen(fd, "w") as f:
+            f.write(f"{socket.gethostname()} {os.getpid()}")
+        return True
+    return False
+
+
+def _claimed(lock: Path) -> bool:
+    """Whether the process that wrote ``lock`` may still be computing (True when this machine cannot tell)."""
+    try:
+        host, pid = lock.read_text().split()
+    except FileNotFoundError:
+        return False
+    except (OSError, ValueError):  # being written this instant, or cut short: old means cut short
+        try:
+            return time.time() - lock.stat().st_mtime < 10
+        except FileNotFoundError:
+            return False
+    if host != socket.gethostname():
+        return True
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass
+    return True
+
+
+def release(path: Path) -> None:
+    """Drop the claim of ``claim(path)``."""
+    path.with_suffix(".lock").unlink(missing_ok=True)
+
+
 def run(
     fn: JobFn,
     configs: Sequence[Any] | Any,
@@ -191,44 +246,78 @@ def run(
     """Run ``fn(config, seed)`` for every config and seed; results[i][j] is config i, seed j.
 
     Cached results are loaded, damaged ones recomputed, missing ones computed
-    in parallel. ``configs`` may be a single config (then the outer list has
-    one element). ``n_jobs`` is joblib's; None means every core in full mode
-    and this process in fast mode (module docstring). Every result, computed or
-    cached, is the plain data of the cache file; ``parse`` turns each into what
-    the caller reads (the studies pass ``TrainResult.from_dict``).
+    in parallel. A missing one that another process of this machine is
+    computing (``claim``) is waited for and read, not computed twice.
+    ``configs`` may be a single config (then the outer list has one element).
+    ``n_jobs`` is joblib's; None means every core in full mode and this process
+    in fast mode (module docstring). Every result, computed or cached, is the
+    plain data of the cache file; ``parse`` turns each into what the caller
+    reads (the studies pass ``TrainResult.from_dict``).
     """
     single = not isinstance(configs, (list, tuple))
     configs = [configs] if single else list(configs)
     jobs = [Job(fn, c, int(s)) for c in configs for s in seeds]
-    results: dict[int, dict[str, Any]] = {}
-    todo: list[int] = []
-    damaged: set[int] = set()
-    for i, job in enumerate(jobs):
-        path = cache_path(job, name, root)
-        if cache and path.exists():
-            try:
-                results[i] = load(path, job)
-                continue
-            except DamagedCache as exc:
-                warnings.warn(f"recomputing a damaged cache file: {exc}", stacklevel=2)
-                damaged.add(i)
-        todo.append(i)
-
-    SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in todo)
+    paths = [cache_path(job, name, root) if cache else None for job in jobs]
+    results, damaged = _cached(jobs, paths)
+    bar = tqdm(total=len(jobs), initial=len(results), desc=name, disable=not progress)
+    while len(results) < len(jobs):
+        todo = [i for i in range(len(jobs)) if i not in results]
+        mine = [i for i in todo if paths[i] is None or claim(paths[i])]
+        SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in mine)
+        try:
+            workers = 1 if len(mine) == 1 else (budget(fast=1, full=-1) if n_jobs is None else n_jobs)
+            parallel = Parallel(n_jobs=workers, backend=backend, return_as="generator")
+            outputs = parallel(delayed(_run_and_store)(jobs[i], paths[i], i in damaged) for i in mine)
+            for i, out in zip(mine, outputs, strict=True):
+                results[i] = out
+                bar.update(1)
+        finally:
+            for i in mine:
+                if paths[i] is not None:
+                    release(paths[i])
+        theirs = [i for i in todo if i not in results]
+        if theirs:
+            print(f"{name}: waiting for {len(theirs)} runs another process is computing", file=sys.stderr, flush=True)
+            results.update(_wait_for(jobs, paths, theirs))
+            bar.update(len(results) - bar.n)
+    bar.close()
     SEEN["cached"].update(f"{name}/{jobs[i].key()}" for i in results)
-    if todo:
-        paths = [cache_path(jobs[i], name, root) if cache else None for i in todo]
-        workers = 1 if len(todo) == 1 else (budget(fast=1, full=-1) if n_jobs is None else n_jobs)
-        parallel = Parallel(n_jobs=workers, backend=backend, return_as="generator")
-        outputs = parallel(delayed(_run_and_store)(jobs[i], p, i in damaged) for i, p in zip(todo, paths, strict=True))
-        bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=name, disable=not progress)
-        for i, out in zip(todo, outputs, strict=True):
-            results[i] = out
-            bar.update(1)
-        bar.close()
     n = len(seeds)
     grid = [[results[k * n + j] for j in range(n)] for k in range(len(configs))]
     return grid if parse is None else [[parse(r) for r in row] for row in grid]
+
+
+def _cached(jobs: list[Job], paths: list[Path | None]) -> tuple[dict[int, dict[str, Any]], set[int]]:
+    """The results already in the cache, by job index, and the indices of damaged files."""
+    results: dict[int, dict[str, Any]] = {}
+    damaged: set[int] = set()
+    for i, (job, path) in enumerate(zip(jobs, paths, strict=True)):
+        if path is not None and path.exists():
+            try:
+                results[i] = load(path, job)
+            except DamagedCache as exc:
+                warnings.warn(f"recomputing a damaged cache file: {exc}", stacklevel=3)
+                damaged.add(i)
+    return results, damaged
+
+
+def _wait_for(jobs: list[Job], paths: list[Path | None], waiting: list[int]) -> dict[int, dict[str, Any]]:
+    """The results of the jobs another process claimed, as they arrive; those it gave up are left to the caller."""
+    got: dict[int, dict[str, Any]] = {}
+    while waiting:
+        for i in list(waiting):
+            path = paths[i]
+            assert path is not None
+            if path.exists():
+                try:
+                    got[i] = load(path, jobs[i])
+                except DamagedCache:
+                    pass  # the caller computes it
+                waiting.remove(i)
+            elif not _claimed(path.with_suffix(".lock")) and not path.exists():
+                waiting.remove(i)  # its process stopped without a result: the caller computes it
+        time.sleep(0.05)
+    return got
 
 
 def mean_and_spread(values: Sequence[float]) -> tuple[float, float]:

@@ -225,3 +225,42 @@ def test_store_replaces_by_default_and_keeps_a_sound_file_when_asked(tmp_path: P
     p.write_text("{not json")
     assert store(p, job, {"v": 3}, replace=False) == {"v": 3}, "a damaged file is not kept"
     assert store(p, job, {"v": 4}) == {"v": 4} and load(p, job) == {"v": 4}
+
+
+def test_a_run_another_process_is_computing_is_waited_for_not_computed(tmp_path: Path, capsys):
+    import os
+    import socket
+    import threading
+
+    job = Job(counting_train, {"a": 7}, 1)
+    path = cache_path(job, "runs", tmp_path)
+    path.parent.mkdir(parents=True)
+    path.with_suffix(".lock").write_text(f"{socket.gethostname()} {os.getpid()}")  # a live process's claim
+
+    def the_other_process() -> None:
+        store(path, job, {"returns": [42], "seed": 1})
+        path.with_suffix(".lock").unlink()
+
+    CALLS.clear()
+    timer = threading.Timer(0.3, the_other_process)
+    timer.start()
+    res = run(counting_train, [{"a": 7}], seeds=[0, 1], root=tmp_path, n_jobs=1, progress=False)
+    timer.join()
+    assert res[0][1]["returns"] == [42] and CALLS == [(7, 0)], "seed 1 should have been read, not computed"
+    assert "waiting for 1 runs another process is computing" in capsys.readouterr().err
+    assert not list(tmp_path.rglob("*.lock")), "a claim was left behind"
+
+
+def test_the_claim_of_a_process_that_died_is_taken_over(tmp_path: Path):
+    import socket
+    import subprocess
+    import sys
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    job = Job(counting_train, {"a": 8}, 0)
+    lock = cache_path(job, "runs", tmp_path).with_suffix(".lock")
+    lock.parent.mkdir(parents=True)
+    lock.write_text(f"{socket.gethostname()} {dead.stdout.strip()}")
+    CALLS.clear()
+    res = run(counting_train, [{"a": 8}], seeds=[0], root=tmp_path, n_jobs=1, progress=False)
+    assert CALLS == [(8, 0)] and res[0][0]["seed"] == 0 and not lock.exists()
