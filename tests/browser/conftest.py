@@ -2,7 +2,7 @@
 
 Every test here is marked ``browser`` and put in one of ``BROWSER_GROUPS`` xdist groups,
 in turn (with ``--dist loadgroup`` each group runs in one worker, against one server):
-two groups let the two workers share the browser tests, whose waits for JupyterLab
+two groups let two of the workers share the browser tests, whose waits for JupyterLab
 would otherwise make one worker the suite's critical path.
 Without Debian's Chromium at /usr/bin/chromium each test module skips itself
 from one line of labdriver.py (``require_browser``), so the summary says it once.
