@@ -82,6 +82,8 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
                         "a 0-d tensor", "(0.5: no difference; 1: every seed", "three centres (0,",
                         "a 20-step failure and a 400-step success"]),
         ("closed form: 1/(1 - gamma) = 50 for gamma = 0.98", ["nears 50 on most steps"]),
+        ("the 5 % level of a test and Bonferroni's correction for nine tests, 0.05 / 9 = 0.0056",
+         ["falls below 0.05 is far above 5 %", "near 0.05 as a hint", "below 0.05 / 9, about 0.006"]),
         ("closed form: G_t < 20 once fewer than 25 steps remain, (1 - 0.98^k)/0.02 < 20 for k < 25.3",
          ["last 25 steps", "about 25 steps", "shorter than 25 steps"]),
     ],
