@@ -69,18 +69,30 @@ def band(
     i: int = 0,
     seeds: bool = True,
     n_markers: int = 8,
+    centre: str = "mean",
 ) -> None:
-    """Mean of ``ys (n_seeds, len(x))`` with a +- 1 std band, and each seed thinly."""
+    """Each seed of ``ys (n_seeds, len(x))`` thinly, and over the seeds either the mean with a +- 1 std band
+    (``centre="mean"``) or the median with the interquartile band (``"median"``: for outcomes that split into
+    seeds that learn and seeds that do not, a band that stays within the seeds' values, never below a physical
+    limit such as zero entropy)."""
     ys = np.asarray(ys, dtype=np.float64)
     s = style(i)
-    mean, std = ys.mean(0), ys.std(0)
+    if centre == "median":
+        mid, (low, high) = np.median(ys, 0), np.percentile(ys, [25, 75], axis=0)
+        label = f"{label} (n={len(ys)}, median, IQR)"
+    elif centre == "mean":
+        mid, std = ys.mean(0), ys.std(0)
+        low, high = mid - std, mid + std
+        label = f"{label} (n={len(ys)})"
+    else:
+        raise ValueError(f"centre must be 'mean' or 'median', got {centre!r}")
     if seeds and len(ys) > 1:
         for y in ys:
             ax.plot(x, y, color=s["color"], lw=0.5, alpha=0.35)
     every = max(len(x) // n_markers, 1)
-    ax.plot(x, mean, color=s["color"], ls=s["linestyle"], marker=s["marker"], markevery=every, ms=4, lw=1.8,
-            label=f"{label} (n={len(ys)})")
-    ax.fill_between(x, mean - std, mean + std, color=s["color"], alpha=0.18, lw=0)
+    ax.plot(x, mid, color=s["color"], ls=s["linestyle"], marker=s["marker"], markevery=every, ms=4, lw=1.8,
+            label=label)
+    ax.fill_between(x, low, high, color=s["color"], alpha=0.18, lw=0)
 
 
 def learning_curves(
@@ -88,12 +100,13 @@ def learning_curves(
     curves: Mapping[str, Sequence[Sequence[float]]],
     window: int = 100,
     ylabel: str = "return (100-episode running mean)",
+    centre: str = "mean",
 ) -> Axes:
-    """Per-episode returns of several seeds per label, smoothed as in the course."""
+    """Per-episode returns of several seeds per label, smoothed as in the course (``centre``: see ``band``)."""
     for i, (label, runs) in enumerate(curves.items()):
         n = min(len(r) for r in runs)
         ys = np.array([running_mean(r[:n], window) for r in runs])
-        band(ax, np.arange(1, n + 1), ys, label, i)
+        band(ax, np.arange(1, n + 1), ys, label, i, centre=centre)
     ax.set(xlabel="training episode", ylabel=ylabel)
     ax.legend(fontsize=8)
     return ax

@@ -302,13 +302,13 @@ def figure_entropy(results: dict[str, list[TrainResult]] | None = None) -> Figur
     results = results or study()
     labels = temperature_labels()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
-    learning_curves(axes[0], _curves(results, labels, trained_entropy), window(),
+    learning_curves(axes[0], _curves(results, labels, trained_entropy), window(), centre="median",
                     ylabel=f"entropy of pi over visited states (nats, {window()}-episode mean)")
     axes[0].axhline(LN2, color="gray", ls=":", label="log 2 (uniform)")
     axes[0].set_ylim(bottom=0)
     axes[0].legend(fontsize=8)
     axes[0].set_title("(a) from exploration to exploitation")
-    learning_curves(axes[1], _curves(results, labels, _returns), window(),
+    learning_curves(axes[1], _curves(results, labels, _returns), window(), centre="median",
                     ylabel=f"return ({window()}-episode running mean)")
     axes[1].set_title("(b) return, CartPole-v1 (max 500)")
     fig.tight_layout()
@@ -320,10 +320,10 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
     results = results or study()
     labels = comparison_labels()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), gridspec_kw={"width_ratios": [1.2, 1.2, 1]})
-    learning_curves(axes[0], _curves(results, labels, _returns), window(),
+    learning_curves(axes[0], _curves(results, labels, _returns), window(), centre="median",
                     ylabel=f"return ({window()}-episode running mean)")
     axes[0].set_title("(a) training return (behaviour policy)")
-    learning_curves(axes[1], _curves(results, labels, trained_entropy), window(),
+    learning_curves(axes[1], _curves(results, labels, trained_entropy), window(), centre="median",
                     ylabel=f"entropy of softmax pi (nats, {window()}-episode mean)")
     for i, eps in enumerate(EPSILONS):
         axes[1].axhline(D.EpsilonGreedyPolicy(epsilon=eps).behaviour_entropy(), color="gray",

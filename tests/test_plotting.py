@@ -1,0 +1,41 @@
+"""The bands drawn over seeds: a median band stays where the seeds are."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from helpers.plotting import band  # noqa: E402
+
+
+def drawn_band(ax) -> tuple[np.ndarray, np.ndarray]:
+    """The lower and upper edge of the (one) band filled on ``ax``."""
+    (poly,) = ax.collections
+    v = poly.get_paths()[0].vertices
+    return v[:, 1].min(), v[:, 1].max()
+
+
+def test_the_median_band_of_bimodal_seeds_stays_within_their_values():
+    # 3 seeds that collapse to 0 entropy and 2 that stay near 0.69: mean - std goes below zero, the IQR does not
+    ys = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.69, 0.69], [0.68, 0.69]])
+    fig, (a, b) = plt.subplots(1, 2)
+    band(a, np.arange(2), ys, "bimodal", centre="mean")
+    band(b, np.arange(2), ys, "bimodal", centre="median")
+    assert drawn_band(a)[0] < 0, "the mean - std band of these seeds should cross zero (what the median band avoids)"
+    low, high = drawn_band(b)
+    assert 0.0 <= low and high <= 0.69
+    assert b.get_lines()[-1].get_label() == "bimodal (n=5, median, IQR)"
+    np.testing.assert_array_equal(b.get_lines()[-1].get_ydata(), [0.0, 0.0])
+    plt.close(fig)
+
+
+def test_an_unknown_centre_is_refused():
+    fig, ax = plt.subplots()
+    with pytest.raises(ValueError, match="centre must be 'mean' or 'median'"):
+        band(ax, np.arange(2), np.ones((2, 2)), "x", centre="mode")
+    plt.close(fig)
