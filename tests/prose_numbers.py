@@ -76,7 +76,8 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
                   "the fast mode 2 seeds", "seeds 0-2 in the full mode (3 of", "40 episodes on 2 seeds",
                   "seeds 0-4 and 5-9",
                   "(5 seeds, the figure of section 6.4)", "(3 seeds each)", "10 seeds", "80 episodes",
-                  "With 3 seeds per cell"]),
+                  "Its 3 seeds are the first three",
+                  "with 5 seeds too few", "from seed 0 to seed 9"]),
         (ILLUSTRATION, ["mean is exactly 0", "The reward is 1 on every step", "falls to 1 on the last step",
                         "shrinks towards 1 as if a fall",
                         "a 0-d tensor", "(0.5: no difference; 1: every seed", "three centres (0,",
@@ -101,6 +102,7 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
     "04": [
         ("the action space of CartPole-v1 (Gymnasium)", ["action 0 pushes the cart left with 10 N, action 1",
                                                           "Reward +1 per step, at most 500 steps",
+                                                          "reaches exactly 500",
                                                           "Its 10 N pushes", "+-1 N force", "(10 N)"]),
         ("the network of the course, with two outputs", ["a 4-64-2 network"]),
         (BUDGET + " (helpers/studies/nb04.py)", ["500 episodes x 5 seeds", "(5 seeds, 500 episodes)",
@@ -174,7 +176,7 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
     ],
     "03": [
         ("clips 76 %", "100 * t('03_bounding', 'Gaussian, clipped at 1 N (course)', 'clipped steps in training')"),
-        ("(10 % of its training steps", "100 * t('03_bounding', 'Gaussian, bound 1 -> 10 N (curriculum)', "
+        ("(on average 10 % of an episode's steps", "100 * t('03_bounding', 'Gaussian, bound 1 -> 10 N (curriculum)', "
                                         "'clipped steps in training')"),
         ("/ 0.03", "t('03_bounding', 'Gaussian, 10 N, r - 0.2 F^2', 'work per episode (J)')"),
         ("to ± 0.02 N", "t('03_bounding', 'Gaussian, 10 N, r - 0.02 F^2', 'mean abs(F) std')"),
@@ -183,7 +185,7 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
         ("all 5 seeds test", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
         ("all 5 seeds at the maximum", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
         ("Only 1 seed", "t('04_discrete', 'softmax, T = 0.1', 'seeds at 500')"),
-        ("(1 seed at", "t('04_discrete', 'softmax, T = 10', 'seeds at 500')"),
+        ("only 1 seed reaches", "t('04_discrete', 'softmax, T = 10', 'seeds at 500')"),
         ("0.12 nats", "H(0.05)"),
         ("0.33 at", "H(0.2)"),
     ],
