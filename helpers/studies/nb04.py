@@ -87,13 +87,14 @@ def window() -> int:
 def config(policy: str = "softmax", **policy_kwargs: Any) -> ReinforceConfig:
     """The notebook's REINFORCE settings with a discrete ``policy`` (module docstring)."""
     kwargs = {"hidden": 64, "init": "default", "temperature": 1.0, **policy_kwargs}
+    b = default_budget()
     return ReinforceConfig(
         env_id=ENV_ID,
         policy=policy,
         policy_kwargs=kwargs,
         baseline="normalised",
-        episodes=default_budget().episodes,
-        test_episodes=default_budget().test_episodes,
+        episodes=b.episodes,
+        test_episodes=b.test_episodes,
     )
 
 
