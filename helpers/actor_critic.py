@@ -34,6 +34,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from helpers import seeds
 from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
@@ -233,7 +234,7 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     actor_opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
     critic_opt = torch.optim.Adam(critic.parameters(), lr=config.critic_lr)
     eval_env = make_env(config.env_id, config.env_kwargs, config.wrappers)
-    evaluator = Evaluator(EvalEpisodes(eval_env, config.eval_episodes, seed=10_000 + seed), config.eval_every,
+    evaluator = Evaluator(EvalEpisodes(eval_env, config.eval_episodes, seed=seeds.evaluation(seed)), config.eval_every,
                           target=config.target)
     collector = Collector(env, seed)
     log: dict[str, list[float]] = {k: [] for k in (
@@ -278,7 +279,7 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     env.close()
 
     test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
-                       seed=20_000 + 1000 * seed) if config.test_episodes else np.array([])
+                       seed) if config.test_episodes else np.array([])
     extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
     return TrainResult(steps=steps, seconds=train_seconds, returns=log["returns"], lengths=log["lengths"],
                        evaluations=evaluator.evaluations, test_returns=test.tolist(),

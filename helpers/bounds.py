@@ -26,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from helpers import seeds
 from helpers.evaluation import run_episode
 
 PENALTY_KINDS = ("force2", "abs_force", "power")
@@ -179,15 +180,17 @@ def episode_forces(
 
 
 def evaluate_forces(policy: Any, env: gym.Env, episodes: int = 100, seed: int = 0) -> dict[str, list[float]]:
-    """The course's test (``episodes`` deterministic episodes), with the force and work of each.
+    """The course's test of run ``seed`` (``episodes`` deterministic episodes), with the force and work of each.
+
+    Episode i from ``reset(seed=helpers.seeds.test(seed, i))``, as ``helpers.evaluation.evaluate``.
 
     Per episode: ``lengths`` (the unpenalised return: 1 per step), ``mean_abs_force`` and
     ``max_abs_force`` (N), ``work`` (J).
     """
     keys = ("length", "mean_abs_force", "max_abs_force", "work")
     out: dict[str, list[float]] = {k: [] for k in keys}
-    for i in range(episodes):
-        ep = episode_forces(policy, env, seed=seed + i)
+    for episode_seed in seeds.first("test", seed, episodes):
+        ep = episode_forces(policy, env, seed=episode_seed)
         for k in keys:
             out[k].append(ep[k])
     return {"lengths": out["length"], "mean_abs_force": out["mean_abs_force"], "max_abs_force": out["max_abs_force"],

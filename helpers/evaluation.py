@@ -11,8 +11,8 @@ A policy is any of
 length (the return summed step by step, in the order of the steps); its
 ``on_reset``/``on_step`` callbacks let a caller keep what it needs of each step
 (``helpers.rollout.rollout`` keeps states and forces, ``helpers.bounds`` the
-work). :func:`evaluate` is the course's test, episode i from
-``reset(seed=seed + i)``. :class:`Evaluator` evaluates every ``every`` env steps
+work). :func:`evaluate` is the course's test of a run, episode i from
+``reset(seed=helpers.seeds.test(seed, i))``. :class:`Evaluator` evaluates every ``every`` env steps
 during training, with a clock that stops meanwhile, and writes the curve into a
 ``helpers.results.Evaluations``; its episodes come from :class:`EvalEpisodes`
 (one env seeded once, whose random stream runs on, as SB3's ``EvalCallback``
@@ -29,6 +29,7 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 
+from helpers import seeds
 from helpers.results import Evaluations
 
 SOLVED_RETURN = 475.0
@@ -111,14 +112,19 @@ def run_episode(
 
 
 def evaluate(env: gym.Env, policy: Any, episodes: int, seed: int) -> np.ndarray:
-    """The course's test: returns of ``episodes`` deterministic episodes, episode i from ``reset(seed=seed + i)``."""
-    return np.array([run_episode(env, policy, seed=seed + i).ret for i in range(episodes)], dtype=np.float64)
+    """The course's test of run ``seed``: returns of ``episodes`` deterministic episodes.
+
+    Episode i from ``reset(seed=helpers.seeds.test(seed, i))``, the test stream of the run seed.
+    """
+    return np.array([run_episode(env, policy, seed=s).ret for s in seeds.first("test", seed, episodes)],
+                    dtype=np.float64)
 
 
 class EvalEpisodes:
     """Deterministic evaluation episodes on one env, seeded at its first reset only (then its stream runs on).
 
-    ``EvalEpisodes(env, episodes, seed)(policy)`` is an array of ``episodes`` returns.
+    ``EvalEpisodes(env, episodes, seed)(policy)`` is an array of ``episodes`` returns; the trainers
+    pass ``seed=helpers.seeds.evaluation(run_seed)``.
     """
 
     def __init__(self, env: gym.Env, episodes: int, seed: int) -> None:

@@ -158,9 +158,9 @@ def reinforce_loss(
 
 
 def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, episodes: int, seed: int) -> np.ndarray:
-    """Returns of ``episodes`` deterministic episodes (action = the policy's mean), the course's test.
+    """Returns of ``episodes`` deterministic episodes (action = the policy's mean), the course's test of run ``seed``.
 
-    ``helpers.evaluation.evaluate`` on a fresh env: episode i from ``reset(seed=seed + i)``.
+    ``helpers.evaluation.evaluate`` on a fresh env: episode i from ``reset(seed=helpers.seeds.test(seed, i))``.
     """
     env = make_env(env_id, env_kwargs, wrappers)
     out = evaluate(env, policy, episodes, seed)
@@ -298,7 +298,7 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     env.close()
 
     test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
-                       seed=10_000 + 1000 * seed) if config.test_episodes else np.array([])
+                       seed) if config.test_episodes else np.array([])
     extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
     return TrainResult(steps=int(np.sum(log["lengths"])), seconds=train_seconds, returns=log["returns"],
                        lengths=log["lengths"], test_returns=test.tolist(), extras=extras)

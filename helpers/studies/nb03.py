@@ -25,7 +25,8 @@ sum |F x_dot| tau (``helpers.bounds.evaluate_forces``).
 
 Every ``record_every`` updates a sampled episode of the current policy is kept
 (requested force, applied force, the policy's mean in each visited state), the
-data of the requested-versus-applied figures.
+data of the requested-versus-applied figures; the j-th kept episode starts from
+``helpers.seeds.probe(seed, j)``.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ import torch
 from matplotlib.figure import Figure
 
 from helpers import plotting
+from helpers import seeds as seed_streams
 from helpers.bounds import episode_forces, evaluate_forces
 from helpers.config import budget
 from helpers.distributions import scaled_beta_density, squashed_density
@@ -135,12 +137,13 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
         k = n_updates[0]
         if spec.record_every and (k == 1 or k % spec.record_every == 0):
             rng = np.random.default_rng([seed, 3, k])  # its own stream: training's is untouched
-            ep = episode_forces(policy, probe_env, seed=50_000 + k, deterministic=False, rng=rng)
+            ep = episode_forces(policy, probe_env, seed=seed_streams.probe(seed, len(snapshots)), deterministic=False,
+                                rng=rng)
             snapshots.append({"episode": k, **{key: np.round(ep[key], 4).tolist()
                                                for key in ("requested", "applied", "mean_action")}})
 
     result = train(replace(cfg, test_episodes=0), seed, on_update=on_update)
-    test = evaluate_forces(trained[0], probe_env, spec.test_episodes, seed=10_000 + 1000 * seed)
+    test = evaluate_forces(trained[0], probe_env, spec.test_episodes, seed)
     probe_env.close()
     extras = {**result.extras, "snapshots": snapshots, "test_mean_abs_force": test["mean_abs_force"],
               "test_max_abs_force": test["max_abs_force"], "test_work": test["work"]}

@@ -28,6 +28,7 @@ import torch
 from matplotlib.figure import Figure
 
 from helpers import discrete as D
+from helpers import seeds as seed_streams
 from helpers.config import budget
 from helpers.evaluation import run_episode
 from helpers.experiments import mean_and_spread, run
@@ -241,7 +242,7 @@ def episode_log_ratios(
 
     The log of the whole-episode importance weight, the unbiased off-policy
     correction; its spread across episodes, which grows with T, is what makes
-    that correction useless.
+    that correction useless. Episode i from ``reset(seed=helpers.seeds.probe(seed, i))``.
     """
     rng = np.random.default_rng(seed)
     env = make_env(ENV_ID)
@@ -255,7 +256,7 @@ def episode_log_ratios(
     out, lengths = np.empty(episodes), np.empty(episodes, dtype=int)
     for i in range(episodes):
         log_w[0] = 0.0
-        lengths[i] = run_episode(env, act, seed=seed * 100_000 + i).length
+        lengths[i] = run_episode(env, act, seed=seed_streams.probe(seed, i)).length
         out[i] = log_w[0]
     env.close()
     return out, lengths

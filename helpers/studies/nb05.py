@@ -39,7 +39,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from helpers import plotting
+from helpers import plotting, seeds
 from helpers import sb3 as sb3_module
 from helpers.actor_critic import ActorCriticConfig
 from helpers.actor_critic import train as train_actor_critic
@@ -167,7 +167,7 @@ def train_reinforce(job: ReinforceEval, seed: int) -> TrainResult:
     """
     cfg = job.config
     eval_env = make_env(cfg.env_id, cfg.env_kwargs, cfg.wrappers)
-    ev = Evaluator(EvalEpisodes(eval_env, job.eval_episodes, seed=10_000 + seed), job.eval_every)
+    ev = Evaluator(EvalEpisodes(eval_env, job.eval_episodes, seed=seeds.evaluation(seed)), job.eval_every)
     ends: dict[str, list[float]] = {"episode_end_steps": [], "episode_end_seconds": []}
     n = 0
 
