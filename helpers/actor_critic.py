@@ -223,6 +223,10 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     ``critic_losses``, ``values`` (mean V_w(s) over the batch, after the
     update) and ``sigmas`` (the policy's standard deviation); ``stop_reason``
     ("budget" or "target").
+
+    ``seed`` (0-9) seeds torch and numpy; the env's seeds come from ``helpers.seeds``:
+    training from ``training(seed)``, the evaluation env from ``evaluation(seed)`` (seeded
+    once, then its stream runs on), test episode i from ``test(seed, i)``.
     """
     torch.set_num_threads(1)
     torch.manual_seed(seed)
@@ -236,7 +240,7 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     eval_env = make_env(config.env_id, config.env_kwargs, config.wrappers)
     evaluator = Evaluator(EvalEpisodes(eval_env, config.eval_episodes, seed=seeds.evaluation(seed)), config.eval_every,
                           target=config.target)
-    collector = Collector(env, seed)
+    collector = Collector(env, seeds.training(seed))
     log: dict[str, list[float]] = {k: [] for k in (
         "returns", "lengths", "episode_end_steps", "episode_end_seconds", "critic_losses", "values", "sigmas")}
 

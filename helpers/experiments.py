@@ -48,8 +48,9 @@ from tqdm.auto import tqdm
 
 from helpers.config import budget, cache_dir
 
-CACHE_VERSION = 2
-"""Bump to invalidate every cached result (e.g. after a change of the trainers). 2: ``helpers.results.TrainResult``."""
+CACHE_VERSION = 3
+"""Bump to invalidate every cached result (e.g. after a change of the trainers). 2: ``helpers.results.TrainResult``.
+3: env seeds from ``helpers.seeds`` (evaluation, probe and SB3 env-copy seeds changed, the keys did not)."""
 
 JobFn = Callable[..., Any]
 """``fn(config, seed)``: a dict of plain data, or a record with ``to_dict()`` (a ``helpers.results.TrainResult``)."""

@@ -43,6 +43,7 @@ import torch
 from torch import nn
 from tqdm.auto import tqdm
 
+from helpers import seeds
 from helpers.evaluation import evaluate
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
@@ -247,7 +248,9 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     (off-policy behaviour) has them multiplied into w_t. After training:
     ``test_returns`` (``test_episodes`` deterministic episodes), ``steps``,
     ``seconds`` (training); no ``evaluations``. Same seed, same machine: the
-    same numbers.
+    same numbers. ``seed`` (0-9) seeds torch, numpy and the action space; the
+    env's seeds come from ``helpers.seeds`` (training: the seed itself; test:
+    ``helpers.seeds.test(seed, i)``).
 
     ``on_update(steps, policy)``, if given, is called after every update with
     the env steps taken so far and the updated policy (e.g. to evaluate it
@@ -271,7 +274,7 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     t0 = time.perf_counter()
     hook_seconds, steps = 0.0, 0
     for episode in tqdm(range(config.episodes), disable=not progress, desc=f"REINFORCE {config.baseline}"):
-        obs, _ = env.reset(seed=seed) if episode == 0 else env.reset()
+        obs, _ = env.reset(seed=seeds.training(seed)) if episode == 0 else env.reset()
         states, zs, rewards, infos = collect_episode(env, policy, obs, rng)  # one episode with the current policy
         G = discounted_returns(rewards, config.gamma)  # eq. (1), the returns-to-go G_t, (T,)
         states_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)  # (T, n)

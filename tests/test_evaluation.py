@@ -105,11 +105,11 @@ def test_rollout_keeps_its_episode_record():
 
 
 # ------------------------------------------------------------------ the test, the evaluation stream
-def test_evaluate_is_the_course_test_episode_i_from_seed_plus_i():
+def test_evaluate_is_the_course_test_episode_i_from_the_test_stream():
     env = make_env("ContinuousCartPole-v0")
     p = policy(1)
     got = evaluate(env, p, 3, seed=7)
-    assert got.tolist() == [by_hand(env, p.deterministic, 7 + i)[0] for i in range(3)]
+    assert got.tolist() == [by_hand(env, p.deterministic, 17_000 + i)[0] for i in range(3)]  # seeds.test(7, i)
     np.testing.assert_array_equal(reinforce_test(p, "ContinuousCartPole-v0", {}, (), 3, seed=7), got)
 
 

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3 import PPO, SAC
-from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from helpers import seeds
 from helpers.envs import make
 from helpers.results import TrainResult
 from helpers.rollout import linear_controller
@@ -28,7 +28,9 @@ from helpers.sb3 import (
     field_docs,
     format_table,
     get_config,
+    make_eval_env,
     make_model,
+    seeded_copies,
     settings_table,
     summary,
     train,
@@ -139,19 +141,57 @@ def test_same_seed_same_curve(algo: str):
 @pytest.mark.parametrize("eval_envs", [1, 2])
 def test_first_evaluation_is_the_deterministic_initial_policy(algo: str, eval_envs: int):
     """Step 0 of the curve: evaluate_policy(deterministic=True) of the seeded model on ``eval_envs`` copies
-    of the env, copy i seeded seed + 10_000 + i."""
+    of the env, copy i seeded seeds.evaluation(seed, i) (test_copies_start_from_their_streams)."""
     r = tiny(algo, seed=5, eval_envs=eval_envs)
     assert r.extras["eval_envs"] == eval_envs
     model = make_model(algo, get_config(algo, "default", r.extras["config"]), seed=5)  # it rebuilds the config
 
     def eval_env():
-        return make_vec_env(make, n_envs=eval_envs, seed=5 + 10_000, vec_env_cls=DummyVecEnv)
+        return make_eval_env(5, eval_envs, "evaluation")
 
     n = r.extras["n_eval_episodes"]
     mean, std = evaluate_policy(model, eval_env(), n_eval_episodes=n, deterministic=True)
     assert (r.evaluations.mean[0], r.evaluations.std[0]) == (mean, std)
     stochastic = evaluate_policy(model, eval_env(), n_eval_episodes=n, deterministic=False)
     assert stochastic != (mean, std)
+
+
+def first_observations(vec_env) -> np.ndarray:
+    obs = vec_env.reset()
+    vec_env.close()
+    return obs
+
+
+def by_hand(env_seeds) -> np.ndarray:
+    """Each copy's first observation, from a fresh env reset with its seed."""
+    return np.stack([make().reset(seed=s)[0] for s in env_seeds])
+
+
+def test_copies_start_from_their_streams():
+    """Training copy i of run s starts from seeds.training(s, i), evaluation and test copies from their streams:
+    not from SB3's s + i, under which copy 1 of seed 0 was copy 0 of seed 1."""
+    ppo = make_model("ppo", get_config("ppo", "default", {"n_envs": 3, **SMALL_PPO}), seed=2)
+    np.testing.assert_array_equal(first_observations(ppo.get_env()), by_hand([2, 12, 22]))
+    sac = make_model("sac", get_config("sac", "default"), seed=2)
+    np.testing.assert_array_equal(first_observations(sac.get_env()), by_hand([2]))
+    for stream in ("evaluation", "test"):
+        want = by_hand(seeds.first(stream, 2, 4))
+        np.testing.assert_array_equal(first_observations(make_eval_env(2, 4, stream)), want)
+    sb3_way = make().reset(seed=2 + 1)[0]  # what make_vec_env(seed=2) would give copy 1
+    assert not np.array_equal(first_observations(make_model("ppo", get_config("ppo", "default", {"n_envs": 2}),
+                                                            seed=2).get_env())[1], sb3_way)
+
+
+def test_first_reset_seed_wrapper_seeds_once():
+    """The first reset uses the wrapper's seed, whatever it is passed; the next ones run on (or take a new seed)."""
+    env = seeded_copies([7]).envs[0]
+    first = env.reset(seed=123)[0]
+    np.testing.assert_array_equal(first, make().reset(seed=7)[0])
+    np.testing.assert_array_equal(env.reset(seed=123)[0], make().reset(seed=123)[0])
+    with pytest.raises(ValueError, match="at least one seed"):
+        seeded_copies([])
+    with pytest.raises(ValueError, match="seed must be in"):
+        train("sac", seed=10, total_timesteps=10)
 
 
 def test_test_episodes_shared_between_the_copies():

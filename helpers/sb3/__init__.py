@@ -11,8 +11,9 @@ and explains how SB3 treats the actions and the time limit, and where in its sou
   ``settings_table`` for a notebook;
 - :mod:`helpers.sb3.training`: ``train`` runs one training and returns a
   ``helpers.results.TrainResult`` (as the course's own trainers; ``to_dict``/``from_dict``
-  for a JSON cache), with ``make_model``, ``make_eval_env`` and the ``EvalCallback`` it
-  uses; ``summary`` puts a result in one line.
+  for a JSON cache), with ``make_model``, ``make_eval_env`` (both seed their env copies through
+  ``seeded_copies``, from ``helpers.seeds``) and the ``EvalCallback`` it uses; ``summary``
+  puts a result in one line.
 
 Every public name of both is importable from ``helpers.sb3``.
 """
@@ -38,9 +39,11 @@ from helpers.sb3.training import (
     EVAL_ENVS,
     SOLVED_RETURN,
     EvalCallback,
+    FirstResetSeed,
     evaluation_episodes,
     make_eval_env,
     make_model,
+    seeded_copies,
     summary,
     train,
 )
@@ -57,6 +60,7 @@ __all__ = [
     "Algo",
     "Config",
     "EvalCallback",
+    "FirstResetSeed",
     "PPOConfig",
     "SACConfig",
     "SettingsName",
@@ -67,6 +71,7 @@ __all__ = [
     "get_config",
     "make_eval_env",
     "make_model",
+    "seeded_copies",
     "settings_table",
     "summary",
     "train",

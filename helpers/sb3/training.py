@@ -17,19 +17,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import stable_baselines3
 import torch
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
+from helpers import seeds
 from helpers.envs import make
 from helpers.evaluation import SOLVED_RETURN, Evaluator
 from helpers.results import TrainResult
@@ -117,23 +119,66 @@ def summary(result: TrainResult) -> str:
     )
 
 
-# ----------------------------------------------------------------------------- train
-def make_eval_env(seed: int, n_envs: int) -> VecEnv:
-    """``n_envs`` Monitor-wrapped copies of the env in a DummyVecEnv, for evaluation episodes.
+# ------------------------------------------------------------------------------ envs
+class FirstResetSeed(gym.Wrapper):
+    """Resets its env with ``seed`` the first time, whatever seed that reset is given; later resets pass through.
 
-    Copy ``i`` is seeded ``seed + i`` for its first reset only (then its RNG runs on). SB3's
+    SB3 seeds the copies of a VecEnv ``s + rank`` (``VecEnv.seed(s)``, which the model's
+    constructor calls with its own seed), so copy 1 of seed 0 would start as copy 0 of
+    seed 1. This wrapper puts the stream's seed (``helpers.seeds``) in its place.
+    """
+
+    def __init__(self, env: gym.Env, seed: int) -> None:
+        super().__init__(env)
+        self.first_seed: int | None = int(seed)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        if self.first_seed is not None:
+            seed, self.first_seed = self.first_seed, None
+        return self.env.reset(seed=seed, options=options)
+
+
+def seeded_copies(env_seeds: Sequence[int]) -> DummyVecEnv:
+    """Monitor-wrapped copies of the env in a DummyVecEnv; copy i first reset from ``env_seeds[i]``.
+
+    Each copy's action space is seeded alike. After its first reset a copy's random stream runs on.
+    """
+    def factory(env_seed: int) -> Callable[[], gym.Env]:
+        def build() -> gym.Env:
+            env = make()
+            env.action_space.seed(env_seed)
+            return Monitor(FirstResetSeed(env, env_seed))
+        return build
+
+    if not env_seeds:
+        raise ValueError("seeded_copies needs at least one seed (one copy of the env)")
+    return DummyVecEnv([factory(int(s)) for s in env_seeds])
+
+
+def make_eval_env(seed: int, n_envs: int, stream: str = "evaluation") -> VecEnv:
+    """``n_envs`` Monitor-wrapped copies of the env in a DummyVecEnv, for evaluation episodes of run ``seed``.
+
+    Copy ``i`` is seeded ``helpers.seeds.seed_of(stream, seed, i)`` (``stream`` "evaluation" during
+    training, "test" for the final test) for its first reset only (then its RNG runs on). SB3's
     ``evaluate_policy`` gives each copy a fixed share of the episodes and asks the policy for
     all the copies' actions in one call (why: notebook 05, section 6).
     """
-    return make_vec_env(make, n_envs=n_envs, seed=seed, vec_env_cls=DummyVecEnv)
+    return seeded_copies(seeds.first(stream, seed, n_envs))
 
 
 def make_model(algo: Algo, config: Config, seed: int, verbose: int = 0) -> BaseAlgorithm:
-    """The SB3 model of ``algo`` with ``config`` on Monitor-wrapped ``ContinuousCartPole-v0``, on the CPU."""
+    """The SB3 model of ``algo`` with ``config`` on Monitor-wrapped ``ContinuousCartPole-v0``, on the CPU.
+
+    ``seed`` seeds SB3 (python, numpy, torch, the action space); copy i of the training env
+    starts from ``helpers.seeds.training(seed, i)`` (copy 0: ``seed`` itself).
+    """
     algo = _check_algo(algo)
     n_envs = config.n_envs if isinstance(config, PPOConfig) else 1
-    env = make_vec_env(make, n_envs=n_envs, seed=seed)  # each env wrapped in Monitor, seeded seed + rank
+    env = seeded_copies(seeds.first("training", seed, n_envs))
     return _ALGO_CLASSES[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=verbose, **config.sb3_kwargs())
+
+
+# ----------------------------------------------------------------------------- train
 
 
 def train(
@@ -159,7 +204,8 @@ def train(
         algo: ``"ppo"`` (Schulman et al. 2017) or ``"sac"`` (Haarnoja et al. 2018).
         settings: ``"default"`` (SB3's defaults), ``"tuned"`` (ours, see ``helpers.sb3.SETTINGS``),
             or a :class:`PPOConfig`/:class:`SACConfig`.
-        seed: seeds SB3 (python, numpy, torch) and the training env; the same seed gives
+        seed: the run seed, 0-9: seeds SB3 (python, numpy, torch) and, through ``helpers.seeds``,
+            the training env's copies, the evaluation envs and the test envs; the same seed gives
             the same run on the same machine.
         total_timesteps: training budget in env steps. PPO collects whole rollouts, so it
             may run up to ``n_steps * n_envs - 1`` steps past it.
@@ -195,6 +241,7 @@ def train(
     name = settings if isinstance(settings, str) and not overrides else "custom"
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    seeds.training(int(seed))  # a run seed of the streams' range, or a ValueError saying so
     _check_positive_int("total_timesteps", total_timesteps)
     _check_positive_int("eval_every", eval_every)
     _check_positive_int("n_eval_episodes", n_eval_episodes)
@@ -231,7 +278,7 @@ def train(
         },
     }
     model = make_model(algo, config, int(seed), verbose=verbose)
-    eval_env = make_eval_env(int(seed) + 10_000, min(eval_envs, int(n_eval_episodes)))
+    eval_env = make_eval_env(int(seed), min(eval_envs, int(n_eval_episodes)), "evaluation")
     evaluator = Evaluator(evaluation_episodes(eval_env, int(n_eval_episodes)), int(eval_every), float(target))
     callback = EvalCallback(evaluator, bool(stop_on_target), extras["max_seconds"])
     test_returns: list[float] = []
@@ -239,7 +286,7 @@ def train(
     try:
         model.learn(total_timesteps=int(total_timesteps), callback=callback, progress_bar=progress_bar)
         if n_test_episodes:
-            test_env = make_eval_env(int(seed) + 20_000, min(eval_envs, int(n_test_episodes)))
+            test_env = make_eval_env(int(seed), min(eval_envs, int(n_test_episodes)), "test")
             returns, lengths = evaluate_policy(
                 model, test_env, n_eval_episodes=int(n_test_episodes), deterministic=True, return_episode_rewards=True
             )

@@ -1,0 +1,165 @@
+"""helpers.seeds: the streams are disjoint, out-of-range input raises, and no other module does seed arithmetic."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+from helpers import seeds
+
+HELPERS = Path(__file__).resolve().parents[1] / "helpers"
+STREAMS = ("training", "test", "evaluation", "probe")
+
+
+def stream_set(stream: str) -> set[int]:
+    return {seeds.seed_of(stream, s, i) for s in range(seeds.SEEDS) for i in range(seeds.INDICES)}
+
+
+def test_the_layout_of_the_docstring():
+    assert [seeds.training(3), seeds.training(3, copy=2)] == [3, 23]
+    assert [seeds.test(0), seeds.test(3, 7)] == [10_000, 13_007]  # REINFORCE's test episodes, as before
+    assert [seeds.evaluation(0), seeds.evaluation(4, 1)] == [20_000, 24_001]
+    assert [seeds.probe(0), seeds.probe(9, 999)] == [30_000, 39_999]
+    assert seeds.first("test", 2, 3) == [12_000, 12_001, 12_002]
+    assert seeds.first("probe", 2, 0) == []
+
+
+def test_streams_are_pairwise_disjoint_and_one_to_one():
+    sets = {name: stream_set(name) for name in STREAMS}
+    for name, values in sets.items():
+        assert len(values) == seeds.SEEDS * seeds.INDICES, f"{name}: two (seed, index) pairs share a seed"
+    for a in STREAMS:
+        for b in STREAMS:
+            if a < b:
+                assert not sets[a] & sets[b], f"{a} and {b} share seeds"
+    assert min(sets["training"]) == 0 and max(sets["probe"]) == 39_999
+
+
+@pytest.mark.parametrize("stream", STREAMS)
+@pytest.mark.parametrize(("seed", "i", "match"), [
+    (-1, 0, "seed must be in"), (10, 0, "seed must be in"), (0, -1, "index must be in"), (0, 1000, "index must be in"),
+    (1.0, 0, "seed must be an integer"), (True, 0, "seed must be an integer"), (0, "1", "index must be an integer"),
+])
+def test_out_of_range_seeds_and_indices_raise(stream: str, seed, i, match: str):
+    with pytest.raises(ValueError, match=match):
+        seeds.seed_of(stream, seed, i)
+
+
+def test_bad_stream_and_count_raise():
+    with pytest.raises(ValueError, match="unknown seed stream 'eval'"):
+        seeds.seed_of("eval", 0)
+    with pytest.raises(ValueError, match="n must be an integer in"):
+        seeds.first("test", 0, 1001)
+    with pytest.raises(ValueError, match="seed must be in"):
+        seeds.first("test", 12, 0)
+    with pytest.raises(ValueError, match="index must be in"):
+        seeds.training(0, copy=1000)
+
+
+# ------------------------------------------------------- no seed arithmetic elsewhere
+def seed_arithmetic(source: str) -> list[tuple[int, str]]:
+    """(line, expression) of every +, - or * whose operands name a seed (``seed``, ``self.seed``, ``n_seeds``...),
+    and of every ``seed=`` argument computed by arithmetic (``seed=50_000 + k``)."""
+    hits = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.keyword) and node.arg and "seed" in node.arg and isinstance(node.value, ast.BinOp):
+            hits.append((node.value.lineno, ast.unparse(node)))
+        if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)):
+            names = [n.id for n in ast.walk(node) if isinstance(n, ast.Name)]
+            names += [n.attr for n in ast.walk(node) if isinstance(n, ast.Attribute)]
+            if any("seed" in name.lower() for name in names):
+                hits.append((node.lineno, ast.unparse(node)))
+    return hits
+
+
+@pytest.mark.parametrize("planted", [
+    "env.reset(seed=10_000 + seed)",
+    "lengths[i] = run_episode(env, act, seed=seed * 100_000 + i).length",
+    "eval_env = make_eval_env(int(seed) + 10_000, 4)",
+    "ep = episode_forces(policy, env, seed=self.seed + i)",
+    "ep = episode_forces(policy, probe_env, seed=50_000 + k, deterministic=False)",
+])
+def test_the_scan_catches_seed_arithmetic(planted: str):
+    assert seed_arithmetic(f"x = 1\n{planted}\n") != []
+    assert seed_arithmetic(f"x = 1\n{planted}\n")[0][0] == 2
+
+
+def test_the_scan_passes_the_streams():
+    assert seed_arithmetic("env.reset(seed=seeds.test(seed, i))\nrng = np.random.default_rng([seed, 3, k])\n") == []
+
+
+def test_no_module_but_seeds_does_seed_arithmetic():
+    files = sorted(p for p in HELPERS.rglob("*.py") if p.name != "seeds.py")
+    assert len(files) > 20 and HELPERS / "reinforce.py" in files  # the scan sees the package
+    found = {str(p.relative_to(HELPERS)): seed_arithmetic(p.read_text()) for p in files}
+    assert {k: v for k, v in found.items() if v} == {}, "compute env seeds with helpers.seeds"
+
+
+# ------------------------------------------------- the trainers reset from the streams
+class Spy(gym.Wrapper):
+    """Records the seed of every reset of the env it wraps (``resets``, one list per env made)."""
+
+    resets: list[list[int | None]] = []
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.mine: list[int | None] = []
+        Spy.resets.append(self.mine)
+
+    def reset(self, *, seed=None, options=None):
+        self.mine.append(seed)
+        return self.env.reset(seed=seed, options=options)
+
+
+@pytest.fixture
+def spied(monkeypatch):
+    """Every env the trainers make is spied on; returns the list of each env's reset seeds, in order of creation."""
+    from helpers import actor_critic, reinforce, wrappers
+    from helpers.studies import nb04, nb05
+
+    def make(*args, **kwargs):
+        return Spy(wrappers.make_env(*args, **kwargs))
+
+    for module in (actor_critic, reinforce, nb04, nb05):
+        monkeypatch.setattr(module, "make_env", make)
+    Spy.resets = []
+    return Spy.resets
+
+
+def seeded(resets: list[int | None]) -> list[int]:
+    return [s for s in resets if s is not None]
+
+
+def test_reinforce_resets_from_the_training_and_test_streams(spied):
+    from helpers.reinforce import ReinforceConfig, train
+
+    train(ReinforceConfig(episodes=3, test_episodes=4), seed=6)
+    training, test = spied
+    assert seeded(training) == [6] and len(training) == 3  # seeded once, then the stream runs on
+    assert test == [16_000, 16_001, 16_002, 16_003]
+
+
+def test_actor_critic_resets_from_the_three_streams(spied):
+    from helpers.actor_critic import ActorCriticConfig, train
+
+    train(ActorCriticConfig(total_steps=200, n_steps=32, eval_every=100, eval_episodes=2, test_episodes=2), seed=3)
+    training, evaluation, test = spied
+    assert seeded(training) == [3]
+    assert seeded(evaluation) == [23_000] and len(evaluation) > 2  # several evaluations, seeded at the first only
+    assert test == [13_000, 13_001]
+
+
+def test_reinforce_evaluations_of_notebook_05_and_the_probes_of_notebook_04(spied):
+    from helpers import discrete
+    from helpers.reinforce import ReinforceConfig
+    from helpers.studies import nb04, nb05
+
+    nb05.train_reinforce(nb05.ReinforceEval(ReinforceConfig(episodes=2, test_episodes=1), eval_episodes=2), seed=1)
+    evaluation, training, test = spied
+    assert seeded(evaluation) == [21_000] and seeded(training) == [1] and test == [11_000]
+    spied.clear()
+    nb04.episode_log_ratios(discrete.EpsilonGreedyPolicy(epsilon=0.1), episodes=3, seed=2)
+    assert spied == [[32_000, 32_001, 32_002]]
