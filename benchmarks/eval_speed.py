@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.evaluation import evaluate_policy
 
+from helpers import seeds
 from helpers.sb3 import EVAL_ENVS, SETTINGS, make_eval_env, make_model
 
 BUDGETS = {"ppo": 20_000, "sac": 5_000}
@@ -28,8 +29,11 @@ BUDGETS = {"ppo": 20_000, "sac": 5_000}
 
 
 def timed_test(model, n_envs: int, episodes: int, seed: int) -> tuple[float, int, float]:
-    """Seconds, env steps evaluated and mean return of ``episodes`` deterministic episodes on ``n_envs`` copies."""
-    env = make_eval_env(seed, n_envs)  # the envs helpers.sb3.train evaluates on
+    """Seconds, env steps evaluated and mean return of ``episodes`` deterministic episodes on ``n_envs`` copies.
+
+    The copies start from the test stream of run seed ``seed`` (``helpers.seeds.test(seed, i)``).
+    """
+    env = make_eval_env(seed, n_envs, "test")  # the envs helpers.sb3.train tests on
     start = time.perf_counter()
     returns, lengths = evaluate_policy(
         model, env, n_eval_episodes=episodes, deterministic=True, return_episode_rewards=True
@@ -44,8 +48,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=100, help="test episodes (default 100, the course's)")
     parser.add_argument("--repeats", type=int, default=3, help="alternating repeats of each timing")
     args = parser.parse_args()
-    if args.episodes < 1 or args.repeats < 1:
-        parser.error("--episodes and --repeats must be at least 1")
+    if args.episodes < 1 or not 1 <= args.repeats <= seeds.SEEDS:
+        parser.error(f"--episodes must be at least 1 and --repeats from 1 to {seeds.SEEDS} (one run seed each)")
     torch.set_num_threads(1)
     print(f"cores: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.2f}", flush=True)
     header = f"{'algo':<5}{'copies':>7}{'seconds':>10}{'us/step':>10}{'mean return':>13}{'speed-up':>10}"
@@ -56,7 +60,7 @@ def main() -> None:
         times: dict[int, list[tuple[float, int, float]]] = {1: [], EVAL_ENVS: []}
         for r in range(args.repeats):
             for n in times:  # alternate, so a change of machine load hits both alike
-                times[n].append(timed_test(model, n, args.episodes, seed=20_000 + r))
+                times[n].append(timed_test(model, n, args.episodes, seed=r))
         per_step = {n: float(np.median([s / k for s, k, _ in t])) for n, t in times.items()}
         for n, t in times.items():
             rows.append(

@@ -10,7 +10,8 @@ import pytest
 
 from helpers import seeds
 
-HELPERS = Path(__file__).resolve().parents[1] / "helpers"
+ROOT = Path(__file__).resolve().parents[1]
+HELPERS = ROOT / "helpers"
 STREAMS = ("training", "test", "evaluation", "probe")
 
 
@@ -60,6 +61,19 @@ def test_bad_stream_and_count_raise():
 
 
 # ------------------------------------------------------- no seed arithmetic elsewhere
+def operand_names(node: ast.AST) -> list[str]:
+    """The names an arithmetic operand is made of, looking through ``int(...)`` but not into other calls
+    (``default_rng(seed).normal() * 2`` computes with a draw, not with the seed)."""
+    if isinstance(node, ast.Name):
+        return [node.id]
+    if isinstance(node, ast.Attribute):
+        return [node.attr]
+    if isinstance(node, ast.Call):
+        is_int = isinstance(node.func, ast.Name) and node.func.id == "int"
+        return [name for arg in node.args for name in operand_names(arg)] if is_int else []
+    return [name for child in ast.iter_child_nodes(node) for name in operand_names(child)]
+
+
 def seed_arithmetic(source: str) -> list[tuple[int, str]]:
     """(line, expression) of every +, - or * whose operands name a seed (``seed``, ``self.seed``, ``n_seeds``...),
     and of every ``seed=`` argument computed by arithmetic (``seed=50_000 + k``)."""
@@ -68,9 +82,7 @@ def seed_arithmetic(source: str) -> list[tuple[int, str]]:
         if isinstance(node, ast.keyword) and node.arg and "seed" in node.arg and isinstance(node.value, ast.BinOp):
             hits.append((node.value.lineno, ast.unparse(node)))
         if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)):
-            names = [n.id for n in ast.walk(node) if isinstance(n, ast.Name)]
-            names += [n.attr for n in ast.walk(node) if isinstance(n, ast.Attribute)]
-            if any("seed" in name.lower() for name in names):
+            if any("seed" in name.lower() for name in operand_names(node)):
                 hits.append((node.lineno, ast.unparse(node)))
     return hits
 
@@ -88,13 +100,16 @@ def test_the_scan_catches_seed_arithmetic(planted: str):
 
 
 def test_the_scan_passes_the_streams():
-    assert seed_arithmetic("env.reset(seed=seeds.test(seed, i))\nrng = np.random.default_rng([seed, 3, k])\n") == []
+    clean = ("env.reset(seed=seeds.test(seed, i))\nrng = np.random.default_rng([seed, 3, k])\n"
+             "noise = 2.0 * np.random.default_rng(seed).standard_normal(3)\n")
+    assert seed_arithmetic(clean) == []
 
 
 def test_no_module_but_seeds_does_seed_arithmetic():
-    files = sorted(p for p in HELPERS.rglob("*.py") if p.name != "seeds.py")
+    """helpers/ (and the benchmarks, which use it) take every env seed from helpers.seeds."""
+    files = sorted(p for p in [*HELPERS.rglob("*.py"), *(ROOT / "benchmarks").rglob("*.py")] if p.name != "seeds.py")
     assert len(files) > 20 and HELPERS / "reinforce.py" in files  # the scan sees the package
-    found = {str(p.relative_to(HELPERS)): seed_arithmetic(p.read_text()) for p in files}
+    found = {str(p.relative_to(ROOT)): seed_arithmetic(p.read_text()) for p in files}
     assert {k: v for k, v in found.items() if v} == {}, "compute env seeds with helpers.seeds"
 
 
