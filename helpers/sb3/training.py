@@ -179,8 +179,6 @@ def make_model(algo: Algo, config: Config, seed: int, verbose: int = 0) -> BaseA
 
 
 # ----------------------------------------------------------------------------- train
-
-
 def train(
     algo: Algo,
     settings: SettingsName | Config = "default",
