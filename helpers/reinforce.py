@@ -63,7 +63,11 @@ class ReinforceConfig:
     baseline_value: float = 20.0
     """b of the constant baseline ('constant' and 'constant_scaled')."""
     episodes: int = 1000
-    """Training episodes, one update each."""
+    """Training episodes, one update each (at most this many when ``total_steps`` is set)."""
+    total_steps: int | None = None
+    """A budget in env steps instead of episodes (None: ``episodes`` alone decides): training stops at the end of
+    the episode during which the env-step count reaches ``total_steps`` (an episode is never cut), or after
+    ``episodes`` episodes if that comes first. The actor-critic's unit, for a comparison at equal env steps."""
     gamma: float = 0.98
     """Discount factor of the return-to-go."""
     lr: float = 5e-3
@@ -88,14 +92,21 @@ class ReinforceConfig:
             raise ValueError(f"baseline must be one of {BASELINES}, got {self.baseline!r}")
         if self.episodes < 1 or self.test_episodes < 0:
             raise ValueError("episodes must be >= 1 and test_episodes >= 0")
+        if self.total_steps is not None and (
+            isinstance(self.total_steps, bool) or not isinstance(self.total_steps, int) or self.total_steps < 1
+        ):
+            raise ValueError(f"total_steps must be None or a positive integer (env steps), got {self.total_steps!r}")
         if not 0.0 <= self.gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {self.gamma}")
         if not self.lr > 0:
             raise ValueError(f"lr must be positive, got {self.lr}")
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain data (the cache key); ``total_steps`` only when set, so runs by episodes keep their keys."""
         d = asdict(self)
         d["wrappers"] = [list(w) if not isinstance(w, str) else w for w in self.wrappers]
+        if self.total_steps is None:
+            del d["total_steps"]
         return d
 
 
@@ -247,7 +258,9 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     (off-policy behaviour) has them multiplied into w_t. After training:
     ``test_returns`` (``test_episodes`` deterministic episodes), ``steps``,
     ``seconds`` (training); no ``evaluations``. Same seed, same machine: the
-    same numbers.
+    same numbers. With ``config.total_steps`` set, the loop ends after the
+    episode during which the env-step count reaches it (``steps`` is then
+    ``total_steps`` plus the rest of that episode).
 
     ``on_update(steps, policy)``, if given, is called after every update with
     the env steps taken so far and the updated policy (e.g. to evaluate it
@@ -294,6 +307,8 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
             h0 = time.perf_counter()
             on_update(steps, policy)
             hook_seconds += time.perf_counter() - h0
+        if config.total_steps is not None and steps >= config.total_steps:
+            break  # the env-step budget, at the end of the episode that reached it
     train_seconds = time.perf_counter() - t0 - hook_seconds
     env.close()
 

@@ -12,16 +12,30 @@ training, the course's test: 100 deterministic episodes.
 * ``actor_critic``: ``helpers.actor_critic.train`` (the notebook's method), and
   the same with the time limit treated as a fall (the slip it measures);
 * ``reinforce``: ``helpers.reinforce.train`` with notebook 02's settings
-  (the course template), b = 20 and the learned V(s) baseline, evaluated
-  through its ``on_update`` hook;
+  (the course template), b = 20 and the learned V(s) baseline, and a third
+  arm, ``reinforce_ac``, with the actor-critic's settings (its policy, gamma,
+  learning rates and env-step budget, the learned V(s) baseline): the only
+  difference left between it and the actor-critic is the advantage (the
+  Monte-Carlo return minus V(s), one update per episode, against the
+  one-step TD error over batches of 32 steps). All three are evaluated
+  through REINFORCE's ``on_update`` hook;
 * ``sb3``: ``helpers.sb3.train``, PPO and SAC with SB3's defaults and with
-  tuned settings (``helpers.sb3.SETTINGS``).
+  tuned settings (``helpers.sb3.SETTINGS``; tuned SAC uses 3-step returns).
+  The tuned settings were chosen on seeds 0-2 (``helpers.sb3.settings.TUNING``),
+  so every SB3 run here, defaults and tuned alike, is scored on seeds 5-9.
 
 Budgets (``helpers.config.budget``): full mode 5 seeds each; actor-critic
-100k env steps, REINFORCE 1000 episodes (the course's), PPO 80k (defaults)
+100k env steps, REINFORCE 1000 episodes (the course's; the actor-critic's arm:
+100k env steps), PPO 80k (defaults)
 and 30k (tuned), SAC 15k (defaults; the course used 25k, but at 73-85 steps/s here
 5 seeds of 15k already take about 1,000 CPU-seconds, close to half of the whole
-report's) and 15k (tuned). Fast mode: 2 seeds (1 for SB3) and tiny budgets.
+report's) and 15k (tuned). Fast mode: 2 seeds (1 for SB3, seed 5) and tiny budgets.
+
+Statistics over seeds (``helpers.stats``): the test reward's median, IQM with
+its 95% bootstrap interval and every seed; steps and seconds to 475 as
+Kaplan-Meier medians, the seeds that never got there censored at their own
+budget; evaluation returns at fixed points as median and interquartile range,
+as the curves draw them.
 
 Seconds are wall-clock seconds of training on the machine that ran the study,
 two runs at a time on two cores: compare them with each other, not across machines.
@@ -49,6 +63,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig
 from helpers.reinforce import train as reinforce_train
 from helpers.results import Evaluations, TrainResult
+from helpers.stats import summarise, time_to_threshold
 from helpers.wrappers import make_env
 
 Runs = list[TrainResult]
@@ -58,17 +73,18 @@ METHODS: dict[str, str] = {
     "ac": "actor-critic (one-step TD)",
     "reinforce_b20": "REINFORCE, b = 20",
     "reinforce_value": "REINFORCE, learned V(s)",
+    "reinforce_ac": "REINFORCE, actor-critic's settings",
     "ppo_default": "PPO, SB3 defaults",
     "ppo_tuned": "PPO, tuned",
     "sac_default": "SAC, SB3 defaults",
-    "sac_tuned": "SAC, tuned",
+    "sac_tuned": "SAC, tuned (3-step returns)",
 }
 """Every method of the comparison, with its label in figures and tables."""
 
 SHORT: dict[str, str] = {
     "ac": "actor-critic", "reinforce_b20": "REINFORCE\nb = 20", "reinforce_value": "REINFORCE\nlearned V(s)",
-    "ppo_default": "PPO\ndefaults", "ppo_tuned": "PPO\ntuned",
-    "sac_default": "SAC\ndefaults", "sac_tuned": "SAC\ntuned",
+    "reinforce_ac": "REINFORCE\nAC's settings", "ppo_default": "PPO\ndefaults", "ppo_tuned": "PPO\ntuned",
+    "sac_default": "SAC\ndefaults", "sac_tuned": "SAC tuned\n(3-step)",
 }
 """Labels under the ticks of the time-to-solve figure."""
 
@@ -107,9 +123,10 @@ class Budget:
     seeds: tuple[int, ...]
     """Seeds of the actor-critic and REINFORCE runs."""
     sb3_seeds: tuple[int, ...]
-    """Seeds of the PPO and SAC runs."""
+    """Seeds of the PPO and SAC runs, defaults and tuned alike: none of the seeds the tuned settings were chosen on
+    (``helpers.sb3.settings.TUNING``: 0-2), so tuned settings are scored on seeds they never saw (full: 5-9)."""
     ac_steps: int
-    """Env steps of an actor-critic run."""
+    """Env steps of an actor-critic run, and of the REINFORCE arm with the actor-critic's settings."""
     reinforce_episodes: int
     """Episodes of a REINFORCE run (the course's unit)."""
     sb3_steps: dict[str, int]
@@ -123,16 +140,16 @@ class Budget:
 
 
 def default_budget() -> Budget:
-    """Full: 5 seeds, the budgets of the module docstring. Fast: 2 seeds (SB3: 1), tiny budgets, 20 tests."""
+    """Full: 5 seeds (SB3: 5-9), the budgets of the module docstring. Fast: 2 seeds (SB3: seed 5), tiny budgets."""
     return budget(
         fast=Budget(
-            seeds=(0, 1), sb3_seeds=(0,), ac_steps=10_000, reinforce_episodes=100,
+            seeds=(0, 1), sb3_seeds=(5,), ac_steps=10_000, reinforce_episodes=100,
             sb3_steps={"sac_default": 300, "sac_tuned": 1500, "ppo_default": 2048, "ppo_tuned": 2048},
             sb3_eval_every={"sac_default": 150, "sac_tuned": 500, "ppo_default": 2048, "ppo_tuned": 1024},
             eval_every=2500, test_episodes=20,
         ),
         full=Budget(
-            seeds=(0, 1, 2, 3, 4), sb3_seeds=(0, 1, 2, 3, 4), ac_steps=100_000, reinforce_episodes=1000,
+            seeds=(0, 1, 2, 3, 4), sb3_seeds=(5, 6, 7, 8, 9), ac_steps=100_000, reinforce_episodes=1000,
             sb3_steps={"sac_default": 15_000, "sac_tuned": 15_000, "ppo_default": 80_000, "ppo_tuned": 30_000},
             sb3_eval_every={"sac_default": 1000, "sac_tuned": 1000, "ppo_default": 4096, "ppo_tuned": 2048},
             eval_every=2500, test_episodes=100,
@@ -146,7 +163,7 @@ class ReinforceEval:
     """A REINFORCE run evaluated during training like the other methods."""
 
     config: ReinforceConfig
-    """The REINFORCE settings (notebook 02's)."""
+    """The REINFORCE settings (notebook 02's, or the actor-critic's: ``reinforce_ac_config``)."""
     eval_every: int = 2500
     """Env steps between evaluations (at the end of the episode that crosses the mark)."""
     eval_episodes: int = EVAL_EPISODES
@@ -162,8 +179,8 @@ def train_reinforce(job: ReinforceEval, seed: int) -> TrainResult:
     The evaluator runs in the ``on_update`` hook (its time is left out of both
     clocks) on its own env and random stream, so the training itself is the
     one notebook 02 runs. The first point is after the first episode, the
-    last after the last one. ``extras`` gains ``episode_end_steps`` and
-    ``episode_end_seconds``.
+    last after the last one (the one that reaches ``config.total_steps``, if
+    set). ``extras`` gains ``episode_end_steps`` and ``episode_end_seconds``.
     """
     cfg = job.config
     eval_env = make_env(cfg.env_id, cfg.env_kwargs, cfg.wrappers)
@@ -176,7 +193,8 @@ def train_reinforce(job: ReinforceEval, seed: int) -> TrainResult:
         n += 1
         ends["episode_end_steps"].append(steps)
         ends["episode_end_seconds"].append(ev.seconds())
-        ev(steps, policy, force=n in (1, cfg.episodes))
+        last = n == cfg.episodes or (cfg.total_steps is not None and steps >= cfg.total_steps)
+        ev(steps, policy, force=n == 1 or last)
 
     ev.start()
     out = reinforce_train(cfg, seed, on_update=on_update)
@@ -235,13 +253,41 @@ def actor_critic(b: Budget | None = None, progress: bool = True) -> dict[str, Ru
     return dict(zip(cfgs, res, strict=True))
 
 
+def reinforce_ac_config(b: Budget | None = None) -> ReinforceConfig:
+    """REINFORCE with the actor-critic's settings (``ac_config``), so that what differs is the advantage alone.
+
+    Taken from ``ActorCriticConfig``: the policy and its ``policy_kwargs`` (4-64-1, PyTorch's init, a learned
+    sigma from sigma^2 = 1), ``gamma`` (0.99), the actor's ``lr`` (1e-3), the env, and the env-step budget
+    (``total_steps = b.ac_steps``; ``episodes`` is only a cap that this budget always reaches first, every episode
+    taking at least one step). The baseline is the learned V(s) with the critic's learning rate
+    (``value_lr = critic_lr``, 5e-3) and the critic's network: ``ValueBaseline``'s default hidden size, 64, is
+    ``critic_hidden``, PyTorch's init in both. What is left different from the actor-critic, by design: the
+    advantage is the Monte-Carlo return-to-go minus V(s) (the return stops at the time limit, no bootstrap),
+    the critic regresses on those returns instead of one-step TD targets, and there is one update per episode
+    (the loss a mean over its steps) instead of one per batch of 32 steps (``n_steps``) across episodes.
+    """
+    b = b or default_budget()
+    ac = ac_config(b)
+    return replace(ReinforceConfig(), baseline="value", gamma=ac.gamma, lr=ac.lr, value_lr=ac.critic_lr,
+                   policy=ac.policy, policy_kwargs=dict(ac.policy_kwargs), env_id=ac.env_id,
+                   env_kwargs=dict(ac.env_kwargs), wrappers=ac.wrappers, episodes=ac.total_steps,
+                   total_steps=ac.total_steps, test_episodes=b.test_episodes)
+
+
 def reinforce(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
-    """{"reinforce_b20", "reinforce_value"}: notebook 02's REINFORCE (the course template), with evaluation."""
+    """{"reinforce_b20", "reinforce_value", "reinforce_ac"}: REINFORCE with evaluation.
+
+    The first two are notebook 02's REINFORCE (the course template: fixed sigma^2 = 5, N(0, 1) init, gamma 0.98,
+    lr 5e-3, 1000 episodes), so they differ from the actor-critic in these settings as well as in the advantage;
+    ``reinforce_ac`` (``reinforce_ac_config``) takes the actor-critic's settings and budget, so it differs in the
+    advantage only.
+    """
     b = b or default_budget()
     base = replace(ReinforceConfig(), episodes=b.reinforce_episodes, test_episodes=b.test_episodes)
     jobs = {
         "reinforce_b20": ReinforceEval(replace(base, baseline="constant", baseline_value=20.0), b.eval_every),
         "reinforce_value": ReinforceEval(replace(base, baseline="value"), b.eval_every),
+        "reinforce_ac": ReinforceEval(reinforce_ac_config(b), b.eval_every),
     }
     res = run(train_reinforce, list(jobs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress,
               parse=TrainResult.from_dict)
@@ -311,14 +357,46 @@ def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
     return mean_and_spread(vals) if vals else (float("nan"), float("nan"))
 
 
+def budget_of(r: TrainResult, field: str) -> float:
+    """A run's own budget in the unit of ``field`` ("solved_step": its env steps; "solved_seconds": its training
+    seconds), where a seed that never reached 475 is censored. A solved run's budget is never below its solved time
+    (the evaluation clock and the training clock are read apart, so they may differ by a hair)."""
+    if field not in ("solved_step", "solved_seconds"):
+        raise ValueError(f"field must be 'solved_step' or 'solved_seconds', got {field!r}")
+    total = float(r.steps if field == "solved_step" else r.seconds)
+    got = getattr(r, field)
+    return total if got is None else max(total, float(got))
+
+
+def time_to_475(runs: Runs, field: str) -> dict[str, Any]:
+    """``helpers.stats.time_to_threshold`` of the runs' ``field``, each unsolved seed censored at its own budget."""
+    return time_to_threshold([getattr(r, field) for r in runs], [budget_of(r, field) for r in runs])
+
+
+def _km(runs: Runs, field: str, digits: int | None) -> int | float | str:
+    median = time_to_475(runs, field)["median"]
+    if median is None:
+        return "not by half"
+    return round(median) if digits is None else round(median, digits)
+
+
 def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str, Any]]:
-    """One row per method: test reward, steps and seconds to 475, how many seeds got there, stability."""
+    """One row per method: test reward, steps and seconds to 475, how many seeds got there, stability.
+
+    Test reward over seeds: mean, std and minimum; median, IQM and its 95% percentile-bootstrap interval
+    (``helpers.stats.summarise``), and every seed's value in seed order (``test_per_seed``). Steps and seconds to
+    475: the Kaplan-Meier median (``helpers.stats.time_to_threshold``), a seed that never got there counted as
+    "later than its own budget" (its env steps, its training seconds), "not by half" when fewer than half the
+    seeds got there; the ``*_solved_only`` columns are the mean and std over the seeds that got there alone
+    (biased towards the fast seeds: read them with ``seeds_solved``).
+    """
     results = results if results is not None else all_methods(progress=False)
     rows = []
     for key, runs in _ordered(results).items():
         tests = [r.test_return for r in runs]
         solved = [r for r in runs if r.solved_step is not None]
         t_m, t_s = _mean_sd(tests)
+        summary = summarise(tests)
         st_m, st_s = _mean_sd([r.solved_step for r in solved])
         se_m, se_s = _mean_sd([r.solved_seconds for r in solved])
         tr_m, _ = _mean_sd([r.seconds for r in runs])
@@ -332,22 +410,39 @@ def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str,
             "test_mean": round(t_m, 1),
             "test_std": round(t_s, 1),
             "test_min": round(float(np.min(tests)), 1),
+            "test_median": round(summary["median"], 1),
+            "test_iqm": round(summary["iqm"], 1),
+            "test_iqm_ci95_low": round(summary["iqm_lo"], 1),
+            "test_iqm_ci95_high": round(summary["iqm_hi"], 1),
+            "test_per_seed": " ".join(f"{v:.1f}" for v in summary["seeds"]),
             "seeds_solved": f"{len(solved)}/{len(runs)}",
-            "steps_to_475_mean": round(st_m) if np.isfinite(st_m) else "n/a",
-            "steps_to_475_std": round(st_s) if np.isfinite(st_s) else "n/a",
-            "seconds_to_475_mean": round(se_m, 1) if np.isfinite(se_m) else "n/a",
-            "seconds_to_475_std": round(se_s, 1) if np.isfinite(se_s) else "n/a",
+            "steps_to_475_km_median": _km(runs, "solved_step", None),
+            "seconds_to_475_km_median": _km(runs, "solved_seconds", 1),
+            "steps_to_475_mean_solved_only": round(st_m) if np.isfinite(st_m) else "n/a",
+            "steps_to_475_std_solved_only": round(st_s) if np.isfinite(st_s) else "n/a",
+            "seconds_to_475_mean_solved_only": round(se_m, 1) if np.isfinite(se_m) else "n/a",
+            "seconds_to_475_std_solved_only": round(se_s, 1) if np.isfinite(se_s) else "n/a",
             "evals_still_solved": f"{100 * np.mean(stay):.0f}%" if stay else "n/a",
         })
     return rows
 
 
+def median_iqr(values: Sequence[float]) -> str:
+    """"median [25th percentile, 75th percentile]" over the seeds, as the curves draw them; "n/a" if any is NaN."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0 or not np.all(np.isfinite(v)):
+        return "n/a"
+    q1, q2, q3 = np.percentile(v, [25, 50, 75])
+    return f"{q2:.1f} [{q1:.1f}, {q3:.1f}]"
+
+
 def returns_at_rows(results: Mapping[str, Runs] | None = None, keys: Sequence[str] | None = None,
                     steps: Sequence[int] | None = None, seconds: Sequence[float] | None = None) -> list[dict[str, Any]]:
-    """Mean ± std (over seeds) of the evaluation return at fixed env steps and fixed training seconds.
+    """Median [interquartile range] (over seeds) of the evaluation return at fixed env steps and training seconds.
 
     The evidence for the claims about PPO and SAC: who is ahead at a given
-    number of steps, and at a given wall time. ``n/a`` past a run's budget.
+    number of steps, and at a given wall time; the statistics the curves
+    draw. ``n/a`` past a run's budget.
     """
     results = results if results is not None else all_methods(progress=False)
     keys = keys or [k for k in ("ppo_default", "sac_default", "ppo_tuned", "sac_tuned") if k in results]
@@ -358,32 +453,29 @@ def returns_at_rows(results: Mapping[str, Runs] | None = None, keys: Sequence[st
         runs = results[k]
         row: dict[str, Any] = {"method": METHODS.get(k, k), "n_seeds": len(runs)}
         for p in steps:
-            v = value_at(runs, p, "steps")
-            row[f"at {p // 1000}k steps"] = _fmt(*_mean_sd(v)) if np.all(np.isfinite(v)) else "n/a"
+            row[f"at {p // 1000}k steps"] = median_iqr(value_at(runs, p, "steps"))
         for p in seconds:
-            v = value_at(runs, p, "seconds")
-            row[f"at {p:g} s"] = _fmt(*_mean_sd(v)) if np.all(np.isfinite(v)) else "n/a"
+            row[f"at {p:g} s"] = median_iqr(value_at(runs, p, "seconds"))
         rows.append(row)
     return rows
 
 
 def catch_up_step(leader: Runs, follower: Runs) -> float | None:
-    """First env step at which ``follower``'s mean curve reaches ``leader``'s mean return at its last step.
+    """First env step at which ``follower``'s median curve reaches ``leader``'s median return at its last step.
 
     With PPO as follower and SAC (defaults, at the end of its budget) as leader: where PPO
     "catches up". None if it never does within its budget.
     """
     gl, yl = curve(leader, "steps")
-    level = float(yl.mean(0)[-1])
+    level = float(np.median(yl, 0)[-1])
     gf, yf = curve(follower, "steps")
-    mean = yf.mean(0)
-    idx = np.nonzero(mean >= level)[0]
+    idx = np.nonzero(np.median(yf, 0) >= level)[0]
     return float(gf[idx[0]]) if len(idx) else None
 
 
 def _at(runs: Runs, point: float, x: str = "steps") -> str:
-    v = value_at(runs, point, x)
-    return _fmt(*_mean_sd(v)) if np.all(np.isfinite(v)) else "n/a (past the budget)"
+    out = median_iqr(value_at(runs, point, x))
+    return "n/a (past the budget)" if out == "n/a" else out
 
 
 def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
@@ -391,8 +483,10 @@ def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
 
     1. "SAC is faster at first, PPO catches up after about 50k steps";
     2. "given enough time SAC would yield a better mean return".
-    Numbers are mean ± std over seeds of the evaluation return (10 deterministic
-    episodes) or of the final test (100), computed from ``results``.
+    Evaluation returns (10 deterministic episodes) are median [interquartile range]
+    over seeds, as the curves and ``returns_at_rows`` give them; the final test
+    reward (100 episodes), the claim being about a mean, is mean ± std with the
+    median [IQR] beside it; all computed from ``results``.
     """
     results = results if results is not None else sb3(progress=False)
     ppo, sac = results["ppo_default"], results["sac_default"]
@@ -401,11 +495,11 @@ def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
     lines = ["**Claim 1a, SAC is faster at first** (evaluation return at equal env steps, SAC vs PPO, both SB3 "
              "defaults): " + "; ".join(f"{p:,} steps: SAC {_at(sac, p)} vs PPO {_at(ppo, p)}" for p in early) + "."]
     catch = catch_up_step(sac, ppo)
-    level = float(curve(sac, "steps")[1].mean(0)[-1])
+    level = float(np.median(curve(sac, "steps")[1], 0)[-1])
     lines.append(
         f"**Claim 1b, PPO catches up after about 50k steps**: *not tested by these runs.* SAC's defaults stop at "
-        f"{sac_end:,} steps, so a crossover after 50k steps cannot be observed. What the runs do show: SAC's mean "
-        f"return at the end of its budget is {level:.0f}, and PPO's mean curve first reaches that level at "
+        f"{sac_end:,} steps, so a crossover after 50k steps cannot be observed. What the runs do show: SAC's median "
+        f"return at the end of its budget is {level:.0f}, and PPO's median curve first reaches that level at "
         + (f"{catch:,.0f} steps" if catch is not None else f"no point of its {min(r.steps for r in ppo):,} "
            "steps") + " (a level SAC might have left behind had it trained on).")
     t_ppo, t_sac = [r.test_return for r in ppo], [r.test_return for r in sac]
@@ -414,8 +508,8 @@ def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
     lines.append(
         "**Claim 2, given enough time SAC yields a better mean return**: final test reward "
         f"({len(sac[0].test_returns)} deterministic episodes), SAC after {sac_end:,} steps "
-        f"{_fmt(*_mean_sd(t_sac))} in {s_sac[0]:.0f} ± {s_sac[1]:.0f} s, "
-        f"PPO after {min(r.steps for r in ppo):,} steps {_fmt(*_mean_sd(t_ppo))} in "
+        f"{_fmt(*_mean_sd(t_sac))} (median {median_iqr(t_sac)}) in {s_sac[0]:.0f} ± {s_sac[1]:.0f} s, "
+        f"PPO after {min(r.steps for r in ppo):,} steps {_fmt(*_mean_sd(t_ppo))} (median {median_iqr(t_ppo)}) in "
         f"{s_ppo[0]:.0f} ± {s_ppo[1]:.0f} s. At equal wall time ({sac_seconds:.0f} s, SAC's whole run) PPO's "
         f"evaluation return is {_at(ppo, min(sac_seconds, min(_evaluations(r).seconds[-1] for r in ppo)), 'seconds')}"
         + (" (PPO's runs ended earlier: its last point)" if sac_seconds > min(_evaluations(r).seconds[-1] for r in ppo)
@@ -431,11 +525,12 @@ def _solved_line(ax: Axes) -> None:
 
 def curves_figure(results: Mapping[str, Runs], keys: Sequence[str], x: str, title: str,
                   course: bool = False) -> Figure:
-    """Evaluation return (mean ± std over seeds, each seed thin) of ``keys`` against env steps or seconds."""
+    """Evaluation return (median and interquartile band over seeds, each seed thin) of ``keys`` against env steps
+    or seconds: the statistics of ``returns_at_rows``."""
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for k in keys:
         grid, ys = curve(results[k], x)
-        plotting.band(ax, grid, ys, METHODS.get(k, k), style_index(k))
+        plotting.band(ax, grid, ys, METHODS.get(k, k), style_index(k), centre="median")
     if course and x == "steps":
         for algo, marker, dx in (("ppo", "x", -600), ("sac", "^", 600)):
             pts = [(st, m, sd) for a, st, m, sd in COURSE_SB3 if a == algo]
@@ -455,15 +550,17 @@ def curves_figure(results: Mapping[str, Runs], keys: Sequence[str], x: str, titl
 
 
 def ac_vs_reinforce_figure(results: Mapping[str, Runs] | None = None) -> Figure:
-    """The actor-critic and REINFORCE (b = 20, learned V(s)): evaluation return over env steps and over seconds."""
+    """The actor-critic and REINFORCE (b = 20, learned V(s), and with the actor-critic's settings): evaluation
+    return (median and interquartile band over seeds) over env steps and over seconds. The arms of ``results``
+    among these four are drawn (``reinforce_ac`` isolates the advantage: ``reinforce_ac_config``)."""
     results = results if results is not None else {
         "ac": actor_critic(progress=False)["bootstrap"], **reinforce(progress=False)}
-    keys = ["ac", "reinforce_b20", "reinforce_value"]
+    keys = [k for k in ("ac", "reinforce_ac", "reinforce_b20", "reinforce_value") if k in results]
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     for ax, x in zip(axes, ("steps", "seconds"), strict=True):
         for k in keys:
             grid, ys = curve(results[k], x)
-            plotting.band(ax, grid, ys, METHODS[k], style_index(k))
+            plotting.band(ax, grid, ys, METHODS[k], style_index(k), centre="median")
         ax.set(xlabel="env steps" if x == "steps" else "training wall-clock seconds (evaluation excluded)",
                ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)", ylim=(0, 520))
         _solved_line(ax)
@@ -501,39 +598,53 @@ def truncation_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     return fig
 
 
+def _censored(ax: Axes, xs: np.ndarray, caps: Sequence[float], s: dict[str, Any], gid: str) -> None:
+    """Seeds that never reached 475: open markers at their own budgets, each with an arrow up ("> budget")."""
+    dots = ax.scatter(xs, caps, facecolors="none", edgecolors=s["color"], marker=s["marker"], s=30, zorder=3)
+    dots.set_gid(gid)
+    for x, cap in zip(xs, caps, strict=True):
+        ax.annotate("", xy=(x, cap * 1.9), xytext=(x, cap * 1.08),
+                    arrowprops={"arrowstyle": "->", "color": s["color"], "lw": 0.9})
+
+
 def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
-    """Env steps and seconds to the first evaluation >= 475, per seed; seeds that never got there hollow, on top."""
+    """Env steps and seconds to the first evaluation >= 475, per seed, and the Kaplan-Meier median over the seeds.
+
+    A seed that never got there is an open marker at its own run's budget (its env steps, its training seconds)
+    with an arrow up: its time is "more than its budget", not one common ceiling. The bar is the Kaplan-Meier
+    median of ``time_to_475`` (those seeds censored at their budgets), absent when fewer than half got there.
+    The censored markers carry the gid ``"censored:<method>"``.
+    """
     results = _ordered(results if results is not None else all_methods(progress=False))
     keys = list(results)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
     for ax, (field, unit) in zip(axes, (("solved_step", "env steps"), ("solved_seconds", "training seconds")),
                                  strict=True):
-        budget_key = "steps" if field == "solved_step" else "seconds"
-        ceiling = max(max(getattr(r, budget_key) for r in runs)
-                      for runs in results.values()) * 1.6
         labels = []
         for i, k in enumerate(keys):
             s = plotting.style(style_index(k))
             runs = results[k]
             got = np.array([getattr(r, field) for r in runs if getattr(r, field) is not None], dtype=float)
-            missed = sum(getattr(r, field) is None for r in runs)
+            caps = [budget_of(r, field) for r in runs if getattr(r, field) is None]
             jitter = np.linspace(-0.25, 0.25, len(runs)) if len(runs) > 1 else np.zeros(1)
             if len(got):
                 ax.scatter(i + jitter[: len(got)], got, color=s["color"], marker=s["marker"], s=22, alpha=0.8,
                            zorder=3)
-                ax.plot([i - 0.3, i + 0.3], [np.median(got)] * 2, color=s["color"], lw=2)
-            if missed:
-                ax.scatter(i + jitter[len(got):], [ceiling] * missed, facecolors="none", edgecolors=s["color"],
-                           marker=s["marker"], s=30, zorder=3)
+            if caps:
+                _censored(ax, i + jitter[len(got):], caps, s, f"censored:{k}")
+            km = time_to_475(runs, field)["median"]
+            if km is not None:
+                ax.plot([i - 0.3, i + 0.3], [km] * 2, color=s["color"], lw=2)
             labels.append(f"{SHORT.get(k, k)}\n{len(got)}/{len(runs)} seeds")
-        ax.axhline(ceiling, color="0.6", lw=0.6, ls="--")
-        ax.text(len(keys) - 0.5, ceiling * 1.12, "not reached within the budget", ha="right", fontsize=7, color="0.35")
         ax.set_yscale("log")
-        ax.set_ylim(top=ceiling * 1.6)
+        top = max(budget_of(r, field) for runs in results.values() for r in runs)
+        ax.set_ylim(top=top * 2.5)
         ax.set_xticks(range(len(keys)), labels, fontsize=7)
         ax.set(ylabel=f"{unit} to a mean return of 475 (log scale)",
-               title=f"{unit} to solve, per seed (bar: median over the seeds that got there)")
-        ax.title.set_fontsize(9)
+               title=f"{unit} to solve, per seed; open marker and arrow: not reached, drawn at that run's own "
+                     "budget (> budget)\nbar: Kaplan-Meier median over the seeds, unsolved ones censored at "
+                     "their budgets")
+        ax.title.set_fontsize(8)
     fig.tight_layout()
     return fig
 
@@ -541,13 +652,14 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
 def fig_ppo_sac_steps() -> Figure:
     """PPO and SAC, SB3 defaults and tuned, against env steps (the course report's Figure 4, over seeds)."""
     return curves_figure(sb3(progress=False), SB3_ORDER, "steps",
-                         "PPO and SAC against env steps (mean ± std over seeds, thin: each seed)", course=True)
+                         "PPO and SAC against env steps (median and IQR over seeds, thin: each seed)", course=True)
 
 
 def fig_ppo_sac_seconds() -> Figure:
     """The same runs against training wall-clock seconds (the course report's Figure 5, over seeds)."""
     return curves_figure(sb3(progress=False), SB3_ORDER, "seconds",
-                         "PPO and SAC against wall-clock time (mean ± std over seeds, up to the fastest seed's end)")
+                         "PPO and SAC against wall-clock time (median and IQR over seeds, up to the fastest "
+                         "seed's end)")
 
 
 def fig_actor_critic_vs_reinforce() -> Figure:
@@ -567,12 +679,13 @@ def fig_time_to_solve() -> Figure:
 
 # ------------------------------------------------------------------------- tables
 def table_comparison() -> list[dict[str, Any]]:
-    """Every method: test reward (mean, std, min over seeds), steps and seconds to 475, seeds solved, stability."""
+    """Every method: test reward (mean, std, min; median, IQM with its 95% interval; every seed), Kaplan-Meier
+    steps and seconds to 475 (unsolved seeds censored at their budgets), seeds solved, stability."""
     return comparison_rows()
 
 
 def table_settings() -> list[dict[str, Any]]:
-    """SB3's default and the tuned settings of PPO and SAC, and the budgets of this study."""
+    """SB3's default and the tuned settings of PPO and SAC, and the budgets and seeds of this study."""
     rows: list[dict[str, Any]] = [dict(r) for r in sb3_module.settings_table()]
     b = default_budget()
     for algo in ("ppo", "sac"):
@@ -583,11 +696,16 @@ def table_settings() -> list[dict[str, Any]]:
         rows.append({"algo": algo.upper(), "setting": "eval_every (this study)", "default": f"{de:,}",
                      "tuned": f"{te:,}", "changed": "*" if de != te else "",
                      "meaning": f"env steps between evaluations ({EVAL_EPISODES} deterministic episodes)"})
+        tuned_on = ", ".join(map(str, sb3_module.settings.TUNING[algo].seeds))
+        scored = ", ".join(map(str, b.sb3_seeds))
+        rows.append({"algo": algo.upper(), "setting": "seeds (this study)", "default": scored, "tuned": scored,
+                     "changed": "", "meaning": f"seeds scored here; the tuned settings were chosen on seeds "
+                                               f"{tuned_on}, none of them scored"})
     return rows
 
 
 def table_claims() -> list[dict[str, Any]]:
-    """Evaluation return of PPO and SAC at fixed env steps and at fixed training seconds (mean ± std over seeds)."""
+    """Evaluation return of PPO and SAC at fixed env steps and at fixed training seconds (median [IQR] over seeds)."""
     return returns_at_rows()
 
 
