@@ -351,3 +351,31 @@ def test_short_run_is_pinned(baseline):
     assert r.returns == returns and r.lengths == returns and r.test_returns == test_returns
     # 6 digits kept; another BLAS may round apart
     np.testing.assert_allclose(r.extras["grad_norms"], grad_norms, rtol=1e-5)
+
+
+def test_total_steps_stops_at_the_end_of_the_episode_that_reaches_it():
+    free = train(ReinforceConfig(episodes=8, test_episodes=0), seed=0)
+    ends = np.cumsum(free.lengths)
+    budget = int(ends[2]) - 5  # reached during the third episode, not at its end
+    capped = train(ReinforceConfig(episodes=8, total_steps=budget, test_episodes=0), seed=0)
+    assert capped.lengths == free.lengths[:3]  # the third episode is finished, not cut, and nothing after it
+    assert capped.steps == ends[2] > budget
+    exact = train(ReinforceConfig(episodes=8, total_steps=int(ends[1]), test_episodes=0), seed=0)
+    assert exact.lengths == free.lengths[:2]  # a budget reached on an episode's last step stops there
+    first = train(ReinforceConfig(episodes=2, total_steps=10**6, test_episodes=0), seed=0)
+    assert first.lengths == free.lengths[:2]  # episodes still caps the run
+    seen = []
+    train(ReinforceConfig(episodes=8, total_steps=budget, test_episodes=0), seed=0,
+          on_update=lambda steps, policy: seen.append(steps))
+    assert seen == list(ends[:3])
+
+
+@pytest.mark.parametrize("bad", [0, -3, 2.5, True, "100"])
+def test_total_steps_rejects_bad_values(bad):
+    with pytest.raises(ValueError, match="total_steps must be None or a positive integer"):
+        ReinforceConfig(total_steps=bad)
+
+
+def test_total_steps_is_in_the_cache_key_only_when_set():
+    assert "total_steps" not in ReinforceConfig().to_dict()  # runs by episodes keep their cache keys
+    assert ReinforceConfig(total_steps=500).to_dict()["total_steps"] == 500

@@ -11,7 +11,9 @@ import pytest
 
 matplotlib.use("Agg")
 
-from helpers import sb3  # noqa: E402
+from helpers import sb3, stats  # noqa: E402
+from helpers.actor_critic import ActorCriticConfig  # noqa: E402
+from helpers.policies import ValueBaseline  # noqa: E402
 from helpers.reinforce import ReinforceConfig  # noqa: E402
 from helpers.results import Evaluations, TrainResult  # noqa: E402
 from helpers.studies import nb05  # noqa: E402
@@ -83,10 +85,10 @@ def test_comparison_rows_on_known_runs():
     rows = nb05.comparison_rows(results)
     assert [r["method"] for r in rows] == [nb05.METHODS["ac"], nb05.METHODS["sac_default"]]  # METHODS order
     sac = rows[1]
-    assert sac["seeds_solved"] == "1/2" and sac["steps_to_475_mean"] == 10
+    assert sac["seeds_solved"] == "1/2" and sac["steps_to_475_mean_solved_only"] == 10
     assert sac["test_mean"] == 345.0 and sac["test_min"] == 200.0
     assert sac["evals_still_solved"] == "100%"
-    assert rows[0]["steps_to_475_std"] == 0
+    assert rows[0]["steps_to_475_std_solved_only"] == 0
 
 
 def test_claims_evidence_names_the_numbers():
@@ -108,3 +110,99 @@ def test_figures_draw_on_known_runs():
     assert len(nb05.time_to_solve_figure(results).axes) == 2
     with pytest.raises(ValueError, match="steps"):
         nb05.curve(runs, "episodes")
+
+
+def test_reinforce_ac_differs_from_the_actor_critic_only_in_the_documented_ways():
+    b = nb05.default_budget()
+    ac, rf = nb05.ac_config(b), nb05.reinforce_ac_config(b)
+    assert ac.policy_kwargs == ActorCriticConfig().policy_kwargs and ac.gamma == ActorCriticConfig().gamma
+    assert rf.baseline == "value"
+    assert (rf.policy, rf.policy_kwargs) == (ac.policy, ac.policy_kwargs)
+    assert rf.policy_kwargs == {"hidden": 64, "sigma2": 1.0, "init": "default", "learn_sigma": True}
+    assert (rf.gamma, rf.lr, rf.value_lr) == (ac.gamma, ac.lr, ac.critic_lr) == (0.99, 1e-3, 5e-3)
+    assert (rf.env_id, rf.env_kwargs, rf.wrappers) == (ac.env_id, ac.env_kwargs, ac.wrappers)
+    assert rf.total_steps == ac.total_steps == b.ac_steps
+    assert rf.episodes >= rf.total_steps  # the episode cap never binds before the env-step budget
+    assert rf.test_episodes == ac.test_episodes
+    # the baseline's network is the critic's: ValueBaseline's default hidden size is critic_hidden
+    assert ValueBaseline().net[0].out_features == ac.critic_hidden
+    # what is left is the advantage: the course template's settings are all replaced
+    template = ReinforceConfig()
+    for name in ("gamma", "lr", "policy_kwargs", "baseline"):
+        assert getattr(rf, name) != getattr(template, name), name
+    assert nb05.ReinforceEval(rf, b.eval_every).to_dict()["reinforce"]["total_steps"] == b.ac_steps
+
+
+def test_reinforce_evaluation_ends_with_the_episode_that_reaches_total_steps():
+    cfg = ReinforceConfig(baseline="value", episodes=10**6, total_steps=150, test_episodes=0)
+    out = nb05.train_reinforce(nb05.ReinforceEval(cfg, eval_every=10**6, eval_episodes=1), seed=0)
+    assert out.steps >= 150 and out.steps - out.lengths[-1] < 150
+    assert out.evaluations.steps == [out.lengths[0], out.steps]  # the first episode, and the last one
+
+
+@pytest.mark.parametrize("mode", ["fast", "full"])
+def test_sb3_seeds_were_never_used_for_tuning(monkeypatch, mode):
+    from helpers.sb3.settings import TUNING
+
+    monkeypatch.setenv("PG_MODE", mode)
+    b = nb05.default_budget()
+    tuned_on = {s for t in TUNING.values() for s in t.seeds}
+    assert tuned_on and b.sb3_seeds and not set(b.sb3_seeds) & tuned_on
+    if mode == "full":
+        assert b.sb3_seeds == (5, 6, 7, 8, 9)
+    rows = [r for r in nb05.table_settings() if r["setting"] == "seeds (this study)"]
+    assert len(rows) == 2 and all(r["default"] == r["tuned"] for r in rows)
+
+
+def test_comparison_columns_are_helpers_stats_and_not_the_survivors_mean():
+    # two seeds solve fast (10 and 20 steps), three never do within 1000 steps: the survivors' mean says 15,
+    # while the Kaplan-Meier median with the three censored at their budgets is "not by half"
+    fast = [fake_run([0, 10, 1000], [0, 480, 490], test=490.0), fake_run([0, 20, 1000], [0, 480, 500], test=480.0)]
+    slow = [fake_run([0, 500, 1000], [0, 100, 200], test=t) for t in (9.0, 9.0, 292.0)]
+    rows = nb05.comparison_rows({"ppo_default": fast + slow})
+    row = rows[0]
+    tests = [490.0, 480.0, 9.0, 9.0, 292.0]
+    want = stats.summarise(tests)
+    assert row["test_median"] == round(want["median"], 1) == 292.0
+    assert row["test_iqm"] == round(want["iqm"], 1)
+    assert (row["test_iqm_ci95_low"], row["test_iqm_ci95_high"]) == (round(want["iqm_lo"], 1),
+                                                                     round(want["iqm_hi"], 1))
+    assert row["test_per_seed"] == "490.0 480.0 9.0 9.0 292.0"
+    assert row["steps_to_475_mean_solved_only"] == 15  # the survivors' mean: misleading
+    km = stats.time_to_threshold([10, 20, None, None, None], [1000] * 5)
+    assert km["median"] is None and row["steps_to_475_km_median"] == "not by half"
+    assert row["seeds_solved"] == "2/5"
+    # three of five solved: the median is the third solved time, each unsolved seed censored at its own budget
+    runs = fast + [fake_run([0, 30, 400], [0, 480, 480]), fake_run([0, 500], [0, 10], total=600),
+                   fake_run([0, 900], [0, 10])]
+    row = nb05.comparison_rows({"ppo_default": runs})[0]
+    want = stats.time_to_threshold([10, 20, 30, None, None], [1000, 1000, 400, 600, 900])
+    assert row["steps_to_475_km_median"] == round(want["median"]) == 30
+    secs = stats.time_to_threshold([r.solved_seconds for r in runs], [r.seconds for r in runs])
+    assert row["seconds_to_475_km_median"] == round(secs["median"], 1)
+
+
+def test_returns_at_rows_give_median_and_iqr():
+    runs = [fake_run([0, 100], [0, v]) for v in (0.0, 100.0, 200.0, 300.0, 1000.0)]
+    row = nb05.returns_at_rows({"ppo_default": runs}, steps=[100], seconds=[0.05, 0.2])[0]
+    assert row["at 0k steps"] == "200.0 [100.0, 300.0]"  # 100 // 1000 == 0
+    assert row["at 0.2 s"] == "n/a"  # past the runs' end
+    assert row["at 0.05 s"] == "100.0 [50.0, 150.0]"
+    assert nb05.median_iqr([1.0, float("nan")]) == "n/a"
+
+
+def test_time_to_solve_marks_each_unsolved_seed_at_its_own_budget():
+    results = {
+        "ppo_default": [fake_run([0, 10, 80], [0, 480, 490]), fake_run([0, 40, 80], [0, 100, 200])],
+        "sac_default": [fake_run([0, 5, 15], [0, 100, 200], seconds=[0, 50, 150]),
+                        fake_run([0, 5, 16], [0, 100, 200], seconds=[0, 60, 170])],
+    }
+    fig = nb05.time_to_solve_figure(results)
+    steps_ax, seconds_ax = fig.axes
+    for ax, field in ((steps_ax, "steps"), (seconds_ax, "seconds")):
+        marks = {c.get_gid(): c.get_offsets()[:, 1].tolist() for c in ax.collections if c.get_gid()}
+        assert marks["censored:ppo_default"] == [getattr(results["ppo_default"][1], field)]
+        assert marks["censored:sac_default"] == [getattr(r, field) for r in results["sac_default"]]
+    assert steps_ax.collections and "budget" in steps_ax.get_title()
+    with pytest.raises(ValueError, match="field"):
+        nb05.budget_of(results["ppo_default"][0], "steps")
