@@ -131,6 +131,13 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
           "at 50k", "to 50k steps", "the 3 seeds that got there", "(4 seeds)", "on 3 seeds of 5",
           "starting at 1", "this 2-core machine", "32 steps", "batch of 32", "10 episodes",
           "10 copies", "10 deterministic episodes", "(100 deterministic episodes", "1000 episodes"]),
+        ("the seeds the tuned settings were chosen on (helpers.sb3.settings.TUNING) and the seeds scored "
+         "(helpers/studies/nb05.py: sb3_seeds); tuned SAC's n_steps (helpers.sb3.SETTINGS)",
+         ["chosen on seeds 0-2", "on seeds 5-9", "seed 5 alone", "(full mode: 5 seeds, 5-9", "uses 3-step returns",
+          "(3-step returns"]),
+        ("the critic's network (helpers.actor_critic.ActorCriticConfig.critic_hidden) and the confidence level of "
+         "helpers.stats.summarise's interval", ["critic's network (4-64-1)", "with a 95% bootstrap interval",
+                                                 "with its 95% bootstrap interval"]),
     ],
     README: [
         ("the supported Pythons (pyproject.toml; tests/test_repo.py checks them)",

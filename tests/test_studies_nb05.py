@@ -203,6 +203,6 @@ def test_time_to_solve_marks_each_unsolved_seed_at_its_own_budget():
         marks = {c.get_gid(): c.get_offsets()[:, 1].tolist() for c in ax.collections if c.get_gid()}
         assert marks["censored:ppo_default"] == [getattr(results["ppo_default"][1], field)]
         assert marks["censored:sac_default"] == [getattr(r, field) for r in results["sac_default"]]
-    assert steps_ax.collections and "budget" in steps_ax.get_title()
+    assert "own budget" in fig.get_suptitle()
     with pytest.raises(ValueError, match="field"):
         nb05.budget_of(results["ppo_default"][0], "steps")

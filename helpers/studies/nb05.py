@@ -640,11 +640,10 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
         top = max(budget_of(r, field) for runs in results.values() for r in runs)
         ax.set_ylim(top=top * 2.5)
         ax.set_xticks(range(len(keys)), labels, fontsize=7)
-        ax.set(ylabel=f"{unit} to a mean return of 475 (log scale)",
-               title=f"{unit} to solve, per seed; open marker and arrow: not reached, drawn at that run's own "
-                     "budget (> budget)\nbar: Kaplan-Meier median over the seeds, unsolved ones censored at "
-                     "their budgets")
-        ax.title.set_fontsize(8)
+        ax.set(ylabel=f"{unit} to a mean return of 475 (log scale)", title=f"{unit} to solve, per seed")
+        ax.title.set_fontsize(9)
+    fig.suptitle("open marker with an arrow up: not reached, drawn at that run's own budget (> budget); "
+                 "bar: Kaplan-Meier median over the seeds, the unsolved ones censored at their budgets", fontsize=9)
     fig.tight_layout()
     return fig
 
