@@ -47,6 +47,7 @@ from helpers.distributions import scaled_beta_density, squashed_density
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
+from helpers.stats import summarise
 from helpers.wrappers import make_env
 
 SIGMA2 = 5.0
@@ -59,6 +60,8 @@ PENALTY_SWEEP = (0.05, 0.2)
 """Larger c, run as well: at c = 0.2, c sigma^2 = 1 cancels the survival reward."""
 POWER_COEF = 0.1
 """c of r - c |F x_dot| (per W)."""
+COURSE_B = 20.0
+"""b of the course's constant baseline (notebook 02), the one arm without the learned V(s)."""
 
 
 @dataclass(frozen=True)
@@ -78,7 +81,7 @@ class Budget:
 def default_budget() -> Budget:
     """This mode's budget: fast and full side by side."""
     return Budget(
-        seeds=budget(fast=(0, 1), full=(0, 1, 2, 3)),
+        seeds=budget(fast=(0, 1), full=(0, 1, 2, 3, 4)),
         episodes=budget(fast=30, full=1000),
         test_episodes=budget(fast=5, full=100),
         density_samples=budget(fast=20_000, full=400_000),
@@ -169,10 +172,17 @@ def methods(n_episodes: int | None = None) -> list[Method]:
         return BoundsRun(cfg, test_episodes=test, record_every=record, **kw)
 
     ten = {"force_bound": 10.0}
+    clip = rc()
+    tanh = replace(rc(), policy="tanh_gaussian", policy_kwargs={**g, "bound": 1.0})
     return [
-        Method("clip_1N", "Gaussian, clipped at 1 N (course)", spec(rc())),
-        Method("tanh_1N", "tanh-squashed Gaussian, 1 N",
-               spec(replace(rc(), policy="tanh_gaussian", policy_kwargs={**g, "bound": 1.0}))),
+        Method("clip_1N_course", f"Gaussian, clipped at 1 N, b = {COURSE_B:g} (course)",
+               spec(replace(clip, baseline="constant", baseline_value=COURSE_B))),
+        Method("clip_1N", "Gaussian, clipped at 1 N, with V(s)", spec(clip)),
+        Method("clip_1N_sigma", "Gaussian, clipped at 1 N, with V(s), learned sigma",
+               spec(replace(clip, policy_kwargs={**g, "learn_sigma": True}))),
+        Method("tanh_1N", "tanh-squashed Gaussian, 1 N", spec(tanh)),
+        Method("tanh_1N_sigma", "tanh-squashed Gaussian, 1 N, learned sigma",
+               spec(replace(tanh, policy_kwargs={**tanh.policy_kwargs, "learn_sigma": True}))),
         Method("beta_1N", "scaled Beta, 1 N",
                spec(replace(rc(), policy="beta", policy_kwargs={"hidden": 64, "bound": 1.0, "init": "normal"}))),
         Method("clip_10N", "Gaussian, clipped at 10 N", spec(rc(env_kwargs=ten)), group="10 N"),
@@ -247,8 +257,20 @@ def saturation_over_training(results: list[TrainResult], sigma: float = math.sqr
     return {"episode": eps, "outside_mass": mass, "invisible_score": noise}
 
 
+def test_reward_summary(test: list[float]) -> dict[str, Any]:
+    """The test reward over seeds as the field reports it (``helpers.stats.summarise``): median, IQM and its
+    95 % bootstrap interval, and every seed's value in seed order (a string, rounded to whole steps)."""
+    s = summarise(test)
+    return {"test reward median": s["median"], "test reward IQM": s["iqm"], "IQM 95% CI low": s["iqm_lo"],
+            "IQM 95% CI high": s["iqm_hi"], "test reward per seed": " / ".join(f"{v:.0f}" for v in s["seeds"])}
+
+
 def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
-    """One row per method: test reward, mean |F|, work and power of the final policy (mean, std, n)."""
+    """One row per method: test reward, mean |F|, work and power of the final policy (mean, std, n).
+
+    The test reward also as median, IQM with its 95 % bootstrap interval and every seed (``test_reward_summary``):
+    the seeds of a method often split into some that learn and some that do not, which mean +- std hides.
+    """
     labels = {m.name: (m.label, m.group) for m in methods(1)}
     tau = 0.02
     rows = []
@@ -266,6 +288,7 @@ def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
             "method": labels.get(name, (name, ""))[0],
             "group": labels.get(name, (name, ""))[1],
             "test reward": tm, "test reward std": ts,
+            **test_reward_summary(test),
             "mean abs(F) (N)": fm, "mean abs(F) std": fs,
             "work per episode (J)": wm, "work std": ws,
             "mean power (W)": pm, "power std": ps,
@@ -423,7 +446,8 @@ def plot_squash_density(n_samples: int | None = None) -> Figure:
 
 # ----------------------------------------------------- registered for the report
 GROUPS = {
-    "hard bound of 1 N: clip, squash or Beta": ["clip_1N", "tanh_1N", "beta_1N"],
+    "hard bound of 1 N: clip, squash or Beta": ["clip_1N_course", "clip_1N", "clip_1N_sigma", "tanh_1N",
+                                                 "tanh_1N_sigma", "beta_1N"],
     "10 N or no bound: penalties and a curriculum": ["clip_10N", "penalty_10N", "power_10N", "curriculum",
                                                       "no_limit"],
 }
