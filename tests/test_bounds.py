@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import gymnasium as gym
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 import torch
@@ -31,6 +33,7 @@ from helpers.envs import make
 from helpers.policies import GaussianPolicy
 from helpers.registry import make_policy
 from helpers.reinforce import ReinforceConfig, train
+from helpers.stats import summarise
 from helpers.studies import nb03
 from helpers.wrappers import make_env
 
@@ -375,6 +378,92 @@ def test_run_bounds_is_reproducible_and_records_nothing_by_default():
 def test_methods_share_seeds_and_differ_only_in_the_bounding():
     ms = nb03.methods(10)
     assert len({m.name for m in ms}) == len(ms)
-    assert {m.spec.reinforce.baseline for m in ms} == {"value"}
+    assert {m.spec.reinforce.baseline for m in ms if m.name != "clip_1N_course"} == {"value"}
     assert {m.spec.reinforce.episodes for m in ms} == {10}
     assert len({str(m.spec.to_dict()) for m in ms}) == len(ms)
+
+
+def _differences(a: dict, b: dict, prefix: str = "") -> set[str]:
+    """The dotted paths of the fields where two nested dicts differ."""
+    out = set()
+    for k in set(a) | set(b):
+        va, vb = a.get(k), b.get(k)
+        if isinstance(va, dict) and isinstance(vb, dict):
+            out |= _differences(va, vb, f"{prefix}{k}.")
+        elif va != vb:
+            out.add(f"{prefix}{k}")
+    return out
+
+
+@pytest.mark.parametrize(("arm", "partner", "field", "value"), [
+    ("clip_1N_course", "clip_1N", "reinforce.baseline", "constant"),
+    ("clip_1N_sigma", "clip_1N", "reinforce.policy_kwargs.learn_sigma", True),
+    ("tanh_1N_sigma", "tanh_1N", "reinforce.policy_kwargs.learn_sigma", True),
+])
+def test_new_arms_change_one_setting_of_their_partner(arm, partner, field, value):
+    ms = {m.name: m for m in nb03.methods(10)}
+    a, b = ms[arm].spec.to_dict(), ms[partner].spec.to_dict()
+    assert _differences(a, b) == {field}
+    got = a
+    for key in field.split("."):
+        got = got[key]
+    assert got == value
+    assert ms[arm].group == ms[partner].group == "1 N"
+
+
+def test_the_course_arm_is_the_course_algorithm_and_the_only_one_called_so():
+    ms = nb03.methods(10)
+    course = [m for m in ms if "course" in m.label]
+    assert [m.name for m in course] == ["clip_1N_course"]
+    cfg = course[0].spec.reinforce
+    assert (cfg.baseline, cfg.baseline_value, cfg.policy, cfg.env_kwargs.get("force_bound", 1.0)) == (
+        "constant", 20.0, "gaussian", 1.0)
+    assert cfg.policy_kwargs["sigma2"] == 5.0 and not cfg.policy_kwargs.get("learn_sigma", False)
+    # the learned-sigma arms start from the same sigma as their fixed partners, and really learn it
+    for name in ("clip_1N_sigma", "tanh_1N_sigma"):
+        spec = next(m for m in ms if m.name == name).spec.reinforce
+        policy = make_policy(spec.policy, **spec.policy_kwargs)
+        assert "log_sigma" in dict(policy.named_parameters())
+        assert policy.log_sigma.exp().item() ** 2 == pytest.approx(5.0)
+        assert "learned sigma" in next(m for m in ms if m.name == name).label
+
+
+@pytest.fixture(scope="module")
+def tiny_runs():
+    spec = nb03.BoundsRun(ReinforceConfig(baseline="value", episodes=5, policy_kwargs={"hidden": 8}), test_episodes=3,
+                          record_every=2)
+    other = replace(spec, reinforce=replace(spec.reinforce, env_kwargs={"force_bound": 10.0}))
+    return {"clip_1N": [nb03.run_bounds(spec, s) for s in range(5)],
+            "clip_10N": [nb03.run_bounds(other, s) for s in range(3)]}
+
+
+def test_bounding_rows_report_median_iqm_interval_and_every_seed(tiny_runs):
+    rows = {r["method"]: r for r in nb03.summary_rows(tiny_runs)}
+    labels = nb03.method_labels()
+    for name, runs in tiny_runs.items():
+        row, test = rows[labels[name]], [r.test_return for r in runs]
+        want = summarise(test)
+        assert row["test reward median"] == pytest.approx(want["median"])
+        assert row["test reward IQM"] == pytest.approx(want["iqm"])
+        assert (row["IQM 95% CI low"], row["IQM 95% CI high"]) == pytest.approx((want["iqm_lo"], want["iqm_hi"]))
+        assert row["IQM 95% CI low"] <= row["test reward IQM"] <= row["IQM 95% CI high"]
+        assert [float(v) for v in row["test reward per seed"].split(" / ")] == pytest.approx(
+            [round(t) for t in test], abs=0.5)
+        assert row["test reward"] == pytest.approx(np.mean(test))  # the mean and std stay beside them
+        assert row["test reward std"] == pytest.approx(np.std(test, ddof=1))
+        assert row["n seeds"] == len(runs)
+
+
+def test_bounding_methods_figure_is_one_panel_per_method_on_shared_axes(tiny_runs):
+    groups = {"1 N": ["clip_1N", "tanh_1N"], "10 N": ["clip_10N"]}  # tanh_1N has no results: no panel
+    fig = nb03.plot_learning_curves(tiny_runs, groups)
+    try:
+        assert len(fig.axes) == len(tiny_runs)
+        labels = nb03.method_labels()
+        assert sorted(ax.get_title().replace("\n", " ") for ax in fig.axes) == sorted(
+            labels[k] for k in tiny_runs)
+        assert len({ax.get_ylim() for ax in fig.axes}) == 1 and len({ax.get_xlim() for ax in fig.axes}) == 1
+        clip_ax = next(ax for ax in fig.axes if ax.get_title().replace("\n", " ") == labels["clip_1N"])
+        assert len(clip_ax.lines) == len(tiny_runs["clip_1N"]) + 1  # every seed thin, and the median
+    finally:
+        plt.close(fig)

@@ -31,6 +31,7 @@ data of the requested-versus-applied figures.
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from typing import Any
@@ -349,16 +350,36 @@ def plot_requested_vs_applied(results: list[TrainResult], label: str, bound: flo
 
 
 def plot_learning_curves(results: dict[str, list[TrainResult]], groups: dict[str, list[str]]) -> Figure:
-    """Episode length (steps survived, the unpenalised return) over training, one panel per group."""
+    """Episode length (steps survived, the unpenalised return) over training: small multiples.
+
+    One small panel per method, a row per group, every panel on the same axes: each seed thin, the median over
+    the seeds bold with the interquartile band (seeds that learn and seeds that do not make a mean misleading).
+    """
     labels = method_labels()
-    fig, axes = plt.subplots(1, len(groups), figsize=(6.5 * len(groups), 4.2), squeeze=False)
+    rows = [[k for k in names if k in results] for names in groups.values()]
+    n_cols = max(len(r) for r in rows)
+    fig, axes = plt.subplots(len(rows), n_cols, figsize=(2.9 * n_cols, 2.7 * len(rows) + 0.4), squeeze=False,
+                             sharex=True, sharey=True)
     n = len(next(iter(results.values()))[0].lengths)
     window = max(min(100, n // 5), 1)
-    for ax, (title, names) in zip(axes[0], groups.items(), strict=True):
-        curves = {labels[k]: [r.lengths for r in results[k]] for k in names if k in results}
-        plotting.learning_curves(ax, curves, window=window,
-                                 ylabel=f"steps survived ({window}-episode running mean)")
-        ax.set(title=title, ylim=(0, 520))
+    for row, title, axs in zip(rows, groups, axes, strict=True):
+        for j, (ax, name) in enumerate(zip(axs, row, strict=False)):
+            ys = np.array([plotting.running_mean(r.lengths[:n], window) for r in results[name]])
+            plotting.band(ax, np.arange(1, n + 1), ys, "", 0, centre="median")
+            ax.set_title(textwrap.fill(labels.get(name, name), 30), fontsize=8.5)
+            ax.set(ylim=(0, 520), xlim=(1, n))
+            ax.tick_params(labelsize=8)
+            if j == 0:
+                ax.set_ylabel(f"{textwrap.fill(title, 28)}\n\nsteps survived", fontsize=8.5)
+        for ax in axs[len(row):]:
+            fig.delaxes(ax)
+    for c in range(n_cols):  # the lowest panel of each column carries the x axis
+        lowest = axes[max(i for i, row in enumerate(rows) if c < len(row)), c]
+        lowest.set_xlabel("training episode", fontsize=8.5)
+        lowest.xaxis.set_tick_params(labelbottom=True)
+    n_seeds = len(next(iter(results.values())))
+    fig.suptitle(f"Steps survived per episode ({window}-episode running mean): each of the {n_seeds} seeds thin, "
+                 "the median bold, the band from the 25th to the 75th percentile", fontsize=9.5)
     fig.tight_layout()
     return fig
 
