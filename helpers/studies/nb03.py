@@ -1,21 +1,29 @@
 """Notebook 03's experiments: bounded and unbounded continuous actions, side by side.
 
-Every method is REINFORCE with the learned value baseline (variant (d) of
-``helpers.reinforce``) and the course's network, on the same seeds; only the
-way the force is bounded changes:
+Every method but one is REINFORCE with the learned value baseline (variant (d)
+of ``helpers.reinforce``) and the course's network, on the same seeds; only the
+way the force is bounded changes. The exception is the course's own algorithm,
+the clipped Gaussian with the constant baseline b = 20, which differs from
+``clip_1N`` in the baseline alone. Clip and tanh keep the course's sigma^2 = 5
+(more than B^2: the applied force is close to bang-bang) while the Beta learns
+its concentration, so each has a twin that learns log sigma from the same start
+(``learn_sigma=True``, nothing else changed):
 
-=============  ==========================================================  =========
-method         policy and env                                              bound
-=============  ==========================================================  =========
-clip_1N        Gaussian N(mu, 5), the env clips (the course)               1 N hard
-tanh_1N        a = B tanh(u), u ~ N(mu, 5) (eq. 3.1)                       1 N hard
-beta_1N        a = B (2x - 1), x ~ Beta(alpha, beta) (eq. 3.2)             1 N hard
-clip_10N       Gaussian N(mu, 5), the env clips                            10 N hard
-penalty_10N    Gaussian, reward - c F^2 (eq. 3.3)                          10 N hard
-power_10N      Gaussian, reward - c |F x_dot| (eq. 3.4)                    10 N hard
-curriculum     Gaussian, bound widened 1 N -> 10 N over the first half     10 N hard
-no_limit       Gaussian, no bound at all                                   none
-=============  ==========================================================  =========
+==============  =========================================================  =========
+method          policy and env                                             bound
+==============  =========================================================  =========
+clip_1N_course  Gaussian N(mu, 5), the env clips, constant b = 20 (course)  1 N hard
+clip_1N         Gaussian N(mu, 5), the env clips, learned V(s)             1 N hard
+clip_1N_sigma   as clip_1N, sigma learned (starting at sigma^2 = 5)        1 N hard
+tanh_1N         a = B tanh(u), u ~ N(mu, 5) (eq. 3.1)                      1 N hard
+tanh_1N_sigma   as tanh_1N, sigma learned (starting at sigma^2 = 5)        1 N hard
+beta_1N         a = B (2x - 1), x ~ Beta(alpha, beta) (eq. 3.2)            1 N hard
+clip_10N        Gaussian N(mu, 5), the env clips                           10 N hard
+penalty_10N     Gaussian, reward - c F^2 (eq. 3.3)                         10 N hard
+power_10N       Gaussian, reward - c |F x_dot| (eq. 3.4)                   10 N hard
+curriculum      Gaussian, bound widened 1 N -> 10 N over the first half    10 N hard
+no_limit        Gaussian, no bound at all                                  none
+==============  =========================================================  =========
 
 The test is the course's (100 deterministic episodes; tanh: B tanh(mu), Beta:
 its mean) on the env WITHOUT training wrappers, so the test reward is the number
