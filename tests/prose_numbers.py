@@ -92,7 +92,9 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         (COURSE + "; the bounds of this notebook's methods (helpers/studies/nb03.py)",
          ["1 N", "10 N", "1 → 10 N", "from 1 to 10 N", "+1 per step", "+1-for-survival", "N(0, 1) weights",
           "within 1000 episodes", "(1000 episodes, several seeds)", "(100 deterministic episodes",
-          "(1000 episodes, 4 seeds", "(4 seeds, 1000 episodes)", "4 seeds each"]),
+          "(1000 episodes, 5 seeds", "(5 seeds, 1000 episodes)"]),
+        ("the confidence level of the bootstrap intervals (helpers.stats.summarise)",
+         ["its 95 % bootstrap interval", "IQM [95 % interval]"]),
         (ILLUSTRATION, ["Requests of 1.2 N and 6 N", "rounds to exactly 1", "a request of 25 N"]),
         ("the exercise check's inputs (helpers/checks)", ["up to 50 in float32 and 400 in float64"]),
         (PRINTED + " (the quadrature and the comparison of section 2)",
@@ -175,11 +177,15 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
                           "t('02_lr_sweep', {'variant': '(c) normalised returns', 'lr': '0.005'}, 'median grad norm')"),
     ],
     "03": [
-        ("clips 76 %", "100 * t('03_bounding', 'Gaussian, clipped at 1 N (course)', 'clipped steps in training')"),
+        ("clips 76 %", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s)', 'clipped steps in training')"),
+        ("course's baseline, 77 %)", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, b = 20 (course)', "
+                                     "'clipped steps in training')"),
+        ("still had 72 % of its", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s), learned sigma', "
+                                  "'clipped steps in training')"),
         ("(on average 10 % of an episode's steps", "100 * t('03_bounding', 'Gaussian, bound 1 -> 10 N (curriculum)', "
                                         "'clipped steps in training')"),
-        ("/ 0.03", "t('03_bounding', 'Gaussian, 10 N, r - 0.2 F^2', 'work per episode (J)')"),
-        ("to ± 0.02 N", "t('03_bounding', 'Gaussian, 10 N, r - 0.02 F^2', 'mean abs(F) std')"),
+        ("/ 0.02", "t('03_bounding', 'Gaussian, 10 N, r - 0.2 F^2', 'work per episode (J)')"),
+        ("± 0.01 N)", "t('03_bounding', 'Gaussian, 10 N, r - 0.02 F^2', 'mean abs(F) std')"),
     ],
     "04": [
         ("all 5 seeds test", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),

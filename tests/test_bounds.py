@@ -452,6 +452,15 @@ def test_bounding_rows_report_median_iqm_interval_and_every_seed(tiny_runs):
         assert row["test reward"] == pytest.approx(np.mean(test))  # the mean and std stay beside them
         assert row["test reward std"] == pytest.approx(np.std(test, ddof=1))
         assert row["n seeds"] == len(runs)
+        assert row["sigma at the end of training (N)"] == pytest.approx(math.sqrt(5.0))  # fixed sigma
+
+
+def test_run_bounds_records_the_final_sigma_learned_or_not():
+    cfg = ReinforceConfig(baseline="value", episodes=4, policy_kwargs={"hidden": 8, "learn_sigma": True})
+    learned = nb03.run_bounds(nb03.BoundsRun(cfg, test_episodes=1), 0).extras["final_sigma"]
+    assert learned != pytest.approx(math.sqrt(5.0), abs=1e-6)  # four updates moved it
+    beta = replace(cfg, policy="beta", policy_kwargs={"hidden": 8, "bound": 1.0})
+    assert nb03.run_bounds(nb03.BoundsRun(beta, test_episodes=1), 0).extras["final_sigma"] is None
 
 
 def test_bounding_methods_figure_is_one_panel_per_method_on_shared_axes(tiny_runs):

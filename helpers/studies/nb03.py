@@ -54,6 +54,7 @@ from helpers.bounds import episode_forces, evaluate_forces
 from helpers.config import budget
 from helpers.distributions import scaled_beta_density, squashed_density
 from helpers.experiments import mean_and_spread, run
+from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
 from helpers.stats import summarise
@@ -131,7 +132,8 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
     return) and, added to its ``extras``: ``snapshots`` (list of dicts with
     ``episode``, ``requested``, ``applied``, ``mean_action``), and per test
     episode ``test_mean_abs_force`` and ``test_max_abs_force`` (N) and
-    ``test_work`` (J).
+    ``test_work`` (J); and ``final_sigma``, the Gaussian's sigma (before the
+    squash for tanh) at the end of training (None for the Beta).
     """
     cfg = spec.reinforce
     test_kwargs = cfg.env_kwargs if spec.test_env_kwargs is None else spec.test_env_kwargs
@@ -154,8 +156,10 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
     result = train(replace(cfg, test_episodes=0), seed, on_update=on_update)
     test = evaluate_forces(trained[0], probe_env, spec.test_episodes, seed=10_000 + 1000 * seed)
     probe_env.close()
+    policy = trained[0]
+    sigma = float(policy.log_sigma.detach().exp()) if isinstance(policy, GaussianPolicy) else None
     extras = {**result.extras, "snapshots": snapshots, "test_mean_abs_force": test["mean_abs_force"],
-              "test_max_abs_force": test["max_abs_force"], "test_work": test["work"]}
+              "test_max_abs_force": test["max_abs_force"], "test_work": test["work"], "final_sigma": sigma}
     return replace(result, test_returns=[float(n) for n in test["lengths"]], extras=extras)
 
 
@@ -292,6 +296,7 @@ def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
         peak_req = [max(float(np.max(np.abs(sn["requested"]))) for sn in r.extras["snapshots"])
                     if r.extras["snapshots"] else math.nan for r in runs]
         peak_test = [float(np.max(r.extras["test_max_abs_force"])) for r in runs]
+        sigma = [math.nan if r.extras["final_sigma"] is None else r.extras["final_sigma"] for r in runs]
         (tm, ts), (fm, fs), (wm, ws), (pm, ps) = (mean_and_spread(v) for v in (test, force, work, power))
         rows.append({
             "method": labels.get(name, (name, ""))[0],
@@ -304,6 +309,7 @@ def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
             "clipped steps in training": float(np.mean(clip)),
             "largest request in training (N)": float(np.mean(peak_req)),  # mean over seeds of each max
             "largest test force (N)": float(np.mean(peak_test)),
+            "sigma at the end of training (N)": float(np.mean(sigma)),  # the Gaussian's; NaN for the Beta
             "n seeds": len(runs),
         })
     return rows
@@ -374,7 +380,7 @@ def plot_learning_curves(results: dict[str, list[TrainResult]], groups: dict[str
         for j, (ax, name) in enumerate(zip(axs, row, strict=False)):
             ys = np.array([plotting.running_mean(r.lengths[:n], window) for r in results[name]])
             plotting.band(ax, np.arange(1, n + 1), ys, "", 0, centre="median")
-            ax.set_title(textwrap.fill(labels.get(name, name), 30), fontsize=8.5)
+            ax.set_title(textwrap.fill(labels.get(name, name), 36), fontsize=8.5)
             ax.set(ylim=(0, 520), xlim=(1, n))
             ax.tick_params(labelsize=8)
             if j == 0:
