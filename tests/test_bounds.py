@@ -476,3 +476,14 @@ def test_bounding_methods_figure_is_one_panel_per_method_on_shared_axes(tiny_run
         assert len(clip_ax.lines) == len(tiny_runs["clip_1N"]) + 1  # every seed thin, and the median
     finally:
         plt.close(fig)
+
+
+def test_force_energy_figure_marks_each_method_median(tiny_runs):
+    fig = nb03.plot_force_energy(tiny_runs)
+    try:
+        reward_ax = fig.axes[0]
+        marks = [line for line in reward_ax.lines if len(line.get_xdata()) == 2 and line.get_linestyle() == "-"]
+        want = sorted(float(np.median([r.test_return for r in runs])) for runs in tiny_runs.values())
+        assert sorted(float(m.get_xdata()[0]) for m in marks) == pytest.approx(want)
+    finally:
+        plt.close(fig)

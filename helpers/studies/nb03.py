@@ -399,7 +399,7 @@ def plot_learning_curves(results: dict[str, list[TrainResult]], groups: dict[str
 
 
 def plot_force_energy(results: dict[str, list[TrainResult]]) -> Figure:
-    """Test reward, mean |F| and mean mechanical power of each method's final policy (seeds as dots)."""
+    """Test reward, mean |F| and mean mechanical power of each method's final policy (mean, median, seeds as dots)."""
     labels = method_labels()
     names = list(results)
     tau = 0.02
@@ -418,10 +418,12 @@ def plot_force_energy(results: dict[str, list[TrainResult]]) -> Figure:
             ax.barh(i, vals.mean(), color=st["color"], alpha=0.35, edgecolor="k", lw=0.6,
                     hatch=["", "//", "..", "xx", "\\\\", "++", "--", "oo", "**", "||"][i % 10])
             ax.plot(vals, np.full(len(vals), i), ls="none", marker=st["marker"], color="k", ms=4)
+            ax.plot([np.median(vals)] * 2, [i - 0.4, i + 0.4], color="k", lw=2.2)  # the median, over the bar
         ax.set(xlabel=xlabel)
     axes[0].set_yticks(y, [labels.get(n, n) for n in names])
     axes[0].invert_yaxis()
-    fig.suptitle("The final policies: bars are means over seeds, dots single seeds", fontsize=10)
+    fig.suptitle("The final policies: bars are means over seeds, the black bar across each the median, "
+                 "dots single seeds", fontsize=10)
     fig.tight_layout()
     return fig
 
