@@ -1,21 +1,29 @@
 """Notebook 03's experiments: bounded and unbounded continuous actions, side by side.
 
-Every method is REINFORCE with the learned value baseline (variant (d) of
-``helpers.reinforce``) and the course's network, on the same seeds; only the
-way the force is bounded changes:
+Every method but one is REINFORCE with the learned value baseline (variant (d)
+of ``helpers.reinforce``) and the course's network, on the same seeds; only the
+way the force is bounded changes. The exception is the course's own algorithm,
+the clipped Gaussian with the constant baseline b = 20, which differs from
+``clip_1N`` in the baseline alone. Clip and tanh keep the course's sigma^2 = 5
+(more than B^2: the applied force is close to bang-bang) while the Beta learns
+its concentration, so each has a twin that learns log sigma from the same start
+(``learn_sigma=True``, nothing else changed):
 
-=============  ==========================================================  =========
-method         policy and env                                              bound
-=============  ==========================================================  =========
-clip_1N        Gaussian N(mu, 5), the env clips (the course)               1 N hard
-tanh_1N        a = B tanh(u), u ~ N(mu, 5) (eq. 3.1)                       1 N hard
-beta_1N        a = B (2x - 1), x ~ Beta(alpha, beta) (eq. 3.2)             1 N hard
-clip_10N       Gaussian N(mu, 5), the env clips                            10 N hard
-penalty_10N    Gaussian, reward - c F^2 (eq. 3.3)                          10 N hard
-power_10N      Gaussian, reward - c |F x_dot| (eq. 3.4)                    10 N hard
-curriculum     Gaussian, bound widened 1 N -> 10 N over the first half     10 N hard
-no_limit       Gaussian, no bound at all                                   none
-=============  ==========================================================  =========
+==============  =========================================================  =========
+method          policy and env                                             bound
+==============  =========================================================  =========
+clip_1N_course  Gaussian N(mu, 5), the env clips, constant b = 20 (course)  1 N hard
+clip_1N         Gaussian N(mu, 5), the env clips, learned V(s)             1 N hard
+clip_1N_sigma   as clip_1N, sigma learned (starting at sigma^2 = 5)        1 N hard
+tanh_1N         a = B tanh(u), u ~ N(mu, 5) (eq. 3.1)                      1 N hard
+tanh_1N_sigma   as tanh_1N, sigma learned (starting at sigma^2 = 5)        1 N hard
+beta_1N         a = B (2x - 1), x ~ Beta(alpha, beta) (eq. 3.2)            1 N hard
+clip_10N        Gaussian N(mu, 5), the env clips                           10 N hard
+penalty_10N     Gaussian, reward - c F^2 (eq. 3.3)                         10 N hard
+power_10N       Gaussian, reward - c |F x_dot| (eq. 3.4)                   10 N hard
+curriculum      Gaussian, bound widened 1 N -> 10 N over the first half    10 N hard
+no_limit        Gaussian, no bound at all                                  none
+==============  =========================================================  =========
 
 The test is the course's (100 deterministic episodes; tanh: B tanh(mu), Beta:
 its mean) on the env WITHOUT training wrappers, so the test reward is the number
@@ -32,6 +40,7 @@ data of the requested-versus-applied figures; the j-th kept episode starts from
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from typing import Any
@@ -47,8 +56,10 @@ from helpers.bounds import episode_forces, evaluate_forces
 from helpers.config import budget
 from helpers.distributions import scaled_beta_density, squashed_density
 from helpers.experiments import mean_and_spread, run
+from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
+from helpers.stats import summarise
 from helpers.wrappers import make_env
 
 SIGMA2 = 5.0
@@ -61,6 +72,8 @@ PENALTY_SWEEP = (0.05, 0.2)
 """Larger c, run as well: at c = 0.2, c sigma^2 = 1 cancels the survival reward."""
 POWER_COEF = 0.1
 """c of r - c |F x_dot| (per W)."""
+COURSE_B = 20.0
+"""b of the course's constant baseline (notebook 02), the one arm without the learned V(s)."""
 
 
 @dataclass(frozen=True)
@@ -80,7 +93,7 @@ class Budget:
 def default_budget() -> Budget:
     """This mode's budget: fast and full side by side."""
     return Budget(
-        seeds=budget(fast=(0, 1), full=(0, 1, 2, 3)),
+        seeds=budget(fast=(0, 1), full=(0, 1, 2, 3, 4)),
         episodes=budget(fast=30, full=1000),
         test_episodes=budget(fast=5, full=100),
         density_samples=budget(fast=20_000, full=400_000),
@@ -121,7 +134,8 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
     return) and, added to its ``extras``: ``snapshots`` (list of dicts with
     ``episode``, ``requested``, ``applied``, ``mean_action``), and per test
     episode ``test_mean_abs_force`` and ``test_max_abs_force`` (N) and
-    ``test_work`` (J).
+    ``test_work`` (J); and ``final_sigma``, the Gaussian's sigma (before the
+    squash for tanh) at the end of training (None for the Beta).
     """
     cfg = spec.reinforce
     test_kwargs = cfg.env_kwargs if spec.test_env_kwargs is None else spec.test_env_kwargs
@@ -145,8 +159,10 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
     result = train(replace(cfg, test_episodes=0), seed, on_update=on_update)
     test = evaluate_forces(trained[0], probe_env, spec.test_episodes, seed)
     probe_env.close()
+    policy = trained[0]
+    sigma = float(policy.log_sigma.detach().exp()) if isinstance(policy, GaussianPolicy) else None
     extras = {**result.extras, "snapshots": snapshots, "test_mean_abs_force": test["mean_abs_force"],
-              "test_max_abs_force": test["max_abs_force"], "test_work": test["work"]}
+              "test_max_abs_force": test["max_abs_force"], "test_work": test["work"], "final_sigma": sigma}
     return replace(result, test_returns=[float(n) for n in test["lengths"]], extras=extras)
 
 
@@ -172,10 +188,17 @@ def methods(n_episodes: int | None = None) -> list[Method]:
         return BoundsRun(cfg, test_episodes=test, record_every=record, **kw)
 
     ten = {"force_bound": 10.0}
+    clip = rc()
+    tanh = replace(rc(), policy="tanh_gaussian", policy_kwargs={**g, "bound": 1.0})
     return [
-        Method("clip_1N", "Gaussian, clipped at 1 N (course)", spec(rc())),
-        Method("tanh_1N", "tanh-squashed Gaussian, 1 N",
-               spec(replace(rc(), policy="tanh_gaussian", policy_kwargs={**g, "bound": 1.0}))),
+        Method("clip_1N_course", f"Gaussian, clipped at 1 N, b = {COURSE_B:g} (course)",
+               spec(replace(clip, baseline="constant", baseline_value=COURSE_B))),
+        Method("clip_1N", "Gaussian, clipped at 1 N, with V(s)", spec(clip)),
+        Method("clip_1N_sigma", "Gaussian, clipped at 1 N, with V(s), learned sigma",
+               spec(replace(clip, policy_kwargs={**g, "learn_sigma": True}))),
+        Method("tanh_1N", "tanh-squashed Gaussian, 1 N", spec(tanh)),
+        Method("tanh_1N_sigma", "tanh-squashed Gaussian, 1 N, learned sigma",
+               spec(replace(tanh, policy_kwargs={**tanh.policy_kwargs, "learn_sigma": True}))),
         Method("beta_1N", "scaled Beta, 1 N",
                spec(replace(rc(), policy="beta", policy_kwargs={"hidden": 64, "bound": 1.0, "init": "normal"}))),
         Method("clip_10N", "Gaussian, clipped at 10 N", spec(rc(env_kwargs=ten)), group="10 N"),
@@ -250,8 +273,20 @@ def saturation_over_training(results: list[TrainResult], sigma: float = math.sqr
     return {"episode": eps, "outside_mass": mass, "invisible_score": noise}
 
 
+def test_reward_summary(test: list[float]) -> dict[str, Any]:
+    """The test reward over seeds as the field reports it (``helpers.stats.summarise``): median, IQM and its
+    95 % bootstrap interval, and every seed's value in seed order (a string, rounded to whole steps)."""
+    s = summarise(test)
+    return {"test reward median": s["median"], "test reward IQM": s["iqm"], "IQM 95% CI low": s["iqm_lo"],
+            "IQM 95% CI high": s["iqm_hi"], "test reward per seed": " / ".join(f"{v:.0f}" for v in s["seeds"])}
+
+
 def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
-    """One row per method: test reward, mean |F|, work and power of the final policy (mean, std, n)."""
+    """One row per method: test reward, mean |F|, work and power of the final policy (mean, std, n).
+
+    The test reward also as median, IQM with its 95 % bootstrap interval and every seed (``test_reward_summary``):
+    the seeds of a method often split into some that learn and some that do not, which mean +- std hides.
+    """
     labels = {m.name: (m.label, m.group) for m in methods(1)}
     tau = 0.02
     rows = []
@@ -264,17 +299,20 @@ def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
         peak_req = [max(float(np.max(np.abs(sn["requested"]))) for sn in r.extras["snapshots"])
                     if r.extras["snapshots"] else math.nan for r in runs]
         peak_test = [float(np.max(r.extras["test_max_abs_force"])) for r in runs]
+        sigma = [math.nan if r.extras["final_sigma"] is None else r.extras["final_sigma"] for r in runs]
         (tm, ts), (fm, fs), (wm, ws), (pm, ps) = (mean_and_spread(v) for v in (test, force, work, power))
         rows.append({
             "method": labels.get(name, (name, ""))[0],
             "group": labels.get(name, (name, ""))[1],
             "test reward": tm, "test reward std": ts,
+            **test_reward_summary(test),
             "mean abs(F) (N)": fm, "mean abs(F) std": fs,
             "work per episode (J)": wm, "work std": ws,
             "mean power (W)": pm, "power std": ps,
             "clipped steps in training": float(np.mean(clip)),
             "largest request in training (N)": float(np.mean(peak_req)),  # mean over seeds of each max
             "largest test force (N)": float(np.mean(peak_test)),
+            "sigma at the end of training (N)": float(np.mean(sigma)),  # the Gaussian's; NaN for the Beta
             "n seeds": len(runs),
         })
     return rows
@@ -329,22 +367,42 @@ def plot_requested_vs_applied(results: list[TrainResult], label: str, bound: flo
 
 
 def plot_learning_curves(results: dict[str, list[TrainResult]], groups: dict[str, list[str]]) -> Figure:
-    """Episode length (steps survived, the unpenalised return) over training, one panel per group."""
+    """Episode length (steps survived, the unpenalised return) over training: small multiples.
+
+    One small panel per method, a row per group, every panel on the same axes: each seed thin, the median over
+    the seeds bold with the interquartile band (seeds that learn and seeds that do not make a mean misleading).
+    """
     labels = method_labels()
-    fig, axes = plt.subplots(1, len(groups), figsize=(6.5 * len(groups), 4.2), squeeze=False)
+    rows = [[k for k in names if k in results] for names in groups.values()]
+    n_cols = max(len(r) for r in rows)
+    fig, axes = plt.subplots(len(rows), n_cols, figsize=(2.9 * n_cols, 2.7 * len(rows) + 0.4), squeeze=False,
+                             sharex=True, sharey=True)
     n = len(next(iter(results.values()))[0].lengths)
     window = max(min(100, n // 5), 1)
-    for ax, (title, names) in zip(axes[0], groups.items(), strict=True):
-        curves = {labels[k]: [r.lengths for r in results[k]] for k in names if k in results}
-        plotting.learning_curves(ax, curves, window=window,
-                                 ylabel=f"steps survived ({window}-episode running mean)")
-        ax.set(title=title, ylim=(0, 520))
+    for row, title, axs in zip(rows, groups, axes, strict=True):
+        for j, (ax, name) in enumerate(zip(axs, row, strict=False)):
+            ys = np.array([plotting.running_mean(r.lengths[:n], window) for r in results[name]])
+            plotting.band(ax, np.arange(1, n + 1), ys, "", 0, centre="median")
+            ax.set_title(textwrap.fill(labels.get(name, name), 36), fontsize=8.5)
+            ax.set(ylim=(0, 520), xlim=(1, n))
+            ax.tick_params(labelsize=8)
+            if j == 0:
+                ax.set_ylabel(f"{textwrap.fill(title, 28)}\n\nsteps survived", fontsize=8.5)
+        for ax in axs[len(row):]:
+            fig.delaxes(ax)
+    for c in range(n_cols):  # the lowest panel of each column carries the x axis
+        lowest = axes[max(i for i, row in enumerate(rows) if c < len(row)), c]
+        lowest.set_xlabel("training episode", fontsize=8.5)
+        lowest.xaxis.set_tick_params(labelbottom=True)
+    n_seeds = len(next(iter(results.values())))
+    fig.suptitle(f"Steps survived per episode ({window}-episode running mean): each of the {n_seeds} seeds thin, "
+                 "the median bold, the band from the 25th to the 75th percentile", fontsize=9.5)
     fig.tight_layout()
     return fig
 
 
 def plot_force_energy(results: dict[str, list[TrainResult]]) -> Figure:
-    """Test reward, mean |F| and mean mechanical power of each method's final policy (seeds as dots)."""
+    """Test reward, mean |F| and mean mechanical power of each method's final policy (mean, median, seeds as dots)."""
     labels = method_labels()
     names = list(results)
     tau = 0.02
@@ -363,10 +421,12 @@ def plot_force_energy(results: dict[str, list[TrainResult]]) -> Figure:
             ax.barh(i, vals.mean(), color=st["color"], alpha=0.35, edgecolor="k", lw=0.6,
                     hatch=["", "//", "..", "xx", "\\\\", "++", "--", "oo", "**", "||"][i % 10])
             ax.plot(vals, np.full(len(vals), i), ls="none", marker=st["marker"], color="k", ms=4)
+            ax.plot([np.median(vals)] * 2, [i - 0.4, i + 0.4], color="k", lw=2.2)  # the median, over the bar
         ax.set(xlabel=xlabel)
     axes[0].set_yticks(y, [labels.get(n, n) for n in names])
     axes[0].invert_yaxis()
-    fig.suptitle("The final policies: bars are means over seeds, dots single seeds", fontsize=10)
+    fig.suptitle("The final policies: bars are means over seeds, the black bar across each the median, "
+                 "dots single seeds", fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -426,7 +486,8 @@ def plot_squash_density(n_samples: int | None = None) -> Figure:
 
 # ----------------------------------------------------- registered for the report
 GROUPS = {
-    "hard bound of 1 N: clip, squash or Beta": ["clip_1N", "tanh_1N", "beta_1N"],
+    "hard bound of 1 N: clip, squash or Beta": ["clip_1N_course", "clip_1N", "clip_1N_sigma", "tanh_1N",
+                                                 "tanh_1N_sigma", "beta_1N"],
     "10 N or no bound: penalties and a curriculum": ["clip_10N", "penalty_10N", "power_10N", "curriculum",
                                                       "no_limit"],
 }
