@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from helpers import stats  # noqa: E402
 from helpers.reinforce import ReinforceConfig  # noqa: E402
 from helpers.results import TrainResult  # noqa: E402
 from helpers.studies import nb02  # noqa: E402
@@ -56,7 +57,13 @@ def fake_runs(test_returns):
 
 def test_summaries_and_the_course_columns():
     s = study.summarise(fake_runs([10.0, 20.0, 30.0]))
-    assert s == {"mean": 20.0, "std": 10.0, "n": 3, "min": 10.0, "max": 30.0}
+    assert {k: s[k] for k in ("mean", "std", "n", "min", "max")} == {"mean": 20.0, "std": 10.0, "n": 3, "min": 10.0,
+                                                                    "max": 30.0}
+    # one seed far out: the mean moves, the median and the IQM (the middle two of four) do not
+    s = study.summarise(fake_runs([10.0, 20.0, 30.0, 100.0]))
+    assert s["mean"] == 40.0 and s["median"] == 25.0 and s["iqm"] == 25.0
+    assert (s["iqm_ci95_low"], s["iqm_ci95_high"]) == stats.bootstrap_ci([10.0, 20.0, 30.0, 100.0])
+    assert 10.0 <= s["iqm_ci95_low"] < 25.0 < s["iqm_ci95_high"] <= 100.0
     results = {v: fake_runs([1.0, 3.0]) for v in study.VARIANTS}
     rows = study.test_rewards_rows(results, before=fake_runs([0.0, 2.0]))
     assert [r["variant"] for r in rows] == [study.UNTRAINED_LABEL, *study.VARIANTS.values()]

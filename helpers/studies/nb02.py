@@ -31,7 +31,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from helpers import plotting
+from helpers import plotting, stats
 from helpers.config import budget
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, episode_weights, train
@@ -160,10 +160,15 @@ def test_rewards(runs: Runs) -> np.ndarray:
 
 
 def summarise(runs: Runs) -> dict[str, float | int]:
-    """Mean, sample std, n, min and max of the test reward over the seeds."""
+    """The test reward over the seeds: mean, sample std, n, min and max (the course reads mean ± std), then
+    the median and the IQM with its 95% bootstrap interval (``helpers.stats.summarise``), robust to the seeds
+    that do not learn."""
     t = test_rewards(runs)
     m, s = mean_and_spread(t)
-    return {"mean": m, "std": s, "n": len(t), "min": float(t.min()), "max": float(t.max())}
+    robust = stats.summarise(t)
+    return {"mean": m, "std": s, "n": len(t), "min": float(t.min()), "max": float(t.max()),
+            "median": robust["median"], "iqm": robust["iqm"], "iqm_ci95_low": robust["iqm_lo"],
+            "iqm_ci95_high": robust["iqm_hi"]}
 
 
 UNTRAINED_LABEL = "untrained (1 update)"
@@ -273,7 +278,8 @@ def variant_figure(variant: str, results: Mapping[str, Runs] | None = None) -> F
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
     n = min(len(r.returns) for r in runs)
     ys = np.array([plotting.running_mean(r.returns[:n], 100) for r in runs])
-    plotting.band(ax, np.arange(1, n + 1), ys, VARIANTS[variant], list(VARIANTS).index(variant))  # the variant's style
+    plotting.band(ax, np.arange(1, n + 1), ys, VARIANTS[variant], list(VARIANTS).index(variant),  # its style
+                  centre="median")
     ax.set(xlabel="training episode", ylabel="training return (100-episode running mean)", ylim=(0, 510))
     ax.legend(fontsize=8)
     course = COURSE_REPORTS["course report (1000 ep)"].get(variant)

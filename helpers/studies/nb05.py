@@ -577,12 +577,12 @@ def truncation_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.0))
     for i, (label, runs) in enumerate(results.items()):
         grid, ys = curve(runs, "steps")
-        plotting.band(ax, grid, ys, label, i)
+        plotting.band(ax, grid, ys, label, i, centre="median")
         n = min(len(r.extras["values"]) for r in runs)
         n_steps = runs[0].steps / len(runs[0].extras["values"])
         x = (np.arange(n) + 1) * n_steps
         ys2 = np.array([plotting.running_mean(r.extras["values"][:n], 50) for r in runs])
-        plotting.band(ax2, x, ys2, label, i)
+        plotting.band(ax2, x, ys2, label, i, centre="median")
     gamma = ActorCriticConfig().gamma
     ax2.axhline(1 / (1 - gamma), color="0.4", lw=0.8, ls=":")
     ax2.text(0, 1 / (1 - gamma) + 1, f" 1 / (1 - gamma) = {1 / (1 - gamma):.0f}: the value of balancing forever",
