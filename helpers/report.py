@@ -130,8 +130,10 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         f"on {os.cpu_count()} cores ({platform.machine()}, Python {platform.python_version()}): "
         f"{n['computed']} runs computed, {n['cached']} read from the cache.",
         "",
-        "Mean and standard deviation are over seeds (n = number of seeds); test reward is the "
-        "course's protocol, the mean return of 100 deterministic episodes.",
+        *_provenance(out / "results.md"),
+        "Mean and standard deviation, median and IQM (the interquartile mean, with its 95% bootstrap interval) are "
+        "over seeds (n = number of seeds); test reward is the course's protocol, the mean return of 100 "
+        "deterministic episodes.",
         "",
     ]
     if sections and not wanted:  # a subset (--only) leaves the whole report's results.md alone
@@ -139,6 +141,17 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     print(f"done: {len(timings)} items in {total:.1f} s -> {out} "
           f"({n['computed']} runs computed, {n['cached']} read from the cache)")
     return 0
+
+
+def _provenance(path: Path) -> list[str]:
+    """The paragraph of ``path`` that starts with "Provenance" (how the cached results were computed: written by
+    hand after a run from an empty cache), and a blank line; nothing if there is none. A re-plot keeps it."""
+    if not path.exists():
+        return []
+    for paragraph in path.read_text().split("\n\n"):
+        if paragraph.startswith("Provenance"):
+            return [paragraph.strip(), ""]
+    return []
 
 
 if __name__ == "__main__":

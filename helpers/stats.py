@@ -3,7 +3,8 @@
 * ``iqm``: the interquartile mean, the mean of the middle half of the seeds (Agarwal et al., 2021,
   "Deep RL at the edge of the statistical precipice"): robust to one seed that fails or shines;
 * ``bootstrap_ci``: a percentile bootstrap interval of any of these statistics (``scipy.stats.bootstrap``);
-* ``summarise``: median, IQM with its interval, and every seed, for one method's outcomes;
+* ``summarise``: median, IQM with its interval, and every seed, for one method's outcomes (``summary_columns``:
+  the same as a table's columns);
 * ``superiority``: P(a seed of A beats a seed of B) and the exact Mann-Whitney p-value
   (``scipy.stats.mannwhitneyu`` with every permutation of the seeds), for *independent* samples only;
 * ``time_to_threshold``: the Kaplan-Meier median of a time to a threshold when some seeds never get there
@@ -81,6 +82,14 @@ def summarise(x: Sequence[float] | np.ndarray, confidence: float = 0.95, seed: i
         "iqm_hi": hi,
         "seeds": arr.tolist(),
     }
+
+
+def summary_columns(x: Sequence[float] | np.ndarray, what: str = "test reward") -> dict[str, Any]:
+    """``summarise`` as a table's columns: ``"<what> median"``, ``"<what> IQM"``, ``"IQM 95% CI low"``, ``"IQM 95%
+    CI high"`` and ``"<what> per seed"`` (every seed's value in seed order, rounded to whole units, " / " between)."""
+    s = summarise(x)
+    return {f"{what} median": s["median"], f"{what} IQM": s["iqm"], "IQM 95% CI low": s["iqm_lo"],
+            "IQM 95% CI high": s["iqm_hi"], f"{what} per seed": " / ".join(f"{v:.0f}" for v in s["seeds"])}
 
 
 def superiority(a: Sequence[float], b: Sequence[float]) -> tuple[float, float]:

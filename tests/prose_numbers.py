@@ -125,21 +125,25 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
           "at 25k: SAC 431 ± 48, PPO 168 ± 65", "reported 434 ± 53 and 499 ± 5"]),
         ("the threshold of \"solved\" (helpers/sb3, the studies of nb05)",
          ["reach 475", "reaches 475", "reached 475", "reaching 475", "475 after", "return of 475", "steps to 475",
-          "seconds to 475", "To 475", "below 475"]),
+          "seconds to 475", "To 475", "below 475", "Times to 475", "seeds at 475"]),
         (BUDGET + " (helpers/studies/nb05.py, helpers.sb3.SETTINGS)",
          ["5 seeds x 100k env steps", "Every 2,500 env steps", "(4 envs)", "(full mode: 5 seeds", "5 seeds of 15k",
           "on all 5 seeds", "all 5 seeds", "all 5 PPO seeds", "(5 seeds per method", "5 seeds: enough",
-          "at 5k steps", "at 10k", "from 5k steps", "after 30 s of", "after 50k steps", "between 30k and 50k steps",
-          "at 50k", "to 50k steps", "the 3 seeds that got there", "(4 seeds)", "on 3 seeds of 5",
+          "at 5k steps", "at 10k", "over the 5 seeds",
+          "from 5k steps", "after 30 s of", "after 50k steps", "between 30k and 50k steps",
+          "at 50k", "to 50k steps", "on 3 seeds of 5",
           "starting at 1", "this 2-core machine", "32 steps", "batch of 32", "10 episodes",
           "10 copies", "10 deterministic episodes", "(100 deterministic episodes", "1000 episodes"]),
         ("the seeds the tuned settings were chosen on (helpers.sb3.settings.TUNING) and the seeds scored "
          "(helpers/studies/nb05.py: sb3_seeds); tuned SAC's n_steps (helpers.sb3.SETTINGS)",
          ["chosen on seeds 0-2", "on seeds 5-9", "seed 5 alone", "(full mode: 5 seeds, 5-9", "uses 3-step returns",
-          "(3-step returns"]),
+          "(3-step returns", "SAC tuned (3-step)"]),
         ("the critic's network (helpers.actor_critic.ActorCriticConfig.critic_hidden) and the confidence level of "
          "helpers.stats.summarise's interval", ["critic's network (4-64-1)", "with a 95% bootstrap interval",
-                                                 "with its 95% bootstrap interval"]),
+                                                 "with its 95% bootstrap interval", "IQM [95% interval]"]),
+        ("the exact two-sided Mann-Whitney p-value of five seeds against five that do not overlap: 2 of the "
+         "C(10, 5) = 252 ways to split ten seeds are that extreme (helpers.stats.superiority computes it)",
+         ["p-value of 2/252"]),
     ],
     README: [
         ("the supported Pythons (pyproject.toml; tests/test_repo.py checks them)",
@@ -162,8 +166,8 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
 
 DERIVED: dict[str, list[tuple[str, str]]] = {
     README: [
-        ("19 min", "record(r'\\*\\*(\\d+) min \\d+ s\\*\\*')"),
-        ("min 9 s", "record(r'\\*\\*\\d+ min (\\d+) s\\*\\*')"),
+        ("18 min", "record(r'\\*\\*(\\d+) min \\d+ s\\*\\*')"),
+        ("min 42 s", "record(r'\\*\\*\\d+ min (\\d+) s\\*\\*')"),
     ],
     "01": [
         ("is 270 at", "theory.quadratic_gaussian_variance([0.0], **P, param='mu')[0]"),
@@ -203,26 +207,20 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
         ("0.33 at", "H(0.2)"),
     ],
     "05": [
-        ("5x longer", "t('05_comparison', 'SAC, SB3 defaults', 'train_seconds')"
+        ("4.4x longer", "t('05_comparison', 'SAC, SB3 defaults', 'train_seconds')"
                       " / t('05_comparison', 'PPO, SB3 defaults', 'train_seconds')"),
-        ("27x slower", "t('05_comparison', 'PPO, SB3 defaults', 'steps_per_second')"
+        ("24x slower", "t('05_comparison', 'PPO, SB3 defaults', 'steps_per_second')"
                        " / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second')"),
         ("about 11 minutes", "50_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
-        ("by ±0.", "t('05_comparison', 'PPO, SB3 defaults', 'test_std')"),
-        ("about 23 minutes", "100_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
+        ("by ±0.0 to", "t('05_comparison', 'PPO, SB3 defaults', 'test_std')"),
+        ("about 21 minutes", "100_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
     ],
 }
 """Results computed from the tables (``t``) or from closed forms: ``theory`` is ``helpers.theory``, ``P`` notebook
 01's one-step problem, ``H(eps)`` the entropy (nats) of epsilon-greedy over two actions, ``record(pattern)`` a number
 of the run's record in ``figures/results.md``."""
 
-UNTIED: dict[str, list[tuple[str, list[str]]]] = {
-    "05": [
-        ("the actor-critic with the time limit treated as a fall: 05_comparison has no row for it (test reward, "
-         "worst seed, share of later evaluations still solved)",
-         ["test reward 442.0 ± 71.7 (worst seed 327), 79% of the later evaluations"]),
-    ],
-}
+UNTIED: dict[str, list[tuple[str, list[str]]]] = {}
 
 MAX_UNTIED = 3
 """The untied numbers may not grow: a new result goes into a table."""

@@ -8,8 +8,10 @@ README.md is one of:
   (``figures/NN_*.csv`` for notebook NN; README.md may quote every table and the run's record in
   ``figures/results.md``). Forms: ``343``, ``52,512``, ``55.0k`` (thousands), ``98%`` (a cell written so),
   ``3/5`` (a cell written so), ``A ± B`` / ``A +- B`` (a mean and the standard deviation beside it in one row, or a
-  cell written so). A lone number of one significant digit (``1``, ``0.2``) does not tie by its value alone, nor
-  does a share quoted as a percentage or a ratio (``27x``): they are DERIVED;
+  cell written so); the numbers of a cell ``A [B, C]`` (a median and its interquartile range) and of a cell of
+  every seed's values (``402 / 81 / 324``) tie one by one. A lone number of one significant digit (``1``,
+  ``0.2``) does not tie by its value alone, nor does a share quoted as a percentage or a ratio (``27x``): they are
+  DERIVED;
 * a **derived result**: listed in ``DERIVED`` of ``tests/prose_numbers.py`` with the expression over the tables
   (or over ``helpers.theory``'s closed forms) that gives it;
 * a **given** number: listed in ``GIVEN`` by the words around it, with a reason (the course's constants and
@@ -189,6 +191,8 @@ _PM_CELL = re.compile(rf"^\s*~?({_N})\s*±\s*({_N})\s*$")
 _NUM_CELL = re.compile(rf"^\s*~?(-?(?:{_N}))\s*$")
 _PCT_CELL = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*%\s*$")
 _FRACTION_CELL = re.compile(r"^\s*(\d+)/(\d+)\s*$")
+_MEDIAN_IQR_CELL = re.compile(rf"^\s*({_N})\s*\[\s*({_N}),\s*({_N})\s*\]\s*$")
+_SEEDS_CELL = re.compile(rf"^\s*(?:{_N})(?:\s*/?\s+(?:{_N}))+\s*$")
 
 
 @dataclass
@@ -218,6 +222,10 @@ class Tables:
                     elif m := _FRACTION_CELL.match(cell):
                         self.fractions.add((int(m[1]), int(m[2])))
                         values += [float(m[1]), None]
+                    elif m := _MEDIAN_IQR_CELL.match(cell):  # "median [25th percentile, 75th percentile]"
+                        values += [_value(m[i])[0] for i in (1, 2, 3)]
+                    elif _SEEDS_CELL.match(cell):  # every seed's value: "402 / 81 / 324" or "500.0 500.0"
+                        values += [_value(v)[0] for v in re.findall(_N, cell)]
                     else:
                         values.append(None)
                 self.rows.append(values)
@@ -419,13 +427,13 @@ def _copy_figures(tmp_path: Path) -> Path:
 
 def test_a_changed_table_value_fails_the_number_that_quotes_it(tmp_path: Path):
     figures = _copy_figures(tmp_path)
-    q = list(quotes(_cell("(d) learned V(s) 343 ± 119, and 96-100 at 55.0k ± 1.8k steps")))
+    q = list(quotes(_cell("(d) learned V(s) 343 ± 119, and 96-100 at 57.0k ± 2.1k steps")))
     assert ties(q[0], tables("02", figures)) and ties(q[3], tables("05", figures))
     path = figures / "02_test_rewards.csv"
     path.write_text(path.read_text().replace("342.63199999999995", "352.63199999999995"))
     assert not ties(q[0], tables("02", figures))
-    path = figures / "05_comparison.csv"
-    path.write_text(path.read_text().replace(",55008,", ",56008,"))
+    for path in figures.glob("05_*.csv"):  # the actor-critic's row is in 05_comparison and in 05_truncation
+        path.write_text(path.read_text().replace(",57005,", ",58005,"))
     assert not ties(q[3], tables("05", figures))
 
 
@@ -481,3 +489,13 @@ def test_notebook_00s_tilted_start_is_what_its_prose_says():
     bound_10 = rollout(gym.make("ContinuousCartPole-v0", force_bound=10.0), linear_controller(), options=tilted)
     assert bound_1.length == 45 and round(float(np.abs(bound_1.actions).max())) == 10  # "falls after 45 steps"
     assert bound_10.ret == 500 and round(float(np.abs(bound_10.actions).max())) == 3  # "never more than 3 N"
+
+
+def test_median_iqr_and_per_seed_cells_tie_number_by_number(tmp_path: Path):
+    (tmp_path / "05_x.csv").write_text('method,at 5k,per seed\nPPO,"40.3 [40.0, 40.4]",402 / 81 / 324\n'
+                                       'SAC,"n/a",500.0 212.1\n')
+    t = tables("05", tmp_path)
+    for text, tied in (("at 40.3, IQR 40.0 to 40.4", True), ("seeds at 402 and 81, or 212.1", True),
+                       ("at 40.2 or 41.4", False), ("a seed at 403", False)):
+        numbers = [q for q in quotes(_cell(text, "05")) if q.kind == "plain"]
+        assert numbers and all(ties(q, t) == tied for q in numbers), text

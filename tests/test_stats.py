@@ -91,3 +91,12 @@ def test_time_to_threshold_counts_the_seeds_that_never_got_there():
 def test_effective_sample_size():
     assert stats.effective_sample_size(np.zeros(10)) == pytest.approx(10.0)
     assert stats.effective_sample_size(np.array([0.0, -50.0, -50.0])) == pytest.approx(1.0)
+
+
+def test_summary_columns_are_summarise_under_a_table_s_names():
+    values = [9.0, 9.0, 9.0, 292.0, 500.0]  # a bimodal outcome: three seeds fail, two learn
+    cols = stats.summary_columns(values, what="return")
+    s = stats.summarise(values)
+    assert cols == {"return median": s["median"], "return IQM": s["iqm"], "IQM 95% CI low": s["iqm_lo"],
+                    "IQM 95% CI high": s["iqm_hi"], "return per seed": "9 / 9 / 9 / 292 / 500"}
+    assert cols["return median"] == 9.0 and cols["return IQM"] == (9.0 + 9.0 + 292.0) / 3

@@ -59,7 +59,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
-from helpers.stats import summarise
+from helpers.stats import summary_columns
 from helpers.wrappers import make_env
 
 SIGMA2 = 5.0
@@ -273,19 +273,12 @@ def saturation_over_training(results: list[TrainResult], sigma: float = math.sqr
     return {"episode": eps, "outside_mass": mass, "invisible_score": noise}
 
 
-def test_reward_summary(test: list[float]) -> dict[str, Any]:
-    """The test reward over seeds as the field reports it (``helpers.stats.summarise``): median, IQM and its
-    95 % bootstrap interval, and every seed's value in seed order (a string, rounded to whole steps)."""
-    s = summarise(test)
-    return {"test reward median": s["median"], "test reward IQM": s["iqm"], "IQM 95% CI low": s["iqm_lo"],
-            "IQM 95% CI high": s["iqm_hi"], "test reward per seed": " / ".join(f"{v:.0f}" for v in s["seeds"])}
-
-
 def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
     """One row per method: test reward, mean |F|, work and power of the final policy (mean, std, n).
 
-    The test reward also as median, IQM with its 95 % bootstrap interval and every seed (``test_reward_summary``):
-    the seeds of a method often split into some that learn and some that do not, which mean +- std hides.
+    The test reward also as median, IQM with its 95 % bootstrap interval and every seed
+    (``helpers.stats.summary_columns``): the seeds of a method often split into some that learn and some that
+    do not, which mean +- std hides.
     """
     labels = {m.name: (m.label, m.group) for m in methods(1)}
     tau = 0.02
@@ -305,7 +298,7 @@ def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
             "method": labels.get(name, (name, ""))[0],
             "group": labels.get(name, (name, ""))[1],
             "test reward": tm, "test reward std": ts,
-            **test_reward_summary(test),
+            **summary_columns(test),
             "mean abs(F) (N)": fm, "mean abs(F) std": fs,
             "work per episode (J)": wm, "work std": ws,
             "mean power (W)": pm, "power std": ps,

@@ -35,7 +35,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.plotting import learning_curves, style
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
-from helpers.stats import effective_sample_size
+from helpers.stats import effective_sample_size, summary_columns
 from helpers.wrappers import make_env
 
 ENV_ID = "CartPole-v1"
@@ -349,7 +349,9 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
 
 
 def table_discrete(results: dict[str, list[TrainResult]] | None = None) -> list[dict[str, Any]]:
-    """Test reward (argmax action) per method: mean, std over seeds, n; the late entropy and return."""
+    """Test reward (argmax action) per method: mean, std over seeds, n; the median, the IQM with its 95% bootstrap
+    interval and every seed (``helpers.stats.summary_columns``: a seed reaches 500 or stays low, and a mean ± std hides
+    that); the late entropy and return."""
     results = results or study()
     rows = []
     last = window()
@@ -362,6 +364,7 @@ def table_discrete(results: dict[str, list[TrainResult]] | None = None) -> list[
             "test reward mean": m,
             "test reward std": s,
             "n seeds": len(rs),
+            **summary_columns([r.test_return for r in rs]),
             f"training return, last {last} ep.": late_ret,
             f"entropy of pi, last {last} ep. (nats)": late_ent,
             "seeds at 500": sum(r.test_return >= 499.5 for r in rs),

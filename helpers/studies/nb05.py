@@ -27,9 +27,9 @@ training, the course's test: 100 deterministic episodes.
 Budgets (``helpers.config.budget``): full mode 5 seeds each; actor-critic
 100k env steps, REINFORCE 1000 episodes (the course's; the actor-critic's arm:
 100k env steps), PPO 80k (defaults)
-and 30k (tuned), SAC 15k (defaults; the course used 25k, but at 73-85 steps/s here
-5 seeds of 15k already take about 1,000 CPU-seconds, close to half of the whole
-report's) and 15k (tuned). Fast mode: 2 seeds (1 for SB3, seed 5) and tiny budgets.
+and 30k (tuned), SAC 15k (defaults; the course used 25k, but at about 80 steps/s
+here 5 seeds of 15k already take about 950 s of training, over 40 % of the whole
+report's CPU time) and 15k (tuned). Fast mode: 2 seeds (1 for SB3, seed 5) and tiny budgets.
 
 Statistics over seeds (``helpers.stats``): the test reward's median, IQM with
 its 95% bootstrap interval and every seed; steps and seconds to 475 as
@@ -703,6 +703,11 @@ def table_settings() -> list[dict[str, Any]]:
     return rows
 
 
+def table_truncation() -> list[dict[str, Any]]:
+    """The actor-critic bootstrapping at the time limit, and the same agent taking it for a fall (comparison_rows)."""
+    return comparison_rows(actor_critic(progress=False))
+
+
 def table_claims() -> list[dict[str, Any]]:
     """Evaluation return of PPO and SAC at fixed env steps and at fixed training seconds (median [IQR] over seeds)."""
     return returns_at_rows()
@@ -720,5 +725,6 @@ TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "05_comparison": table_comparison,
     "05_settings": table_settings,
     "05_claims": table_claims,
+    "05_truncation": table_truncation,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
