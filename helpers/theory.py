@@ -303,6 +303,39 @@ def plot_convergence(
     return fig
 
 
+def plot_half_widths(
+    counts: Sequence[int] | np.ndarray,
+    series: Mapping[str, tuple[torch.Tensor | np.ndarray, torch.Tensor | np.ndarray]],
+    titles: Sequence[str] = (PARAM_LABELS["mu"], PARAM_LABELS["log_sigma"]),
+) -> Figure:
+    """The 95% CI half-width of each running estimate against the number of samples, log-log, one panel per parameter.
+
+    ``series`` is ``plot_convergence``'s (``running_mean_ci``'s ``(means, half_widths)`` per label). A mean's
+    half-width falls as ``1 / sqrt(n)``: a line of slope -1/2 here (the grey dashes, through the first series'
+    last point); the vertical gap between two lines is the log of the ratio of their widths, the square root of
+    the ratio of the variances.
+    """
+    n = _np(counts).astype(np.float64)
+    if len(series) == 0:
+        raise ValueError("series is empty")
+    halves = {label: _np(h).reshape(len(n), -1) for label, (_, h) in series.items()}
+    k = next(iter(halves.values())).shape[1]
+    if len(titles) != k:
+        raise ValueError(f"{len(titles)} titles for {k} parameters")
+    fig, axes = plt.subplots(1, k, figsize=(5.2 * k, 3.6), squeeze=False)
+    for j, ax in enumerate(axes[0]):
+        for (label, h), colour in zip(halves.items(), _colours(), strict=False):
+            ax.loglog(n, h[:, j], color=colour, label=f"{label}: 95% CI half-width")
+        last = next(iter(halves.values()))[-1, j]
+        ax.loglog(n, last * np.sqrt(n[-1] / n), color="0.5", linestyle="--", linewidth=1, label="slope -1/2")
+        ax.set_xlabel("number of samples n")
+        ax.set_title(titles[j])
+        ax.legend(fontsize=8)
+    axes[0][0].set_ylabel("half-width of the 95% CI")
+    fig.tight_layout()
+    return fig
+
+
 def plot_baseline_variance(
     baselines: np.ndarray | torch.Tensor,
     empirical: Mapping[str, np.ndarray | torch.Tensor],

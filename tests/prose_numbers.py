@@ -121,7 +121,7 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
                "500-step", "step 500", "step 100", "up to 500 noisy rewards", "capped at 500"]),
         ("SB3's default SAC networks (05_settings: net_arch)", ["three 256-256 networks"]),
         (COURSE + " (the template's REINFORCE, and the course's SAC budget)",
-         ["(4-64-1 network", "SAC for 25k steps", "about 50k steps", "reports spread (25 to 500)",
+         ["(4-64-1 network", "SAC for 25k steps", "about 50k steps",
           "at 25k: SAC 431 ± 48, PPO 168 ± 65", "reported 434 ± 53 and 499 ± 5"]),
         ("the threshold of \"solved\" (helpers/sb3, the studies of nb05)",
          ["reach 475", "reaches 475", "reached 475", "reaching 475", "475 after", "return of 475", "steps to 475",

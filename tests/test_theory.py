@@ -212,6 +212,15 @@ def test_figures_draw():
     assert len(fig.axes) == 2 and len(fig.axes[0].lines) == 3
     plt.close(fig)
 
+    fig = theory.plot_half_widths(counts, series)
+    ax = fig.axes[0]
+    assert len(fig.axes) == 2 and ax.get_xscale() == ax.get_yscale() == "log" and len(ax.lines) == 3
+    widths, halved, slope = (line.get_ydata() for line in ax.lines)
+    np.testing.assert_allclose(halved, widths / 2)  # x / 2: half the spread, half the width at every n
+    np.testing.assert_allclose(np.diff(np.log(slope)) / np.diff(np.log(counts.astype(float))), -0.5)
+    assert slope[-1] == widths[-1]
+    plt.close(fig)
+
     bs = np.linspace(0, 10, 11)
     curves = {q: bs**2 + 1 for q in theory.PARAMS}
     fig = theory.plot_baseline_variance(bs, curves, curves, {"b*": {"mu": 0.0, "log_sigma": 1.0}, "E[r]": {"mu": 2.0}})
@@ -228,6 +237,10 @@ def test_figures_draw():
 def test_figures_reject_bad_input():
     with pytest.raises(ValueError, match="empty"):
         theory.plot_convergence([10, 20], {}, [0.0])
+    with pytest.raises(ValueError, match="empty"):
+        theory.plot_half_widths([10, 20], {})
+    with pytest.raises(ValueError, match="titles"):
+        theory.plot_half_widths([10, 20], {"a": (np.zeros((2, 3)), np.ones((2, 3)))})
     with pytest.raises(ValueError, match="titles"):
         theory.plot_convergence([10, 20], {"a": (np.zeros((2, 3)), np.zeros((2, 3)))}, [0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="same"):
