@@ -40,7 +40,8 @@ from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.returns import discounted_returns
 
-WARMUP_SEED = 10_000
+WARMUP_SEED = 9
+"""The warm-up's seed: a valid run seed (``helpers.seeds``: 0-9) that the timed seeds may not use."""
 
 
 def template_train(episodes: int, seed: int, gamma: float = 0.98, lr: float = 5e-3, sigma2: float = 5.0) -> list[int]:
@@ -136,6 +137,9 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=20, help="episodes of each loop before timing")
     parser.add_argument("--repeats", type=int, default=3, help="runs per seed and loop; the fastest is kept")
     args = parser.parse_args()
+    if WARMUP_SEED in args.seeds or not all(0 <= s < WARMUP_SEED for s in args.seeds):
+        parser.error(f"--seeds must be in 0-{WARMUP_SEED - 1} (run seeds are 0-9, and {WARMUP_SEED} warms up), "
+                     f"got {args.seeds}")
     if len(args.seeds) < 5:
         print(f"note: {len(args.seeds)} seeds; the medians are meant over at least 5")
 

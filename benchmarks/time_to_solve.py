@@ -107,6 +107,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.seeds < 1 or args.jobs < 1:
         parser.error("--seeds and --jobs must be at least 1")
+    if args.seeds > 10:
+        parser.error(f"--seeds is at most 10 (run seeds are 0-9, helpers.seeds), got {args.seeds}")
 
     print(f"cores: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.2f}", flush=True)
     # seed-major order, so that a change of machine load hits every configuration alike
