@@ -138,8 +138,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="runs per seed and loop; the fastest is kept")
     args = parser.parse_args()
     if WARMUP_SEED in args.seeds or not all(0 <= s < WARMUP_SEED for s in args.seeds):
-        parser.error(f"--seeds must be in 0-{WARMUP_SEED - 1} (run seeds are 0-9, and {WARMUP_SEED} warms up), "
-                     f"got {args.seeds}")
+        parser.error(f"--seeds must be in 0-8 (run seeds are 0-9, and {WARMUP_SEED} warms up), got {args.seeds}")
     if len(args.seeds) < 5:
         print(f"note: {len(args.seeds)} seeds; the medians are meant over at least 5")
 
