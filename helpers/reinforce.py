@@ -102,6 +102,11 @@ class ReinforceConfig:
         if not self.lr > 0:
             raise ValueError(f"lr must be positive, got {self.lr}")
 
+    def finished(self, episodes: int, steps: int) -> bool:
+        """Whether training stops after ``episodes`` episodes that took ``steps`` env steps in all: the episode
+        budget is spent, or the env-step budget (``total_steps``, if set) is reached. ``train``'s stopping rule."""
+        return episodes >= self.episodes or (self.total_steps is not None and steps >= self.total_steps)
+
     def to_dict(self) -> dict[str, Any]:
         """Plain data (the cache key); ``total_steps`` only when set, so runs by episodes keep their keys."""
         d = asdict(self)
@@ -311,8 +316,8 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
             h0 = time.perf_counter()
             on_update(steps, policy)
             hook_seconds += time.perf_counter() - h0
-        if config.total_steps is not None and steps >= config.total_steps:
-            break  # the env-step budget, at the end of the episode that reached it
+        if config.finished(episode + 1, steps):
+            break  # the last episode, or the env-step budget reached at the end of this one
     train_seconds = time.perf_counter() - t0 - hook_seconds
     env.close()
 

@@ -379,3 +379,10 @@ def test_total_steps_rejects_bad_values(bad):
 def test_total_steps_is_in_the_cache_key_only_when_set():
     assert "total_steps" not in ReinforceConfig().to_dict()  # runs by episodes keep their cache keys
     assert ReinforceConfig(total_steps=500).to_dict()["total_steps"] == 500
+
+
+def test_finished_is_the_episode_budget_or_the_step_budget():
+    by_episodes = ReinforceConfig(episodes=3)
+    assert not by_episodes.finished(2, 10**9) and by_episodes.finished(3, 0)
+    by_steps = ReinforceConfig(episodes=3, total_steps=100)
+    assert not by_steps.finished(1, 99) and by_steps.finished(1, 100) and by_steps.finished(3, 0)

@@ -193,8 +193,7 @@ def train_reinforce(job: ReinforceEval, seed: int) -> TrainResult:
         n += 1
         ends["episode_end_steps"].append(steps)
         ends["episode_end_seconds"].append(ev.seconds())
-        last = n == cfg.episodes or (cfg.total_steps is not None and steps >= cfg.total_steps)
-        ev(steps, policy, force=n == 1 or last)
+        ev(steps, policy, force=n == 1 or cfg.finished(n, steps))
 
     ev.start()
     out = reinforce_train(cfg, seed, on_update=on_update)
