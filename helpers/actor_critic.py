@@ -36,6 +36,7 @@ from tqdm.auto import tqdm
 
 from helpers import seeds
 from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator
+from helpers.optim import Adam
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
 from helpers.reinforce import test_policy
@@ -235,8 +236,8 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     n_obs = int(np.prod(env.observation_space.shape))
     policy = make_policy(config.policy, n_obs=n_obs, **config.policy_kwargs)
     critic = ValueBaseline(n_obs, config.critic_hidden)
-    actor_opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
-    critic_opt = torch.optim.Adam(critic.parameters(), lr=config.critic_lr)
+    actor_opt = Adam(policy.parameters(), lr=config.lr)  # torch.optim.Adam's update, bit for bit (helpers.optim)
+    critic_opt = Adam(critic.parameters(), lr=config.critic_lr)
     eval_env = make_env(config.env_id, config.env_kwargs, config.wrappers)
     evaluator = Evaluator(EvalEpisodes(eval_env, config.eval_episodes, seed=seeds.evaluation(seed)), config.eval_every,
                           target=config.target)

@@ -80,6 +80,10 @@ class NumpyMLP:
                 self.layers.append(np.tanh)
             else:
                 raise TypeError(f"NumpyMLP cannot copy a {type(layer).__name__} layer")
+        self._targets = [(w, b) for _, w, b in self._linears]
+        self._params = [p for layer, _, _ in self._linears for p in (layer.weight, layer.bias)]
+        self._ptrs: list[int] = []
+        self._sources: list[tuple[np.ndarray, np.ndarray]] = []
         # the same layers for the forward pass: activations before the first Linear (which must not write
         # into the caller's array), then (W, b, the activations after it, in place)
         self._head: list[Callable[[np.ndarray], np.ndarray]] = []
@@ -94,10 +98,20 @@ class NumpyMLP:
 
     def refresh(self) -> None:
         """Copy the current weights of the copied network into this copy's arrays, in place (float32 -> float64,
-        exactly as a new copy would convert them)."""
-        for layer, w, b in self._linears:
-            np.copyto(w, _host(layer.weight))
-            np.copyto(b, _host(layer.bias))
+        exactly as a new copy would convert them).
+
+        The weights are read through numpy views of the parameters' memory, made once (``_sources``) and made
+        again only if a parameter's memory has moved (``param.data = ...``, a move to another device)."""
+        for (w, b), (weight, bias) in zip(self._targets, self._sources_now(), strict=True):
+            np.copyto(w, weight)
+            np.copyto(b, bias)
+
+    def _sources_now(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The numpy views of each Linear's (weight, bias), remade if a parameter's memory has moved."""
+        if [p.data_ptr() for p in self._params] != self._ptrs:
+            self._sources = [(_host(layer.weight), _host(layer.bias)) for layer, _, _ in self._linears]
+            self._ptrs = [p.data_ptr() for p in self._params]
+        return self._sources
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         for act in self._head:

@@ -45,6 +45,7 @@ from tqdm.auto import tqdm
 
 from helpers import seeds
 from helpers.evaluation import evaluate
+from helpers.optim import Adam
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
 from helpers.results import TrainResult
@@ -208,7 +209,7 @@ def collect_episode(
     return states, zs, rewards, infos
 
 
-def value_step(value: ValueBaseline, value_opt: torch.optim.Optimizer, states_t: torch.Tensor,
+def value_step(value: ValueBaseline, value_opt: Adam, states_t: torch.Tensor,
                G: np.ndarray) -> torch.Tensor:
     """One Adam step of the critic on mean_t (G_t - V_w(S_t))^2; the values ``V_w(S_t) (T,)`` from before it."""
     values = value(states_t)
@@ -222,11 +223,19 @@ def value_step(value: ValueBaseline, value_opt: torch.optim.Optimizer, states_t:
 def grad_norm(module: nn.Module) -> float:
     """The L2 norm of the gradient, sqrt(sum over the parameters p of ||grad p||^2), in the parameters' float32.
 
-    The squares of all the gradients in one call (``_foreach_pow``, torch's ``grad**2`` on each, bit for bit),
-    then torch's sum of each and the sum of those, as ``torch.sqrt(sum((p.grad**2).sum() ...))`` takes them.
+    The squares of all the gradients in one call (``_foreach_pow``, torch's ``grad**2`` on each, bit for bit) and
+    torch's sum of each; then the sum of those as ``torch.sqrt(sum((p.grad**2).sum() ...))`` takes it (float32
+    additions from the first parameter on) in numpy's float32 scalars, which round each addition as torch does at a
+    fraction of torch's cost per call; the square root in torch (its float32 sqrt is not numpy's, bit for bit).
     """
     grads = [p.grad for p in module.parameters() if p.grad is not None]
-    return float(torch.sqrt(sum(sq.sum() for sq in torch._foreach_pow(grads, 2))))
+    if not grads:
+        raise ValueError("grad_norm: no parameter has a gradient (call backward() first)")
+    sums = torch.stack([sq.sum() for sq in torch._foreach_pow(grads, 2)]).numpy()  # (number of parameters,) float32
+    total = sums[0]
+    for s in sums[1:]:
+        total = total + s  # np.float32 + np.float32: one float32 addition, as torch's
+    return float(torch.sqrt(torch.from_numpy(np.asarray(total))))
 
 
 def record_episode(log: dict[str, list[float]], rewards: list[float], infos: list[dict[str, Any]], norm: float,
@@ -283,11 +292,11 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     env.action_space.seed(seed)
     n_obs = int(np.prod(env.observation_space.shape))
     policy = make_policy(config.policy, n_obs=n_obs, **config.policy_kwargs)
-    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    opt = Adam(policy.parameters(), lr=config.lr)  # torch.optim.Adam's update, bit for bit, faster per call
     value = value_opt = None
     if config.baseline == "value":
         value = ValueBaseline(n_obs)
-        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
+        value_opt = Adam(value.parameters(), lr=config.value_lr)
 
     log: dict[str, list[float]] = {key: [] for key in RECORDS}
     t0 = time.perf_counter()
@@ -299,7 +308,7 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
         states_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)  # (T, n)
         zs_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)  # (T, d)
         values = value_step(value, value_opt, states_t, G) if value is not None else None  # (d): V_w(S_t), (T,)
-        loss = reinforce_loss(policy.log_prob(states_t, zs_t), torch.as_tensor(G), config.baseline,
+        loss = reinforce_loss(policy.log_prob(states_t, zs_t), G, config.baseline,
                               config.baseline_value, values, policy.importance_weights(states_t, zs_t))  # eq. (2)
         diagnostics = policy.diagnostics(states_t, zs_t)  # of the policy that acted, before its step
         opt.zero_grad()
