@@ -18,6 +18,11 @@ length. Speed is printed, never asserted: the machine may be shared, so the load
 average is printed too, and the ratio in CPU time of the process (blind to the
 time spent waiting for a CPU) beside the one in wall time.
 
+Last, where ``train``'s time goes: one more run per seed with each piece of its
+loop clocked (``clocked``: the episode's collection, the returns, the loss, the
+policy's batched log-probabilities, backward, the gradient norm, Adam, the sync of
+the numpy copy, the record), in microseconds per episode, beside the floor.
+
 The two loops draw from different random streams, so their episodes (and
 lengths) differ; each update costs about the same whatever the episode's
 length, so steps per second also depend on how long the episodes are.
@@ -28,14 +33,19 @@ length, so steps per second also depend on how long the episodes are.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import time
+from collections import defaultdict
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import torch
 from torch.distributions import Normal
 
+import helpers.reinforce as R
 from helpers.envs import make
+from helpers.optim import Adam
 from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.returns import discounted_returns
@@ -113,6 +123,101 @@ def floor_env_forward(steps: int, seed: int) -> list[int]:
             n = 0
             obs, _ = env.reset()
     return lengths + ([n] if n else [])
+
+
+PIECES = ("collect_episode", "discounted_returns", "value_step", "reinforce_loss", "grad_norm", "record_episode")
+"""The functions of ``helpers.reinforce`` that ``train``'s loop calls by name, clocked by ``clocked``."""
+POLICY_METHODS = ("log_prob", "importance_weights", "diagnostics", "sync")
+"""The policy's methods ``train`` calls once per episode (``sample``, once per step, runs inside collect_episode)."""
+
+
+class Clock:
+    """Wraps functions so that each call adds its wall time to ``totals[name]``, exclusive of the time of the
+    wrapped calls it makes itself (a piece that calls another is charged only its own lines)."""
+
+    def __init__(self, totals: dict[str, float], timer: Callable[[], float] = time.perf_counter) -> None:
+        self.totals, self.timer = totals, timer
+        self.children = [0.0]  # per running wrapped call, the time of the wrapped calls inside it
+
+    def __call__(self, name: str, fn: Callable) -> Callable:
+        def clocked_fn(*args, **kwargs):
+            self.children.append(0.0)
+            t0 = self.timer()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                dt = self.timer() - t0
+                self.totals[name] += dt - self.children.pop()
+                self.children[-1] += dt
+        return clocked_fn
+
+
+@contextlib.contextmanager
+def clocked(totals: dict[str, float]) -> Iterator[None]:
+    """Within the block, ``train``'s pieces add their wall time to ``totals[name]`` (``Clock``): the functions of
+    ``PIECES``, the policy's ``POLICY_METHODS``, ``Adam.zero_grad`` and ``Adam.step``, and ``Tensor.backward``.
+    Everything is put back on leaving, whatever happens inside.
+
+    One clocked call costs two ``perf_counter`` reads (a fraction of a microsecond) and none is inside the
+    per-step loop, so the clocked run's total is within noise of an unclocked one."""
+    clock = Clock(totals)
+
+    class ClockedAdam(Adam):
+        zero_grad = clock("Adam.zero_grad", Adam.zero_grad)
+        step = clock("Adam.step", Adam.step)
+
+    make_policy = R.make_policy
+
+    def make_clocked_policy(*args, **kwargs):
+        policy = make_policy(*args, **kwargs)
+        for name in POLICY_METHODS:
+            setattr(policy, name, clock(f"policy.{name}", getattr(policy, name)))
+        return policy
+
+    saved = {name: getattr(R, name) for name in (*PIECES, "Adam", "make_policy")}
+    backward = torch.Tensor.backward
+    try:
+        for name in PIECES:
+            setattr(R, name, clock(name, saved[name]))
+        R.Adam, R.make_policy = ClockedAdam, make_clocked_policy
+        torch.Tensor.backward = clock("backward", backward)
+        yield
+    finally:
+        for name, fn in saved.items():
+            setattr(R, name, fn)
+        torch.Tensor.backward = backward
+
+
+def where_the_time_goes(episodes: int, seed: int) -> dict[str, float]:
+    """One clocked ``train`` (the template's settings): microseconds per episode of each piece, of the loop's own
+    lines (the rest: reset, the tensors of the batch, the bookkeeping) and in all, and the mean episode length."""
+    totals: dict[str, float] = defaultdict(float)
+    with clocked(totals):
+        result = train(ReinforceConfig(episodes=episodes, test_episodes=0), seed)
+    n = len(result.lengths)
+    out = {name: 1e6 * totals[name] / n for name in totals}
+    out["rest"] = 1e6 * result.seconds / n - sum(out.values())
+    out["total"], out["mean_length"] = 1e6 * result.seconds / n, result.steps / n
+    return out
+
+
+def print_breakdown(profiles: list[dict[str, float]], floor_us_per_step: float) -> None:
+    """The median over seeds of each piece's microseconds per episode, largest first."""
+    names = sorted({k for p in profiles for k in p} - {"total", "mean_length", "rest"},
+                   key=lambda k: -np.median([p.get(k, 0.0) for p in profiles]))
+    T = float(np.median([p["mean_length"] for p in profiles]))
+    total = float(np.median([p["total"] for p in profiles]))
+    print(f"\nwhere train's time goes: microseconds per episode (median over {len(profiles)} seeds, one clocked run "
+          f"each, each piece without the clocked pieces it calls; mean T {T:.1f})")
+    for name in [*names, "rest"]:
+        us = float(np.median([p.get(name, 0.0) for p in profiles]))
+        label = {"rest": "train's own lines (reset, tensors, ...)"}.get(name, name)
+        extra = ""
+        if name == "collect_episode":
+            extra = (f"  {us / T:.1f} us/step; floor env.step + policy.sample {floor_us_per_step:.1f} us/step, "
+                     f"{floor_us_per_step * T:.0f} us/episode")
+        print(f"  {label:40} {us:8.1f}  {100 * us / total:4.1f} %{extra}")
+    print(f"  {'total':40} {total:8.1f}")
 
 
 def timed(fn, *args) -> dict[str, float]:
@@ -202,6 +307,7 @@ def main() -> None:
     print(f"in CPU time (us/step, median of the seeds' best): template {cpu['template']:.1f}, helpers "
           f"{cpu['helpers']:.1f}, ratio {cpu['template'] / cpu['helpers']:.1f}x; floor {cpu['env_forward']:.1f} "
           f"(env.step + policy.sample), {cpu['env']:.1f} (env.step alone)")
+    print_breakdown([where_the_time_goes(args.episodes, seed) for seed in args.seeds], med["env_forward"])
     load = os.getloadavg()
     print(f"load average at the end {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
