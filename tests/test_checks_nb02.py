@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import nbformat
 import numpy as np
 import pytest
 import torch
@@ -9,12 +10,16 @@ import torch
 from helpers.checks import evaluate
 from helpers.checks.nb02 import (
     DISCOUNTED_RETURNS_CASES,
+    NORMALISE_RETURNS_CASES,
+    NORMALISE_RETURNS_INPUTS,
     REINFORCE_LOSS_CASES,
     reference_discounted_returns,
+    reference_normalise_returns,
     reference_reinforce_loss,
 )
+from helpers.config import REPO_ROOT
 from helpers.reinforce import episode_weights
-from helpers.returns import discounted_returns
+from helpers.returns import discounted_returns, normalise
 
 
 def verdict_returns(fn):
@@ -23,6 +28,10 @@ def verdict_returns(fn):
 
 def verdict_loss(fn):
     return evaluate("reinforce_loss", fn, REINFORCE_LOSS_CASES)
+
+
+def verdict_normalise(fn):
+    return evaluate("normalise_returns", fn, NORMALISE_RETURNS_CASES)
 
 
 # ------------------------------------------------------------ discounted returns
@@ -181,6 +190,113 @@ def test_not_done_yet():
         raise NotImplementedError()
 
     assert "not attempted yet" in verdict_returns(stub).message
+
+
+# ------------------------------------------------------------ normalised returns
+def solved_normalise_returns():
+    """The solved notebook's own exercise cell, run on its own."""
+    nb = nbformat.read(REPO_ROOT / "notebooks" / "solutions" / "02_reinforce.ipynb", as_version=4)
+    source = next(c.source for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade_id") == "normalise_returns")
+    namespace = {"np": np}
+    exec(source, namespace)  # noqa: S102
+    return namespace["normalise_returns"]
+
+
+def normalise_by_hand(returns):
+    """A student's right answer, step by step."""
+    T = len(returns)
+    mean = sum(returns) / T
+    std = np.sqrt(sum((g - mean) ** 2 for g in returns) / T)
+    return np.array([(g - mean) / (std + 1e-8) for g in returns])
+
+
+def normalise_float32(returns):
+    G = np.asarray(returns, dtype=np.float32)
+    return (G - G.mean()) / (G.std() + np.float32(1e-8))
+
+
+def normalise_guarded(returns):
+    """Right too: a constant return gives zeros either way."""
+    std = returns.std()
+    return np.zeros_like(returns) if std == 0 else (returns - returns.mean()) / (std + 1e-8)
+
+
+def normalise_in_place(returns):
+    returns -= returns.mean()
+    returns /= returns.std() + 1e-8
+    return returns
+
+
+def _norm(centre=True, scale="std", ddof=0, eps=1e-8, sign=1.0):
+    def fn(returns):
+        G = np.asarray(returns, dtype=np.float64)
+        c = G - G.mean() if centre else G
+        if scale == "std":
+            return sign * c / (G.std(ddof=ddof) + eps)
+        if scale == "var":
+            return sign * c / (G.var(ddof=ddof) + eps)
+        if scale == "sqrt":
+            return sign * c / np.sqrt(G.var() + eps)
+        return sign * c
+
+    fn.__name__ = f"norm_centre={centre}_scale={scale}_ddof={ddof}_eps={eps}_sign={sign}"
+    return fn
+
+
+def test_the_solved_cell_is_the_reference_bit_for_bit():
+    """The solved notebook's answer is helpers.returns.normalise (what train uses), bit for bit, on every case."""
+    solved = solved_normalise_returns()
+    for G, _ in NORMALISE_RETURNS_INPUTS:
+        np.testing.assert_array_equal(solved(G), normalise(G))
+    assert reference_normalise_returns is normalise
+
+
+@pytest.mark.parametrize(
+    "fn",
+    [reference_normalise_returns, solved_normalise_returns(), normalise_by_hand, normalise_float32,
+     normalise_guarded, _norm()],
+    ids=lambda f: getattr(f, "__name__", str(f))[:30],
+)
+def test_right_normalised_returns_pass(fn):
+    v = verdict_normalise(fn)
+    assert v.passed, v.message
+
+
+@pytest.mark.parametrize(
+    "wrong, expected",
+    [
+        (_norm(ddof=1), "divides by T - 1 (ddof=1"),
+        (_norm(centre=False), "did not subtract the mean: centre first"),
+        (_norm(centre=False, ddof=1), "(with ddof=1) but did not subtract the mean"),
+        (_norm(scale="none"), "did not divide by the std"),
+        (_norm(scale="var"), "not the variance"),
+        (_norm(sign=-1.0), "the sign is flipped"),
+        (_norm(scale="sqrt"), "outside the square root"),
+        (_norm(eps=0.0), "the 1e-8 is missing: divide by std G + 1e-8"),
+        (lambda G: (G - G.mean()) / G.std() if G.std() == 0 else normalise(G), "std G = 0; divide by std G + 1e-8"),
+        (lambda G: (G - G.min()) / (G.max() - G.min()), "min-max scaling"),
+        (normalise_in_place, "changed the returns it was given"),
+        (lambda G: list(normalise(G)), "not a Python list"),
+        (lambda G: torch.as_tensor(normalise(G)), "not a torch tensor"),
+        (lambda G: normalise(G)[:, None], "shape (4, 1)"),
+        (lambda G: float(normalise(G)[0]), "returned one number"),
+        (lambda G: None, "returned None"),
+        (lambda G: normalise(G) + 0.1, "w for G = [1, 2, 3, 4] is wrong: at index"),
+    ],
+    ids=lambda x: getattr(x, "__name__", str(x))[:30],
+)
+def test_wrong_normalised_returns_get_the_right_hint(wrong, expected):
+    with np.errstate(all="ignore"):  # as exercise() runs the cases: 0 / 0 is the slip here, not the test's fault
+        v = verdict_normalise(wrong)
+    assert not v.passed, "the check accepted a wrong answer"
+    assert expected in v.message, v.message
+
+
+def test_normalise_not_done_yet():
+    def stub(returns):
+        raise NotImplementedError()
+
+    assert "not attempted yet" in verdict_normalise(stub).message
 
 
 # ------------------------------------------------------------------- the loss

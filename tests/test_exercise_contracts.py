@@ -52,6 +52,7 @@ SOLUTIONS = Path(__file__).resolve().parent.parent / "notebooks" / "solutions"
 NOTEBOOK_OF = {
     "euler_step": "00_cartpole_environment",
     "discounted_returns": "02_reinforce",
+    "normalise_returns": "02_reinforce",
     "reinforce_loss": "02_reinforce",
     "reinforce": "02_reinforce",
     "gaussian_log_prob": "01_policy_gradient_theory",
@@ -413,6 +414,24 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "scipy's lfilter, reversed": (
             "return lfilter([1.0], [1.0, -gamma], np.asarray(rewards, dtype=np.float64)[::-1])[::-1]",
             "reversed view"),
+    },
+    "normalise_returns": {
+        "solution": (None, None),
+        "by hand": ("T = len(returns)\nmean = sum(returns) / T\n"
+                    "std = (sum((g - mean) ** 2 for g in returns) / T) ** 0.5\n"
+                    "return np.array([(g - mean) / (std + 1e-8) for g in returns])", None),
+        "float32": ("G = np.asarray(returns, dtype=np.float32)\nreturn (G - G.mean()) / (G.std() + np.float32(1e-8))",
+                    None),
+        "zeros for a constant return": ("std = returns.std()\nif std == 0:\n    return np.zeros_like(returns)\n"
+                                        "return (returns - returns.mean()) / (std + 1e-8)", None),
+        "a list": ("G = np.asarray(returns)\nreturn ((G - G.mean()) / (G.std() + 1e-8)).tolist()",
+                   "not a Python list"),
+        "a torch tensor": ("G = torch.as_tensor(returns)\nreturn (G - G.mean()) / (G.std(correction=0) + 1e-8)",
+                           "not a torch tensor"),
+        "in place": ("returns -= returns.mean()\nreturns /= returns.std() + 1e-8\nreturn returns",
+                     "changed the returns it was given"),
+        "ddof=1": ("return (returns - returns.mean()) / (returns.std(ddof=1) + 1e-8)", "divides by T - 1"),
+        "no 1e-8": ("return (returns - returns.mean()) / returns.std()", "divide by std G + 1e-8"),
     },
     "reinforce_loss": {
         "solution": (None, None),

@@ -86,6 +86,7 @@ EXERCISES: dict[str, tuple[str, str, str]] = {
     "gaussian_score_mu": ("nb01", "reference_score_mu", "SCORE_CASES"),
     "optimal_baseline": ("nb01", "reference_optimal_baseline", "BASELINE_CASES"),
     "discounted_returns": ("nb02", "reference_discounted_returns", "DISCOUNTED_RETURNS_CASES"),
+    "normalise_returns": ("nb02", "reference_normalise_returns", "NORMALISE_RETURNS_CASES"),
     "reinforce_loss": ("nb02", "reference_reinforce_loss", "REINFORCE_LOSS_CASES"),
     "reinforce": ("nb02", "reference_reinforce", "REINFORCE_CASES"),
     "squashed_log_prob": ("nb03", "reference_squashed_log_prob", "SQUASH_CASES"),

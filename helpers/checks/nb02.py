@@ -1,11 +1,15 @@
 """Hidden cases of notebook 02 (REINFORCE).
 
-Three exercises, each with a reference and a list of cases:
+Four exercises, each with a reference and a list of cases:
 
 * ``discounted_returns(rewards, gamma) -> np.ndarray``: the returns-to-go
   ``G_t = sum_{k>=t} gamma^(k-t) r_k`` of one episode, shape ``(T,)``, a numpy
   array of floats (a list is refused: the notebook goes on to compute
   ``G - b`` and ``G.mean()``). Reference: ``helpers.returns.discounted_returns``.
+* ``normalise_returns(returns) -> np.ndarray``: the normalised returns
+  ``(G_t - mean G) / (std G + 1e-8)`` of one episode, the std over its T steps
+  (ddof=0), shape ``(T,)``, a numpy array of floats; the 1e-8 maps a constant
+  return to 0. Reference: ``helpers.returns.normalise``, what ``train`` uses.
 * ``reinforce_loss(log_probs, returns, baseline, b=20.0, values=None)``: the
   course's loss ``-(1/T) sum_t w_t log pi(A_t|S_t)`` as a 0-d torch tensor,
   with ``w_t`` the return (``'none'``), ``G_t - b`` (``'constant'``), the
@@ -48,13 +52,17 @@ from helpers.registry import POLICIES, make_policy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.reinforce import reinforce_loss as reference_reinforce_loss
 from helpers.returns import discounted_returns as reference_discounted_returns
+from helpers.returns import normalise as reference_normalise_returns
 from helpers.wrappers import make_env
 
 __all__ = [
     "DISCOUNTED_RETURNS_CASES",
+    "NORMALISE_RETURNS_CASES",
+    "NORMALISE_RETURNS_INPUTS",
     "REINFORCE_CASES",
     "REINFORCE_LOSS_CASES",
     "reference_discounted_returns",
+    "reference_normalise_returns",
     "reference_reinforce",
     "reference_reinforce_loss",
 ]
@@ -220,6 +228,109 @@ DISCOUNTED_RETURNS_CASES: list[Case] = [
     _returns_case(np.array([1.0, -1.0, 2.0]), 1.0, "with gamma = 1 (G_t = the sum of the rewards from t on)"),
     case_returns_one_step,
 ]
+
+
+# ---------------------------------------------------- 1b. normalised returns
+EPS = 1e-8
+"""The guard of ``helpers.returns.normalise``: the std plus 1e-8, so a constant return maps to 0, not NaN."""
+
+
+def _normalise_slips(G: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """What the usual slips return for the returns ``G``, each with its hint (most specific first)."""
+    centred = G - G.mean()
+    std1 = G.std(ddof=1) if len(G) > 1 else np.nan
+    slips: list[tuple[str, np.ndarray]] = [
+        ("your std divides by T - 1 (ddof=1, the default of torch and pandas): the normalised returns divide by the "
+         "std over the episode's T steps, as np.std does by default (ddof=0)", centred / (std1 + EPS)),
+        ("you divided by the std but did not subtract the mean: centre first, G - G.mean(), then divide",
+         G / (G.std() + EPS)),
+        ("you divided by the std (with ddof=1) but did not subtract the mean: centre first, G - G.mean(), and take "
+         "the std over the T steps (ddof=0)", G / (std1 + EPS)),
+        ("you subtracted the mean but did not divide by the std: the normalised returns have unit std",
+         centred),
+        ("divide by the standard deviation, not the variance", centred / (G.var() + EPS)),
+        ("the sign is flipped: subtract the mean from G_t (G_t - mean G), not G_t from the mean", -centred / (
+            G.std() + EPS)),
+        ("that is min-max scaling to [0, 1]: normalising subtracts the episode's mean and divides by its std",
+         (G - G.min()) / (G.max() - G.min() + EPS)),
+        ("the 1e-8 goes outside the square root: divide by std G + 1e-8, not by sqrt(var G + 1e-8)",
+         centred / np.sqrt(G.var() + EPS)),
+    ]
+    if G.std() > 0:
+        slips.append(("the 1e-8 is missing: divide by std G + 1e-8 (it keeps the weights of a constant return at 0, "
+                      "not NaN)", centred / G.std()))
+    return slips
+
+
+def _normalise_type_hint(got: object, T: int) -> str | None:
+    """The hint if ``got`` is not a numpy array of floats of shape (T,), else None."""
+    if got is None:
+        return "normalise_returns returned None: return the array of normalised returns"
+    if isinstance(got, torch.Tensor):
+        return "return a numpy array, not a torch tensor: the returns G came in as a numpy array"
+    if isinstance(got, (list, tuple)):
+        return (
+            f"return a numpy array, not a Python {type(got).__name__}: the next cell computes w.mean() and w.std() "
+            "on it"
+        )
+    if isinstance(got, (numbers.Real, np.number)) or (isinstance(got, np.ndarray) and got.ndim == 0):
+        return f"normalise_returns returned one number: return one weight per step, an array of shape ({T},)"
+    if not isinstance(got, np.ndarray):
+        return f"normalise_returns should return a numpy array, got {type(got).__name__}"
+    if got.shape != (T,):
+        return f"normalise_returns returned shape {got.shape}, expected ({T},): one weight per step, as G"
+    if not np.issubdtype(got.dtype, np.floating):
+        return f"your array has dtype {got.dtype}: the normalised returns are floats"
+    return None
+
+
+def _nonfinite_hint(G: np.ndarray, where: str) -> str:
+    if np.ptp(G) == 0:
+        return (
+            f"normalise_returns returned NaN or infinity {where}: every G_t is the same there, so std G = 0; "
+            "divide by std G + 1e-8 (with the std over the T steps, ddof=0), so that the weights are 0"
+        )
+    return f"normalise_returns returned NaN or infinity {where}"
+
+
+def _check_normalise(fn: Callable[..., object], G: np.ndarray, where: str) -> str | None:
+    """None if ``fn`` normalises ``G`` as the course does; else its form's hint, its slip's, or where it differs."""
+    given = G.copy()
+    got = fn(given)
+    if not np.array_equal(given, G):
+        return (
+            "normalise_returns changed the returns it was given (e.g. returns -= returns.mean() works in place): "
+            "compute the weights into a new array, w = (returns - ...) / ..."
+        )
+    hint = _normalise_type_hint(got, len(G))
+    if hint is not None:
+        return hint
+    assert isinstance(got, np.ndarray)
+    return diagnose(got.astype(np.float64), reference_normalise_returns(G), _normalise_slips(G), f"w {where}",
+                    atol=ATOL, rtol=RTOL, nonfinite=_nonfinite_hint(G, where))
+
+
+def _normalise_case(G: np.ndarray, where: str) -> Case:
+    def case(fn: Callable[..., object]) -> str | None:
+        return _check_normalise(fn, np.asarray(G, dtype=np.float64), where)
+
+    case.__name__ = f"case_normalise_{where.replace(' ', '_')}"
+    return case
+
+
+NORMALISE_RETURNS_INPUTS: list[tuple[np.ndarray, str]] = [
+    (np.array([1.0, 2.0, 3.0, 4.0]), "for G = [1, 2, 3, 4]"),
+    (reference_discounted_returns(np.ones(30), 0.98),
+     "for a 30-step CartPole episode (reward 1 per step) with gamma = 0.98"),
+    (np.round(np.random.default_rng(7).normal(0.0, 3.0, size=12), 3), "for 12 random returns (some negative)"),
+    (np.array([0.0, 1e-4, 2e-4, 3e-4]), "for G = [0, 1e-4, 2e-4, 3e-4] (std about 1e-4)"),
+    (np.full(5, 7.0), "when every G_t is 7 (std 0)"),
+    (np.array([5.0]), "for a one-step episode, G = [5]"),
+]
+"""The returns of the cases, easiest first, each with the words that say where."""
+
+NORMALISE_RETURNS_CASES: list[Case] = [_normalise_case(G, where) for G, where in NORMALISE_RETURNS_INPUTS]
+"""Each case also checks that the returns passed in are left as they were."""
 
 
 # ------------------------------------------------------------ 2. the loss
