@@ -99,3 +99,27 @@ def test_reinforce_speed_clock_charges_a_piece_only_its_own_time():
         from helpers.reinforce import ReinforceConfig, train
         train(ReinforceConfig(baseline="value", episodes=3, test_episodes=0), 0)
     assert totals["value_step"] > 0 and totals["backward"] > 0
+
+
+def test_reinforce_instructions_child_runs_each_loop_and_the_counts_are_parsed():
+    """The child runs a loop and reports its steps after the first episode; the parent reads callgrind's count.
+    (callgrind itself is too slow for the suite: the script is run by hand.)"""
+    import importlib.util
+    import json
+
+    for loop in ("template", "helpers"):
+        proc = run(str(BENCHMARKS / "reinforce_instructions.py"), "--child", loop, "3", "0")
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert json.loads(proc.stdout.strip().splitlines()[-1])["steps_after_first"] > 0
+    proc = run(str(BENCHMARKS / "reinforce_instructions.py"), "--child", "ppo", "3", "0")
+    assert proc.returncode == 2 and "LOOP must be one of" in proc.stderr
+    for bad, words in ((["--seed", "9"], "--seed must be in 0-8"), (["--episodes", "0"], "--episodes must be >= 1")):
+        proc = run(str(BENCHMARKS / "reinforce_instructions.py"), *bad)
+        assert proc.returncode == 2 and words in proc.stderr
+
+    spec = importlib.util.spec_from_file_location("reinforce_instructions", BENCHMARKS / "reinforce_instructions.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.collected("==12== Events : Ir\n==12== Collected : 5453719639\n==12==\n") == 5453719639
+    with pytest.raises(RuntimeError, match="no instruction count"):
+        module.collected("==12== error\n")
