@@ -10,7 +10,10 @@ state as torch's (per parameter, from its first gradient on: the step count, a
 arguments. The parameters therefore move exactly as with
 ``torch.optim.Adam(params, lr, betas, eps)``, bit for bit
 (``tests/test_optim.py`` checks it over many steps, with parameters that miss a
-gradient now and then). It has the two methods the trainers use, ``zero_grad()``
+gradient now and then). Constructing a process's first ``torch.optim.Adam`` also
+imports ``torch._dynamo``, a matter of seconds; this ``Adam`` does not, so a
+worker process that only trains REINFORCE or the actor-critic never pays it.
+It has the two methods the trainers use, ``zero_grad()``
 (the gradients set to None, torch's default) and ``step()``; no weight decay,
 amsgrad or parameter groups.
 """

@@ -123,3 +123,24 @@ def test_numpy_copy_follows_a_parameter_whose_memory_moved():
         net[2].bias += 1.0  # in place, in the new memory
     copy_.refresh()
     assert copy_(x).tolist() == [4.0]
+
+
+def test_training_does_not_import_dynamo():
+    """torch.optim.Adam's first construction imports torch._dynamo (seconds); train and the actor-critic, which
+    use helpers.optim.Adam, never do: checked in a fresh interpreter, against torch.optim.Adam, which does."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from helpers.reinforce import ReinforceConfig, train\n"
+        "from helpers.actor_critic import ActorCriticConfig, train as train_ac\n"
+        "train(ReinforceConfig(baseline='value', episodes=2, test_episodes=1), 0)\n"
+        "train_ac(ActorCriticConfig(total_steps=64, eval_every=32, eval_episodes=1, test_episodes=1), 0)\n"
+        "print('torch._dynamo' in sys.modules)\n"
+        "import torch\n"
+        "torch.optim.Adam([torch.nn.Parameter(torch.ones(1))])\n"
+        "print('torch._dynamo' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True)
+    assert out.stdout.split() == ["False", "True"]  # the second line shows the test can fail
