@@ -4,7 +4,8 @@
 the machine (how fast torch's calls and numpy's run right now). This script
 counts the instructions each loop executes instead, with valgrind's callgrind,
 which does not depend on the load or on the machine's speed: the same code, seed
-and episodes give the same count to within a few millionths. It is the work
+and episodes give the same count per step to within about 0.2 % (Python's hash
+seed and memory layout vary from run to run). It is the work
 ratio, not the time ratio: an instruction of torch's dispatcher and one of the
 env's Python do not take the same time.
 
