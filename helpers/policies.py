@@ -80,8 +80,8 @@ class NumpyMLP:
                 self.layers.append(np.tanh)
             else:
                 raise TypeError(f"NumpyMLP cannot copy a {type(layer).__name__} layer")
-        self._targets = [(w, b) for _, w, b in self._linears]
-        self._params = [p for layer, _, _ in self._linears for p in (layer.weight, layer.bias)]
+        # the parameters themselves, for the memory check of every refresh (a Module attribute costs a lookup)
+        self._params = [t for layer, _, _ in self._linears for t in (layer.weight, layer.bias)]
         self._ptrs: list[int] = []
         self._sources: list[tuple[np.ndarray, np.ndarray]] = []
         # the same layers for the forward pass: activations before the first Linear (which must not write
@@ -102,15 +102,16 @@ class NumpyMLP:
 
         The weights are read through numpy views of the parameters' memory, made once (``_sources``) and made
         again only if a parameter's memory has moved (``param.data = ...``, a move to another device)."""
-        for (w, b), (weight, bias) in zip(self._targets, self._sources_now(), strict=True):
+        for (_, w, b), (weight, bias) in zip(self._linears, self._sources_now(), strict=True):
             np.copyto(w, weight)
             np.copyto(b, bias)
 
     def _sources_now(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The numpy views of each Linear's (weight, bias), remade if a parameter's memory has moved."""
-        if [p.data_ptr() for p in self._params] != self._ptrs:
+        ptrs = [t.data_ptr() for t in self._params]
+        if ptrs != self._ptrs:
             self._sources = [(_host(layer.weight), _host(layer.bias)) for layer, _, _ in self._linears]
-            self._ptrs = [p.data_ptr() for p in self._params]
+            self._ptrs = ptrs
         return self._sources
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
