@@ -74,7 +74,7 @@ def test_adam_zero_grad_and_lazy_state():
     opt.zero_grad()
     assert p.grad is None and q.grad is None
     opt.step()  # no gradient at all: nothing moves
-    assert opt.state[0][0].item() == 1.0
+    assert opt.state[0][0] == 1  # the step count did not move either
 
 
 def test_adam_bad_input():
