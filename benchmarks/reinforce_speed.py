@@ -18,8 +18,8 @@ length. Speed is printed, never asserted: the machine may be shared, so the load
 average is printed too, and the ratio in CPU time of the process (blind to the
 time spent waiting for a CPU) beside the one in wall time.
 
-Last, where ``train``'s time goes: one more run per seed with each piece of its
-loop clocked (``clocked``: the episode's collection, the returns, the loss, the
+Last, where ``train``'s time goes: ``--repeats`` more runs per seed, the fastest
+kept, with each piece of its loop clocked (``clocked``: the episode's collection, the returns, the loss, the
 policy's batched log-probabilities, backward, the gradient norm, Adam, the sync of
 the numpy copy, the record), in microseconds per episode, beside the floor.
 
@@ -159,7 +159,7 @@ def clocked(totals: dict[str, float]) -> Iterator[None]:
     Everything is put back on leaving, whatever happens inside.
 
     One clocked call costs two ``perf_counter`` reads (a fraction of a microsecond) and none is inside the
-    per-step loop, so the clocked run's total is within noise of an unclocked one."""
+    per-step loop, so a clocked run should cost about what an unclocked one does: the breakdown prints both."""
     clock = Clock(totals)
 
     class ClockedAdam(Adam):
@@ -201,14 +201,15 @@ def where_the_time_goes(episodes: int, seed: int) -> dict[str, float]:
     return out
 
 
-def print_breakdown(profiles: list[dict[str, float]], floor_us_per_step: float) -> None:
+def print_breakdown(profiles: list[dict[str, float]], floor_us_per_step: float, repeats: int,
+                    unclocked_us: float) -> None:
     """The median over seeds of each piece's microseconds per episode, largest first."""
     names = sorted({k for p in profiles for k in p} - {"total", "mean_length", "rest"},
                    key=lambda k: -np.median([p.get(k, 0.0) for p in profiles]))
     T = float(np.median([p["mean_length"] for p in profiles]))
     total = float(np.median([p["total"] for p in profiles]))
-    print(f"\nwhere train's time goes: microseconds per episode (median over {len(profiles)} seeds, one clocked run "
-          f"each, each piece without the clocked pieces it calls; mean T {T:.1f})")
+    print(f"\nwhere train's time goes: microseconds per episode (median over {len(profiles)} seeds, the fastest of "
+          f"{repeats} clocked runs each, each piece without the clocked pieces it calls; mean T {T:.1f})")
     for name in [*names, "rest"]:
         us = float(np.median([p.get(name, 0.0) for p in profiles]))
         label = {"rest": "train's own lines (reset, tensors, ...)"}.get(name, name)
@@ -217,7 +218,7 @@ def print_breakdown(profiles: list[dict[str, float]], floor_us_per_step: float) 
             extra = (f"  {us / T:.1f} us/step; floor env.step + policy.sample {floor_us_per_step:.1f} us/step, "
                      f"{floor_us_per_step * T:.0f} us/episode")
         print(f"  {label:40} {us:8.1f}  {100 * us / total:4.1f} %{extra}")
-    print(f"  {'total':40} {total:8.1f}")
+    print(f"  {'total':40} {total:8.1f}  (unclocked, the table above: {unclocked_us:.1f})")
 
 
 def timed(fn, *args) -> dict[str, float]:
@@ -307,7 +308,10 @@ def main() -> None:
     print(f"in CPU time (us/step, median of the seeds' best): template {cpu['template']:.1f}, helpers "
           f"{cpu['helpers']:.1f}, ratio {cpu['template'] / cpu['helpers']:.1f}x; floor {cpu['env_forward']:.1f} "
           f"(env.step + policy.sample), {cpu['env']:.1f} (env.step alone)")
-    print_breakdown([where_the_time_goes(args.episodes, seed) for seed in args.seeds], med["env_forward"])
+    profiles = [min((where_the_time_goes(args.episodes, seed) for _ in range(args.repeats)), key=lambda p: p["total"])
+                for seed in args.seeds]
+    unclocked = float(np.median([r["ms_per_episode"] for r in runs["helpers"]])) * 1e3
+    print_breakdown(profiles, med["env_forward"], args.repeats, unclocked)
     load = os.getloadavg()
     print(f"load average at the end {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 

@@ -27,10 +27,11 @@ def test_every_benchmark_starts(script: str):
 
 def test_reinforce_speed_prints_its_table_on_a_tiny_budget():
     proc = run(str(BENCHMARKS / "reinforce_speed.py"), "--episodes", "3", "--seeds", "0", "1", "--warmup", "2",
-               "--repeats", "1")
+               "--repeats", "2")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "template" in proc.stdout and "helpers" in proc.stdout
     assert "where train's time goes" in proc.stdout and "Adam.step" in proc.stdout and "backward" in proc.stdout
+    assert "the fastest of 2 clocked runs each" in proc.stdout and "(unclocked, the table above:" in proc.stdout
 
 
 def test_reinforce_speed_rejects_seeds_the_streams_do_not_allow():
