@@ -21,6 +21,8 @@ COLORS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#00
 """Okabe-Ito colours (colour-blind safe)."""
 LINESTYLES = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), (0, (1, 1)), (0, (8, 2))]
 MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
+RETURN_YLIM = (0, 520)
+"""The y range of an axis of episode returns: 0 to just above CartPole's 500-step time limit."""
 
 STYLE: dict[str, object] = {
     "figure.dpi": 100,
@@ -136,20 +138,26 @@ def save(fig: Figure, name: str, out: str | Path = "figures") -> list[Path]:
     return [png, svg]
 
 
-def table(rows: Sequence[Mapping[str, object]], floatfmt: str = ".1f") -> Markdown:
-    """A markdown table of ``rows`` (dicts with the same keys), for display in a notebook."""
+def markdown_table(rows: Sequence[Mapping[str, object]], floatfmt: str = ".1f",
+                   columns: Sequence[str] | None = None) -> str:
+    """A markdown table of ``rows`` (dicts with the same keys; ``columns`` picks and orders them, default all of the
+    first row's), floats formatted with ``floatfmt``: the one writer of the notebooks' tables (``table``), the
+    report's results.md and the SB3 settings table."""
     if not rows:
-        return Markdown("(no rows)")
-    keys = list(rows[0].keys())
+        raise ValueError("a markdown table needs at least one row")
+    cols = tuple(rows[0]) if columns is None else tuple(columns)
 
-    def fmt(v: object) -> str:
+    def cell(v: object) -> str:
         return format(v, floatfmt) if isinstance(v, float) else str(v)
 
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    lines += ["| " + " | ".join(fmt(r.get(k, "")) for k in keys) + " |" for r in rows]
-    return Markdown("\n".join(lines))
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(cell(r.get(c, "")) for c in cols) + " |" for r in rows]
+    return "\n".join(lines)
 
 
+def table(rows: Sequence[Mapping[str, object]], floatfmt: str = ".1f") -> Markdown:
+    """``markdown_table(rows, floatfmt)`` for display in a notebook ("(no rows)" for none)."""
+    return Markdown(markdown_table(rows, floatfmt) if rows else "(no rows)")
 
 
 def show_full_run(name: str) -> object:

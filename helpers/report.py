@@ -31,17 +31,6 @@ def load_studies() -> tuple[dict, dict]:
     return registry()
 
 
-def markdown_table(rows: list[dict[str, Any]]) -> str:
-    keys = list(rows[0].keys()) if rows else []
-
-    def fmt(v: Any) -> str:
-        return f"{v:.2f}" if isinstance(v, float) else str(v)
-
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    lines += ["| " + " | ".join(fmt(r.get(k, "")) for k in keys) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
     keys: list[str] = []
     for r in rows:
@@ -86,7 +75,7 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
 
     from helpers.config import REPO_ROOT
     from helpers.experiments import counts
-    from helpers.plotting import save
+    from helpers.plotting import markdown_table, save
 
     out = args.out or (REPO_ROOT / "figures")
     out.mkdir(parents=True, exist_ok=True)
@@ -115,7 +104,7 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         rows = make()
         write_csv(out / f"{name}.csv", rows)
-        sections.append(f"## {name}\n\n{markdown_table(rows)}\n")
+        sections.append(f"## {name}\n\n{markdown_table(rows, floatfmt='.2f') if rows else '(no rows)'}\n")
         timings.append((name, time.perf_counter() - t0))
         print(f"table {name}: {timings[-1][1]:.1f} s", flush=True)
     total = time.perf_counter() - t_start

@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from helpers.plotting import band  # noqa: E402
+from helpers.plotting import band, markdown_table, table  # noqa: E402
 
 
 def drawn_band(ax) -> tuple[np.ndarray, np.ndarray]:
@@ -39,3 +39,15 @@ def test_an_unknown_centre_is_refused():
     with pytest.raises(ValueError, match="centre must be 'mean' or 'median'"):
         band(ax, np.arange(2), np.ones((2, 2)), "x", centre="mode")
     plt.close(fig)
+
+
+def test_one_markdown_table_writer():
+    """Columns in the first row's order (or as asked), floats in the format asked, a missing key left blank;
+    no rows: an error for the writer, "(no rows)" for the notebook's display."""
+    rows = [{"variant": "b = 20", "test": 179.25, "n": 10}, {"variant": "normalised", "test": 105.0}]
+    assert markdown_table(rows).splitlines() == [
+        "| variant | test | n |", "|---|---|---|", "| b = 20 | 179.2 | 10 |", "| normalised | 105.0 |  |"]
+    assert markdown_table(rows, floatfmt=".2f", columns=("test", "variant")).splitlines()[2] == "| 179.25 | b = 20 |"
+    with pytest.raises(ValueError, match="at least one row"):
+        markdown_table([])
+    assert table([]).data == "(no rows)" and table(rows).data == markdown_table(rows)

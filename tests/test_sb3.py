@@ -17,6 +17,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from helpers import seeds
 from helpers.envs import make
+from helpers.plotting import markdown_table
 from helpers.results import TrainResult
 from helpers.rollout import linear_controller
 from helpers.sb3 import (
@@ -26,7 +27,6 @@ from helpers.sb3 import (
     PPOConfig,
     SACConfig,
     field_docs,
-    format_table,
     get_config,
     make_eval_env,
     make_model,
@@ -278,7 +278,7 @@ def test_every_field_has_a_doc_and_a_row():
         changed = {n for n in names if getattr(default, n) != getattr(tuned, n)}
         assert changed and {r["setting"] for r in rows if r["changed"]} == changed
     assert len(settings_table()) == len(dataclasses.fields(PPOConfig)) + len(dataclasses.fields(SACConfig))
-    table = format_table(settings_table("sac"), columns=("setting", "default", "tuned"))
+    table = markdown_table(settings_table("sac"), columns=("setting", "default", "tuned"))
     assert table.splitlines()[0] == "| setting | default | tuned |"
     assert "| net_arch | [256, 256] | [64, 64] |" in table
 
@@ -379,8 +379,3 @@ def test_bad_arguments_raise_clear_errors(kwargs, match):
 def test_bad_config_values(cls, kwargs, match):
     with pytest.raises(ValueError, match=match):
         cls(**kwargs)
-
-
-def test_format_table_needs_rows():
-    with pytest.raises(ValueError, match="at least one row"):
-        format_table([])

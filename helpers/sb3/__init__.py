@@ -31,7 +31,6 @@ from helpers.sb3.settings import (
     SettingsName,
     Tuning,
     field_docs,
-    format_table,
     get_config,
     settings_table,
 )
@@ -66,7 +65,6 @@ __all__ = [
     "SettingsName",
     "Tuning",
     "field_docs",
-    "format_table",
     "evaluation_episodes",
     "get_config",
     "make_eval_env",

@@ -340,13 +340,3 @@ def settings_table(algo: Algo | None = None) -> list[dict[str, str]]:
                 }
             )
     return rows
-
-
-def format_table(rows: list[dict[str, str]], columns: tuple[str, ...] | None = None) -> str:
-    """A Markdown table of ``rows`` (a list of dicts with the same keys), for ``IPython.display.Markdown``."""
-    if not rows:
-        raise ValueError("format_table needs at least one row")
-    cols = tuple(rows[0]) if columns is None else columns
-    lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
-    lines += ["| " + " | ".join(str(r[c]) for c in cols) + " |" for r in rows]
-    return "\n".join(lines)

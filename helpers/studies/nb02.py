@@ -339,7 +339,7 @@ def fig_variants() -> Figure:
     ax2.axhspan(u["mean"] - u["std"], u["mean"] + u["std"], color="0.6", alpha=0.25, lw=0)
     ax2.axhline(u["mean"], color="0.4", ls=":", lw=1.5, label=f"{UNTRAINED_LABEL}, mean ± std")
     ax2.set_xticks(range(len(VARIANTS)), [lbl.replace(" ", "\n", 1) for lbl in VARIANTS.values()], fontsize=8)
-    ax2.set(xlabel="variant", ylabel="test reward (100 deterministic episodes)", ylim=(0, 520),
+    ax2.set(xlabel="variant", ylabel="test reward (100 deterministic episodes)", ylim=plotting.RETURN_YLIM,
             title="test reward: our seeds (dots, mean ± std) and the course's single runs (grey)")
     ax2.title.set_fontsize(9)
     ax2.legend(fontsize=7, loc="upper left")
@@ -360,7 +360,7 @@ def _lr_axis(ax: Axes, sweep: Mapping[str, Mapping[float, Runs]]) -> None:
         ax.errorbar(lrs * offset, means, yerr=stds, color=s["color"], ls=s["linestyle"], marker=s["marker"],
                     capsize=4, lw=1.6, ms=6, mfc="white", label=f"{VARIANTS[v]} (n={len(by_lr[lrs[0]])})")
     ax.set_xscale("log")
-    ax.set(xlabel="Adam learning rate", ylabel="test reward (100 deterministic episodes)", ylim=(0, 520),
+    ax.set(xlabel="Adam learning rate", ylabel="test reward (100 deterministic episodes)", ylim=plotting.RETURN_YLIM,
            title="test reward against the learning rate")
     ax.set_xticks(list(LRS), [f"{lr:g}" for lr in LRS])
     ax.legend(fontsize=7)
@@ -397,7 +397,7 @@ def fig_centre_scale() -> Figure:
                                         "centre = episode mean\n(course (c) when / std)"], fontsize=8)
     n = len(next(iter(grid.values())))
     ax.set(xlabel="centre of the weights (what is subtracted from G_t)",
-           ylabel="test reward (100 deterministic episodes)", ylim=(0, 520),
+           ylabel="test reward (100 deterministic episodes)", ylim=plotting.RETURN_YLIM,
            title=f"same update scale, different centre (dots: seeds, n={n}; bars: mean ± std)")
     ax.title.set_fontsize(10)
     ax.legend(fontsize=8, loc="upper left")
@@ -422,7 +422,7 @@ def fig_baseline_sweep() -> Figure:
     ax.axhspan(v["mean"] - v["std"], v["mean"] + v["std"], color=s3["color"], alpha=0.12, lw=0)
     ax.axhline(v["mean"], color=s3["color"], ls=s3["linestyle"], label=f"{VARIANTS['value']} (mean ± std)")
     ax.set(xlabel="constant baseline b (b = 0: no baseline)", ylabel="test reward (100 deterministic episodes)",
-           ylim=(0, 520), title=f"choosing b (n={len(sweep[bs[0]])} seeds per b)")
+           ylim=plotting.RETURN_YLIM, title=f"choosing b (n={len(sweep[bs[0]])} seeds per b)")
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     return fig

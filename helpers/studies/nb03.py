@@ -377,7 +377,7 @@ def plot_learning_curves(results: dict[str, list[TrainResult]], groups: dict[str
             ys = np.array([plotting.running_mean(r.lengths[:n], window) for r in results[name]])
             plotting.band(ax, np.arange(1, n + 1), ys, "", 0, centre="median")
             ax.set_title(textwrap.fill(labels.get(name, name), 36), fontsize=8.5)
-            ax.set(ylim=(0, 520), xlim=(1, n))
+            ax.set(ylim=plotting.RETURN_YLIM, xlim=(1, n))
             ax.tick_params(labelsize=8)
             if j == 0:
                 ax.set_ylabel(f"{textwrap.fill(title, 28)}\n\nsteps survived", fontsize=8.5)

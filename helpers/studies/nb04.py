@@ -32,7 +32,7 @@ from helpers import seeds as seed_streams
 from helpers.config import budget
 from helpers.evaluation import run_episode
 from helpers.experiments import mean_and_spread, run
-from helpers.plotting import learning_curves, style
+from helpers.plotting import RETURN_YLIM, learning_curves, style
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
 from helpers.stats import effective_sample_size, summary_columns
@@ -342,7 +342,7 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
         m, sd = mean_and_spread(tests)
         ax.errorbar(i + 0.3, m, yerr=sd, color=s["color"], marker="_", ms=14, capsize=4, lw=1.5)
     ax.set_xticks(range(len(labels)), [short_label(k) for k in labels], fontsize=8)
-    ax.set(ylabel="test reward (mean of deterministic episodes)", ylim=(0, 520),
+    ax.set(ylabel="test reward (mean of deterministic episodes)", ylim=RETURN_YLIM,
            title="(c) test: argmax h, each seed + mean +- std")
     fig.tight_layout()
     return fig

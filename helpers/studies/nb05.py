@@ -540,7 +540,7 @@ def curves_figure(results: Mapping[str, Runs], keys: Sequence[str], x: str, titl
         ax.set_xscale("log")
         ax.set_xlim(left=0.5)
     ax.set(xlabel="env steps" if x == "steps" else "training wall-clock seconds (log scale, evaluation excluded)",
-           ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)", ylim=(0, 520),
+           ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)", ylim=plotting.RETURN_YLIM,
            title=title)
     _solved_line(ax)
     ax.legend(fontsize=7, loc="lower right")
@@ -561,7 +561,8 @@ def ac_vs_reinforce_figure(results: Mapping[str, Runs] | None = None) -> Figure:
             grid, ys = curve(results[k], x)
             plotting.band(ax, grid, ys, METHODS[k], style_index(k), centre="median")
         ax.set(xlabel="env steps" if x == "steps" else "training wall-clock seconds (evaluation excluded)",
-               ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)", ylim=(0, 520))
+               ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)",
+               ylim=plotting.RETURN_YLIM)
         _solved_line(ax)
         ax.legend(fontsize=7, loc="lower right")
     axes[0].set_title("against env steps", fontsize=10)
@@ -587,7 +588,7 @@ def truncation_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     ax2.text(0, 1 / (1 - gamma) + 1, f" 1 / (1 - gamma) = {1 / (1 - gamma):.0f}: the value of balancing forever",
              fontsize=7, color="0.3", va="bottom")
     ax.set(xlabel="env steps", ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)",
-           ylim=(0, 520), title="evaluation return")
+           ylim=plotting.RETURN_YLIM, title="evaluation return")
     _solved_line(ax)
     ax2.set(xlabel="env steps", ylabel="mean V_w(s) over the batch\n(50-update running mean)",
             title="what the critic believes a state is worth")
