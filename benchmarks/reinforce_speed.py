@@ -19,9 +19,10 @@ average is printed too, and the ratio in CPU time of the process (blind to the
 time spent waiting for a CPU) beside the one in wall time.
 
 Last, where ``train``'s time goes: ``--repeats`` more runs per seed, the fastest
-kept, with each piece of its loop clocked (``clocked``: the episode's collection, the returns, the loss, the
-policy's batched log-probabilities, backward, the gradient norm, Adam, the sync of
-the numpy copy, the record), in microseconds per episode, beside the floor.
+kept, with each piece of its loop clocked (``clocked``: the episode's collection,
+the returns, the loss, the policy's batched log-probabilities, backward, the
+gradient norm, Adam, the sync of the numpy copy, the record), in microseconds per
+episode, beside the floor and the unclocked total.
 
 The two loops draw from different random streams, so their episodes (and
 lengths) differ; each update costs about the same whatever the episode's
