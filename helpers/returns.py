@@ -35,7 +35,11 @@ def discounted_returns(rewards: np.ndarray | list[float], gamma: float) -> np.nd
     return np.array(out_list, dtype=np.float64)
 
 
-def normalise(x: np.ndarray, eps: float = 1e-8) -> np.ndarray:
+NORMALISE_EPS = 1e-8
+"""The guard of ``normalise``: the std plus 1e-8, so that a constant return maps to 0, not NaN."""
+
+
+def normalise(x: np.ndarray, eps: float = NORMALISE_EPS) -> np.ndarray:
     """(x - mean(x)) / (std(x) + eps): zero mean, unit variance over the episode.
 
     Not confined to [-1, 1]: a value k standard deviations from the mean maps to k.

@@ -51,6 +51,7 @@ from helpers.policies import ValueBaseline
 from helpers.registry import POLICIES, make_policy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.reinforce import reinforce_loss as reference_reinforce_loss
+from helpers.returns import NORMALISE_EPS as EPS  # the reference's guard, which the slips keep
 from helpers.returns import discounted_returns as reference_discounted_returns
 from helpers.returns import normalise as reference_normalise_returns
 from helpers.wrappers import make_env
@@ -231,10 +232,6 @@ DISCOUNTED_RETURNS_CASES: list[Case] = [
 
 
 # ---------------------------------------------------- 1b. normalised returns
-EPS = 1e-8
-"""The guard of ``helpers.returns.normalise``: the std plus 1e-8, so a constant return maps to 0, not NaN."""
-
-
 def _normalise_slips(G: np.ndarray) -> list[tuple[str, np.ndarray]]:
     """What the usual slips return for the returns ``G``, each with its hint (most specific first)."""
     centred = G - G.mean()
