@@ -182,3 +182,68 @@ def show_full_run(name: str) -> object:
         f"(`figures/{name}.png`, made by `python -m helpers.report`)."
     ))
     return Image(filename=str(path))
+
+
+def read_full_run(name: str) -> list[dict[str, str]]:
+    """The rows of the committed full run's table ``figures/<name>.csv`` (strings, as written)."""
+    import csv
+
+    from helpers.config import REPO_ROOT
+
+    path = REPO_ROOT / "figures" / f"{name}.csv"
+    if not path.exists():
+        raise FileNotFoundError(f"figures/{name}.csv is not there: `python -m helpers.report` writes it")
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _number(text: str) -> float | str:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def show_full_run_table(name: str, columns: Sequence[str] | Mapping[str, str] | None = None,
+                        floatfmt: str = ".1f") -> Markdown:
+    """The committed full run's table ``figures/<name>.csv``, labelled as such, as a readable table.
+
+    ``columns`` picks the columns to show, in order (a mapping renames them: CSV name -> shown name); default all.
+    Shown in both modes: the written questions quote it, and a fast run cannot stand in for it.
+    """
+    rows = read_full_run(name)
+    names = dict(columns) if isinstance(columns, Mapping) else {c: c for c in (columns or rows[0])}
+    missing = [c for c in names if c not in rows[0]]
+    if missing:
+        raise KeyError(f"figures/{name}.csv has no column {', '.join(map(repr, missing))}; it has {', '.join(rows[0])}")
+    shown = [{names[c]: _number(r[c]) for c in names} for r in rows]
+    caption = f"**The committed full run** (`figures/{name}.csv`, made by `python -m helpers.report`):\n\n"
+    return Markdown(caption + markdown_table(shown, floatfmt))
+
+
+def order(values: Mapping[str, float]) -> list[str]:
+    """The labels of ``values`` from the highest value to the lowest (ties keep their order)."""
+    return sorted(values, key=lambda k: -values[k])
+
+
+def fast_vs_full(fast: Mapping[str, float], name: str, key: str, value: str, what: str = "arms") -> Markdown:
+    """A note beside a fast run's result: does it order ``fast``'s arms as the committed full run does?
+
+    ``fast`` maps each arm's label to this run's value; the full run's value of the same label is column ``value``
+    of the row whose column ``key`` holds it, in ``figures/<name>.csv``. Computed, never written by hand: when the
+    orders differ, the note says so and gives both, so that a reader does not take a smoke test for the result.
+    """
+    rows = {r[key]: r for r in read_full_run(name)}
+    unknown = [k for k in fast if k not in rows]
+    if unknown:
+        raise KeyError(f"figures/{name}.csv has no row with {key} = {', '.join(map(repr, unknown))}")
+    full = {k: float(rows[k][value]) for k in fast}
+    fast_order, full_order = order(fast), order(full)
+    if fast_order == full_order:
+        text = (f"*This run orders the {what} as the committed full run does ({' > '.join(full_order)}, by "
+                f"{value}); the full run's seeds, not this one's, are the evidence.*")
+    else:
+        text = (f"**Careful: this fast run orders the {what} differently from the committed full run.** "
+                f"Here: {' > '.join(fast_order)}. Full run (`figures/{name}.csv`, {value}): {' > '.join(full_order)}. "
+                "A fast run is a smoke test with a small budget; answer from the full run.")
+    return Markdown(text)

@@ -9,6 +9,11 @@ student's namespace never holds them):
   ("the first return should not be discounted...") when it is wrong;
 * an exception raised inside the student's code becomes one line too
   (``NotImplementedError`` means "not attempted"), never a traceback;
+* a hint teaches in three steps (``Hint``): the first failed run of a check
+  names the symptom and the idea to revisit, without code or formula; running
+  the same failing check again in the same kernel adds where the mistake is;
+  a third run gives the fix. Under ``nbgrader autograde`` (and in the
+  feedback it writes) every step is shown at once;
 * if all cases pass, the student's function is returned and used from then
   on; otherwise the reference is returned, and the notebook says so on
   standard error (where nbgrader's autograder reads a failed test: no
@@ -23,6 +28,7 @@ Each notebook's cases live in their own module (``helpers.checks.nb02`` ...).
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 import traceback
 import warnings
@@ -35,7 +41,35 @@ import numpy as np
 from helpers.config import strict
 
 F = TypeVar("F", bound=Callable[..., Any])
-Case = Callable[[Callable[..., Any]], str | None]
+
+
+@dataclass(frozen=True)
+class Hint:
+    """A hint in three steps, shown one more at each failed run of the same check.
+
+    ``symptom``: what the answer does wrong and the idea of the notebook to revisit, in words (no code, no
+    formula); ``where``: which part of the answer holds the mistake; ``fix``: what to write instead.
+    """
+
+    symptom: str
+    where: str
+    fix: str
+
+    def __post_init__(self) -> None:
+        for field in ("symptom", "where", "fix"):
+            if not getattr(self, field).strip():
+                raise ValueError(f"a Hint needs all three steps; {field} is empty")
+
+    @property
+    def levels(self) -> tuple[str, str, str]:
+        return (self.symptom, self.where, self.fix)
+
+    def __str__(self) -> str:
+        return "; ".join(self.levels)
+
+
+Case = Callable[[Callable[..., Any]], "str | Hint | None"]
+"""A hidden case: None when the answer is right, else a hint (a ``Hint`` in three steps, or one line)."""
 
 
 class ExerciseFailed(AssertionError):
@@ -47,6 +81,13 @@ class Verdict:
     name: str
     passed: bool
     message: str
+    """The whole hint, every step of it, on one line (what a test or the autograder reads)."""
+    levels: tuple[str, ...] = ()
+    """The hint's steps (``Hint.levels``), or the one line alone for a hint that has no steps."""
+
+    def __post_init__(self) -> None:
+        if not self.levels:
+            self.levels = (self.message,)
 
 
 def _exception_line(exc: BaseException) -> str:
@@ -75,6 +116,8 @@ def evaluate(name: str, fn: Callable[..., Any], cases: Sequence[Case]) -> Verdic
             return Verdict(name, False, "not attempted yet (it still raises NotImplementedError)")
         except Exception as exc:  # noqa: BLE001 - the student's error becomes a hint
             return Verdict(name, False, _exception_line(exc))
+        if isinstance(hint, Hint):
+            return Verdict(name, False, str(hint), hint.levels)
         if hint:
             return Verdict(name, False, hint)
     return Verdict(name, True, f"all {len(cases)} hidden cases pass")
@@ -109,6 +152,29 @@ def lookup(name: str) -> tuple[Any, Sequence[Case]]:
     return getattr(mod, reference), getattr(mod, cases)
 
 
+_FAILED_RUNS: dict[tuple[str, str], int] = {}
+"""How often each (exercise, first step of its hint) has failed in this kernel: how many steps to show."""
+
+LEVEL_NAMES = ("", "where: ", "fix: ")
+
+
+def grading() -> bool:
+    """True while nbgrader autogrades or validates (it sets ``NBGRADER_EXECUTION``): show every step of a hint."""
+    return bool(os.environ.get("NBGRADER_EXECUTION"))
+
+
+def hint_lines(name: str, verdict: Verdict) -> list[str]:
+    """The lines a failed check prints: one more step of the hint at each failed run (all of them when grading)."""
+    key = (name, verdict.levels[0])
+    runs = _FAILED_RUNS[key] = _FAILED_RUNS.get(key, 0) + 1
+    shown = len(verdict.levels) if grading() else min(runs, len(verdict.levels))
+    lines = [f"[not yet] {name}: {verdict.levels[0]}."]
+    lines += [f"          {LEVEL_NAMES[i]}{verdict.levels[i]}." for i in range(1, shown)]
+    if shown < len(verdict.levels):
+        lines.append("          (run this cell again, unchanged, for the next step of the hint)")
+    return lines
+
+
 def exercise(name: str, student_fn: F) -> F:
     """Check ``student_fn`` against exercise ``name``; return it if right, else say why and return the reference."""
     reference, cases = lookup(name)
@@ -122,7 +188,8 @@ def exercise(name: str, student_fn: F) -> F:
         return student_fn
     if strict():
         raise ExerciseFailed(f"{name}: {verdict.message}")
-    print(f"[not yet] {name}: {verdict.message}.", file=sys.stderr)
+    for line in hint_lines(name, verdict):
+        print(line, file=sys.stderr)
     print(f"          The rest of the notebook uses the reference {name} for now.", file=sys.stderr)
     return reference
 

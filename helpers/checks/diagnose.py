@@ -31,18 +31,20 @@ from typing import TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from helpers.checks import as_array, compare
+from helpers.checks import Hint, as_array, compare
 
 __all__ = ["diagnose", "diagnose_behaviour", "first_slip"]
 
 T = TypeVar("T")
-Slips = Iterable[tuple[str, object]]
-"""(hint, the output of the slip on the case's inputs): a tensor, an array, a list or a number."""
+Slips = Iterable[tuple[str | Hint, object]]
+"""(hint (a ``Hint`` in three steps, or one line), the output of the slip on the case's inputs): a tensor, an array, a list or a number."""
 Match = Callable[[np.ndarray, np.ndarray], bool]
 """``match(answer, slip_output)``: does the answer equal this slip's output (both float64 arrays)?"""
 
 
-def first_slip(got: T, want: T, slips: Iterable[tuple[str, T]], same: Callable[[T, T], bool]) -> str | None:
+def first_slip(
+    got: T, want: T, slips: Iterable[tuple[str | Hint, T]], same: Callable[[T, T], bool]
+) -> str | Hint | None:
     """The hint of the first slip whose output is ``same`` as ``got`` and not as ``want``, else None."""
     for hint, output in slips:
         if not same(want, output) and same(got, output):
@@ -59,9 +61,9 @@ def diagnose(
     atol: float = 1e-6,
     rtol: float = 1e-5,
     match: Match | None = None,
-    nonfinite: str | Callable[[np.ndarray], str | None] | None = None,
-    otherwise: Callable[[np.ndarray], str | None] | None = None,
-) -> str | None:
+    nonfinite: str | Hint | Callable[[np.ndarray], str | Hint | None] | None = None,
+    otherwise: Callable[[np.ndarray], str | Hint | None] | None = None,
+) -> str | Hint | None:
     """None if ``got`` equals ``want`` (to ``atol``, ``rtol``); else the one-line hint that says why not.
 
     ``what`` names the answer in ``compare``'s hints ("delta with a fall at t = 2 has shape ...").
@@ -91,7 +93,9 @@ def diagnose(
     return first_slip(arr, ref, outputs, match or close) or (otherwise(arr) if otherwise else None) or hint
 
 
-def diagnose_behaviour(got: T, want: T, slips: Iterable[tuple[str, T]], otherwise: str) -> str | None:
+def diagnose_behaviour(
+    got: T, want: T, slips: Iterable[tuple[str | Hint, T]], otherwise: str | Hint
+) -> str | Hint | None:
     """None if ``got == want``; else the hint of the first slip that behaves as ``got`` does, else ``otherwise``.
 
     For answers judged by what they do (the calls at which a callback stopped training), compared with ``==``.
