@@ -1,14 +1,21 @@
-"""The checks of notebook 03's exercises accept right answers and reject the usual slips, with the right hint."""
+"""The checks of notebook 03's exercises accept right answers and reject the usual slips, with the right hint.
+
+Every hint has three steps (``helpers.checks.Hint``), and the first, the symptom, holds no code and no formula.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
+import re
 
 import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
 
+import helpers.checks as checks
 from helpers.checks import evaluate
 from helpers.checks.nb03 import (
     PENALTY_CASES,
@@ -20,9 +27,34 @@ from helpers.checks.nb03 import (
 LOG2 = math.log(2.0)
 
 
+CODE = re.compile(r"`|=|\bnp\.|\btorch\.|\w\[|\*\*|\^")
+"""What a hint's first step may not hold: backticks, '=', numpy or torch calls, indexing, a power."""
+
+
+def code_free(text: str) -> bool:
+    """True if ``text`` reads as words: none of ``CODE``'s marks of code or a formula."""
+    return CODE.search(text) is None
+
+
+@pytest.mark.parametrize("text, free", [
+    ("the penalty raises the reward: a cost must lower it", True),
+    ("charges its square, as eq. (3.3) says", True),
+    ("use `math.log`", False), ("r = 1 - c F", False), ("np.log of it", False), ("torch.tanh rounds", False),
+    ("info['force']", False), ("x[0] is wrong", False), ("F ** 2", False), ("tanh(u)^2", False),
+])
+def test_the_code_free_predicate_can_fail(text, free):
+    assert code_free(text) is free
+
+
 def hint(fn, cases, name="fn") -> str:
+    """The whole hint of a wrong answer; checks first that it comes in three steps, the first free of code."""
     verdict = evaluate(name, fn, cases)
     assert not verdict.passed, "the check accepted a wrong answer"
+    if "not attempted" not in verdict.message:
+        assert len(verdict.levels) == 3, f"not a hint in three steps: {verdict.message}"
+        assert all(level.strip() for level in verdict.levels)
+        assert code_free(verdict.levels[0]), f"the first step holds code or a formula: {verdict.levels[0]}"
+        assert verdict.levels[0] not in verdict.levels[1:], "two steps say the same"
     return verdict.message
 
 
@@ -66,19 +98,19 @@ def test_squash_accepts_right_answers(fn):
 @pytest.mark.parametrize(
     "wrong, expected",
     [
-        (lambda u, lp, b: lp, "correction is missing"),
-        (lambda u, lp, b: lp + math.log(b) + 2.0 * (LOG2 - u - F.softplus(-2.0 * u)), "wrong sign"),
-        (lambda u, lp, b: lp - 2.0 * (LOG2 - u - F.softplus(-2.0 * u)), "subtract log B as well"),
-        (lambda u, lp, b: lp + math.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u)), "log B has the wrong sign"),
+        (lambda u, lp, b: lp, "leaves it as it was"),
+        (lambda u, lp, b: lp + math.log(b) + 2.0 * (LOG2 - u - F.softplus(-2.0 * u)), "goes the wrong way"),
+        (lambda u, lp, b: lp - 2.0 * (LOG2 - u - F.softplus(-2.0 * u)), "the log B term is missing"),
+        (lambda u, lp, b: lp + math.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u)), "enters with the wrong sign"),
         (lambda u, lp, b: lp - math.log(b) - torch.log(1 - torch.tanh(u)), "squared"),
-        (lambda u, lp, b: lp - torch.log(b * (1 - torch.tanh(u) ** 2)), "stable form"),
-        (lambda u, lp, b: lp - torch.log1p(-torch.tanh(u) ** 2) - math.log(b), "stable form"),
+        (lambda u, lp, b: lp - torch.log(b * (1 - torch.tanh(u) ** 2)), "rounds to exactly 1"),
+        (lambda u, lp, b: lp - torch.log1p(-torch.tanh(u) ** 2) - math.log(b), "rounds to exactly 1"),
         (lambda u, lp, b: lp - torch.log(b * (1 - torch.tanh(u) ** 2) + 1e-6), "epsilon"),
         (lambda u, lp, b: lp - torch.log(b * (1 - torch.tanh(u) ** 2)).clamp(min=-20.0), "epsilon"),
         (lambda u, lp, b: (lp - math.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u))).sum(), "elementwise"),
-        (lambda u, lp, b: torch.as_tensor(stable(u, lp, b).detach().numpy()), "gradient is lost"),
-        (lambda u, lp, b: stable(u, lp.detach(), b), "gradient is lost"),
-        (lambda u, lp, b: None, "returned None"),
+        (lambda u, lp, b: torch.as_tensor(stable(u, lp, b).detach().numpy()), "the gradient to its parameters is lost"),
+        (lambda u, lp, b: stable(u, lp.detach(), b), "the gradient to its parameters is lost"),
+        (lambda u, lp, b: None, "returns None"),
         (lambda u, lp, b: lp - math.log(b) - torch.log(4 * torch.exp(-2 * u) / (1 + torch.exp(-2 * u)) ** 2),
          "as it stands: for u < -22 the square"),
         (lambda u, lp, b: lp - math.log(b) - torch.log(4 * torch.exp(2 * u) / (1 + torch.exp(2 * u)) ** 2),
@@ -87,17 +119,22 @@ def test_squash_accepts_right_answers(fn):
          "log(1 + exp(-2u)) overflows"),
         (lambda u, lp, b: lp - math.log(b) - (math.log(4) - 2 * u - 2 * torch.log1p(torch.exp(-2 * u))),
          "log(1 + exp(-2u)) overflows"),
-        (lambda u, lp, b: lp - math.log(b) - 2.0 * (LOG2 - u - F.softplus(2.0 * u)), "with the minus"),
-        (lambda u, lp, b: lp - math.log(b) - (LOG2 - u - F.softplus(-2.0 * u)), "multiplies all three terms"),
-        (lambda u, lp, b: lp - math.log(b) - (2.0 * (LOG2 - u) - F.softplus(-2.0 * u)), "softplus(-2u) too"),
-        (lambda u, lp, b: lp - math.log(b) - torch.log(1 - (b * torch.tanh(u)) ** 2), "not the action"),
+        (lambda u, lp, b: lp - math.log(b) - 2.0 * (LOG2 - u - F.softplus(2.0 * u)), "gives softplus(-2u)"),
+        (lambda u, lp, b: lp - math.log(b) - (LOG2 - u - F.softplus(-2.0 * u)), "missing from all three terms"),
+        (lambda u, lp, b: lp - math.log(b) - (2.0 * (LOG2 - u) - F.softplus(-2.0 * u)), "but not softplus(-2u)"),
+        (lambda u, lp, b: lp - math.log(b) - torch.log(1 - (b * torch.tanh(u)) ** 2), "not bound * tanh(u)"),
+        (lambda u, lp, b: lp - math.log(b) - torch.log(1 - torch.tanh(u) ** 2 + 1e-6), "epsilon"),
+        (lambda u, lp, b: lp - math.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u)) + 0.1, "squashed action"),
+        (lambda u, lp, b: lp - math.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u)) + math.log(b)
+         - math.log(2 * b), "log(2B)"),
+        (lambda u, lp, b: lp - b * (1 - torch.tanh(u) ** 2), "not its log"),
         (lambda u, lp, b: lp - torch.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u)), "math.log(bound)"),
         (lambda u, lp, b: lp - math.log(b) - 2.0 * torch.log(1 - torch.tanh(u) ** 2) / 2, "rounds to exactly 1"),
     ],
     ids=["missing", "sign", "no-logB", "logB-sign", "one-minus-tanh", "unstable-log", "unstable-log1p", "epsilon",
          "clamp", "summed", "numpy", "detached", "none", "literal-identity", "literal-mirrored", "log-1-plus-exp",
-         "log1p-exp", "softplus-sign", "no-factor-2", "half-factor-2", "tanh-of-action", "torch-log-of-float",
-         "tanh-rounds"],
+         "log1p-exp", "softplus-sign", "no-factor-2", "half-factor-2", "tanh-of-action", "epsilon-in-stable-log",
+         "offset", "log-2B", "jacobian-without-log", "torch-log-of-float", "tanh-rounds"],
 )
 def test_squash_rejects_slips_with_the_right_hint(wrong, expected):
     assert expected in hint(wrong, SQUASH_CASES)
@@ -151,32 +188,37 @@ def test_penalty_accepts_right_answers(fn):
 @pytest.mark.parametrize(
     "wrong, expected",
     [
-        (lambda r, i, c: r + c * i["force"] ** 2, "penalty was added"),
-        (lambda r, i, c: r - c * abs(i["force"]), "you used |F|"),
-        (lambda r, i, c: r - c * i["requested_force"] ** 2, "requested_force"),
-        (lambda r, i, c: r - c * i["force"], "not squared"),
+        (lambda r, i, c: r + c * i["force"] ** 2, "the penalty raises the reward"),
+        (lambda r, i, c: r - c * abs(i["force"]), "in proportion to the force"),
+        (lambda r, i, c: r - c * i["requested_force"] ** 2, "asked for, not the force the actuator applied"),
+        (lambda r, i, c: r - c * i["force"], "changes sign with the force"),
         (lambda r, i, c: r - (c * i["force"]) ** 2, "coefficient is squared"),
         (lambda r, i, c: -c * i["force"] ** 2, "penalty alone"),
-        (lambda r, i, c: r, "missing its penalty"),
-        (lambda r, i, c: i.pop("force") and r, "changed the info"),
+        (lambda r, i, c: c * i["force"] ** 2, "the survival reward is missing"),
+        (lambda r, i, c: r, "the penalty is missing"),
+        (lambda r, i, c: i.pop("force") and r, "changes the step's information"),
         (lambda r, i, c: [r - c * i["force"] ** 2] * 2, "one number"),
-        (lambda r, i, c: None, "returned None"),
-        (lambda r, i, c: np.array([r - c * i["force"] ** 2]), "an array of shape (1,): return one number"),
-        (lambda r, i, c: [r - c * i["force"] ** 2], "a list of shape (1,): return one number"),
+        (lambda r, i, c: None, "returns None"),
+        (lambda r, i, c: np.array([r - c * i["force"] ** 2]), "returned an array of shape (1,)"),
+        (lambda r, i, c: [r - c * i["force"] ** 2], "returned a list of shape (1,)"),
         (lambda r, i, c: torch.tensor([r - c * i["force"] ** 2]), "a tensor of shape (1,)"),
         (lambda r, i, c: r - c * np.atleast_1d(i["force"]) ** 2, "an array of shape (1,)"),
-        (lambda r, i, c: c * i["force"] ** 2 - r, "not c F^2 - r"),
-        (lambda r, i, c: r * (1 - c * i["force"] ** 2), "not multiplied"),
-        (lambda r, i, c: r - c * i["force"] * 2, "F * 2 doubles"),
-        (lambda r, i, c: r - i["force"] ** 2 / c, "does not divide"),
+        (lambda r, i, c: c * i["force"] ** 2 - r, "swapped signs"),
+        (lambda r, i, c: r * (1 - c * i["force"] ** 2), "scales the reward"),
+        (lambda r, i, c: 1 - c * i["force"] ** 2, "right only when the survival reward is one"),
+        (lambda r, i, c: 1.0 * (1 - c * i["force"] ** 2), "right only when the survival reward is one"),
+        (lambda r, i, c: r - c * i["force"] * 2, "doubled, not squared"),
+        (lambda r, i, c: r - i["force"] ** 2 / c, "divides the square"),
+        (lambda r, i, c: r - c * i["force"] ** 2 - 0.01, "not the one of eq. (3.3)"),
         (lambda r, i, c: r - c * i["action"] ** 2, "no key 'action'"),
         (lambda r, i, c: r - c * i["force"] ^ 2, "bitwise XOR"),
         (lambda r, i, c: r - c * i["force"] ** 2 > 0, "returned a bool"),
         (lambda r, i, c: f"{r - c * i['force'] ** 2:.3f}", "one number, got str"),
     ],
-    ids=["added", "abs", "requested", "linear", "coef-squared", "alone", "no-penalty", "mutates", "list", "none",
-         "one-element-array", "one-element-list", "one-element-tensor", "atleast_1d", "flipped", "multiplied",
-         "times-two", "divided", "wrong-key", "xor", "bool", "string"],
+    ids=["added", "abs", "requested", "linear", "coef-squared", "alone", "alone-plus", "no-penalty", "mutates",
+         "list", "none", "one-element-array", "one-element-list", "one-element-tensor", "atleast_1d", "flipped",
+         "multiplied", "reward-taken-as-1", "reward-taken-as-1.0", "times-two", "divided", "offset", "wrong-key",
+         "xor", "bool", "string"],
 )
 def test_penalty_rejects_slips_with_the_right_hint(wrong, expected):
     assert expected in hint(wrong, PENALTY_CASES)
@@ -184,4 +226,37 @@ def test_penalty_rejects_slips_with_the_right_hint(wrong, expected):
 
 def test_penalty_two_slips_at_once_are_rejected():
     # requested force AND |F|: the first case that catches it names |F|; fixing that leaves the requested force
-    assert "you used |F|" in hint(lambda r, i, c: r - c * abs(i["requested_force"]), PENALTY_CASES)
+    assert "in proportion to the force" in hint(lambda r, i, c: r - c * abs(i["requested_force"]), PENALTY_CASES)
+
+
+def test_the_reward_taken_as_one_and_the_multiplied_penalty_get_different_hints():
+    """Where 1 - c F^2 = 0 the two slips coincide; another case tells them apart, each with its own hint."""
+    as_one = hint(lambda r, i, c: 1.0 - c * i["force"] ** 2, PENALTY_CASES)
+    multiplied = hint(lambda r, i, c: r * (1.0 - c * i["force"] ** 2), PENALTY_CASES)
+    assert "survival reward is one" in as_one and "scales the reward" not in as_one
+    assert "scales the reward" in multiplied and "survival reward is one" not in multiplied
+
+
+@pytest.mark.parametrize("name, wrong", [
+    ("squashed_log_prob", lambda u, lp, b: lp),
+    ("penalised_reward", lambda r, i, c: r + c * i["force"] ** 2),
+])
+def test_a_failing_check_shows_one_more_step_at_each_run(name, wrong, monkeypatch):
+    """First run: the symptom alone; second: and where; third: and the fix. Under nbgrader: all three at once."""
+    monkeypatch.delenv("PG_STRICT", raising=False)
+    monkeypatch.delenv("NBGRADER_EXECUTION", raising=False)
+    monkeypatch.setattr(checks, "_FAILED_RUNS", {})
+    levels = evaluate(name, wrong, checks.lookup(name)[1]).levels
+
+    def shown() -> str:
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            checks.exercise(name, wrong)
+        return err.getvalue()
+
+    runs = [shown() for _ in range(3)]
+    for k, text in enumerate(runs):
+        for i, level in enumerate(levels):
+            assert (level in text) is (i <= k), f"run {k + 1}, step {i + 1}"
+    monkeypatch.setenv("NBGRADER_EXECUTION", "autograde")
+    assert all(level in shown() for level in levels)

@@ -12,8 +12,11 @@ A wrong answer is compared with the usual slips, recomputed (the correction
 missing or added, the log B term missing or of the wrong sign, 1 - tanh(u)
 instead of its square, softplus(2u) for softplus(-2u), a factor 2 missing, an
 epsilon inside the log; the penalty added, |F| for F^2, the requested force,
-the coefficient squared...), and the hint names the slip it matches
-(``helpers.checks.diagnose``). An answer that is infinite or NaN far out
+the coefficient squared, the survival reward taken as 1...), and the hint names
+the slip it matches (``helpers.checks.diagnose``). Every hint is a
+``helpers.checks.Hint`` in three steps: the symptom and the idea to revisit in
+words, then where in the answer (with the values the case computed), then the
+fix (the only step that gives a formula or code). An answer that is infinite or NaN far out
 (float32 at |u| up to 50, float64 at 400) is compared with the unstable forms
 (log(1 - tanh^2), the identity log(4 e^{-2u} / (1 + e^{-2u})^2) written
 literally, log(1 + exp(-2u))) by where it breaks, and the hint says which overflow or rounding it hit.
@@ -34,7 +37,7 @@ import torch
 import torch.nn.functional as F
 
 from helpers.bounds import penalised_reward as reference_penalised_reward
-from helpers.checks import Case
+from helpers.checks import Case, Hint
 from helpers.checks import as_array as _array
 from helpers.checks.diagnose import diagnose, first_slip
 from helpers.distributions import squashed_log_prob as reference_squashed_log_prob
@@ -50,6 +53,12 @@ LOG2 = math.log(2.0)
 
 
 # ------------------------------------------------- 1. tanh log-prob correction
+STABLE = ("use the stable form log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u)), which never overflows: "
+          "log_prob_u - math.log(bound) - 2.0 * (math.log(2.0) - u - F.softplus(-2.0 * u))")
+JACOBIAN = "log pi(a) = log N(u) - log|da/du| with da/du = B (1 - tanh(u)^2): subtract log B + log(1 - tanh(u)^2)"
+CHANGE_OF_VARIABLES = "revisit the change of variables at the start of section 2"
+
+
 def _squash_inputs(values: list[float], dtype: torch.dtype, mu: float = 0.3, sigma: float = 2.0):
     """u (no grad, a sample), a parameter mu (leaf), and log N(u; mu, sigma) (with grad to mu)."""
     u = torch.tensor(values, dtype=dtype)
@@ -58,113 +67,154 @@ def _squash_inputs(values: list[float], dtype: torch.dtype, mu: float = 0.3, sig
     return u, mu_t, log_prob_u
 
 
-def _squash_slips(u: torch.Tensor, lp: torch.Tensor, bound: float) -> dict[str, np.ndarray]:
-    """The values of the usual wrong answers (computed in float64, where they are finite)."""
+def _at(values: list[float], got: np.ndarray, want: np.ndarray, where: str) -> str:
+    """Where the answer differs most from the reference (among the finite values): '<where>: at u = .., got .., ...'."""
+    finite = np.isfinite(want) & np.isfinite(got)
+    i = int(np.argmax(np.where(finite, np.abs(got - want), -1.0)))
+    return f"{where}, at u = {float(values[i]):g}: got {got[i]:.6g}, expected {want[i]:.6g}"
+
+
+def _squash_slips(u: torch.Tensor, lp: torch.Tensor, bound: float, at: str) -> list[tuple[Hint, np.ndarray]]:
+    """The values of the usual wrong answers (computed in float64, where they are finite), each with its hint."""
     u64, lp64 = u.detach().double(), lp.detach().double()
     stable = 2.0 * (LOG2 - u64 - F.softplus(-2.0 * u64))  # log(1 - tanh^2)
     logb = math.log(bound)
-    slips = {
-        "the correction is missing: a = B tanh(u) squeezes the line into (-B, B), so subtract "
-        "log|da/du| = log B + log(1 - tanh(u)^2) from log N(u)": lp64,
-        "the correction has the wrong sign: log pi(a) = log N(u) MINUS log|da/du| (the squash packs "
-        "probability into a shorter interval, so the density of a is higher, not lower)": lp64 + stable + logb,
-    }
+    factor = "redo the log of the squared denominator of the identity"
+    slips = [
+        (Hint("the squash changes the density, and your answer leaves it as it was: " + CHANGE_OF_VARIABLES,
+              f"{at}: your answer is the Gaussian log-density of u alone, with no Jacobian term", JACOBIAN),
+         lp64),
+        (Hint("the correction goes the wrong way: squeezing the line into a short interval packs the probability "
+              "and raises the density, it does not lower it",
+              f"{at}: you add log|da/du| where it must be subtracted", JACOBIAN + " (a minus for both terms)"),
+         lp64 + stable + logb),
+    ]
     if bound != 1.0:
-        slips[f"right for B = 1 but not for B = {bound:g}: da/du = B (1 - tanh(u)^2), so subtract log B as well"] = (
-            lp64 - stable
-        )
-        slips["log B has the wrong sign: subtract log|da/du| = log B + log(1 - tanh(u)^2), both terms"] = (
-            lp64 - stable + logb
-        )
-        slips["you subtracted log(2B) + ...: the derivative of B tanh(u) is B (1 - tanh(u)^2), the factor is B"] = (
-            lp64 - stable - math.log(2 * bound)
-        )
+        slips += [
+            (Hint("right for a bound of one newton only: the scale of the bound is part of the Jacobian too",
+                  f"{at}: the log B term is missing", "da/du = B (1 - tanh(u)^2), so subtract math.log(bound) as well"),
+             lp64 - stable),
+            (Hint("the scale of the bound enters with the wrong sign: a wider bound spreads the probability over a "
+                  "longer interval and lowers the density",
+                  f"{at}: you add log B where it must be subtracted", JACOBIAN),
+             lp64 - stable + logb),
+        ]
+    slips.append((Hint("the scale of the squash is counted twice: revisit the derivative of the squash",
+                       f"{at}: you subtract log(2B) where the Jacobian has log B",
+                       "the derivative of B tanh(u) is B (1 - tanh(u)^2): subtract log B, not log(2B)"),
+                  lp64 - stable - math.log(2 * bound)))
     with np.errstate(divide="ignore", invalid="ignore"):
         one_minus = np.log(np.maximum(1.0 - np.tanh(u64.numpy()), 1e-300))
         of_action = np.log(1.0 - (bound * np.tanh(u64.numpy())) ** 2)
-    slips["d tanh(u)/du is 1 - tanh(u)^2 (squared), not 1 - tanh(u)"] = lp64.numpy() - one_minus - logb
-    slips["that is the Jacobian of tanh, but without the log: subtract log(B (1 - tanh(u)^2))"] = (
-        lp64 - bound * (1.0 - torch.tanh(u64) ** 2)
-    )
-    slips["softplus(-2u), with the minus: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))"] = (
-        lp64 - logb - 2.0 * (LOG2 - u64 - F.softplus(2.0 * u64))
-    )
-    slips["the factor 2 multiplies all three terms: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))"] = (
-        lp64 - logb - (LOG2 - u64 - F.softplus(-2.0 * u64))
-    )
-    slips["the factor 2 multiplies softplus(-2u) too: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))"] = (
-        lp64 - logb - (2.0 * (LOG2 - u64) - F.softplus(-2.0 * u64))
-    )
+    slips += [
+        (Hint("the derivative of the squash is not the one of the hyperbolic tangent: revisit how it differentiates",
+              f"{at}: your Jacobian term is the log of one minus tanh(u), not of one minus its square",
+              "d tanh(u)/du = 1 - tanh(u)^2 (squared): " + STABLE),
+         lp64.numpy() - one_minus - logb),
+        (Hint("the correction of a log-density is the logarithm of the Jacobian, and yours is the Jacobian itself",
+              f"{at}: you subtract B (1 - tanh(u)^2), not its log", "subtract log(B (1 - tanh(u)^2)); " + STABLE),
+         lp64 - bound * (1.0 - torch.tanh(u64) ** 2)),
+        (Hint("one sign inside your stable form is wrong: the answer is right at zero and wrong on either side",
+              f"{at}: softplus(2u) where the derivation gives softplus(-2u)", STABLE),
+         lp64 - logb - 2.0 * (LOG2 - u64 - F.softplus(2.0 * u64))),
+        (Hint("a constant factor is missing from your stable form: " + factor,
+              f"{at}: your log(1 - tanh(u)^2) is half the right one (the factor 2 is missing from all three terms)",
+              STABLE),
+         lp64 - logb - (LOG2 - u64 - F.softplus(-2.0 * u64))),
+        (Hint("the factor of your stable form multiplies only part of it: " + factor,
+              f"{at}: the factor 2 multiplies log 2 - u but not softplus(-2u)", STABLE),
+         lp64 - logb - (2.0 * (LOG2 - u64) - F.softplus(-2.0 * u64))),
+    ]
     if bound != 1.0:
-        slips["d tanh(u)/du = 1 - tanh(u)^2 is about u: use tanh(u), not the action a = B tanh(u)"] = (
-            lp64.numpy() - logb - of_action
-        )
-    return {k: np.asarray(v, dtype=np.float64) for k, v in slips.items()}
+        slips.append((_tanh_of_action(at), lp64.numpy() - logb - of_action))
+    return [(h, np.asarray(v, dtype=np.float64)) for h, v in slips]
 
 
-def _unstable_forms(u: torch.Tensor, dtype: torch.dtype, bound: float) -> list[tuple[torch.Tensor, str]]:
-    """log(1 - tanh(u)^2) written the usual unstable ways, in ``dtype``, each with what breaks."""
+def _tanh_of_action(at: str) -> Hint:
+    return Hint("the derivative is taken with respect to the wrong variable: the squash is a function of the "
+                "Gaussian sample, not of the force it produces",
+                f"{at}: your Jacobian uses the action a = B tanh(u) where it needs tanh(u) (1 - a^2 is negative "
+                "where |a| > 1, and its log is NaN)",
+                "d tanh(u)/du = 1 - tanh(u)^2 is about u: use tanh(u), not bound * tanh(u); " + STABLE)
+
+
+def _unstable_forms(u: torch.Tensor, dtype: torch.dtype, bound: float, said: str) -> list[tuple[torch.Tensor, Hint]]:
+    """log(1 - tanh(u)^2) written the usual unstable ways, in ``dtype``, each with the hint of what breaks."""
     name = str(dtype).replace("torch.", "")
     big = {torch.float32: (9, 22, 44), torch.float64: (19, 177, 354)}.get(dtype, (19, 177, 354))
+    largest = f"{torch.finfo(dtype).max:.2g}"
     e = torch.exp(-2.0 * u)
+    far = "your answer is infinite or not a number far from zero, and the exercise asks for a form finite for every "
     with np.errstate(all="ignore"):
         return [
             (torch.log(1.0 - torch.tanh(u) ** 2),
-             f"tanh(u) rounds to exactly 1 in {name} for |u| > {big[0]}, so 1 - tanh(u)^2 is 0 and its log -inf"),
+             Hint(far + "sample: one minus the square of the squash rounds to zero there, and its log is minus "
+                  "infinity (section 2 says where)",
+                  f"{said}: tanh(u) rounds to exactly 1 in {name} for |u| > {big[0]}, so 1 - tanh(u)^2 is 0 "
+                  "and its log -inf", STABLE)),
             (torch.log(4.0 * e / (1.0 + e) ** 2),
-             f"you wrote log(4 e^(-2u) / (1 + e^(-2u))^2) as it stands: for u < -{big[1]} the square (1 + e^(-2u))^2 "
-             f"overflows {name} (its largest number is {torch.finfo(dtype).max:.2g}), and far out e^(-2u) itself"),
+             Hint(far + "sample: the identity written as it stands squares a number that overflows",
+                  f"{said}: you wrote log(4 e^(-2u) / (1 + e^(-2u))^2) as it stands: for u < -{big[1]} the square "
+                  f"(1 + e^(-2u))^2 overflows {name} (its largest number is {largest}), and far out e^(-2u) itself",
+                  "take the log by hand, log 4 - 2u - 2 log(1 + e^(-2u)), and write log(1 + e^x) as softplus; "
+                  + STABLE)),
             (torch.log(4.0 * torch.exp(2.0 * u) / (1.0 + torch.exp(2.0 * u)) ** 2),
-             f"you wrote log(4 e^(2u) / (1 + e^(2u))^2) as it stands: for u > {big[1]} the square (1 + e^(2u))^2 "
-             f"overflows {name} (its largest number is {torch.finfo(dtype).max:.2g})"),
+             Hint(far + "sample: the identity written as it stands squares a number that overflows",
+                  f"{said}: you wrote log(4 e^(2u) / (1 + e^(2u))^2) as it stands: for u > {big[1]} the square "
+                  f"(1 + e^(2u))^2 overflows {name} (its largest number is {largest})",
+                  "take the log by hand and write log(1 + e^x) as softplus; " + STABLE)),
             (2.0 * (LOG2 - u - torch.log(1.0 + e)),
-             f"log(1 + exp(-2u)) overflows: exp(-2u) is inf in {name} for u < -{big[2]}; softplus(-2u) is the same "
-             "log(1 + e^(-2u)) computed without forming e^(-2u)"),
-            (torch.log(1.0 - (bound * torch.tanh(u)) ** 2),
-             "d tanh(u)/du = 1 - tanh(u)^2 is about u: use tanh(u), not the action a = B tanh(u) (1 - a^2 is "
-             "negative where |a| > 1, and its log is NaN)"),
+             Hint(far + "sample: an exponential overflows before its log is taken",
+                  f"{said}: log(1 + exp(-2u)) overflows: exp(-2u) is inf in {name} for u < -{big[2]}",
+                  "softplus(-2u) is the same log(1 + e^(-2u)) computed without forming e^(-2u): F.softplus(-2.0 * u); "
+                  + STABLE)),
+            (torch.log(1.0 - (bound * torch.tanh(u)) ** 2), _tanh_of_action(said)),
         ]
 
 
-STABLE = "use the stable form log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u)), which never overflows"
-
-
-def _call_squash(fn: Callable[..., Any], u: torch.Tensor, lp: torch.Tensor, bound: float) -> tuple[Any, str | None]:
+def _call_squash(fn: Callable[..., Any], u: torch.Tensor, lp: torch.Tensor, bound: float) -> tuple[Any, Hint | None]:
     """``(fn(u, lp, bound), None)``, or ``(None, hint)`` when torch.log was given the plain float ``bound``."""
     try:
         with np.errstate(all="ignore"):
             return fn(u.clone(), lp, bound), None
     except TypeError as exc:
         if "must be Tensor, not float" in str(exc):
-            return None, ("bound is a plain float: take its log with math.log(bound) (torch.log takes tensors), or "
-                          "write the correction with tensors only")
+            return None, Hint("the bound is a plain number, and the logarithm you took of it accepts tensors only",
+                              f"the log B term raised TypeError: {exc}",
+                              "take its log with math.log(bound) (torch.log takes tensors), or write the "
+                              "correction with tensors only")
         raise
 
 
-def _squash_form_hint(got: object, arr: np.ndarray | None, u: torch.Tensor) -> str | None:
+def _squash_form_hint(got: object, arr: np.ndarray | None, u: torch.Tensor) -> Hint | None:
     """The hint if the answer is not a tensor of numbers of u's shape, else None."""
     if got is None:
-        return "squashed_log_prob returned None: return log pi(a), a tensor like u"
+        return Hint("squashed_log_prob returns nothing: did you forget to return the result?",
+                    "the function's last line returns None", "return log pi(a), a tensor like u")
     if arr is None:
-        return f"squashed_log_prob should return a tensor of numbers, got {type(got).__name__}"
+        return Hint("squashed_log_prob returns something other than numbers", f"got {type(got).__name__}",
+                    "return log_prob_u minus the correction: a tensor like u")
     if arr.shape != tuple(u.shape):
-        hint = f"squashed_log_prob returned shape {arr.shape} for u of shape {tuple(u.shape)}: work elementwise"
+        where = f"squashed_log_prob returned shape {arr.shape} for u of shape {tuple(u.shape)}"
         if arr.shape == ():
-            hint += " (do not sum or average over u)"
-        return hint
+            where += " (do not sum or average over u)"
+        return Hint("squashed_log_prob returns the wrong number of values: it works on each sample on its own",
+                    where, "work elementwise: every term is a tensor like u, and nothing sums them")
     return None
 
 
 def _squash_breakdown(arr: np.ndarray, want: np.ndarray, values: list[float], dtype: torch.dtype, bound: float,
-                      where: str) -> str:
+                      where: str) -> Hint:
     """For an answer with NaN or infinity: the unstable form that breaks down where it does, and why."""
     bad = ~np.isfinite(arr)
     said = f"{where}, at u = {float(np.asarray(values)[bad][0]):g} your answer is {arr[bad][0]}"
     u = torch.tensor(values, dtype=dtype)
-    forms = ((f"{said}: {why}; {STABLE}", ~np.isfinite(form.double().numpy()))
-             for form, why in _unstable_forms(u, dtype, bound))
-    return (first_slip(bad, ~np.isfinite(want), forms, np.array_equal)
-            or f"{said}: something overflowed or rounded to 0 there; {STABLE}")
+    forms = ((hint, ~np.isfinite(form.double().numpy())) for form, hint in _unstable_forms(u, dtype, bound, said))
+    found = first_slip(bad, ~np.isfinite(want), forms, np.array_equal)
+    return found if isinstance(found, Hint) else Hint(
+        "your answer is infinite or not a number for some samples: something overflowed or rounded to zero, and the "
+        "exercise asks for a form finite for every sample", f"{said}: something overflowed or rounded to 0 there",
+        STABLE)
 
 
 def _where_finite(want: np.ndarray) -> Callable[[np.ndarray, np.ndarray], bool]:
@@ -177,20 +227,27 @@ def _where_finite(want: np.ndarray) -> Callable[[np.ndarray, np.ndarray], bool]:
     return same
 
 
-def _only_small_u(arr: np.ndarray, want: np.ndarray, values: list[float], rtol: float, where: str) -> str | None:
-    """The hint for an answer right for |u| <= 1 only (an epsilon or a clamp in the log), else None."""
+def _only_small_u(arr: np.ndarray, want: np.ndarray, values: list[float], rtol: float, at: str) -> Hint:
+    """The hint for an answer right for |u| <= 1 only (an epsilon or a clamp in the log), else the generic one."""
     big = np.abs(np.asarray(values)) > 1.0
     if big.any() and (~big).any() and np.allclose(arr[~big], want[~big], atol=1e-5, rtol=rtol):
-        i = int(np.argmax(np.where(big, np.abs(arr - want), 0)))
-        return (f"{where}: right for small |u| but at u = {values[i]:g} you return {arr[i]:.6g} instead of "
-                f"{want[i]:.6g} (an epsilon inside the log, or a clamp, changes the correction "
-                "where 1 - tanh(u)^2 is small); "
-                "use 2 (log 2 - u - softplus(-2u))")
-    return None
+        return Hint("right near zero but wrong far out: something added inside the logarithm, or a clamp, changes "
+                    "the correction where the Jacobian is small",
+                    f"{at} (an epsilon inside the log, or a clamp, changes the correction where 1 - tanh(u)^2 is "
+                    "small)",
+                    "drop the epsilon or the clamp; " + STABLE)
+    return Hint("your log-probability is not that of the squashed action: " + CHANGE_OF_VARIABLES, at,
+                JACOBIAN + "; " + STABLE)
+
+
+def _lost_gradient(where: str) -> Hint:
+    return Hint("the values are right, but the policy could not learn from them: the gradient to its parameters is "
+                "lost", where + " (a detach, .numpy(), .item() or a numpy function cuts the graph)",
+                "use torch operations on u and log_prob_u only, so that log pi keeps its gradient")
 
 
 def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dtype: torch.dtype,
-                  where: str) -> str | None:
+                  where: str) -> Hint | None:
     u, _, lp = _squash_inputs(values, dtype)
     got, hint = _call_squash(fn, u, lp, bound)
     if hint:
@@ -201,60 +258,60 @@ def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dty
         return hint
     want = reference_squashed_log_prob(u.double(), lp.detach().double(), bound).numpy()
     rtol = 1e-5 if dtype == torch.float64 else 1e-4
-    hint = diagnose(arr, want, _squash_slips(u, lp, bound).items(), f"log pi(a) {where}", atol=1e-5, rtol=rtol,
-                    match=_where_finite(want),
-                    nonfinite=lambda a: _squash_breakdown(a, want, values, dtype, bound, where),
-                    otherwise=lambda a: _only_small_u(a, want, values, rtol, where))
-    if hint is None and not (isinstance(got, torch.Tensor) and got.requires_grad):
-        return ("the values are right but the gradient is lost: use torch operations on u and log_prob_u "
-                "(no .numpy(), .item() or numpy functions) so that log pi keeps its gradient to the policy's "
-                "parameters")
-    return hint
+    at = _at(values, arr, want, f"log pi(a) {where}")
+    found = diagnose(arr, want, _squash_slips(u, lp, bound, at), f"log pi(a) {where}", atol=1e-5, rtol=rtol,
+                     match=_where_finite(want),
+                     nonfinite=lambda a: _squash_breakdown(a, want, values, dtype, bound, where),
+                     otherwise=lambda a: _only_small_u(a, want, values, rtol, at))
+    if found is None and not (isinstance(got, torch.Tensor) and got.requires_grad):
+        return _lost_gradient(f"{where}: your answer does not require grad")
+    return found if found is None or isinstance(found, Hint) else _only_small_u(arr, want, values, rtol, at)
 
 
-def case_squash_unit_bound(fn: Callable[..., Any]) -> str | None:
+def case_squash_unit_bound(fn: Callable[..., Any]) -> Hint | None:
     return _check_squash(fn, [-3.0, -0.5, 0.0, 0.7, 2.0], 1.0, torch.float64, "with B = 1 N")
 
 
-def case_squash_other_bound(fn: Callable[..., Any]) -> str | None:
+def case_squash_other_bound(fn: Callable[..., Any]) -> Hint | None:
     return _check_squash(fn, [-2.0, -0.1, 0.4, 1.5, 3.0], 2.5, torch.float64, "with B = 2.5 N")
 
 
-def case_squash_small_bound(fn: Callable[..., Any]) -> str | None:
+def case_squash_small_bound(fn: Callable[..., Any]) -> Hint | None:
     return _check_squash(fn, [-1.0, 0.2, 1.2], 0.5, torch.float64, "with B = 0.5 N")
 
 
-def case_squash_large_u_float64(fn: Callable[..., Any]) -> str | None:
+def case_squash_large_u_float64(fn: Callable[..., Any]) -> Hint | None:
     return _check_squash(fn, [-25.0, -4.0, 0.0, 12.0, 25.0], 1.0, torch.float64, "in float64")
 
 
-def case_squash_large_u_float32(fn: Callable[..., Any]) -> str | None:
+def case_squash_large_u_float32(fn: Callable[..., Any]) -> Hint | None:
     return _check_squash(fn, [-12.0, -1.0, 0.5, 10.0, 15.0], 2.0, torch.float32, "in float32")
 
 
-def case_squash_far_out_float32(fn: Callable[..., Any]) -> str | None:
+def case_squash_far_out_float32(fn: Callable[..., Any]) -> Hint | None:
     """Beyond |u| = 22 the literal identity overflows float32; beyond 44, log(1 + exp(-2u)) does."""
     return _check_squash(fn, [-50.0, -30.0, -23.0, 0.3, 23.0, 30.0, 50.0], 1.5, torch.float32,
                          "in float32, far out")
 
 
-def case_squash_far_out_float64(fn: Callable[..., Any]) -> str | None:
+def case_squash_far_out_float64(fn: Callable[..., Any]) -> Hint | None:
     return _check_squash(fn, [-400.0, -200.0, -25.0, 0.0, 12.0, 200.0, 400.0], 1.0, torch.float64,
                          "in float64, far out")
 
 
-def case_squash_keeps_gradient(fn: Callable[..., Any]) -> str | None:
+def case_squash_keeps_gradient(fn: Callable[..., Any]) -> Hint | None:
     """The gradient to mu must be the Gaussian's: the correction does not depend on mu."""
     u, mu_t, lp = _squash_inputs([-1.0, 0.5, 2.0], torch.float64)
     got = fn(u, lp, 1.5)
     if not (isinstance(got, torch.Tensor) and got.requires_grad):
-        return ("the gradient is lost: use torch operations on u and log_prob_u (no .numpy(), .item() or numpy "
-                "functions) so that log pi keeps its gradient to the policy's parameters")
+        return _lost_gradient("with B = 1.5 N: your answer does not require grad")
     (g,) = torch.autograd.grad(got.sum(), mu_t)
     want = ((u - 0.3) / 4.0).sum()
     if not torch.allclose(g, want, atol=1e-8):
-        return (f"d log pi / d mu is {g.item():.6g}, expected {want.item():.6g}: the correction depends on u only, "
-                "so it must not change the gradient (did you detach log_prob_u, or use mu?)")
+        return Hint("the gradient with respect to the policy's mean is wrong: the correction depends on the sample "
+                    "only, so it must leave the Gaussian's gradient as it is",
+                    f"d log pi / d mu is {g.item():.6g}, expected {want.item():.6g} (did you detach log_prob_u, or "
+                    "use mu?)", "subtract a correction computed from u alone from log_prob_u as it is given")
     return None
 
 
@@ -271,50 +328,68 @@ SQUASH_CASES: list[Case] = [
 
 
 # ------------------------------------------------------ 2. the penalised reward
+RIGHT = "return reward - coef * info['force'] ** 2"
+
+
 def _info(force: float, requested: float) -> dict[str, Any]:
     return {"force": force, "requested_force": requested, "clipped": force != requested}
 
 
-def _penalty_slips(reward: float, info: dict[str, Any], coef: float) -> dict[str, float]:
+def _penalty_slips(reward: float, info: dict[str, Any], coef: float, at: str) -> list[tuple[Hint, float]]:
+    """The values of the usual wrong answers on these inputs, each with its hint (most specific first)."""
     f, q = float(info["force"]), float(info["requested_force"])
-    slips = {
-        "the penalty was added: the reward is r MINUS c F^2": reward + coef * f**2,
-        "you used |F|: this penalty is quadratic, c F^2": reward - coef * abs(f),
-        "F is not squared: a negative force then earns a bonus; the penalty is c F^2": reward - coef * f,
-        "the coefficient is squared too: the penalty is c F^2, not (c F)^2": reward - (coef * f) ** 2,
-        "you returned the penalty alone: return r - c F^2": -coef * f**2,
-        "you returned the penalty alone, with a plus sign: return r - c F^2": coef * f**2,
-        "the reward is missing its penalty: return r - c F^2": reward,
-        "the sign is flipped: return r - c F^2, not c F^2 - r": coef * f**2 - reward,
-        "the penalty is subtracted, not multiplied: return r - c F^2, not r (1 - c F^2)": reward * (1 - coef * f**2),
-        "F * 2 doubles the force; square it: F ** 2": reward - coef * f * 2,
-        "the coefficient multiplies F^2, it does not divide it: r - c F^2": reward - f**2 / coef if coef else reward,
-    }
+
+    def h(symptom: str, form: str, fix: str = RIGHT) -> Hint:
+        return Hint(symptom, f"{at}, which is {form}", fix)
+
+    slips = [
+        (h("the penalty raises the reward: a cost must lower it", "r + c F^2"), reward + coef * f**2),
+        (h("your penalty grows in proportion to the force, while eq. (3.3) charges its square", "r - c |F|",
+           "square the force instead of taking its absolute value: " + RIGHT), reward - coef * abs(f)),
+        (h("your penalty changes sign with the force: a push to the left earns a bonus", "r - c F",
+           "square the force: " + RIGHT), reward - coef * f),
+        (h("the coefficient is squared along with the force", "r - (c F)^2", "only the force is squared: " + RIGHT),
+         reward - (coef * f) ** 2),
+        (h("the survival reward is missing: your answer is the penalty alone", "- c F^2"), -coef * f**2),
+        (h("the survival reward is missing, and the penalty has the wrong sign", "c F^2"), coef * f**2),
+        (h("the reward comes back unchanged: the penalty is missing", "r alone"), reward),
+        (h("the reward and the penalty have swapped signs", "c F^2 - r"), coef * f**2 - reward),
+        (h("your answer ignores the reward it is given: it is right only when the survival reward is one",
+           "1 - c F^2 (the reward taken as 1)", "start from the reward argument: " + RIGHT), 1.0 - coef * f**2),
+        (h("the penalty scales the reward instead of being subtracted from it", "r (1 - c F^2)",
+           "subtract the penalty: " + RIGHT), reward * (1 - coef * f**2)),
+        (h("the force is doubled, not squared", "r - c F * 2", "F ** 2 squares it: " + RIGHT), reward - coef * f * 2),
+        (h("the coefficient divides the square of the force instead of multiplying it", "r - F^2 / c"),
+         reward - f**2 / coef if coef else reward),
+    ]
     if q != f:
-        slips = {
-            "you used info['requested_force']: penalise the force applied, info['force'] (a request beyond "
-            "the bound costs the actuator no more than the bound)": reward - coef * q**2,
-            "you used info['requested_force'] and |F|: penalise c F^2 of the APPLIED force, info['force']":
-                reward - coef * abs(q),
-            **slips,
-        }
+        requested = ("your penalty charges the force the policy asked for, not the force the actuator applied "
+                     "(think back to your answer before the exercise)")
+        fix = ("penalise info['force'], the force applied (a request beyond the bound costs the actuator no more than "
+               "the bound): " + RIGHT)
+        slips = [(h(requested, "r - c F_requested^2, with info['requested_force']", fix), reward - coef * q**2),
+                 (h(requested + ", and in proportion to it rather than to its square",
+                    "r - c |F_requested|, with info['requested_force'] and |F|", fix), reward - coef * abs(q)),
+                 *slips]
     return slips
 
 
-def _call_penalty(fn: Callable[..., Any], reward: float, info: dict[str, Any], coef: float) -> tuple[Any, str | None]:
+def _call_penalty(fn: Callable[..., Any], reward: float, info: dict[str, Any], coef: float) -> tuple[Any, Hint | None]:
     """``(fn(reward, info, coef), None)``, or ``(None, hint)`` for a key info lacks or a ``^`` for a power."""
     try:
         return fn(reward, info, coef), None
     except KeyError as exc:
-        return None, (f"info has no key {exc}: its keys are 'force' (the force applied, in N), 'requested_force' "
-                      "and 'clipped'")
+        return None, Hint("the step's information has no entry of that name",
+                          f"info has no key {exc}: its keys are 'force' (the force applied, in N), 'requested_force' "
+                          "and 'clipped'", "the applied force is info['force']")
     except TypeError as exc:
         if "^" in str(exc):
-            return None, "^ is bitwise XOR in Python, not a power: square with ** 2"
+            return None, Hint("the operator you used to square the force is not a power in Python",
+                              f"{exc}: ^ is bitwise XOR in Python, not a power", "square with ** 2: " + RIGHT)
         raise
 
 
-def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requested: float, coef: float) -> str | None:
+def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requested: float, coef: float) -> Hint | None:
     info = _info(force, requested)
     before = dict(info)
     got, hint = _call_penalty(fn, reward, info, coef)
@@ -322,20 +397,18 @@ def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requeste
         return hint
     where = f"with reward {reward:g}, applied force {force:g} N (requested {requested:g} N), c = {coef:g}"
     if info != before:
-        return "penalised_reward changed the info dict it was given: read from it, do not modify it"
-    if got is None:
-        return "penalised_reward returned None: return the penalised reward, a number"
-    hint = _one_number(got)
-    if hint:
-        return hint
+        return Hint("penalised_reward changes the step's information it was given: it should only read it",
+                    f"{where}: info is {info} after the call, {before} before (a pop, a del or an assignment)",
+                    "read info['force'] without changing info")
+    form = _one_number(got)
+    if form:
+        return form
     want = reference_penalised_reward(reward, info, coef)
-
-    def generic(arr: np.ndarray) -> str:
-        return f"{where}: got {float(arr):.6g}, expected r - c F^2 = {want:.6g}"
-
-    slips = ((f"{hint} ({where})", value) for hint, value in _penalty_slips(reward, info, coef).items())
-    return diagnose(got, want, slips, "the penalised reward", atol=1e-6, rtol=1e-6,  # float32 passes, every slip
-                    match=_isclose, nonfinite=generic, otherwise=generic)  # is far larger
+    at = f"{where}: got {float(_array(got)):.6g}, expected {want:.6g}"
+    generic = Hint("your penalised reward is not the one of eq. (3.3) for this step", at, RIGHT)
+    found = diagnose(got, want, _penalty_slips(reward, info, coef, at), "the penalised reward", atol=1e-6, rtol=1e-6,
+                     match=_isclose, nonfinite=generic, otherwise=lambda a: generic)  # float32 passes, every slip
+    return found if found is None or isinstance(found, Hint) else generic  # is far larger
 
 
 def _isclose(a: np.ndarray, b: np.ndarray) -> bool:
@@ -343,40 +416,50 @@ def _isclose(a: np.ndarray, b: np.ndarray) -> bool:
     return math.isclose(float(a), float(b), rel_tol=1e-6, abs_tol=1e-6)
 
 
-def _one_number(got: object) -> str | None:
+def _one_number(got: object) -> Hint | None:
     """None if ``got`` is one real number (a float, an int, a numpy number, a 0-d array or tensor)."""
+    fix = "return one number: " + RIGHT + ", with plain numbers (or float(...) of the result)"
+    if got is None:
+        return Hint("penalised_reward returns nothing: did you forget to return the result?",
+                    "the function's last line returns None", fix)
     if isinstance(got, bool | np.bool_):
-        return "penalised_reward returned a bool: return the penalised reward, a number"
+        return Hint("penalised_reward returns a truth value, not a reward", "it returned a bool (a comparison?)", fix)
     if isinstance(got, int | float | np.integer | np.floating):
         return None
     arr = None if isinstance(got, str | bytes) else _array(got)
     if arr is None:
-        return f"penalised_reward should return one number, got {type(got).__name__}"
+        return Hint("penalised_reward returns something other than a number",
+                    f"penalised_reward should return one number, got {type(got).__name__}", fix)
     if isinstance(got, np.ndarray | torch.Tensor) and arr.shape == ():
         return None
     kind = {"ndarray": "an array", "Tensor": "a tensor"}.get(type(got).__name__, f"a {type(got).__name__}")
-    return (f"penalised_reward returned {kind} of shape {arr.shape}: return one number (a float, for example "
-            "reward - coef * info['force'] ** 2 with plain numbers); the notebook prints it with :7.3f, which "
-            "refuses an array")
+    return Hint("penalised_reward returns a container where the notebook needs one number",
+                f"penalised_reward returned {kind} of shape {arr.shape}; the notebook prints it with :7.3f, which "
+                "refuses an array", fix)
 
 
-def case_penalty_no_force(fn: Callable[..., Any]) -> str | None:
+def case_penalty_no_force(fn: Callable[..., Any]) -> Hint | None:
     return _check_penalty(fn, 1.0, 0.0, 0.0, 0.1)
 
 
-def case_penalty_positive_force(fn: Callable[..., Any]) -> str | None:
+def case_penalty_positive_force(fn: Callable[..., Any]) -> Hint | None:
     return _check_penalty(fn, 1.0, 3.0, 3.0, 0.05)
 
 
-def case_penalty_negative_force(fn: Callable[..., Any]) -> str | None:
+def case_penalty_negative_force(fn: Callable[..., Any]) -> Hint | None:
     return _check_penalty(fn, 1.0, -2.5, -2.5, 0.1)  # every slip below gives a different number here
 
 
-def case_penalty_clipped_request(fn: Callable[..., Any]) -> str | None:
+def case_penalty_other_reward(fn: Callable[..., Any]) -> Hint | None:
+    """A reward that is not 1, and 1 - c F^2 not 0: the reward taken as 1 and r (1 - c F^2) differ here."""
+    return _check_penalty(fn, 2.0, -1.5, -1.5, 0.2)
+
+
+def case_penalty_clipped_request(fn: Callable[..., Any]) -> Hint | None:
     return _check_penalty(fn, 1.0, 1.0, 4.5, 0.2)
 
 
-def case_penalty_clipped_negative(fn: Callable[..., Any]) -> str | None:
+def case_penalty_clipped_negative(fn: Callable[..., Any]) -> Hint | None:
     return _check_penalty(fn, 0.5, -10.0, -37.0, 0.01)
 
 
@@ -384,6 +467,7 @@ PENALTY_CASES: list[Case] = [
     case_penalty_no_force,
     case_penalty_negative_force,
     case_penalty_positive_force,
+    case_penalty_other_reward,
     case_penalty_clipped_request,
     case_penalty_clipped_negative,
 ]
