@@ -487,3 +487,46 @@ def test_force_energy_figure_marks_each_method_median(tiny_runs):
         assert sorted(float(m.get_xdata()[0]) for m in marks) == pytest.approx(want)
     finally:
         plt.close(fig)
+
+
+# ------------------------------------------------------------ the student's own penalty experiment
+def test_sign_flip_p_enumerates_every_sign_pattern():
+    assert nb03.sign_flip_p([1.0, 2.0, 3.0]) == pytest.approx(2 / 8)  # all one way: the smallest p of 3 pairs
+    assert nb03.sign_flip_p([1.0, -2.0, 3.0]) == pytest.approx(6 / 8)  # |sum| >= 2 for 6 of the 8 patterns
+    assert nb03.sign_flip_p([0.5, 1.0, 2.0, 3.0, 4.0]) == pytest.approx(2 / 32)
+    assert nb03.sign_flip_p([0.0, 0.0]) == 1.0
+    rng = np.random.default_rng(0)  # against a Monte Carlo of random signs on 6 pairs
+    d = np.array([3.0, -1.0, 2.5, 0.5, 4.0, 1.5])
+    signs = rng.choice([-1.0, 1.0], size=(200_000, d.size))
+    assert nb03.sign_flip_p(d) == pytest.approx(np.mean(np.abs(signs @ d) >= d.sum() - 1e-9), abs=0.005)
+    for bad in ([], [1.0, np.nan], [[1.0, 2.0]]):
+        with pytest.raises(ValueError, match="finite differences"):
+            nb03.sign_flip_p(bad)
+
+
+def test_own_experiment_pairs_the_chosen_penalty_with_the_reference_on_fresh_seeds():
+    b = nb03.own_budget()
+    assert not set(b.seeds) & set(nb03.seeds()) and not set(b.seeds) & {0, 1, 2, 3, 4}
+    ref, mine = nb03.own_spec(None, b=b), nb03.own_spec(0.03, "power", b=b)
+    assert ref.reinforce.wrappers == () and mine.reinforce.wrappers == (("action_penalty", {"coef": 0.03,
+                                                                                             "kind": "power"}),)
+    assert replace(mine.reinforce, wrappers=()) == ref.reinforce  # the penalty is the one difference
+    assert nb03.own_label(0.02) == nb03.method_labels()["penalty_10N"]
+    for coef in (0.0, -0.1, math.inf, "0.1"):
+        with pytest.raises(ValueError, match="coefficient"):
+            nb03.own_spec(coef)
+    with pytest.raises(ValueError, match="kind"):
+        nb03.own_spec(0.1, "F^2")
+
+
+def test_own_rows_and_verdict_are_seed_by_seed(tiny_runs):
+    ref, mine = tiny_runs["clip_10N"][:1], tiny_runs["clip_1N"][:1]
+    b = nb03.own_budget()
+    runs = len(b.seeds)
+    rows = nb03.own_rows(ref * runs, mine * runs)
+    assert [r["seed"] for r in rows] == list(b.seeds)
+    r = rows[0]
+    assert r["difference"] == pytest.approx(mine[0].test_return - ref[0].test_return)
+    assert r["difference (N)"] == pytest.approx(r["mean abs(F), yours (N)"] - r["mean abs(F), reference (N)"])
+    lines = nb03.own_verdict(rows)
+    assert len(lines) == 2 and f"of {runs} seeds" in lines[0] and f"{2 / 2 ** runs:.3g}" in lines[1]

@@ -52,7 +52,7 @@ from matplotlib.figure import Figure
 
 from helpers import plotting
 from helpers import seeds as seed_streams
-from helpers.bounds import episode_forces, evaluate_forces
+from helpers.bounds import PENALTY_KINDS, episode_forces, evaluate_forces
 from helpers.config import budget
 from helpers.distributions import scaled_beta_density, squashed_density
 from helpers.experiments import mean_and_spread, run
@@ -333,7 +333,7 @@ def plot_requested_vs_applied(results: list[TrainResult], label: str, bound: flo
         axes[0].hist(req, bins=bins, weights=np.full(len(req), 1.0 / (len(req) * (bins[1] - bins[0]))),
                      histtype="step", lw=1.6, color=st["color"], ls=st["linestyle"],
                      label=f"{_after(ep)}: {np.mean(np.abs(req) > bound):.0%} beyond +-{bound:g} N"
-                     + (f", {beyond:.0%} beyond +-{lim:g} N" if beyond else ""))
+                     + (f" ({beyond:.0%} beyond the +-{lim:g} N drawn)" if beyond else ""))
         at_bound = np.mean(np.abs(app) >= bound - 1e-9)
         axes[1].hist(app, bins=np.linspace(-1.2 * bound, 1.2 * bound, 49), density=True, histtype="step", lw=1.6,
                      color=st["color"], ls=st["linestyle"],
@@ -343,7 +343,7 @@ def plot_requested_vs_applied(results: list[TrainResult], label: str, bound: flo
         ax.axvline(bound, color="k", lw=0.8, ls=":")
         ax.set(ylabel="density (1/N)", ylim=(0, 1.45 * ax.get_ylim()[1]))  # room for the legend
         ax.legend(fontsize=8, loc="upper left")
-    axes[0].set(xlabel="requested force (N)",
+    axes[0].set(xlabel=f"requested force (N), drawn within +-{lim:g} N",
                 title=f"(a) what the policy asks for\n{label}, {len(results)} seeds pooled")
     axes[1].set(xlabel="applied force (N)", title="(b) what the env applies")
 
@@ -475,6 +475,101 @@ def plot_squash_density(n_samples: int | None = None) -> Figure:
     axes[1].set_ylim(0, 3.0)
     fig.tight_layout()
     return fig
+
+
+# ------------------------------------------------- an experiment of the student's own
+@dataclass(frozen=True)
+class OwnBudget:
+    """The budget of the student's own penalty experiment (``own_experiment``)."""
+
+    seeds: tuple[int, ...]
+    """Run seeds no comparison of the study uses (it runs seeds 0-4), so the experiment is a fresh sample."""
+    episodes: int
+    """Training episodes per run."""
+    test_episodes: int
+    """Deterministic test episodes after training."""
+
+
+def own_budget() -> OwnBudget:
+    """This mode's budget of the own experiment: two arms on a few fresh seeds, trained within a minute in fast mode."""
+    return budget(fast=OwnBudget((5, 6, 7), 300, 10), full=OwnBudget((5, 6, 7, 8, 9), 1000, 100))
+
+
+OWN_REFERENCE = "Gaussian, clipped at 10 N (no penalty)"
+"""The label of the experiment's reference arm: the study's ``clip_10N`` on the experiment's seeds."""
+
+
+def own_spec(coef: float | None, kind: str = "force2", b: OwnBudget | None = None) -> BoundsRun:
+    """The Gaussian with V(s) at the 10 N bound, with the penalty ``kind`` of coefficient ``coef`` (None: none)."""
+    b = b or own_budget()
+    if coef is not None and not (isinstance(coef, int | float) and math.isfinite(coef) and coef > 0):
+        raise ValueError(f"the penalty coefficient must be a number > 0, got {coef!r}")
+    if kind not in PENALTY_KINDS:
+        raise ValueError(f"the penalty kind must be one of {PENALTY_KINDS}, got {kind!r}")
+    wrappers = () if coef is None else (("action_penalty", {"coef": float(coef), "kind": kind}),)
+    cfg = ReinforceConfig(baseline="value", episodes=b.episodes, env_kwargs={"force_bound": 10.0},
+                          policy_kwargs={"hidden": 64, "sigma2": SIGMA2, "init": "normal"}, wrappers=wrappers)
+    return BoundsRun(cfg, test_episodes=b.test_episodes)
+
+
+def own_label(coef: float, kind: str = "force2") -> str:
+    """The chosen arm's label, as the study writes its penalties (``r - 0.02 F^2``)."""
+    term = {"force2": "F^2", "abs_force": "abs(F)", "power": "abs(F x_dot)"}[kind]
+    return f"Gaussian, 10 N, r - {coef:g} {term}"
+
+
+def own_runs(coef: float | None, kind: str = "force2") -> list[TrainResult]:
+    """One arm of the own experiment on every seed of ``own_budget()`` (``coef`` None: the unpenalised reference).
+
+    Both arms run on the same seeds (same initial weights, noise and test starts), so they compare seed by seed.
+    """
+    b = own_budget()
+    (row,) = run(run_bounds, [own_spec(coef, kind, b)], list(b.seeds), name=CACHE_NAME, parse=TrainResult.from_dict)
+    return row
+
+
+def sign_flip_p(differences: list[float] | np.ndarray) -> float:
+    """The exact two-sided sign-flip (permutation) p-value of paired differences: H0, each sign equally likely.
+
+    Every one of the 2^n sign patterns is enumerated; p is the share whose |sum| is at least the observed one.
+    With n pairs the smallest p is 2 / 2^n (0.25 at n = 3, 0.0625 at n = 5).
+    """
+    d = np.asarray(differences, dtype=np.float64)
+    if d.ndim != 1 or len(d) == 0 or not np.all(np.isfinite(d)):
+        raise ValueError(f"sign_flip_p needs a non-empty 1-d array of finite differences, got {d!r}")
+    if len(d) > 20:
+        raise ValueError(f"sign_flip_p enumerates 2^n patterns; n = {len(d)} is too many (at most 20)")
+    signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * len(d), indexing="ij")).reshape(len(d), -1)
+    sums = np.abs(d @ signs)
+    return float(np.mean(sums >= abs(d.sum()) - 1e-9 * max(1.0, float(np.abs(d).sum()))))
+
+
+def _own_metrics(r: TrainResult) -> dict[str, float]:
+    return {"test reward": r.test_return, "mean abs(F) (N)": float(np.mean(r.extras["test_mean_abs_force"]))}
+
+
+def own_rows(ref: list[TrainResult], mine: list[TrainResult]) -> list[dict[str, Any]]:
+    """Seed by seed: each arm's test reward and mean |F|, and the chosen arm minus the reference."""
+    rows = []
+    for seed, r0, r1 in zip(own_budget().seeds, ref, mine, strict=True):
+        a, b = _own_metrics(r0), _own_metrics(r1)
+        rows.append({"seed": seed, "test reward, reference": a["test reward"], "test reward, yours": b["test reward"],
+                     "difference": b["test reward"] - a["test reward"], "mean abs(F), reference (N)":
+                     a["mean abs(F) (N)"], "mean abs(F), yours (N)": b["mean abs(F) (N)"],
+                     "difference (N)": b["mean abs(F) (N)"] - a["mean abs(F) (N)"]})
+    return rows
+
+
+def own_verdict(rows: list[dict[str, Any]]) -> list[str]:
+    """One line per measure: on how many seeds the chosen arm is above the reference, and the paired p-value."""
+    lines = []
+    for what, key in (("test reward", "difference"), ("mean abs(F)", "difference (N)")):
+        d = np.array([r[key] for r in rows])
+        p = sign_flip_p(d)
+        lines.append(f"{what}: yours higher on {int(np.sum(d > 0))} of {len(d)} seeds, lower on {int(np.sum(d < 0))}; "
+                     f"median difference {np.median(d):+.3g}; exact paired sign-flip p = {p:.3g} "
+                     f"(the smallest {len(d)} pairs can give is {2 / 2 ** len(d):.3g})")
+    return lines
 
 
 # ----------------------------------------------------- registered for the report
