@@ -97,6 +97,12 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          ["its 95 % bootstrap interval", "IQM [95 % interval]"]),
         (ILLUSTRATION, ["Requests of 1.2 N and 6 N", "rounds to exactly 1", "a request of 25 N"]),
         ("the exercise check's inputs (helpers/checks)", ["up to 50 in float32 and 400 in float64"]),
+        ("a rubric's points (the grading convention)", ["**Rubric** (1 point)", "**Rubric** (2 points)",
+                                                        "**Rubric** (4 points)", "1 point:"]),
+        (BUDGET + ": the study's seeds and penalty coefficients",
+         ["(seeds 0-4, in seed order)", "sweep (0.02, 0.05, 0.2)", "force at 0.02, survival lost at 0.05 and 0.2"]),
+        ("closed form: the exact sign-flip test's smallest two-sided p on n pairs is 2/2^n, against the 5 % level",
+         ["is 0.25 (all three", "five, 0.0625: neither can reach the 5 % level", "cannot go below 0.25"]),
         (PRINTED + " (the quadrature and the comparison of section 2)",
          ["integrates to 1.0000 by quadrature (the uncorrected one to 1.124 or 0.324)",
           "the difference printed above is 0"]),
@@ -188,10 +194,10 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
                           "t('02_lr_sweep', {'variant': '(c) normalised returns', 'lr': '0.005'}, 'median grad norm')"),
     ],
     "03": [
-        ("clips 76 %", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s)', 'clipped steps in training')"),
+        ("clipped 76 %", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s)', 'clipped steps in training')"),
         ("course's baseline, 77 %)", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, b = 20 (course)', "
                                      "'clipped steps in training')"),
-        ("still had 72 % of its", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s), learned sigma', "
+        ("still had 72 % of an", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s), learned sigma', "
                                   "'clipped steps in training')"),
         ("(on average 10 % of an episode's steps", "100 * t('03_bounding', 'Gaussian, bound 1 -> 10 N (curriculum)', "
                                         "'clipped steps in training')"),
