@@ -504,6 +504,7 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "float32": ('return np.float32(reward - coef * info["force"] ** 2)', None),
         "an array of one": ('return np.array([reward - coef * info["force"] ** 2])', "return one number"),
         "atleast_1d": ('return reward - coef * np.atleast_1d(info["force"]) ** 2', "return one number"),
+        "the reward taken as 1": ('return 1.0 - coef * info["force"] ** 2', "survival reward is one"),
     },
     "log_softmax": {
         "solution": (None, None),
