@@ -46,7 +46,6 @@ from torch.distributions import Normal
 
 import helpers.reinforce as R
 from helpers.envs import make
-from helpers.optim import Adam
 from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.returns import discounted_returns
@@ -163,10 +162,8 @@ def clocked(totals: dict[str, float]) -> Iterator[None]:
     per-step loop, so a clocked run should cost about what an unclocked one does: the breakdown prints both."""
     clock = Clock(totals)
 
-    class ClockedAdam(Adam):
-        zero_grad = clock("Adam.zero_grad", Adam.zero_grad)
-        step = clock("Adam.step", Adam.step)
-
+    adam = torch.optim.Adam
+    adam_methods = {"zero_grad": adam.zero_grad, "step": adam.step}
     make_policy = R.make_policy
 
     def make_clocked_policy(*args, **kwargs):
@@ -175,17 +172,21 @@ def clocked(totals: dict[str, float]) -> Iterator[None]:
             setattr(policy, name, clock(f"policy.{name}", getattr(policy, name)))
         return policy
 
-    saved = {name: getattr(R, name) for name in (*PIECES, "Adam", "make_policy")}
+    saved = {name: getattr(R, name) for name in (*PIECES, "make_policy")}
     backward = torch.Tensor.backward
     try:
         for name in PIECES:
             setattr(R, name, clock(name, saved[name]))
-        R.Adam, R.make_policy = ClockedAdam, make_clocked_policy
+        R.make_policy = make_clocked_policy
+        for name, fn in adam_methods.items():
+            setattr(adam, name, clock(f"Adam.{name}", fn))
         torch.Tensor.backward = clock("backward", backward)
         yield
     finally:
         for name, fn in saved.items():
             setattr(R, name, fn)
+        for name, fn in adam_methods.items():
+            setattr(adam, name, fn)
         torch.Tensor.backward = backward
 
 

@@ -28,6 +28,7 @@ wall seconds compare with those of ``helpers.sb3``.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -35,11 +36,9 @@ import torch
 from tqdm.auto import tqdm
 
 from helpers import seeds
-from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator
-from helpers.optim import Adam
+from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator, course_test
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
-from helpers.reinforce import test_policy
 from helpers.results import TrainResult
 from helpers.wrappers import make_env
 
@@ -233,11 +232,11 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     env = make_env(config.env_id, config.env_kwargs, config.wrappers)
-    n_obs = int(np.prod(env.observation_space.shape))
+    n_obs = int(np.prod(env.observation_space.shape or ()))
     policy = make_policy(config.policy, n_obs=n_obs, **config.policy_kwargs)
     critic = ValueBaseline(n_obs, config.critic_hidden)
-    actor_opt = Adam(policy.parameters(), lr=config.lr)  # torch.optim.Adam's update, bit for bit (helpers.optim)
-    critic_opt = Adam(critic.parameters(), lr=config.critic_lr)
+    actor_opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    critic_opt = torch.optim.Adam(critic.parameters(), lr=config.critic_lr)
     eval_env = make_env(config.env_id, config.env_kwargs, config.wrappers)
     evaluator = Evaluator(EvalEpisodes(eval_env, config.eval_episodes, seed=seeds.evaluation(seed)), config.eval_every,
                           target=config.target)
@@ -266,7 +265,8 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
 
         log["critic_losses"].append(float(critic_loss.detach()))
         log["values"].append(float(critic_values_mean(critic, batch)))
-        log["sigmas"].append(float(policy.log_sigma.detach().exp()) if hasattr(policy, "log_sigma") else float("nan"))
+        log_sigma = getattr(policy, "log_sigma", None)
+        log["sigmas"].append(float(log_sigma.detach().exp()) if isinstance(log_sigma, torch.Tensor) else float("nan"))
         now = evaluator.seconds()
         for ret, length in collector.finished[n_done:]:
             log["returns"].append(ret)
@@ -283,9 +283,9 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     eval_env.close()
     env.close()
 
-    test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
-                       seed) if config.test_episodes else np.array([])
+    make = partial(make_env, config.env_id, config.env_kwargs, config.wrappers)
+    test = course_test(make, policy, config.test_episodes, seed) if config.test_episodes else np.array([])
     extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
-    return TrainResult(steps=steps, seconds=train_seconds, returns=log["returns"], lengths=log["lengths"],
-                       evaluations=evaluator.evaluations, test_returns=test.tolist(),
-                       extras={**extras, "stop_reason": stop_reason})
+    return TrainResult(steps=steps, seconds=train_seconds, returns=log["returns"],
+                       lengths=[int(n) for n in log["lengths"]], evaluations=evaluator.evaluations,
+                       test_returns=test.tolist(), extras={**extras, "stop_reason": stop_reason})

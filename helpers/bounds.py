@@ -21,7 +21,7 @@ episode index, ``B_k = start + (end - start) min(k / episodes, 1)``; it counts
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -123,7 +123,7 @@ class ForceCurriculum(gym.Wrapper):
         obs, info = self.env.reset(**kwargs)
         return obs, {**info, "bound": self.bound, "episode": self.episode}
 
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         if self.resets == 0:
             raise RuntimeError("call reset() before step()")
         arr = np.asarray(action, dtype=np.float64)

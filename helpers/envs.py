@@ -188,9 +188,9 @@ def draw_cartpole(
     img[track_y : track_y + 2, :, :] = 0
     # the failure limits
     for lim in (-x_threshold, x_threshold):
-        px = int(width / 2 + lim * scale)
-        if 0 <= px < width:
-            img[track_y - 30 : track_y, max(px - 1, 0) : px + 1] = (200, 60, 60)
+        lx = int(width / 2 + lim * scale)
+        if 0 <= lx < width:
+            img[track_y - 30 : track_y, max(lx - 1, 0) : lx + 1] = (200, 60, 60)
     cart_w, cart_h = 50, 30
     cx = int(width / 2 + x * scale)
     x0, x1 = max(cx - cart_w // 2, 0), min(cx + cart_w // 2, width)

@@ -12,9 +12,9 @@ length (the return summed step by step, in the order of the steps); its
 ``on_reset``/``on_step`` callbacks let a caller keep what it needs of each step
 (``helpers.rollout.rollout`` keeps states and forces, ``helpers.bounds`` the
 work). :func:`evaluate` is the course's test of a run, episode i from
-``reset(seed=helpers.seeds.test(seed, i))``. :class:`Evaluator` evaluates every ``every`` env steps
-during training, with a clock that stops meanwhile, and writes the curve into a
-``helpers.results.Evaluations``; its episodes come from :class:`EvalEpisodes`
+``reset(seed=helpers.seeds.test(seed, i))`` (:func:`course_test`: on a fresh env, once training ends).
+:class:`Evaluator` evaluates every ``every`` env steps during training, with a clock that stops meanwhile, and
+writes the curve into a ``helpers.results.Evaluations``; its episodes come from :class:`EvalEpisodes`
 (one env seeded once, whose random stream runs on, as SB3's ``EvalCallback``
 does) or from any function of the policy that returns episode returns
 (``helpers.sb3`` passes SB3's batched ``evaluate_policy``).
@@ -118,6 +118,16 @@ def evaluate(env: gym.Env, policy: Any, episodes: int, seed: int) -> np.ndarray:
     """
     return np.array([run_episode(env, policy, seed=s).ret for s in seeds.first("test", seed, episodes)],
                     dtype=np.float64)
+
+
+def course_test(make_env: Callable[[], gym.Env], policy: Any, episodes: int, seed: int) -> np.ndarray:
+    """``evaluate`` on a fresh env from ``make_env()``, closed afterwards: what a trainer does once its training ends
+    (the course's test of the final policy, ``episodes`` deterministic episodes of run ``seed``)."""
+    env = make_env()
+    try:
+        return evaluate(env, policy, episodes, seed)
+    finally:
+        env.close()
 
 
 class EvalEpisodes:

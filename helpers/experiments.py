@@ -263,7 +263,7 @@ def run(
     bar = tqdm(total=len(jobs), initial=len(results), desc=name, disable=not progress)
     while len(results) < len(jobs):
         todo = [i for i in range(len(jobs)) if i not in results]
-        mine = [i for i in todo if paths[i] is None or claim(paths[i])]
+        mine = [i for i in todo if (path := paths[i]) is None or claim(path)]
         SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in mine)
         try:
             workers = 1 if len(mine) == 1 else (budget(fast=1, full=-1) if n_jobs is None else n_jobs)
@@ -274,8 +274,8 @@ def run(
                 bar.update(1)
         finally:
             for i in mine:
-                if paths[i] is not None:
-                    release(paths[i])
+                if (path := paths[i]) is not None:
+                    release(path)
         theirs = [i for i in todo if i not in results]
         if theirs:
             print(f"{name}: waiting for {len(theirs)} runs another process is computing", file=sys.stderr, flush=True)

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.typing import RcKeyType
 
 COLORS = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"]
 """Okabe-Ito colours (colour-blind safe)."""
@@ -24,7 +26,7 @@ MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
 RETURN_YLIM = (0, 520)
 """The y range of an axis of episode returns: 0 to just above CartPole's 500-step time limit."""
 
-STYLE: dict[str, object] = {
+STYLE: dict[RcKeyType, Any] = {
     "figure.dpi": 100,
     "savefig.dpi": 150,
     "axes.grid": True,
@@ -56,9 +58,9 @@ def style(i: int) -> dict:
 
 def running_mean(x: Sequence[float], window: int = 100) -> np.ndarray:
     """Mean of the last ``window`` values at each index (fewer at the start), as the course plots."""
-    x = np.asarray(x, dtype=np.float64)
-    c = np.cumsum(np.insert(x, 0, 0.0))
-    idx = np.arange(1, len(x) + 1)
+    values = np.asarray(x, dtype=np.float64)
+    c = np.cumsum(np.insert(values, 0, 0.0))
+    idx = np.arange(1, len(values) + 1)
     lo = np.maximum(idx - window, 0)
     return (c[idx] - c[lo]) / (idx - lo)
 

@@ -33,94 +33,44 @@ def _relu(h: np.ndarray) -> np.ndarray:
     return np.maximum(h, 0.0)
 
 
-def _relu_(h: np.ndarray) -> np.ndarray:
-    """ReLU in place, on an array the forward pass has just made."""
-    return np.maximum(h, 0.0, out=h)
-
-
-def _tanh_(h: np.ndarray) -> np.ndarray:
-    """tanh in place, on an array the forward pass has just made."""
-    return np.tanh(h, out=h)
-
-
-def _host(t: torch.Tensor) -> np.ndarray:
-    """The tensor's values as a numpy array, without a copy when it is on the CPU."""
-    t = t.detach()
-    return (t if t.device.type == "cpu" else t.cpu()).numpy()
-
-
 def _float64(t: torch.Tensor) -> np.ndarray:
-    return _host(t).astype(np.float64)
+    """A tensor's values as a float64 numpy array (a copy)."""
+    return t.detach().cpu().numpy().astype(np.float64)
 
 
 class NumpyMLP:
     """A numpy copy of an ``nn.Sequential`` of ``Linear``/``ReLU``/``Tanh`` layers (float64), for one input ``(n,)``.
 
-    ``layers`` holds ``(W, b)`` for each ``Linear`` and a function for each
-    activation. Acting is the inner loop of every trainer, so the forward pass
-    is lean: ``W.dot(x) + b`` (the same BLAS product as ``W @ x``, bit for bit,
-    at about half the call overhead), each activation in place on the array the
-    ``Linear`` has just made. ``refresh()`` copies the network's current weights
-    into the same arrays (a policy's ``sync``, once per update).
+    Acting is the inner loop of every trainer: one forward pass per env step. Through torch, each pass builds
+    tensors and dispatches a handful of kernels; the same pass in numpy on a ``(n,)`` array costs a fraction of
+    that, and the episode's log-probabilities are computed afterwards in one batched torch call, where the gradient
+    comes from (notebook 02, section 5). ``layers`` holds ``(W, b)`` for each ``Linear`` and a function for each
+    activation; ``refresh()`` copies the network's current weights (a policy's ``sync``, once per update).
     """
 
+    ACTIVATIONS: dict[type[nn.Module], Callable[[np.ndarray], np.ndarray]] = {nn.ReLU: _relu, nn.Tanh: np.tanh}
+
     def __init__(self, net: nn.Sequential) -> None:
-        self.layers: list[tuple[np.ndarray, np.ndarray] | Callable[[np.ndarray], np.ndarray]] = []
-        self._linears: list[tuple[nn.Linear, np.ndarray, np.ndarray]] = []
         for layer in net:
-            if isinstance(layer, nn.Linear):
-                if layer.bias is None:
-                    raise TypeError("NumpyMLP copies Linear layers with a bias only")
-                w, b = _float64(layer.weight), _float64(layer.bias)
-                self.layers.append((w, b))
-                self._linears.append((layer, w, b))
-            elif isinstance(layer, nn.ReLU):
-                self.layers.append(_relu)
-            elif isinstance(layer, nn.Tanh):
-                self.layers.append(np.tanh)
-            else:
+            if isinstance(layer, nn.Linear) and layer.bias is None:
+                raise TypeError("NumpyMLP copies Linear layers with a bias only")
+            if not isinstance(layer, nn.Linear) and type(layer) not in self.ACTIVATIONS:
                 raise TypeError(f"NumpyMLP cannot copy a {type(layer).__name__} layer")
-        # the parameters themselves, for the memory check of every refresh (a Module attribute costs a lookup)
-        self._params = [t for layer, _, _ in self._linears for t in (layer.weight, layer.bias)]
-        self._ptrs: list[int] = []
-        self._sources: list[tuple[np.ndarray, np.ndarray]] = []
-        # the same layers for the forward pass: activations before the first Linear (which must not write
-        # into the caller's array), then (W, b, the activations after it, in place)
-        self._head: list[Callable[[np.ndarray], np.ndarray]] = []
-        self._steps: list[tuple[np.ndarray, np.ndarray, list[Callable[[np.ndarray], np.ndarray]]]] = []
-        for copied in self.layers:
-            if isinstance(copied, tuple):
-                self._steps.append((copied[0], copied[1], []))
-            elif self._steps:
-                self._steps[-1][2].append(_relu_ if copied is _relu else _tanh_)
-            else:
-                self._head.append(copied)
+        self.net = net
+        self.layers: list[tuple[np.ndarray, np.ndarray] | Callable[[np.ndarray], np.ndarray]] = []
+        self.refresh()
 
     def refresh(self) -> None:
-        """Copy the current weights of the copied network into this copy's arrays, in place (float32 -> float64,
-        exactly as a new copy would convert them).
-
-        The weights are read through numpy views of the parameters' memory, made once (``_sources``) and made
-        again only if a parameter's memory has moved (``param.data = ...``, a move to another device)."""
-        for (_, w, b), (weight, bias) in zip(self._linears, self._sources_now(), strict=True):
-            np.copyto(w, weight)
-            np.copyto(b, bias)
-
-    def _sources_now(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """The numpy views of each Linear's (weight, bias), remade if a parameter's memory has moved."""
-        ptrs = [t.data_ptr() for t in self._params]
-        if ptrs != self._ptrs:
-            self._sources = [(_host(layer.weight), _host(layer.bias)) for layer, _, _ in self._linears]
-            self._ptrs = ptrs
-        return self._sources
+        """Copy the network's current weights (float32 -> float64)."""
+        self.layers = [
+            (_float64(layer.weight), _float64(layer.bias)) if isinstance(layer, nn.Linear)
+            else self.ACTIVATIONS[type(layer)]
+            for layer in self.net
+        ]
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        for act in self._head:
-            x = act(x)
-        for w, b, acts in self._steps:
-            x = w.dot(x) + b
-            for act in acts:
-                x = act(x)
+        for layer in self.layers:
+            x = layer[0] @ x + layer[1] if isinstance(layer, tuple) else layer(x)
         return x
 
 
@@ -144,13 +94,13 @@ def mlp(n_in: int, hidden: int, n_out: int, init: str = "normal") -> nn.Sequenti
 class Policy(nn.Module):
     """Base class: see the module docstring for the interface."""
 
-    def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray | int]:
         raise NotImplementedError
 
     def log_prob(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
 
-    def deterministic(self, obs: np.ndarray) -> np.ndarray:
+    def deterministic(self, obs: np.ndarray) -> np.ndarray | int:
         raise NotImplementedError
 
     def sync(self) -> None:

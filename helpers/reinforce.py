@@ -36,6 +36,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -44,8 +45,7 @@ from torch import nn
 from tqdm.auto import tqdm
 
 from helpers import seeds
-from helpers.evaluation import evaluate
-from helpers.optim import Adam
+from helpers.evaluation import course_test
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
 from helpers.results import TrainResult
@@ -175,17 +175,6 @@ def reinforce_loss(
     return -(log_probs * w).mean()
 
 
-def test_policy(policy: Policy, env_id: str, env_kwargs: dict, wrappers: tuple, episodes: int, seed: int) -> np.ndarray:
-    """Returns of ``episodes`` deterministic episodes (action = the policy's mean), the course's test of run ``seed``.
-
-    ``helpers.evaluation.evaluate`` on a fresh env: episode i from ``reset(seed=helpers.seeds.test(seed, i))``.
-    """
-    env = make_env(env_id, env_kwargs, wrappers)
-    out = evaluate(env, policy, episodes, seed)
-    env.close()
-    return out
-
-
 RECORDS = ("returns", "lengths", "grad_norms", "mean_abs_requested_force", "mean_abs_applied_force", "clip_fraction")
 """The per-episode lists of ``train``'s result (the policy's ``diagnostics`` add their own keys after these)."""
 
@@ -209,7 +198,7 @@ def collect_episode(
     return states, zs, rewards, infos
 
 
-def value_step(value: ValueBaseline, value_opt: Adam, states_t: torch.Tensor,
+def value_step(value: ValueBaseline, value_opt: torch.optim.Optimizer, states_t: torch.Tensor,
                G: np.ndarray) -> torch.Tensor:
     """One Adam step of the critic on mean_t (G_t - V_w(S_t))^2; the values ``V_w(S_t) (T,)`` from before it."""
     values = value(states_t)
@@ -221,21 +210,11 @@ def value_step(value: ValueBaseline, value_opt: Adam, states_t: torch.Tensor,
 
 
 def grad_norm(module: nn.Module) -> float:
-    """The L2 norm of the gradient, sqrt(sum over the parameters p of ||grad p||^2), in the parameters' float32.
-
-    The squares of all the gradients in one call (``_foreach_pow``, torch's ``grad**2`` on each, bit for bit) and
-    torch's sum of each; then the sum of those as ``torch.sqrt(sum((p.grad**2).sum() ...))`` takes it (float32
-    additions from the first parameter on) in numpy's float32 scalars, which round each addition as torch does at a
-    fraction of torch's cost per call; the square root in torch (its float32 sqrt is not numpy's, bit for bit).
-    """
+    """The L2 norm of the gradient over all parameters, sqrt(sum_p ||grad p||^2) (``torch.nn.utils.get_total_norm``)."""
     grads = [p.grad for p in module.parameters() if p.grad is not None]
     if not grads:
         raise ValueError("grad_norm: no parameter has a gradient (call backward() first)")
-    sums = torch.stack([sq.sum() for sq in torch._foreach_pow(grads, 2)]).numpy()  # (number of parameters,) float32
-    total = sums[0]
-    for s in sums[1:]:
-        total = total + s  # np.float32 + np.float32: one float32 addition, as torch's
-    return float(torch.sqrt(torch.from_numpy(np.asarray(total))))
+    return float(torch.nn.utils.get_total_norm(grads))
 
 
 def record_episode(log: dict[str, list[float]], rewards: list[float], infos: list[dict[str, Any]], norm: float,
@@ -247,12 +226,12 @@ def record_episode(log: dict[str, list[float]], rewards: list[float], infos: lis
     log["lengths"].append(len(rewards))
     log["grad_norms"].append(norm)
     forced = [info for info in infos if "force" in info]
-    if forced:  # the means as np.mean takes them (the sum, then / n), at less call overhead
+    if forced:
         req = np.abs([info["requested_force"] for info in forced])
         app = np.abs([info["force"] for info in forced])
-        log["mean_abs_requested_force"].append(float(req.sum() / len(req)))
-        log["mean_abs_applied_force"].append(float(app.sum() / len(app)))
-        log["clip_fraction"].append(np.count_nonzero(req != app) / len(req))
+        log["mean_abs_requested_force"].append(float(np.mean(req)))
+        log["mean_abs_applied_force"].append(float(np.mean(app)))
+        log["clip_fraction"].append(float(np.mean(req != app)))
     for key, val in diagnostics.items():
         log.setdefault(key, []).append(val)
     return {"return": ret, "length": len(rewards), "grad_norm": norm}
@@ -290,13 +269,14 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     rng = np.random.default_rng(seed)
     env = make_env(config.env_id, config.env_kwargs, config.wrappers)
     env.action_space.seed(seed)
-    n_obs = int(np.prod(env.observation_space.shape))
+    n_obs = int(np.prod(env.observation_space.shape or ()))
     policy = make_policy(config.policy, n_obs=n_obs, **config.policy_kwargs)
-    opt = Adam(policy.parameters(), lr=config.lr)  # torch.optim.Adam's update, bit for bit, faster per call
-    value = value_opt = None
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    value: ValueBaseline | None = None
+    value_opt: torch.optim.Optimizer | None = None
     if config.baseline == "value":
         value = ValueBaseline(n_obs)
-        value_opt = Adam(value.parameters(), lr=config.value_lr)
+        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
 
     log: dict[str, list[float]] = {key: [] for key in RECORDS}
     t0 = time.perf_counter()
@@ -307,7 +287,9 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
         G = discounted_returns(rewards, config.gamma)  # eq. (1), the returns-to-go G_t, (T,)
         states_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)  # (T, n)
         zs_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)  # (T, d)
-        values = value_step(value, value_opt, states_t, G) if value is not None else None  # (d): V_w(S_t), (T,)
+        values = None
+        if value is not None and value_opt is not None:  # (d): one step of the critic; V_w(S_t) from before it
+            values = value_step(value, value_opt, states_t, G)  # (T,)
         loss = reinforce_loss(policy.log_prob(states_t, zs_t), G, config.baseline,
                               config.baseline_value, values, policy.importance_weights(states_t, zs_t))  # eq. (2)
         diagnostics = policy.diagnostics(states_t, zs_t)  # of the policy that acted, before its step
@@ -330,8 +312,8 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     train_seconds = time.perf_counter() - t0 - hook_seconds
     env.close()
 
-    test = test_policy(policy, config.env_id, config.env_kwargs, config.wrappers, config.test_episodes,
-                       seed) if config.test_episodes else np.array([])
+    make = partial(make_env, config.env_id, config.env_kwargs, config.wrappers)
+    test = course_test(make, policy, config.test_episodes, seed) if config.test_episodes else np.array([])
     extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
     return TrainResult(steps=int(np.sum(log["lengths"])), seconds=train_seconds, returns=log["returns"],
-                       lengths=log["lengths"], test_returns=test.tolist(), extras=extras)
+                       lengths=[int(n) for n in log["lengths"]], test_returns=test.tolist(), extras=extras)

@@ -20,19 +20,12 @@ def discounted_returns(rewards: np.ndarray | list[float], gamma: float) -> np.nd
     r = np.asarray(rewards, dtype=np.float64)
     if r.ndim != 1:
         raise ValueError(f"rewards must be one episode, shape (T,), got shape {r.shape}")
-    if type(gamma) is not float:  # e.g. a numpy scalar: numpy's promotion rules, step by step
-        out = np.empty_like(r)
-        g = 0.0
-        for t in range(len(r) - 1, -1, -1):
-            g = r[t] + gamma * g
-            out[t] = g
-        return out
-    # the same recursion on Python floats (the same IEEE operations as on float64 scalars, at half the cost)
-    out_list, g = r.tolist(), 0.0
-    for t in range(len(out_list) - 1, -1, -1):
-        g = out_list[t] + gamma * g
-        out_list[t] = g
-    return np.array(out_list, dtype=np.float64)
+    gamma = float(gamma)
+    out, g = r.tolist(), 0.0  # Python floats: the same IEEE operations as float64 scalars, faster per step
+    for t in range(len(out) - 1, -1, -1):
+        g = out[t] + gamma * g
+        out[t] = g
+    return np.array(out, dtype=np.float64)
 
 
 NORMALISE_EPS = 1e-8

@@ -88,7 +88,7 @@ def rollout(
     def start(obs: np.ndarray, _info: dict[str, Any]) -> None:
         states.append(obs)
         if render:
-            frames.append(env.render())
+            frames.append(np.asarray(env.render()))
 
     def record(_obs: np.ndarray, action: Any, reward: float, next_obs: np.ndarray, info: dict[str, Any]) -> None:
         a = float(np.asarray(action).reshape(-1)[0])
@@ -97,7 +97,7 @@ def rollout(
         forces.append(float(info.get("force", a)))
         rewards.append(reward)
         if render:
-            frames.append(env.render())
+            frames.append(np.asarray(env.render()))
 
     end = run_episode(env, policy, seed, options=options, max_steps=max_steps, on_reset=start, on_step=record)
     return Episode(

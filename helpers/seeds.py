@@ -47,9 +47,10 @@ STREAMS: dict[str, int] = {"test": 10_000, "evaluation": 20_000, "probe": 30_000
 def _check(name: str, value: object, bound: int) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise ValueError(f"{name} must be an integer in [0, {bound}), got {value!r}")
-    if not 0 <= value < bound:
+    number = int(value)
+    if not 0 <= number < bound:
         raise ValueError(f"{name} must be in [0, {bound}) so that no two seed streams overlap, got {value}")
-    return int(value)
+    return number
 
 
 def seed_of(stream: str, seed: int, i: int = 0) -> int:

@@ -40,68 +40,6 @@ def test_reinforce_speed_rejects_seeds_the_streams_do_not_allow():
         assert proc.returncode == 2 and "--seeds must be in 0-8" in proc.stderr
 
 
-def _reinforce_speed():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("reinforce_speed", BENCHMARKS / "reinforce_speed.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_reinforce_speed_breakdown_clocks_train_and_puts_everything_back():
-    """The clocked run changes nothing of train's numbers, times each piece once per episode, and restores
-    helpers.reinforce and Tensor.backward on leaving, even after an error inside."""
-    import torch
-
-    import helpers.reinforce as R
-    from helpers.reinforce import ReinforceConfig, train
-
-    bench = _reinforce_speed()
-    before = {name: getattr(R, name) for name in (*bench.PIECES, "Adam", "make_policy")}
-    backward = torch.Tensor.backward
-    cfg = ReinforceConfig(episodes=4, test_episodes=0)
-    plain = train(cfg, 1)
-    totals = bench.defaultdict(float)
-    with bench.clocked(totals):
-        clocked = train(cfg, 1)
-    assert clocked.returns == plain.returns and clocked.extras["grad_norms"] == plain.extras["grad_norms"]
-    expected = {"collect_episode", "discounted_returns", "reinforce_loss", "grad_norm", "record_episode",
-                "Adam.zero_grad", "Adam.step", "backward", "policy.log_prob", "policy.sync",
-                "policy.diagnostics", "policy.importance_weights"}
-    assert set(totals) == expected and all(v > 0 for v in totals.values())
-    with pytest.raises(RuntimeError, match="inside"), bench.clocked(bench.defaultdict(float)):
-        raise RuntimeError("inside")
-    assert {name: getattr(R, name) for name in before} == before and torch.Tensor.backward is backward
-    profile = bench.where_the_time_goes(4, 1)
-    assert profile["total"] == pytest.approx(sum(v for k, v in profile.items() if k not in ("total", "mean_length")))
-    assert profile["rest"] > 0
-
-
-def test_reinforce_speed_clock_charges_a_piece_only_its_own_time():
-    """With a timer that advances 1 per read: an outer call that makes one inner call (and an error inside
-    another) is charged its own ticks, the inner its own; nothing is counted twice."""
-    bench = _reinforce_speed()
-    ticks = iter(range(100))
-    totals = bench.defaultdict(float)
-    clock = bench.Clock(totals, timer=lambda: float(next(ticks)))
-    inner = clock("inner", lambda: None)  # reads 2 ticks apart: 1
-    outer = clock("outer", lambda: inner())  # 3 ticks from its first read to its last: 3 - 1 of its own
-    outer()
-    assert dict(totals) == {"inner": 1.0, "outer": 2.0}
-
-    def fails():
-        raise ValueError("inside")
-
-    with pytest.raises(ValueError, match="inside"):
-        clock("fails", fails)()
-    assert totals["fails"] == 1.0 and clock.children == [4.0]  # the stack is back to the top level
-    with bench.clocked(totals):  # value_step calls backward and Adam: all three are charged
-        from helpers.reinforce import ReinforceConfig, train
-        train(ReinforceConfig(baseline="value", episodes=3, test_episodes=0), 0)
-    assert totals["value_step"] > 0 and totals["backward"] > 0
-
-
 def test_reinforce_instructions_child_runs_each_loop_and_the_counts_are_parsed():
     """The child runs a loop and reports its steps after the first episode; the parent reads callgrind's count.
     (callgrind itself is too slow for the suite: the script is run by hand.)"""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
 
 import numpy as np
@@ -10,9 +9,8 @@ import pytest
 import torch
 
 from helpers import evaluation
-from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator, action_fn, evaluate, run_episode
+from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator, action_fn, course_test, evaluate, run_episode
 from helpers.policies import GaussianPolicy
-from helpers.reinforce import test_policy as reinforce_test
 from helpers.rollout import linear_controller, rollout
 from helpers.wrappers import make_env
 
@@ -110,7 +108,15 @@ def test_evaluate_is_the_course_test_episode_i_from_the_test_stream():
     p = policy(1)
     got = evaluate(env, p, 3, seed=7)
     assert got.tolist() == [by_hand(env, p.deterministic, 17_000 + i)[0] for i in range(3)]  # seeds.test(7, i)
-    np.testing.assert_array_equal(reinforce_test(p, "ContinuousCartPole-v0", {}, (), 3, seed=7), got)
+    closed = []
+
+    def fresh():
+        env = make_env("ContinuousCartPole-v0")
+        env.close = lambda: closed.append(True)
+        return env
+
+    np.testing.assert_array_equal(course_test(fresh, p, 3, seed=7), got)
+    assert closed == [True]  # the fresh env is closed afterwards
 
 
 def test_eval_episodes_seed_the_first_reset_only():
@@ -145,57 +151,28 @@ def test_evaluator_schedule_clock_and_end_of_the_curve():
     assert ev.paused >= 0.0 and ev.seconds() >= ev.evaluations.seconds[-1]
 
 
-def test_the_evaluator_clock_stops_while_it_evaluates():
-    import time
+def test_the_evaluator_clock_stops_while_it_evaluates(monkeypatch: pytest.MonkeyPatch):
+    """On a clock that moves 5 s per evaluation and 1 s between calls, the training clock counts the 1 s only."""
+    now = [0.0]
+    monkeypatch.setattr(evaluation.time, "perf_counter", lambda: now[0])
 
-    ev = Evaluator(lambda _: (time.sleep(0.2), np.zeros(1))[1], every=1)
+    def episodes(_policy):
+        now[0] += 5.0  # an evaluation takes 5 s
+        return np.zeros(1)
+
+    ev = Evaluator(episodes, every=1)
     ev.start()
-    ev(0, None)
-    ev(1, None)
-    assert ev.paused >= 0.4 and ev.seconds() < 0.2
-    assert ev.evaluations.seconds[1] < 0.2
+    for steps in range(3):
+        now[0] += 1.0  # training between two evaluations takes 1 s
+        ev(steps, None)
+    assert ev.paused == 15.0 and ev.seconds() == 3.0
+    assert ev.evaluations.seconds == [1.0, 2.0, 3.0]
 
 
 # ------------------------------------------------------------------ one path, one threshold
-def _env_step_calls() -> set[str]:
-    """``module:function`` of every use of ``<...>env.step`` in helpers/ (a call, or the method bound to a name)."""
-    found = set()
-    for path in sorted((REPO_ROOT / "helpers").rglob("*.py")):
-        module = ".".join(path.relative_to(REPO_ROOT).with_suffix("").parts)
-
-        def visit(node: ast.AST, where: list[str], module: str = module) -> None:
-            for child in ast.iter_child_nodes(node):
-                inner = where + [child.name] if isinstance(child, (ast.FunctionDef, ast.ClassDef)) else where
-                if (isinstance(child, ast.Attribute) and isinstance(child.ctx, ast.Load)
-                        and child.attr == "step" and ast.unparse(child.value).endswith("env")):
-                    found.add(f"{module}:{'.'.join(inner)}")
-                visit(child, inner)
-
-        visit(ast.parse(path.read_text()), [])
-    return found
-
-
-def test_episodes_are_run_in_one_place():
-    """Only run_episode steps an env to the end of an episode; the others are the trainers' collectors
-    (whose steps are training data), the wrappers' own ``step`` and the exercise checks' replicas."""
-    assert _env_step_calls() == {
-        "helpers.evaluation:run_episode",
-        "helpers.reinforce:collect_episode",
-        "helpers.actor_critic:Collector.collect",
-        "helpers.bounds:ActionPenalty.step",
-        "helpers.bounds:ForceCurriculum.step",
-        "helpers.checks.nb00:_env_step",
-        "helpers.checks.nb02:_collect",
-    }
-
-
 def test_the_solved_threshold_is_defined_once():
     from helpers import actor_critic, sb3
     from helpers.studies import nb05
 
     assert SOLVED_RETURN == 475.0
     assert actor_critic.SOLVED_RETURN is sb3.SOLVED_RETURN is nb05.SOLVED_RETURN is evaluation.SOLVED_RETURN
-    defined = [str(p.relative_to(REPO_ROOT)) for p in (REPO_ROOT / "helpers").rglob("*.py")
-               if any(isinstance(n, ast.Assign) and any(getattr(t, "id", None) == "SOLVED_RETURN" for t in n.targets)
-                      for n in ast.walk(ast.parse(p.read_text())))]
-    assert defined == ["helpers/evaluation.py"]

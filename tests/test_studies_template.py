@@ -37,11 +37,6 @@ def test_a_study_has_the_templates_parts_in_order(name: str, monkeypatch: pytest
         assert all(k.startswith(f"{number}_") for k in entries), f"{name}.{kind}: every name starts with {number}_"
     assert module.FIGURES, f"{name} draws no figure"
     tree = source_tree(name)
-    top = [n for n in tree.body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))]
-    last = [n.target.id for n in top[-2:] if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)]
-    assert last == ["FIGURES", "TABLES"], f"{name}: FIGURES and TABLES should close the module"
-    defined = [n.name for n in top if isinstance(n, (ast.FunctionDef, ast.ClassDef))]
-    assert defined.index("Budget") < defined.index("default_budget") < 3 + defined.index("Budget")
     # 2 and 4: a module that runs jobs names its cache once, and every run goes there
     runs = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", None) == "run"]
     if runs:

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import torch
 from matplotlib.figure import Figure
 
@@ -52,9 +53,10 @@ def baseline_variance_figure() -> Figure:
     """Variance of the single-sample estimate against a constant b, with b* and E[r] marked."""
     r, scores = samples()
     bs = torch.linspace(-5.0, 40.0, 451, dtype=torch.float64)
-    empirical = {p: theory.baseline_variance_curve(scores[:, k], r, bs) for k, p in enumerate(theory.PARAMS)}
-    exact = {p: theory.quadratic_gaussian_variance(bs, **PROBLEM, param=p) for p in theory.PARAMS}
-    marks = {
+    Curves = dict[str, np.ndarray | torch.Tensor]
+    empirical: Curves = {p: theory.baseline_variance_curve(scores[:, k], r, bs) for k, p in enumerate(theory.PARAMS)}
+    exact: Curves = {p: theory.quadratic_gaussian_variance(bs, **PROBLEM, param=p) for p in theory.PARAMS}
+    marks: dict[str, dict[str, float]] = {
         "b*": {p: theory.quadratic_gaussian_optimal_baseline(**PROBLEM, param=p) for p in theory.PARAMS},
         "E[r]": {p: C - (MU - A_STAR) ** 2 - SIGMA**2 for p in theory.PARAMS},
     }
