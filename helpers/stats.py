@@ -9,13 +9,18 @@
   (``scipy.stats.mannwhitneyu`` with every permutation of the seeds), for *independent* samples only;
 * ``time_to_threshold``: the Kaplan-Meier median of a time to a threshold when some seeds never get there
   within their budget (right-censored, ``scipy.stats.ecdf``), instead of a mean over the seeds that did;
-* ``effective_sample_size``: how many of a set of importance-weighted samples a weighted mean really uses.
+* ``effective_sample_size``: how many of a set of importance-weighted samples a weighted mean really uses;
+* for a few seeds (below 10, where a percentile bootstrap does not cover): ``paired`` (arms on the same seeds,
+  the exact Wilcoxon signed-rank test and the seeds where each arm is ahead), ``holm`` (a family of tests),
+  ``median_ci`` (the order-statistic interval for the median, with its exact coverage), ``share_ci``
+  (Clopper-Pearson, for the share of seeds at the ceiling) and ``seeds_needed`` (a power estimate).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -158,3 +163,142 @@ def effective_sample_size(log_weights: np.ndarray) -> float:
     lw = np.asarray(log_weights, dtype=np.float64)
     w = np.exp(lw - lw.max())
     return float(w.sum() ** 2 / (w**2).sum())
+
+
+# ------------------------------------------------------------------------------------------------ small-n statistics
+# Arms trained on the same run seeds share their initial weights, noise and test starts: compare them seed by seed
+# (``paired``); Mann-Whitney (``superiority``) is for disjoint seeds. Intervals for the median come from the order
+# statistics (``median_ci``), shares of seeds from the binomial (``share_ci``); none of them depends on an RNG seed.
+EXACT_SIGN_FLIPS = 12
+"""Up to this many non-zero differences with ties among their sizes, ``paired`` enumerates every sign pattern
+(2**n, exact whatever the ties); without ties, scipy's exact null of the signed-rank statistic (up to 50); else its
+normal approximation, ties corrected."""
+
+
+def _signed_rank_p(d: np.ndarray, enumerate_ties: bool = True) -> tuple[float, str]:
+    """The two-sided Wilcoxon signed-rank p-value of the non-zero differences ``d`` (``scipy.stats.wilcoxon``)."""
+    tied = np.unique(np.abs(d)).size < d.size
+    if d.size < 2 or (not tied and d.size <= 50):
+        return float(stats.wilcoxon(d, method="exact").pvalue), "exact"
+    if tied and enumerate_ties and d.size <= EXACT_SIGN_FLIPS:
+        method = stats.PermutationMethod(n_resamples=np.inf)
+        return float(stats.wilcoxon(d, method=method).pvalue), "exact (every sign pattern)"
+    return float(stats.wilcoxon(d, method="approx").pvalue), "normal approximation"
+
+
+@dataclass(frozen=True)
+class Paired:
+    """A paired comparison of arms A and B on the same seeds: B - A seed by seed."""
+
+    n: int
+    """Seeds compared (pairs)."""
+    ahead: int
+    """Seeds where B scored more than A."""
+    behind: int
+    """Seeds where B scored less than A."""
+    median_difference: float
+    """Median over the seeds of B - A."""
+    p: float
+    """Two-sided p-value of the Wilcoxon signed-rank test (zero differences dropped); 1.0 when all pairs tie."""
+    method: str
+    """How ``p`` was computed: "exact (every sign pattern)", "exact" or "normal approximation"."""
+
+    @property
+    def ties(self) -> int:
+        return self.n - self.ahead - self.behind
+
+
+def paired(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> Paired:
+    """Compare ``b`` with ``a`` seed by seed (``a[i]`` and ``b[i]`` from the same run seed): the seeds where B is
+    ahead and behind, the median difference, and the two-sided Wilcoxon signed-rank p-value
+    (``scipy.stats.wilcoxon``, zero differences dropped: a seed that never learns in either arm says nothing).
+    How the p-value is computed: ``EXACT_SIGN_FLIPS``."""
+    x, y = _values(a, "a"), _values(b, "b")
+    if x.size != y.size:
+        raise ValueError(f"a paired comparison needs one value per seed on each side, got {x.size} and {y.size}")
+    d = y - x
+    nonzero = d[d != 0]
+    ahead, behind = int(np.sum(d > 0)), int(np.sum(d < 0))
+    if nonzero.size == 0:
+        return Paired(int(d.size), 0, 0, 0.0, 1.0, "all pairs tie")
+    p, how = _signed_rank_p(nonzero)
+    return Paired(int(d.size), ahead, behind, float(np.median(d)), min(p, 1.0), how)
+
+
+def holm(pvalues: Sequence[float]) -> list[float]:
+    """Holm's step-down adjustment of a family of p-values (Holm, 1979): the adjusted p-values, in the given order.
+
+    The k-th smallest of m p-values is multiplied by m - k + 1, then made non-decreasing in that order and capped
+    at 1; rejecting every adjusted p below alpha keeps the chance of any false rejection in the family below alpha.
+    """
+    p = np.asarray(pvalues, dtype=np.float64)
+    if p.ndim != 1 or p.size == 0:
+        raise ValueError("holm needs a non-empty list of p-values")
+    if np.any((p < 0) | (p > 1) | ~np.isfinite(p)):
+        raise ValueError(f"p-values must lie in [0, 1], got {p.tolist()}")
+    order = np.argsort(p, kind="stable")
+    m = p.size
+    adjusted = np.minimum(1.0, np.maximum.accumulate((m - np.arange(m)) * p[order]))
+    out = np.empty(m)
+    out[order] = adjusted
+    return out.tolist()
+
+
+def median_ci(x: Sequence[float] | np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:
+    """The distribution-free interval for the median from the order statistics, and its exact coverage.
+
+    [x_(k), x_(n+1-k)] of the sorted seeds covers the median of any continuous distribution with probability
+    1 - 2 P(Binomial(n, 1/2) <= k - 1), whatever the distribution; k is the largest with coverage >= ``confidence``.
+    With too few seeds for that (n <= 5 at 95 %), the widest interval [min, max] and its coverage below
+    ``confidence`` (1 - 2^(1-n): 93.75 % at n = 5, 75 % at n = 3). Returns (low, high, coverage).
+    """
+    arr = np.sort(_values(x))
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    n = arr.size
+    if n == 1:
+        return float(arr[0]), float(arr[0]), 0.0
+    covers = 1 - 2 * stats.binom.cdf(np.arange(n // 2), n, 0.5)  # covers[k - 1]: [x_(k), x_(n+1-k)]'s coverage
+    k = int(np.nonzero(covers >= confidence)[0][-1]) + 1 if covers[0] >= confidence else 1
+    coverage = float(covers[k - 1])
+    return float(arr[k - 1]), float(arr[n - k]), coverage
+
+
+def share_ci(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Clopper-Pearson interval of a share of seeds, ``k`` of ``n`` (e.g. at the 500 ceiling): never below its
+    nominal coverage (``scipy.stats.binomtest(k, n).proportion_ci(method="exact")``). 5 of 5 gives [0.48, 1]."""
+    if isinstance(k, bool) or isinstance(n, bool) or int(k) != k or int(n) != n or not 0 <= k <= n or n < 1:
+        raise ValueError(f"share_ci needs whole numbers 0 <= k <= n, n >= 1; got k={k!r}, n={n!r}")
+    ci = stats.binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+def paired_power(differences: Sequence[float] | np.ndarray, n: int, alpha: float = 0.05, simulations: int = 400,
+                 seed: int = 0) -> float:
+    """The chance that ``paired`` finds p < ``alpha`` on ``n`` seeds, if the seed-by-seed differences B - A were
+    drawn like the observed ``differences`` (resampled with replacement; an optimistic estimate: the observed
+    differences are taken as the truth). Ties among the drawn differences are read with the normal approximation,
+    so that a power curve takes seconds."""
+    d = _values(differences, "differences")
+    if n < 1 or simulations < 1:
+        raise ValueError(f"n and simulations must be positive, got n={n}, simulations={simulations}")
+    rng = np.random.default_rng(seed)
+    hits = 0
+    for _ in range(simulations):
+        draw = rng.choice(d, size=n, replace=True)
+        nonzero = draw[draw != 0]
+        hits += nonzero.size > 0 and _signed_rank_p(nonzero, enumerate_ties=False)[0] < alpha
+    return hits / simulations
+
+
+def seeds_needed(differences: Sequence[float] | np.ndarray, power: float = 0.8, alpha: float = 0.05,
+                 candidates: Sequence[int] = (5, 10, 15, 20, 25, 30, 40, 50, 60, 80, 100), simulations: int = 400,
+                 seed: int = 0) -> int | None:
+    """The fewest seeds among ``candidates`` whose ``paired_power`` reaches ``power`` (None: not even the last):
+    how many seeds a paired claim needs, estimated from the observed differences (``paired_power``'s caveat)."""
+    if not 0 < power < 1:
+        raise ValueError(f"power must be in (0, 1), got {power}")
+    for n in sorted(candidates):
+        if paired_power(differences, n, alpha, simulations, seed) >= power:
+            return int(n)
+    return None

@@ -100,3 +100,133 @@ def test_summary_columns_are_summarise_under_a_table_s_names():
     assert cols == {"return median": s["median"], "return IQM": s["iqm"], "IQM 95% CI low": s["iqm_lo"],
                     "IQM 95% CI high": s["iqm_hi"], "return per seed": "9 / 9 / 9 / 292 / 500"}
     assert cols["return median"] == 9.0 and cols["return IQM"] == (9.0 + 9.0 + 292.0) / 3
+
+
+# ------------------------------------------------------------------------------- paired tests, Holm, small-n intervals
+def _sign_flip_p(d: np.ndarray) -> float:
+    """Brute force: the share of all 2^n sign patterns of the ranks of |d| whose |W+ - n(n+1)/4| is at least the
+    observed one (ties take their mean rank), the two-sided exact Wilcoxon signed-rank p-value."""
+    d = d[d != 0]
+    ranks = np.argsort(np.argsort(np.abs(d), kind="stable"), kind="stable").astype(float) + 1
+    for value in np.unique(np.abs(d)):  # mean ranks for ties
+        same = np.abs(d) == value
+        ranks[same] = ranks[same].mean()
+    centre = ranks.sum() / 2
+    observed = abs(ranks[d > 0].sum() - centre)
+    hits = sum(abs(sum(r for r, s in zip(ranks, signs, strict=True) if s) - centre) >= observed - 1e-9
+               for signs in itertools.product((False, True), repeat=len(d)))
+    return hits / 2 ** len(d)
+
+
+@pytest.mark.parametrize("b_minus_a", [
+    [3.0, 5.0, 1.0, 7.0, 2.0],  # 5 of 5 ahead: 2/32
+    [2.0, 2.0, -2.0, 5.0, 0.0, 5.0, 1.0, -1.0, 4.0],  # ties in size and a zero difference
+    [475.0, -475.0, 475.0, 475.0, 10.0, 0.0, 0.0, 3.0],  # ceiling seeds tie at 475
+    [0.5, -3.0, 2.0, 9.0, -1.0, 4.0, 6.0, 8.0, 7.0, 10.0, 11.0, 12.0, 13.0, 14.0],  # no ties, 14 pairs
+])
+def test_paired_is_the_exact_signed_rank_test(b_minus_a):
+    d = np.array(b_minus_a)
+    a = np.linspace(20.0, 300.0, d.size)
+    res = stats.paired(a, a + d)
+    assert res.p == pytest.approx(_sign_flip_p(d), abs=1e-9)
+    assert (res.n, res.ahead, res.behind, res.ties) == (d.size, int(np.sum(d > 0)), int(np.sum(d < 0)),
+                                                        int(np.sum(d == 0)))
+    assert res.median_difference == pytest.approx(float(np.median(d)))
+    assert stats.paired(a + d, a).p == pytest.approx(res.p)  # two-sided: the order of the arms does not matter
+
+
+def test_paired_at_five_seeds_and_its_edge_cases():
+    assert stats.paired([1, 2, 3, 4, 5], [2, 3, 4, 5, 6]).p == pytest.approx(2 / 32)  # the smallest at n = 5
+    same = stats.paired([25.0, 25.0, 500.0], [25.0, 25.0, 500.0])
+    assert same.p == 1.0 and same.ties == 3
+    with pytest.raises(ValueError, match="one value per seed on each side"):
+        stats.paired([1, 2, 3], [1, 2])
+
+
+def test_paired_is_not_the_unpaired_test():
+    """Seeds that differ a lot from each other, and B a little ahead on every one: paired sees it, Mann-Whitney
+    on the same numbers cannot."""
+    a = np.array([25.0, 60.0, 120.0, 200.0, 310.0, 420.0, 480.0, 30.0, 90.0, 150.0])
+    b = a + np.array([4.0, 6.0, 3.0, 8.0, 5.0, 7.0, 2.0, 9.0, 1.0, 10.0])
+    assert stats.paired(a, b).p < 0.01 < 0.5 < stats.superiority(b, a)[1]
+
+
+def test_holm_adjusts_step_down():
+    assert stats.holm([0.01, 0.04, 0.03, 0.2]) == pytest.approx([0.04, 0.09, 0.09, 0.2])
+    assert stats.holm([0.5]) == [0.5]
+    assert stats.holm([0.3, 0.3, 0.3]) == pytest.approx([0.9, 0.9, 0.9])
+    assert stats.holm([0.01, 0.9, 0.6]) == pytest.approx([0.03, 1.0, 1.0])  # capped at 1, never decreasing
+    for bad in ([], [0.1, 1.5], [float("nan")]):
+        with pytest.raises(ValueError):
+            stats.holm(bad)
+
+
+def test_holm_keeps_the_familywise_error_rate():
+    """Ten true null hypotheses, uniform p-values: at least one adjusted p below 0.05 in at most 5 % of families."""
+    rng = np.random.default_rng(3)
+    families = rng.uniform(size=(4000, 10))
+    any_rejected = np.mean([min(stats.holm(p)) < 0.05 for p in families])
+    assert 0.03 < any_rejected <= 0.05 + 3 * math.sqrt(0.05 * 0.95 / 4000)
+
+
+@pytest.mark.parametrize("n, expected", [(3, (0, 2, 0.75)), (5, (0, 4, 0.9375)), (10, (1, 8, 1 - 22 / 1024)),
+                                         (20, (5, 14, None))])
+def test_median_ci_picks_the_order_statistics(n, expected):
+    lo, hi, coverage = stats.median_ci(np.arange(n, dtype=float))
+    assert (lo, hi) == expected[:2]
+    if expected[2] is not None:
+        assert coverage == pytest.approx(expected[2])
+    assert coverage >= 0.95 or n <= 5
+
+
+@pytest.mark.parametrize("n", [5, 6, 10, 20, 30])
+def test_median_ci_covers_as_it_says_whatever_the_distribution(n):
+    """Simulated: on a skewed, a heavy-tailed and a two-humped continuous distribution, the interval holds the true
+    median as often as its stated exact coverage (within 3 standard errors of 2000 draws)."""
+    rng = np.random.default_rng(n)
+    draws = {
+        "lognormal": (lambda size: rng.lognormal(0.0, 1.0, size), 1.0),
+        "cauchy": (lambda size: rng.standard_cauchy(size), 0.0),
+        "learn or not": (lambda size: np.where(rng.uniform(size=size) < 0.5, rng.normal(30, 5, size),
+                                                rng.normal(400, 50, size)), None),
+    }
+    for name, (draw, median) in draws.items():
+        if median is None:  # the two humps' median: from a large sample
+            median = float(np.median(draw(2_000_000)))
+        reps = 2000
+        hits, coverage = 0, None
+        for _ in range(reps):
+            lo, hi, coverage = stats.median_ci(draw(n))
+            hits += lo <= median <= hi
+        se = math.sqrt(coverage * (1 - coverage) / reps)
+        assert abs(hits / reps - coverage) < 3 * se + 0.005, (name, hits / reps, coverage)
+
+
+def binom_pmf(k: int, n: int, p: float) -> float:
+    return math.comb(n, k) * p**k * (1 - p) ** (n - k)
+
+
+def test_share_ci_is_clopper_pearson():
+    lo, hi = stats.share_ci(5, 5)
+    assert lo == pytest.approx(0.4782, abs=1e-4) and hi == 1.0
+    assert stats.share_ci(0, 5)[0] == 0.0
+    lo, hi = stats.share_ci(3, 10)
+    assert lo == pytest.approx(0.0667, abs=1e-4) and hi == pytest.approx(0.6525, abs=1e-4)
+    for n, share in ((5, 0.5), (8, 0.3), (10, 0.9)):  # exact coverage: the chance of each k times "holds share"
+        intervals = [stats.share_ci(k, n) for k in range(n + 1)]
+        coverage = sum(binom_pmf(k, n, share) for k, (lo, hi) in enumerate(intervals) if lo <= share <= hi)
+        assert coverage >= 0.95, (n, share, coverage)  # never below its nominal coverage
+    for bad in ((6, 5), (-1, 5), (1, 0), (True, 5), (1.5, 5)):
+        with pytest.raises(ValueError, match="whole numbers"):
+            stats.share_ci(*bad)
+
+
+def test_seeds_needed_grows_as_the_effect_shrinks():
+    rng = np.random.default_rng(2)
+    noise = rng.normal(0.0, 1.0, size=30)
+    strong = stats.seeds_needed(noise + 3.0, simulations=200)
+    weak = stats.seeds_needed(noise + 0.5, simulations=200)
+    assert strong is not None and weak is not None and strong <= 10 < weak
+    assert stats.seeds_needed(noise - noise.mean(), simulations=200, candidates=(5, 10, 20)) is None
+    assert stats.paired_power(noise + 3.0, 10, simulations=200) > 0.8 > stats.paired_power(noise + 0.5, 10,
+                                                                                             simulations=200)
