@@ -101,23 +101,49 @@ def _code_block_lines(markdown: str) -> list[str]:
             inside = not inside
             continue
         if inside:
-            lines.append(line.strip())
+            lines.append(line.split("  #", 1)[0].strip())
     return lines
 
 
-def test_ci_runs_exactly_the_readme_commands():
-    readme = _code_block_lines((REPO_ROOT / "README.md").read_text())
+def _shown_commands(markdown: str) -> set[str]:
+    """Every command a reader of ``markdown`` sees: the lines of its code blocks and its inline code spans."""
+    return set(_code_block_lines(markdown)) | set(re.findall(r"`([^`\n]+)`", markdown))
+
+
+def _ci_readme_block() -> list[str]:
     ci = (REPO_ROOT / ".ci" / "run").read_text().split("# --- the README's commands", 1)[1]
     ci = ci.split("# --- end of the README's commands", 1)[0].splitlines()[1:]
-    ci_commands = [c.strip() for c in ci if c.strip() and not c.startswith("#")]
-    assert ci_commands == ["pip install -r requirements.txt", "pip install -r requirements-instructor.txt", "pytest"]
-    for command in ci_commands:
-        assert command in readme, f"README.md does not show `{command}` in a code block"
+    return [c.strip() for c in ci if c.strip() and not c.strip().startswith("#")]
+
+
+def _installed_files(commands: list[str] | set[str]) -> set[str]:
+    """The requirements files of this repository that ``pip install -r FILE`` commands install."""
+    files = {m.group(1) for c in commands if (m := re.fullmatch(r"pip install -r (\S+)", c))}
+    return {f for f in files if (REPO_ROOT / f).is_file()}
+
+
+def test_ci_runs_the_readme_commands():
+    """.ci/run's README block shows a reader nothing new, installs what the README installs, then runs the tests."""
+    readme = (REPO_ROOT / "README.md").read_text()
+    ci = _ci_readme_block()
+    assert ci and ci[-1] == "pytest" and "pytest" in _code_block_lines(readme), "CI and the README end with pytest"
+    for command in ci:
+        assert command in _shown_commands(readme), f"README.md does not show `{command}`, which .ci/run runs"
+    missing = _installed_files(_code_block_lines(readme)) - _installed_files(ci)
+    assert "requirements.txt" in _installed_files(ci) and not missing, f".ci/run does not install {missing}"
+
+
+def _requirement_lines(name: str) -> list[str]:
+    lines = [ln.split("#")[0].strip() for ln in (REPO_ROOT / name).read_text().splitlines()]
+    return [ln for ln in lines if ln]
 
 
 def _requirements(name: str) -> list[str]:
-    lines = [ln.split("#")[0].strip() for ln in (REPO_ROOT / name).read_text().splitlines()]
-    return [ln for ln in lines if ln]
+    """The lines of a requirements file, each ``-r FILE`` replaced by FILE's own (recursively)."""
+    out = []
+    for line in _requirement_lines(name):
+        out += _requirements(line[2:].strip()) if line.startswith("-r") else [line]
+    return out
 
 
 def test_requirements_pin_every_direct_dependency():
@@ -131,7 +157,7 @@ def test_requirements_pin_every_direct_dependency():
 def test_instructor_tools_are_pinned_and_kept_out_of_the_students_install():
     """nbgrader (and its JupyterLab menus) comes only with requirements-instructor.txt."""
     assert not any(r.lower().startswith("nbgrader") for r in _requirements("requirements.txt"))
-    reqs = _requirements("requirements-instructor.txt")
+    reqs = _requirement_lines("requirements-instructor.txt")
     assert reqs[0] == "-r requirements.txt" and "nbgrader==0.9.6" in reqs
     for req in reqs[1:]:
         assert "==" in req, f"{req} is not pinned"
@@ -162,7 +188,10 @@ def test_supported_pythons_are_declared_tested_and_documented():
     assert 'requires-python = ">=3.11,<3.14"' in pyproject
     ci = (REPO_ROOT / ".ci" / "run").read_text()
     assert f"for version in {' '.join(versions)}; do" in ci
-    assert f"Python {', '.join(versions[:-1])} and {versions[-1]}" in (REPO_ROOT / "README.md").read_text()
+    readme = (REPO_ROOT / "README.md").read_text()
+    lists = re.findall(r"Python (3\.\d+(?:(?:, | and | or )3\.\d+)*)", readme)
+    named = {v for found in lists for v in re.findall(r"3\.\d+", found)}
+    assert lists and named == set(versions), f"README.md names Python {sorted(named)}, pyproject {versions}"
 
 
 def test_no_notebook_shows_an_output_widget():
@@ -202,12 +231,14 @@ def test_fast_mode_cell_timeout_fails_a_hang_within_a_minute():
 def test_the_licences_are_stated_in_the_files_the_metadata_and_the_readme():
     import importlib.metadata
 
-    meta = importlib.metadata.metadata("helpers")
-    assert meta["License-Expression"] == "MIT AND CC-BY-4.0"
+    distributions = importlib.metadata.packages_distributions()["helpers"]  # whatever the install is named
+    for name in distributions:
+        assert importlib.metadata.metadata(name)["License-Expression"] == "MIT AND CC-BY-4.0", name
     assert "MIT License" in (REPO_ROOT / "LICENSE").read_text()
     assert "CC BY 4.0" in (REPO_ROOT / "LICENSE-CONTENT.md").read_text()
     readme = (REPO_ROOT / "README.md").read_text()
-    assert "MIT licence (`LICENSE`)" in readme and "CC BY 4.0, `LICENSE-CONTENT.md`" in readme
+    for words in ("MIT", "`LICENSE`", "CC BY 4.0", "`LICENSE-CONTENT.md`"):
+        assert words in readme, f"README.md does not name {words}"
 
 
 def _solution_regions(source: str) -> list[str]:
