@@ -167,30 +167,39 @@ to answer in writing; the package in `helpers/` runs the environment, the traini
 
 ## Install (once)
 
-Python {versions}. In this folder, make a virtual environment and install everything in one command:
+Python {versions}. In this folder, make a virtual environment and activate it:
 
 ```bash
-python3 -m venv .venv && . .venv/bin/activate   # Windows: py -m venv .venv, then .venv\\Scripts\\activate
-pip install -r requirements.txt
+python3 -m venv .venv && . .venv/bin/activate
 ```
 
-On **Linux without an NVIDIA GPU**, install torch's CPU-only build first: pip's default Linux
-wheel of torch {torch} brings about 2.5 GB of CUDA libraries the notebooks never use.
+(Windows: `py -m venv .venv`, then `.venv\\Scripts\\activate`. On Debian or Ubuntu, if `venv` is missing:
+`sudo apt install python3-venv`.)
+
+**On Linux without an NVIDIA GPU** (most laptops), first install torch's CPU-only build: pip's
+default Linux wheel of torch {torch} brings about 2.5 GB of CUDA libraries the notebooks never use.
+On macOS and Windows, skip this step: their default wheel is the CPU build.
 
 ```bash
 pip install torch=={torch} --index-url https://download.pytorch.org/whl/cpu
+```
+
+Then install everything in one command:
+
+```bash
 pip install -r requirements.txt
 ```
 
-(or in one command: `pip install -r requirements.txt --extra-index-url https://download.pytorch.org/whl/cpu`).
-On macOS and Windows the default wheel is already the CPU build. To see which build you have:
+To see which torch you have:
 
 ```bash
 python -c "import torch; print(torch.__version__, torch.version.cuda)"
 ```
 
-`{torch}+cpu None` is the CPU-only build; a CUDA version in place of `None` (such as `12.8`) is a CUDA build.
-To change it, delete `.venv` and install again as above.
+`None` at the end means the CPU-only build (on Linux it prints `{torch}+cpu None`); a CUDA version
+in place of `None` (such as `12.8`) means a CUDA build. To change a CUDA build for the CPU one, delete the `.venv` folder and install again
+as above. (The two install commands in one, for Linux:
+`pip install -r requirements.txt --extra-index-url https://download.pytorch.org/whl/cpu`.)
 
 ## Open the notebooks
 
@@ -198,6 +207,7 @@ To change it, delete `.venv` and install again as above.
 jupyter lab notebooks/
 ```
 
+(In a new terminal, activate the environment first: `. .venv/bin/activate` in this folder.)
 Start with `00_cartpole_environment.ipynb`. In each notebook run the cells from the top
 (Shift+Enter). An exercise cell says `raise NotImplementedError()` where your code goes;
 the cell after it checks your answer and says in one line what is wrong. Until your answer
@@ -222,7 +232,8 @@ kept in `.cache/` in this folder, so a second run of a cell is quick.
 ## Hand in
 
 Hand in the notebook files themselves (`notebooks/NN_name.ipynb`, name unchanged) as your
-instructor asks: uploaded to your course's platform, or with JupyterHub's Assignments tab.
+instructor asks: uploaded to your course's platform, or, on a course JupyterHub, from its
+Assignments tab.
 Before you do:
 
 - save, then run *Kernel > Restart Kernel and Run All Cells* and see that it runs to the end;
@@ -236,7 +247,8 @@ Before you do:
 notebooks/                the notebooks you work in
 figures/                  the figures and tables of the full run the notebooks show
 helpers/                  the notebooks' shared package (installed by requirements.txt)
-requirements.txt          what to install: requirements-student.txt (pinned versions), then helpers/
+requirements.txt          what to install: requirements-student.txt, then the package in helpers/
+requirements-student.txt  the packages the notebooks need, with their versions pinned
 pyproject.toml            the package's name and version
 LICENSE, LICENSE-CONTENT.md  MIT for the code, CC BY 4.0 for the text and figures
 ```
