@@ -161,8 +161,8 @@ def supported_pythons(repo: Path = REPO_ROOT) -> list[str]:
 KIT_README = """\
 # Policy gradients, by hand and by experiment: the notebooks
 
-Six Jupyter notebooks on policy-gradient reinforcement learning, numbered in the order to work through
-them, on a cart-pole whose action is a force in newtons. Each has exercises to complete and questions
+Jupyter notebooks on policy-gradient reinforcement learning, in `notebooks/`, numbered in the order
+to work through them, on a cart-pole whose action is a force in newtons. Each has exercises to complete and questions
 to answer in writing; the package in `helpers/` runs the environment, the training and the checks.
 
 ## Install (once)
@@ -197,8 +197,8 @@ python -c "import torch; print(torch.__version__, torch.version.cuda)"
 ```
 
 `None` at the end means the CPU-only build (on Linux it prints `{torch}+cpu None`); a CUDA version
-in place of `None` (such as `12.8`) means a CUDA build. To change a CUDA build for the CPU one, delete the `.venv` folder and install again
-as above. (The two install commands in one, for Linux:
+in place of `None` (such as `12.8`) means a CUDA build. To change a CUDA build for the CPU one,
+delete the `.venv` folder and install again as above. (On Linux, the two install commands in one:
 `pip install -r requirements.txt --extra-index-url https://download.pytorch.org/whl/cpu`.)
 
 ## Open the notebooks
@@ -292,7 +292,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m helpers.course student-kit",
         description="Write the student kit: the student notebooks, the committed figures and tables, the package's "
-                    "sources, the students' pinned requirements and a README. No solved notebook, no model answer.",
+                    "sources, the students' pinned requirements and a README. No solved notebook, no written model "
+                    "answer or rubric.",
     )
     parser.add_argument("out_dir", type=Path, help="a new or empty folder outside the repository")
     args = parser.parse_args(argv)
