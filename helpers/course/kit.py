@@ -162,8 +162,9 @@ KIT_README = """\
 # Policy gradients, by hand and by experiment: the notebooks
 
 Jupyter notebooks on policy-gradient reinforcement learning, in `notebooks/`, numbered in the order
-to work through them, on a cart-pole whose action is a force in newtons. Each has exercises to complete and questions
-to answer in writing; the package in `helpers/` runs the environment, the training and the checks.
+to work through them, on a cart-pole whose action is a force in newtons. Each has exercises to
+complete and questions to answer in writing; the package in `helpers/` runs the environment, the
+training and the checks.
 
 ## Install (once)
 
