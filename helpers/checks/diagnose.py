@@ -37,7 +37,8 @@ __all__ = ["diagnose", "diagnose_behaviour", "first_slip"]
 
 T = TypeVar("T")
 Slips = Iterable[tuple[str | Hint, object]]
-"""(hint (a ``Hint`` in three steps, or one line), the output of the slip on the case's inputs): a tensor, an array, a list or a number."""
+"""(hint: a ``Hint`` in three steps or one line; the output of the slip on the case's inputs: a tensor, an array, a
+list or a number)."""
 Match = Callable[[np.ndarray, np.ndarray], bool]
 """``match(answer, slip_output)``: does the answer equal this slip's output (both float64 arrays)?"""
 
