@@ -3,11 +3,14 @@
 The player is matplotlib's JavaScript HTML animation (``to_jshtml``): the
 frames are embedded as PNGs behind play/pause/step controls, so it works in
 JupyterLab, in an exported HTML file and in a headless test, with no ffmpeg
-and no display.
+and no display. matplotlib draws the buttons' icons with a web font loaded
+from a CDN; ``offline_player`` replaces them with inline SVG icons, so the
+player holds no external reference and its buttons show without a network.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -28,8 +31,47 @@ X_LIMIT = 2.4  # m
 THETA_LIMIT_DEG = 12.0
 
 
+_SVG = (
+    '<svg class="anim-icon" viewBox="0 0 16 16" width="14" height="14" aria-hidden="true" focusable="false">'
+    '<path fill="currentColor" d="{d}"/></svg>'
+)
+ICON_PATHS: dict[str, str] = {
+    "fa-play": "M4 2 L14 8 L4 14 Z",
+    "fa-play fa-flip-horizontal": "M12 2 L2 8 L12 14 Z",
+    "fa-pause": "M3 2 H7 V14 H3 Z M9 2 H13 V14 H9 Z",
+    "fa-step-forward": "M2 2 L11 8 L2 14 Z M11 2 H14 V14 H11 Z",
+    "fa-step-backward": "M14 2 L5 8 L14 14 Z M2 2 H5 V14 H2 Z",
+    "fa-fast-forward": "M1 2 L8 8 L1 14 Z M8 2 L15 8 L8 14 Z",
+    "fa-fast-backward": "M15 2 L8 8 L15 14 Z M8 2 L1 8 L8 14 Z",
+    "fa-plus": "M7 2 H9 V7 H14 V9 H9 V14 H7 V9 H2 V7 H7 Z",
+    "fa-minus": "M2 7 H14 V9 H2 Z",
+}
+"""The player's icons as SVG paths on a 16 x 16 grid, keyed by the font-awesome classes matplotlib uses."""
+
+_ICON = re.compile(r'<i class="fa ([^"]+)"></i>')
+_FONT_LINK = re.compile(r'<link rel="stylesheet"\s+href="https?://[^"]*font-awesome[^"]*">')
+
+
+def offline_player(html: str) -> str:
+    """matplotlib's player with its CDN icon font replaced by inline SVG icons: no external reference left.
+
+    Raises ``RuntimeError`` if matplotlib's template has changed so that an icon or a URL would remain.
+    """
+
+    def icon(m: re.Match[str]) -> str:
+        if m.group(1) not in ICON_PATHS:
+            raise RuntimeError(f"the episode player has an icon with no offline replacement: {m.group(1)!r}")
+        return _SVG.format(d=ICON_PATHS[m.group(1)])
+
+    out = _ICON.sub(icon, _FONT_LINK.sub("", html))
+    left = re.findall(r"https?://[^\s\"'>]+", out)
+    if left or "fa fa-" in out:
+        raise RuntimeError(f"the episode player still refers to external resources: {left or 'font-awesome'}")
+    return out
+
+
 def animate_frames(frames: Sequence[np.ndarray], fps: int = 50, every: int = 2, title: str | None = None) -> HTML:
-    """An HTML/JavaScript player of RGB frames (every ``every``-th frame shown)."""
+    """An HTML/JavaScript player of RGB frames (every ``every``-th frame shown), with no external resource."""
     if len(frames) == 0:
         raise ValueError("no frames to animate: roll out with render=True")
     if every < 1:
@@ -54,7 +96,7 @@ def animate_frames(frames: Sequence[np.ndarray], fps: int = 50, every: int = 2, 
     with plt.rc_context({"animation.embed_limit": EMBED_LIMIT_MB}):
         html = anim.to_jshtml(default_mode="once")
     plt.close(fig)
-    return HTML(html)
+    return HTML(offline_player(html))
 
 
 def play_episode(

@@ -14,11 +14,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import nbformat  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from matplotlib import animation  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from nbconvert import HTMLExporter  # noqa: E402
 
 import helpers  # noqa: E402
-from helpers.render import animate_frames, play_episode, plot_episodes, plot_returns  # noqa: E402
+from helpers.render import ICON_PATHS, animate_frames, offline_player, play_episode, plot_episodes, plot_returns  # noqa: E402
 from helpers.rollout import (  # noqa: E402
     DEFAULT_GAINS,
     episode_returns,
@@ -130,6 +131,36 @@ def test_play_episode_is_an_animation_with_controls_and_png_frames():
     frames = _frames_in(html)
     assert len(frames) == 11  # 21 states (start + 20 steps), every second one
     assert base64.b64decode(frames[0].replace("\\\n", "").replace("\n", "")).startswith(PNG_MAGIC)
+
+
+EXTERNAL = re.compile(r"(?:https?:)?//[\w.-]+\.[a-z]{2,}|@import|url\(", re.I)
+
+
+def test_player_holds_no_external_reference_and_an_icon_per_button():
+    """Offline the player must not need the network: no URL, no web font; every button draws an inline icon."""
+    html = play_episode(linear_controller(), max_steps=10).data
+    assert EXTERNAL.search(html) is None, EXTERNAL.search(html)
+    assert "font-awesome" not in html and 'class="fa ' not in html
+    buttons = re.findall(r"<button\b.*?</button>", html, flags=re.S)
+    assert len(buttons) == 9 and all(re.search(r"<svg\b.*<path [^>]*d=\"M", b, flags=re.S) for b in buttons)
+
+
+def test_the_url_test_sees_matplotlibs_cdn_link():
+    """The test above can fail: matplotlib's own player links its icon font from a CDN."""
+    fig, ax = plt.subplots(figsize=(1, 1))
+    image = ax.imshow(np.zeros((2, 2)))
+    raw = animation.FuncAnimation(fig, lambda i: [image], frames=2).to_jshtml()
+    plt.close(fig)
+    assert EXTERNAL.search(raw) is not None
+    assert EXTERNAL.search(offline_player(raw)) is None
+
+
+def test_offline_player_refuses_an_icon_it_cannot_replace():
+    assert set(ICON_PATHS) >= {"fa-play", "fa-pause"}
+    with pytest.raises(RuntimeError, match="no offline replacement"):
+        offline_player('<button><i class="fa fa-rocket"></i></button>')
+    with pytest.raises(RuntimeError, match="external"):
+        offline_player('<link rel="stylesheet" href="https://example.org/other.css">')
 
 
 def test_player_ends_on_the_last_frame_when_every_skips_it():
