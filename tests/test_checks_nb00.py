@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import torch
+from hint_levels import code_in, three_levels
 
 from helpers.checks import ExerciseFailed, evaluate, exercise
 from helpers.checks.nb00 import EULER_STEP_CASES, SLIPS, _slipped_step, reference_euler_step
@@ -178,13 +179,23 @@ def test_wrong_answers_get_their_own_hint(name):
     assert "check the accelerations" not in msg, msg
 
 
+@pytest.mark.parametrize("name", list(WRONG))
+def test_every_wrong_answer_gets_a_hint_in_three_steps_whose_first_holds_no_code(name):
+    """Symptom in words first (no code, no formula), then where, then the fix."""
+    with np.errstate(all="ignore"):
+        verdict = evaluate("euler_step", WRONG[name][0], EULER_STEP_CASES)
+    assert not verdict.passed and three_levels(verdict), verdict.levels
+    assert code_in(verdict.levels[0], allowed={"euler_step"}) == [], verdict.levels[0]
+
+
 def test_every_slip_hint_is_distinct_and_reachable():
     """Each slip the check knows gives its own hint when a student makes exactly that slip."""
-    texts = [text for _, text in SLIPS]
-    assert len(set(texts)) == len(texts)
-    for slip, text in SLIPS:
-        msg = hint_for(lambda s, f, slip=slip: _slipped_step(s, f, **slip))
-        assert msg == text.format(force=20.0, clipped=1.0) or msg.split(":")[0] == text.split(":")[0], (slip, msg)
+    hints = [str(hint) for _, hint in SLIPS]
+    assert len(set(hints)) == len(hints)
+    for slip, hint in SLIPS:
+        verdict = evaluate("euler_step", lambda s, f, slip=slip: _slipped_step(s, f, **slip), EULER_STEP_CASES)
+        assert not verdict.passed and verdict.levels[0] == hint.symptom, (slip, verdict.levels)
+        assert code_in(hint.symptom, allowed={"euler_step"}) == [], hint.symptom
 
 
 def test_two_slips_at_once_are_named_one_at_a_time():

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import torch
+from hint_levels import code_in, three_levels
 
 from helpers.checks import ExerciseFailed, evaluate, exercise, nb01, whose
 
@@ -123,6 +124,7 @@ WRONG_LOG_PROBS = {
         lambda a, mu, s: nb01.reference_log_prob(a, mu, s).mean(),
         "do not sum or average",
     ),
+    "None": (lambda a, mu, s: None, "returned None"),
     "np.log on sigma": (log_prob_np_log, "use the torch functions"),
     "math.log on sigma": (log_prob_math_log, "math.log"),
     ".item() in a loop": (log_prob_item, "autograd cannot differentiate"),
@@ -151,6 +153,12 @@ def test_log_prob_rejects_wrong_answers_with_the_right_hint(name):
     assert not verdict.passed
     assert hint in verdict.message, verdict.message
     assert "tensor.detach().numpy()" not in verdict.message and "_tensor.py" not in verdict.message, verdict.message
+
+
+def test_log_prob_returning_none_is_told_it_returned_nothing():
+    """None is no number: the hint must not say "you returned one number"."""
+    verdict = evaluate("gaussian_log_prob", lambda a, mu, s: None, nb01.LOG_PROB_CASES)
+    assert "returned nothing" in verdict.levels[0] and "one number" not in verdict.message, verdict.message
 
 
 def test_log_prob_reference_matches_torch_on_a_grid():
@@ -260,6 +268,20 @@ def test_baseline_cases_tell_b_star_from_mean_reward():
     for seed, n in [(20, 50), (21, 400)]:
         s, r = nb01._baseline_inputs(seed, n)
         assert abs(float(nb01.reference_optimal_baseline(s, r)) - float(r.mean())) > 0.1
+
+
+# ------------------------------------------------------------------ hints in three steps
+WRONG_ALL = [("gaussian_log_prob", nb01.LOG_PROB_CASES, k, fn) for k, (fn, _) in WRONG_LOG_PROBS.items()] + [
+    ("gaussian_score_mu", nb01.SCORE_CASES, k, fn) for k, (fn, _) in WRONG_SCORES.items()] + [
+    ("optimal_baseline", nb01.BASELINE_CASES, k, fn) for k, (fn, _) in WRONG_BASELINES.items()]
+
+
+@pytest.mark.parametrize("name, cases, wrong, fn", WRONG_ALL, ids=[f"{n}: {w}" for n, _, w, _ in WRONG_ALL])
+def test_every_wrong_answer_gets_a_hint_in_three_steps_whose_first_holds_no_code(name, cases, wrong, fn):
+    """Symptom in words first (no code, no formula), then where, then the fix."""
+    verdict = evaluate(name, fn, cases)
+    assert not verdict.passed and three_levels(verdict), verdict.levels
+    assert code_in(verdict.levels[0], allowed={name}) == [], verdict.levels[0]
 
 
 # ------------------------------------------------------------------ the machinery

@@ -15,7 +15,9 @@ each term; the full pole length for the half length; the spin term missing;
 x_acc without theta_acc (computed before it); the accelerations from the moved
 pole; degrees; sin and cos swapped; semi-implicit Euler; another time step or
 none; the state's order; the derivative returned instead of the next state.
-A test keeps ``_slipped_step`` without slips equal to the env's step.
+Every hint is a ``Hint`` in three steps: the symptom in words (what the answer does
+wrong, the idea of the notebook to revisit), where (which term, with the numbers
+the case computed), then the fix (the formula). A test keeps ``_slipped_step`` without slips equal to the env's step.
 
 The notebook feeds each result back into ``euler_step`` (it replays an episode),
 so one case does that too.
@@ -28,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from helpers.checks import Case
+from helpers.checks import Case, Hint
 from helpers.checks.diagnose import diagnose
 from helpers.envs import ContinuousCartPoleEnv
 
@@ -114,58 +116,104 @@ def _slipped_step(state: np.ndarray, force: float, **slip: Any) -> np.ndarray:
 
 
 _MASSES = "(M_CART + M_POLE)"
-SLIPS: list[tuple[dict[str, Any], str]] = [
-    ({"clip": "none"}, "the force was not clipped: {force:g} N must become {clipped:g} N (the course's bound is "
-                        "+-1 N): f = min(max(force, -1), 1)"),
-    ({"clip": "clip10"}, "the force was clipped to +-10 N: the course's bound is +-1 N (its force_mag = 10 is "
-                          "never used)"),
-    ({"clip": "upper"}, "the force was clipped only from above: {force:g} N must become {clipped:g} N, clip both "
-                         "ways, f = min(max(force, -1), 1)"),
-    ({"clip": "lower"}, "the force was clipped only from below: {force:g} N must become {clipped:g} N, clip both "
-                         "ways, f = min(max(force, -1), 1)"),
-    ({"clip": "zero_one"}, "the force was clipped to [0, 1] N: a negative force pushes the cart towards -x, clip to "
-                            "[-1, 1] N"),
-    ({"clip": "abs"}, "the force lost its sign (abs): clip it to [-1, 1] N, a negative force pushes towards -x"),
-    ({"clip": "sign"}, "you applied the force's sign (+-1 N) instead of the force: clipping changes only forces "
-                        "beyond +-1 N, {force:g} N is applied as it is"),
-    ({"clip": "minus"}, "the force has the wrong sign: a positive F pushes the cart towards +x"),
-    ({"gravity": -GRAVITY}, "gravity has the wrong sign: it pulls a tilted pole further over, theta_acc has "
-                            "+G * sin(theta) (G = 9.8, positive)"),
-    ({"gravity": 0.0}, "gravity is missing: theta_acc = (G sin(theta) - cos(theta) temp) / (...)"),
-    ({"gravity": 9.81}, "your numbers match g = 9.81: use the env's constant G = 9.8 m/s^2"),
-    ({"gravity": 10.0}, "your numbers match g = 10: use the env's constant G = 9.8 m/s^2"),
-    ({"length": 2 * HALF_LENGTH}, "l is HALF the pole's length, L = 0.5 m (you used 1.0 m), in every term"),
-    ({"spin": False}, "the m_p l theta_dot^2 sin(theta) term is missing from temp: temp = (F + M_POLE L "
-                      "theta_dot^2 sin(theta)) / (M_CART + M_POLE)"),
-    ({"spin_mass": "cart"}, "the spin term uses the pole's mass: M_POLE * L * theta_dot^2 * sin(theta), not M_CART"),
-    ({"spin_mass": "total"}, "the spin term uses the pole's mass: M_POLE * L * theta_dot^2 * sin(theta), not the "
-                             "total mass"),
-    ({"temp_mass": "cart"}, f"temp divides by the total mass {_MASSES}, not by M_CART alone"),
-    ({"temp_mass": "pole"}, f"temp divides by the total mass {_MASSES}, not by M_POLE alone"),
-    ({"denom": "cart"}, f"the pole's mass goes in theta_acc's denominator: L (4/3 - M_POLE cos^2(theta) / {_MASSES}) "
-                        "(you used M_CART)"),
-    ({"denom": "no_cos2"}, f"theta_acc's denominator is L (4/3 - M_POLE cos^2(theta) / {_MASSES}): the cos^2(theta) "
-                           "is missing"),
-    ({"denom": "no_total"}, f"theta_acc's denominator is L (4/3 - M_POLE cos^2(theta) / {_MASSES}): divide M_POLE "
-                            "cos^2(theta) by the total mass"),
-    ({"denom": "plus"}, f"theta_acc's denominator is L (4/3 MINUS M_POLE cos^2(theta) / {_MASSES})"),
-    ({"denom": "brackets"}, "brackets in theta_acc's denominator: L * (4 / 3 - M_POLE * cos**2 / (M_CART + M_POLE)), "
-                            "you wrote L * 4 / 3 - ..."),
-    ({"x_acc": "before_theta_acc"}, "x_acc = temp - M_POLE L theta_acc cos(theta) / (M_CART + M_POLE) needs theta_acc: "
-                                    "compute theta_acc first, then x_acc (yours equals temp, as if theta_acc were 0)"),
-    ({"x_acc": "cart"}, f"x_acc divides M_POLE L theta_acc cos(theta) by the total mass {_MASSES}, not by M_CART"),
-    ({"x_acc": "cart_mass"}, "x_acc's second term has the pole's mass: M_POLE L theta_acc cos(theta) / (M_CART + "
-                             "M_POLE), not M_CART"),
-    ({"x_acc": "plus"}, "x_acc = temp MINUS M_POLE L theta_acc cos(theta) / (M_CART + M_POLE): the sign of its second "
-                        "term is wrong"),
-    ({"x_acc": "no_cos"}, "x_acc = temp - M_POLE L theta_acc cos(theta) / (M_CART + M_POLE): the cos(theta) is "
-                          "missing"),
-    ({"moved": True}, "the accelerations must come from the state you were given: compute sin(theta) and cos(theta) "
-                      "before moving theta (yours used theta + tau theta_dot, the new angle)"),
-    ({"angle": "deg"}, "theta is already in radians: np.sin(theta), not np.sin(np.deg2rad(theta)) (no conversion "
-                       "from degrees)"),
-    ({"angle": "to_deg"}, "theta is in radians and np.sin takes radians: do not convert theta to degrees"),
-    ({"swap_trig": True}, "sin and cos are swapped: the upright pole (theta = 0) has sin = 0, cos = 1"),
+_TEMP = "temp = (F + M_POLE L theta_dot^2 sin(theta)) / (M_CART + M_POLE)"
+_THETA_ACC = f"theta_acc = (G sin(theta) - cos(theta) temp) / (L (4/3 - M_POLE cos^2(theta) / {_MASSES}))"
+_X_ACC = f"x_acc = temp - M_POLE L theta_acc cos(theta) / {_MASSES}"
+_CLIP = "clip first, f = min(max(force, -1), 1) (or float(np.clip(force, -1, 1)))"
+_FORCE_AT = "the force that goes into temp: a request of {force:g} N must act as {clipped:g} N"
+SLIPS: list[tuple[dict[str, Any], Hint]] = [
+    ({"clip": "none"}, Hint("the force acts as requested, even beyond the course's bound of 1 N either way: revisit "
+                            "the clip in the key equation", f"{_FORCE_AT}; the force was not clipped", _CLIP)),
+    ({"clip": "clip10"}, Hint("the force is bounded at ten newtons: the course's env lets through one newton at most "
+                              "either way, and its unused force magnitude plays no part",
+                              f"{_FORCE_AT}; the force was clipped to +-10 N", _CLIP)),
+    ({"clip": "upper"}, Hint("large pushes towards plus x are bounded, large pushes towards minus x are not: the "
+                             "course's bound works both ways",
+                             f"{_FORCE_AT}; the force was clipped only from above", _CLIP)),
+    ({"clip": "lower"}, Hint("large pushes towards minus x are bounded, large pushes towards plus x are not: the "
+                             "course's bound works both ways",
+                             f"{_FORCE_AT}; the force was clipped only from below", _CLIP)),
+    ({"clip": "zero_one"}, Hint("pushes towards minus x are lost: a negative force is a push to the left, and the "
+                                "bound keeps it, up to one newton", f"{_FORCE_AT}; the force was clipped to [0, 1] N",
+                                _CLIP)),
+    ({"clip": "abs"}, Hint("the force lost its direction: a negative force pushes the cart towards minus x, and the "
+                           "clip keeps its sign", f"{_FORCE_AT}; the force lost its sign (abs)",
+                           "clip without abs: f = min(max(force, -1), 1)")),
+    ({"clip": "sign"}, Hint("every force acts as a full push of one newton: the clip changes only requests beyond the "
+                            "bound, smaller ones act as they are",
+                            f"{_FORCE_AT}; you applied the force's sign (+-1 N) instead of the force",
+                            "f = min(max(force, -1), 1), not np.sign(force)")),
+    ({"clip": "minus"}, Hint("the force pushes the cart the wrong way: revisit which way a positive action pushes "
+                             "(section 1)", "the force in temp has the wrong sign: a positive F pushes the cart "
+                             "towards +x", f"{_TEMP}, with F the clipped force, not -F")),
+    ({"gravity": -GRAVITY}, Hint("gravity lifts a tilted pole back up instead of pulling it further over",
+                                 "theta_acc's numerator: gravity has the wrong sign",
+                                 f"{_THETA_ACC}, with G = 9.8 (positive)")),
+    ({"gravity": 0.0}, Hint("a tilted pole with no force stays where it is: gravity, which pulls it over, is "
+                            "missing", "theta_acc's numerator: gravity is missing", _THETA_ACC)),
+    ({"gravity": 9.81}, Hint("your numbers match another value of gravity than the course's: use the env's own "
+                             "constants", "gravity: your numbers match g = 9.81",
+                             "use the constant G (9.8 m/s^2) that the notebook read from the env")),
+    ({"gravity": 10.0}, Hint("your numbers match a rounded value of gravity: use the env's own constants",
+                             "gravity: your numbers match g = 10",
+                             "use the constant G (9.8 m/s^2) that the notebook read from the env")),
+    ({"length": 2 * HALF_LENGTH}, Hint("the pole acts twice as long as it is: the course's length constant is half "
+                                       "the pole's length", "l is HALF the pole's length, L = 0.5 m (you used 1.0 m), "
+                                       "in every term", "use L wherever the equations have l")),
+    ({"spin": False}, Hint("a turning pole does not pull on the cart: the term of the spinning pole, which grows with "
+                           "the square of its angular velocity, is missing",
+                           "temp: the m_p l theta_dot^2 sin(theta) term is missing from temp", _TEMP)),
+    ({"spin_mass": "cart"}, Hint("the spinning pole's term weighs the cart: it is the pole that spins",
+                                 "the spin term uses the pole's mass, not M_CART (in temp)",
+                                 "M_POLE * L * theta_dot**2 * sin(theta)")),
+    ({"spin_mass": "total"}, Hint("the spinning pole's term weighs cart and pole together: only the pole spins",
+                                  "the spin term uses the pole's mass, not the total mass (in temp)",
+                                  "M_POLE * L * theta_dot**2 * sin(theta)")),
+    ({"temp_mass": "cart"}, Hint("the push accelerates the cart as if the pole weighed nothing: it moves cart and pole "
+                                 "together", f"temp divides by the total mass {_MASSES}, not by M_CART alone", _TEMP)),
+    ({"temp_mass": "pole"}, Hint("the push is shared by the wrong mass: it moves cart and pole together",
+                                 f"temp divides by the total mass {_MASSES}, not by M_POLE alone", _TEMP)),
+    ({"denom": "cart"}, Hint("the denominator of the pole's angular acceleration weighs the cart where the pole goes",
+                             "the pole's mass goes in theta_acc's denominator (you used M_CART)", _THETA_ACC)),
+    ({"denom": "no_cos2"}, Hint("the denominator of the pole's angular acceleration does not change as the pole tilts: "
+                                "it depends on the angle", "theta_acc's denominator: the cos^2(theta) is missing",
+                                _THETA_ACC)),
+    ({"denom": "no_total"}, Hint("the denominator of the pole's angular acceleration takes the pole's whole mass: it "
+                                 "takes the pole's share of the total mass",
+                                 "theta_acc's denominator: divide M_POLE cos^2(theta) by the total mass", _THETA_ACC)),
+    ({"denom": "plus"}, Hint("the denominator of the pole's angular acceleration adds the pole's share where it takes "
+                             "it away", f"theta_acc's denominator is L (4/3 MINUS M_POLE cos^2(theta) / {_MASSES})",
+                             _THETA_ACC)),
+    ({"denom": "brackets"}, Hint("the denominator of the pole's angular acceleration is grouped wrongly: the half "
+                                 "length multiplies the whole bracket",
+                                 "brackets in theta_acc's denominator: you wrote L * 4 / 3 - ...",
+                                 "L * (4 / 3 - M_POLE * cos**2 / (M_CART + M_POLE))")),
+    ({"x_acc": "before_theta_acc"}, Hint("the cart's acceleration ignores the pole's swing: the cart's equation needs "
+                                         "the pole's angular acceleration, so the order of the computations matters",
+                                         "x_acc: yours equals temp, as if theta_acc were 0",
+                                         f"compute theta_acc first, then {_X_ACC}")),
+    ({"x_acc": "cart"}, Hint("the pole's reaction on the cart is shared by the cart alone: it moves cart and pole "
+                             "together", f"x_acc's second term divides by the total mass {_MASSES}, not by M_CART",
+                             _X_ACC)),
+    ({"x_acc": "cart_mass"}, Hint("the pole's reaction on the cart weighs the cart: it is the pole's",
+                                  "x_acc's second term has the pole's mass, not M_CART", _X_ACC)),
+    ({"x_acc": "plus"}, Hint("the pole's reaction on the cart points the wrong way",
+                             "x_acc: the sign of its second term is wrong", _X_ACC)),
+    ({"x_acc": "no_cos"}, Hint("the pole's reaction on the cart does not depend on its angle: it does",
+                               "x_acc: the cos(theta) is missing", _X_ACC)),
+    ({"moved": True}, Hint("the accelerations come from the pole after the step: explicit Euler takes them at the "
+                           "state you were given", "sin(theta) and cos(theta): yours used theta + tau theta_dot, the "
+                           "new angle; the accelerations must come from the state you were given",
+                           "compute sin and cos of the given theta before moving theta")),
+    ({"angle": "deg"}, Hint("the angle is converted as if it were in degrees: the state holds it in radians already",
+                            "sin and cos: theta is already in radians (no conversion from degrees)",
+                            "np.sin(theta), not np.sin(np.deg2rad(theta))")),
+    ({"angle": "to_deg"}, Hint("the angle is converted to degrees: sine and cosine take radians, as the state holds "
+                               "them", "sin and cos: do not convert theta to degrees",
+                               "np.sin(theta) and np.cos(theta) as they are")),
+    ({"swap_trig": True}, Hint("sine and cosine are swapped: gravity has no sideways pull on an upright pole",
+                               "sin and cos are swapped: the upright pole (theta = 0) has sin = 0, cos = 1",
+                               "sin(theta) goes with G and the spin term, cos(theta) with temp")),
 ]
 
 
@@ -177,22 +225,41 @@ def _fmt(v: np.ndarray, digits: int = 6) -> str:
     return "[" + ", ".join(f"{x:.{digits}g}" for x in np.asarray(v).reshape(-1)) + "]"
 
 
-def _as_state(got_raw: object) -> tuple[np.ndarray | None, str | None]:
+def _filled(hint: Hint, **values: float) -> Hint:
+    """``hint`` with the case's numbers (``{force}``, ``{clipped}``) written into its steps."""
+    return Hint(*(level.format(**values) for level in hint.levels))
+
+
+def _as_hint(hint: str | Hint | None) -> Hint | None:
+    """A one-line hint (``compare``'s generic words) as a hint in three steps; a ``Hint`` or None as it is."""
+    if hint is None or isinstance(hint, Hint):
+        return hint
+    return Hint("the next state euler_step returns is not the env's", hint,
+                "compare each line with the equations of motion and the explicit-Euler step, term by term")
+
+
+def _as_state(got_raw: object) -> tuple[np.ndarray | None, Hint | None]:
     """The answer as a float64 array of shape (4,), or a hint about its type or shape."""
     if got_raw is None:
-        return None, "euler_step returned None: return the next state as an array of 4 numbers"
+        return None, Hint("euler_step returned nothing: a function hands back only what it returns",
+                          "euler_step returned None: the return statement is missing (or returns nothing)",
+                          "end with return np.array([x', x_dot', theta', theta_dot']), the next state as 4 numbers")
     try:
         got = np.asarray(got_raw, dtype=np.float64)
     except (TypeError, ValueError):
-        return None, f"euler_step should return an array of 4 numbers, got {type(got_raw).__name__}"
+        return None, Hint("euler_step returns something that is not numbers: the next state is four numbers",
+                          f"euler_step returned a {type(got_raw).__name__}, not an array of 4 numbers",
+                          "return np.array([x', x_dot', theta', theta_dot'])")
     if got.shape != (4,):
-        return None, (f"euler_step returned shape {got.shape}, expected (4,): [x, x_dot, theta, theta_dot] after "
-                      "one step")
+        return None, Hint("euler_step returns the wrong number of values, or an extra dimension: the state is four "
+                          "numbers in a flat array",
+                          f"euler_step returned shape {got.shape}, expected (4,)",
+                          "return one flat array, [x, x_dot, theta, theta_dot] after one step")
     return got, None
 
 
 def _check_step(fn: Callable[..., object], state: list[float], force: float, where: str,
-                also: tuple[float, ...] = ()) -> str | None:
+                also: tuple[float, ...] = ()) -> Hint | None:
     """None if ``fn(state, force)`` is the env's next state, else the most specific hint.
 
     A slip of ``SLIPS`` is named only if it also explains the answers from ``state`` under the forces ``also``.
@@ -203,13 +270,15 @@ def _check_step(fn: Callable[..., object], state: list[float], force: float, whe
         return hint
     assert got is not None
     want = reference_euler_step(s, force)
-    return diagnose(got, want, _step_slips(fn, s, force, got, want, also), "euler_step", atol=ATOL, rtol=RTOL,
-                    nonfinite=f"euler_step returned NaN or infinity {where}",
-                    otherwise=lambda arr: _wrong_part(arr, want, where))
+    nonfinite = Hint("euler_step returned a value that is not a finite number",
+                     f"euler_step returned NaN or infinity {where}: got {_fmt(got)}",
+                     "look for a division by zero or a value never set; every term is finite for a finite state")
+    return _as_hint(diagnose(got, want, _step_slips(fn, s, force, got, want, also), "euler_step", atol=ATOL,
+                             rtol=RTOL, nonfinite=nonfinite, otherwise=lambda arr: _wrong_part(arr, want, where)))
 
 
 def _step_slips(fn: Callable[..., object], s: np.ndarray, force: float, got: np.ndarray, want: np.ndarray,
-           also: tuple[float, ...]) -> Iterator[tuple[str, np.ndarray]]:
+           also: tuple[float, ...]) -> Iterator[tuple[Hint, np.ndarray]]:
     """The slips, each with the next state it gives from ``s``: of the whole step, of the positions, then ``SLIPS``.
 
     Run when first needed, after the answer is found wrong (``fn`` is then called under the forces ``also``).
@@ -218,26 +287,33 @@ def _step_slips(fn: Callable[..., object], s: np.ndarray, force: float, got: np.
     yield from _whole_step_slips(s, got, want)
     yield from _position_slips(s, got, want)
     clipped = float(np.clip(force, -1.0, 1.0))
-    for slip, text in SLIPS:
+    for slip, hint in SLIPS:
         if all(g is not None and _close(g, _slipped_step(s, f, **slip)) for f, g in others):
-            yield text.format(force=force, clipped=clipped), _slipped_step(s, force, **slip)
+            yield _filled(hint, force=force, clipped=clipped), _slipped_step(s, force, **slip)
 
 
-def _whole_step_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
+def _whole_step_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Iterator[tuple[Hint, np.ndarray]]:
     """Slips that change the whole step: the derivative returned, no TAU, the state's order, another time step."""
     deriv = (want - s) / TAU
-    yield ("you returned the derivative [x_dot, x_acc, theta_dot, theta_acc]: the next state is state + TAU * "
-           "derivative"), deriv
-    yield "the step is missing TAU: x' = x + TAU x_dot, x_dot' = x_dot + TAU x_acc, and so on", s + deriv
-    yield "the state's order is [x, x_dot, theta, theta_dot], not [x, theta, x_dot, theta_dot]", want[[0, 2, 1, 3]]
+    yield Hint("the answer is the rate of change of the state, not the state one time step later",
+               "you returned the derivative [x_dot, x_acc, theta_dot, theta_acc]",
+               "the next state is state + TAU * derivative"), deriv
+    yield Hint("the state moves as if a whole second passed: the time step is missing",
+               "the step is missing TAU: every change is TAU times its rate",
+               "x' = x + TAU x_dot, x_dot' = x_dot + TAU x_acc, and so on"), s + deriv
+    yield Hint("the four numbers come back in another order than the observation's (section 1's table)",
+               "the state's order is [x, x_dot, theta, theta_dot], not [x, theta, x_dot, theta_dot]",
+               "return np.array([x', x_dot', theta', theta_dot'])"), want[[0, 2, 1, 3]]
     step, d = got - s, want - s
     if np.any(d[[0, 2]] != 0) and np.any(d[[1, 3]] != 0):  # positions and velocities both move
         k = float(step @ d / (d @ d))
         if abs(k - 1.0) > 1e-3 and k > 0:
-            yield f"the step is {k:.3g} times as long as it should be: the time step is TAU = 0.02 s", s + k * d
+            yield Hint("the step is too long or too short: revisit the simulator's time step",
+                       f"the step is {k:.3g} times as long as it should be",
+                       "the time step is TAU = 0.02 s, the constant read from the env"), s + k * d
 
 
-def _position_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Iterator[tuple[str, np.ndarray]]:
+def _position_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Iterator[tuple[Hint, np.ndarray]]:
     """A position moved with the new velocity (semi-implicit Euler): explicit Euler moves it with the old one.
 
     The slip's output is the answer with that velocity right and the position moved by it, the rest as it is.
@@ -248,48 +324,57 @@ def _position_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Iterato
         vel = NAMES[i + 1]
         semi = got.copy()
         semi[i], semi[i + 1] = s[i] + TAU * got[i + 1], want[i + 1]
-        yield (f"{name} moved with the NEW {vel} (semi-implicit Euler): explicit Euler uses the old one, "
-               f"{name}' = {name} + TAU {vel} with the {vel} you were given"), semi
+        yield Hint("a position moved with the velocity after the step (semi-implicit Euler): explicit Euler moves "
+                   "every position with the velocity of the state you were given",
+                   f"{name} moved with the NEW {vel} (semi-implicit Euler)",
+                   f"{name}' = {name} + TAU {vel}, with the {vel} you were given"), semi
 
 
-def _wrong_part(got: np.ndarray, want: np.ndarray, where: str) -> str:
+def _wrong_part(got: np.ndarray, want: np.ndarray, where: str) -> Hint:
     """The positions (explicit Euler) if they are wrong, else the velocities (the accelerations), with numbers."""
     if not _close(got[[0, 2]], want[[0, 2]]):
-        return (f"x' and theta' are wrong {where}: explicit Euler gives x' = x + tau x_dot, "
-                "theta' = theta + tau theta_dot")
+        return Hint("the positions after the step are wrong: revisit how explicit Euler moves a position",
+                    f"x' and theta' are wrong {where}: got {_fmt(got, 9)}, expected {_fmt(want, 9)}",
+                    "x' = x + TAU x_dot, theta' = theta + TAU theta_dot, with the velocities you were given")
     bad = [NAMES[i] for i in (1, 3) if not np.isclose(got[i], want[i], atol=ATOL, rtol=RTOL)]
-    return (
+    return Hint(
+        "the velocities after the step are wrong, so the accelerations are: compare them with the equations of "
+        "motion term by term",
         f"{' and '.join(bad)} wrong {where}: got {_fmt(got, 9)}, expected {_fmt(want, 9)}; check the accelerations "
-        "(temp, theta_acc, x_acc) against the equations"
+        "(temp, theta_acc, x_acc) against the equations",
+        f"{_TEMP}; {_THETA_ACC}; {_X_ACC}; then x_dot' = x_dot + TAU x_acc, theta_dot' = theta_dot + TAU theta_acc",
     )
 
 
-def case_rest_stays_at_rest(fn: Callable[..., object]) -> str | None:
+def case_rest_stays_at_rest(fn: Callable[..., object]) -> Hint | None:
     """Upright, still, no force: nothing moves."""
     return _check_step(fn, [0.0, 0.0, 0.0, 0.0], 0.0, "at rest with F = 0 (nothing should move)")
 
 
-def case_input_not_changed(fn: Callable[..., object]) -> str | None:
+def case_input_not_changed(fn: Callable[..., object]) -> Hint | None:
     """The state passed in must not be modified in place."""
     s = np.array([0.1, 0.5, 0.02, -0.3])
     before = s.copy()
     fn(s, 0.3)
     if not np.array_equal(s, before):
-        return "euler_step changed the state it was given: compute a new array and leave `state` as it was"
+        return Hint("euler_step changed the state it was given: the caller still needs it as it was",
+                    f"the array passed in was modified in place: it was {_fmt(before)}, afterwards {_fmt(s)}",
+                    "compute a new array and leave state as it was: return np.array([...]) instead of writing "
+                    "into state[...]")
     return None
 
 
-def case_positions_use_old_velocities(fn: Callable[..., object]) -> str | None:
+def case_positions_use_old_velocities(fn: Callable[..., object]) -> Hint | None:
     """Pole upright but turning, cart moving: the positions move by tau times the velocities."""
     return _check_step(fn, [0.1, 0.5, 0.0, -0.3], 0.3, "from s = [0.1, 0.5, 0.0, -0.3] with F = 0.3 N")
 
 
-def case_force_on_upright_pole(fn: Callable[..., object]) -> str | None:
+def case_force_on_upright_pole(fn: Callable[..., object]) -> Hint | None:
     """Pole upright and still: only F acts (sin 0 = 0, cos 0 = 1)."""
     return _check_step(fn, [0.0, 0.0, 0.0, 0.0], 0.5, "with the pole upright and still, F = 0.5 N (only F acts)")
 
 
-def case_force_is_clipped(fn: Callable[..., object]) -> str | None:
+def case_force_is_clipped(fn: Callable[..., object]) -> Hint | None:
     forces = (20.0, -3.0, -0.4)
     for force in forces:
         hint = _check_step(fn, [0.0, 0.2, 0.0, 0.0], force, f"with a requested force of {force:g} N",
@@ -299,18 +384,18 @@ def case_force_is_clipped(fn: Callable[..., object]) -> str | None:
     return None
 
 
-def case_gravity_on_tilted_pole(fn: Callable[..., object]) -> str | None:
+def case_gravity_on_tilted_pole(fn: Callable[..., object]) -> Hint | None:
     """No force, pole tilted and still: only gravity acts."""
     return _check_step(fn, [0.0, 0.0, 0.1, 0.0], 0.0,
                        "with the pole tilted to 0.1 rad and no force (only gravity acts)")
 
 
-def case_turning_pole(fn: Callable[..., object]) -> str | None:
+def case_turning_pole(fn: Callable[..., object]) -> Hint | None:
     """A fast-turning, tilted pole: the m_p l theta_dot^2 sin(theta) term matters."""
     return _check_step(fn, [0.2, -0.4, -0.15, 2.0], 0.0, "with the pole turning (theta_dot = 2 rad/s)")
 
 
-def case_random_states(fn: Callable[..., object]) -> str | None:
+def case_random_states(fn: Callable[..., object]) -> Hint | None:
     rng = np.random.default_rng(2023)
     for _ in range(5):
         state = [float(v) for v in rng.uniform([-2, -2, -0.2, -2], [2, 2, 0.2, 2])]
@@ -321,7 +406,7 @@ def case_random_states(fn: Callable[..., object]) -> str | None:
     return None
 
 
-def case_steps_in_a_row(fn: Callable[..., object]) -> str | None:
+def case_steps_in_a_row(fn: Callable[..., object]) -> Hint | None:
     """The notebook replays an episode: each result goes back into euler_step as the next state."""
     want = np.array([0.0, 0.1, 0.05, -0.2])
     raw: object = want.copy()
@@ -334,15 +419,22 @@ def case_steps_in_a_row(fn: Callable[..., object]) -> str | None:
         except Exception as exc:  # noqa: BLE001 - only the second call on can fail here
             if k == 0:
                 raise
-            return (f"given its own result of the step before (a {type(raw).__name__}), as the notebook's replay "
-                    f"does, euler_step raised {type(exc).__name__}: {exc}; return a numpy array of shape (4,)")
+            return Hint("euler_step fails when it is given its own result, as the notebook's replay does: an "
+                        "episode is many steps, each from the one before",
+                        f"given its own result of the step before (a {type(raw).__name__}), euler_step raised "
+                        f"{type(exc).__name__}: {exc}",
+                        "return a numpy array of shape (4,), and accept one as the state")
         got, hint = _as_state(raw)
         if hint:
-            return f"{hint} (when given its own result of the step before, as the notebook's replay does)"
+            return Hint(hint.symptom, f"{hint.where} (when given its own result of the step before, as the "
+                        "notebook's replay does)", hint.fix)
         assert got is not None
         if not _close(got, want):
-            return (f"after {k + 1} steps in a row, each from your previous result, got {_fmt(got, 9)}, expected "
-                    f"{_fmt(want, 9)}")
+            return Hint("one step is right, several steps in a row are not: each result must carry over, as it is, "
+                        "as the next state",
+                        f"after {k + 1} steps in a row, each from your previous result, got {_fmt(got, 9)}, "
+                        f"expected {_fmt(want, 9)}",
+                        "return a new array each time, leave the input unchanged, keep nothing between calls")
     return None
 
 

@@ -10,8 +10,9 @@ Three exercises, each with a reference and a list of cases:
 When an answer is wrong, the case recognises the usual slips (a missing
 ``0.5*log(2*pi)`` or its 1/2, ``sigma`` for ``sigma^2``, a sign, brackets, the
 density for its log, ``E[r]`` for ``b*``...) by recomputing them, and names the
-slip in one line (``helpers.checks.diagnose``). numpy or math functions on tensors are named as such (not
-with torch's own advice, which would cut the gradient).
+slip (``helpers.checks.diagnose``) in a ``Hint`` of three steps: the symptom in words, where (which term,
+with the case's numbers), then the fix (the formula). numpy or math functions on tensors are named as such
+(not with torch's own advice, which would cut the gradient).
 
 The types are the ones the notebook's later cells need: the log-density is
 differentiated sample by sample with ``torch.func.vmap(grad(...))`` (one case
@@ -30,19 +31,34 @@ import numpy as np
 import torch
 from torch.func import grad, vmap
 
-from helpers.checks import Case, compare
+from helpers.checks import Case, Hint, compare
 from helpers.checks import as_array as _array
 from helpers.checks.diagnose import diagnose
 
 HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
-NUMPY_ON_GRAD = (
-    "a numpy function (np.log, np.exp, np.sqrt, ...) was given a tensor that carries a gradient: use the torch "
-    "functions (torch.log, torch.exp, ...) so that the gradient flows back to mu and sigma"
+NUMPY_ON_GRAD = Hint(
+    "a numpy function was given a tensor that carries a gradient: autograd can follow torch operations only, and "
+    "the notebook differentiates this function",
+    "a numpy function (np.log, np.exp, np.sqrt, ...) applied to a, mu or sigma",
+    "use the torch functions (torch.log, torch.exp, ...) so that the gradient flows back to mu and sigma",
 )
-MATH_ON_TENSOR = (
-    "math.log (and the other math functions) take one plain number, not a tensor: use torch.log for sigma "
-    "(math.log is fine for the constant 2*pi)"
+MATH_ON_TENSOR = Hint(
+    "a function of the standard library's math module was given a tensor: those take one plain number",
+    "math.log (or another math function) applied to sigma, a tensor",
+    "use torch.log for sigma (math.log is fine for the constant 2*pi)",
 )
+LOG_PROB_NOTHING = Hint(
+    "gaussian_log_prob returned nothing: a function hands back only what it returns",
+    "gaussian_log_prob returned None: the return statement is missing (or returns nothing)",
+    "end with return followed by the log-density, a tensor of the broadcast shape of a, mu and sigma",
+)
+
+
+def _as_hint(hint: str | Hint | None, symptom: str, fix: str) -> Hint | None:
+    """A one-line hint (``compare``'s generic words) as the ``where`` of a hint in three steps."""
+    if hint is None or isinstance(hint, Hint):
+        return hint
+    return Hint(symptom, hint, fix)
 
 
 # ------------------------------------------------------------------ references
@@ -74,7 +90,7 @@ def _kind(x: object) -> str:
         type(x).__name__, f"a {type(x).__name__}")
 
 
-def _call(fn: Callable[..., object], *args: object) -> tuple[object, str | None]:
+def _call(fn: Callable[..., object], *args: object) -> tuple[object, Hint | None]:
     """``(fn(*args), None)``, or ``(None, hint)`` when numpy or math was used on a tensor."""
     try:
         with warnings.catch_warnings():  # torch's "Consider using tensor.detach() first" would cut the gradient
@@ -99,64 +115,102 @@ def _inputs(seed: int, shape_a: tuple[int, ...], shape_p: tuple[int, ...]) -> tu
 
 
 # ------------------------------------------------------------ 1. log-density
-def _log_prob_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> dict[str, np.ndarray]:
+_LOG_N = "log N = -(a - mu)**2 / (2 sigma**2) - log(sigma) - 0.5*log(2*pi)"
+_QUAD = "the quadratic term"
+_NORM = "the normaliser (the terms without a)"
+
+
+def _log_prob_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> list[tuple[Hint, np.ndarray]]:
     ref = reference_log_prob(a, mu, sigma)
     quad = 0.5 * ((a - mu) / sigma) ** 2
-    slips = {
-        "the normalising constant is missing: subtract 0.5*log(2*pi) = 0.919": ref + HALF_LOG_2PI,
-        "sign error in the quadratic term: it is -(a - mu)**2 / (2 sigma**2), the log-density falls away "
-        "from mu": ref + 2 * quad,
-        "the whole expression has the wrong sign: log N = -(a - mu)**2/(2 sigma**2) - log(sigma) - "
-        "0.5*log(2*pi)": -ref,
-        "this is the density N(a; mu, sigma), not its logarithm: return the log-density": torch.exp(ref),
-        "divide the squared distance by sigma**2 (the variance), not by sigma": ref + quad - quad * sigma,
-        "sigma is the standard deviation, but you used it as the variance: (a - mu)**2 / sigma and "
-        "0.5*log(sigma)": ref + quad - quad * sigma + 0.5 * torch.log(sigma),
-        "the quadratic term needs its factor 1/2: -(a - mu)**2 / (2 sigma**2)": ref - quad,
-        "the -log(sigma) term of the normaliser is missing": ref + torch.log(sigma),
-        "the normaliser is -log(sigma) (= -0.5*log(sigma**2)), not -log(sigma**2)": ref - torch.log(sigma),
-        "the -log(sigma) term has the wrong sign": ref + 2 * torch.log(sigma),
-        "the constant is 0.5*log(2*pi) = 0.919, not log(2*pi) = 1.838: the 1/2 is missing": ref - HALF_LOG_2PI,
-        "the normaliser is -0.5*log(2*pi*sigma**2): square sigma inside the log (you used 0.5*log(2*pi*sigma))":
-            ref + 0.5 * torch.log(sigma),
-        "the normaliser is -0.5*log(2*pi*sigma**2): its 1/2 is missing": ref - torch.log(sigma) - HALF_LOG_2PI,
-        "square the distance: -(a - mu)**2 / (2 sigma**2), not -(a - mu) / (2 sigma**2)":
-            ref + quad - 0.5 * (a - mu) / sigma**2,
-        "brackets: (a - mu)**2 / 2 * sigma**2 MULTIPLIES by sigma**2; write (a - mu)**2 / (2 * sigma**2)":
-            ref + quad - 0.5 * (a - mu) ** 2 * sigma**2,
-        "you divided by sigma**4: it is ((a - mu) / sigma)**2 / 2, not ((a - mu) / sigma**2)**2 / 2":
-            ref + quad - quad / sigma**2,
-        "it is (a - mu)**2, not (a + mu)**2": ref + quad - 0.5 * ((a + mu) / sigma) ** 2,
-    }
-    return {k: v.detach().numpy() for k, v in slips.items()}
+    log_s = torch.log(sigma)
+    slips = [
+        (Hint("the density is not normalised: its integral over every action must be one, and a constant term "
+              "makes it so", f"{_NORM}: the normalising constant is missing", "subtract 0.5*log(2*pi) = 0.919"),
+         ref + HALF_LOG_2PI),
+        (Hint("the log-density grows away from the mean: a Gaussian is largest at its mean",
+              f"{_QUAD}: sign error in the quadratic term", "it is -(a - mu)**2 / (2 sigma**2)"), ref + 2 * quad),
+        (Hint("the whole log-density has the wrong sign: a density is at most a few units, its log falls away "
+              "from the mean", "every term has the wrong sign", _LOG_N), -ref),
+        (Hint("this is the density itself: the exercise asks for its logarithm",
+              "the result is N(a; mu, sigma), not its logarithm", f"return the log-density, {_LOG_N}"),
+         torch.exp(ref)),
+        (Hint("the spread is used as the variance in the quadratic term: sigma is the standard deviation",
+              f"{_QUAD}: divide the squared distance by sigma**2 (the variance), not by sigma",
+              "-(a - mu)**2 / (2 sigma**2)"), ref + quad - quad * sigma),
+        (Hint("the spread is used as the variance throughout: sigma is the standard deviation, its square the "
+              "variance", "sigma is the standard deviation, but you used it as the variance: (a - mu)**2 / sigma "
+              "and 0.5*log(sigma)", _LOG_N), ref + quad - quad * sigma + 0.5 * log_s),
+        (Hint("the quadratic term falls twice as fast as a Gaussian's: the exponent has a factor one half",
+              f"{_QUAD}: the quadratic term needs its factor 1/2", "-(a - mu)**2 / (2 sigma**2)"), ref - quad),
+        (Hint("the log-density does not change with the spread where it should: a wider Gaussian is lower "
+              "everywhere, by the logarithm of its spread", f"{_NORM}: the -log(sigma) term of the normaliser is "
+              "missing", _LOG_N), ref + log_s),
+        (Hint("the normaliser counts the spread twice: the density divides by the standard deviation once",
+              f"{_NORM}: the normaliser is -log(sigma) (= -0.5*log(sigma**2)), not -log(sigma**2)", _LOG_N),
+         ref - log_s),
+        (Hint("a wider Gaussian comes out higher: the spread divides the density, it does not multiply it",
+              f"{_NORM}: the -log(sigma) term has the wrong sign", _LOG_N), ref + 2 * log_s),
+        (Hint("the constant term is twice what it should be: the square root in the density becomes a half in "
+              "its log", f"{_NORM}: the constant is 0.5*log(2*pi) = 0.919, not log(2*pi) = 1.838: the 1/2 is "
+              "missing", _LOG_N), ref - HALF_LOG_2PI),
+        (Hint("the normaliser takes the square root of the spread, not of the variance",
+              f"{_NORM}: the normaliser is -0.5*log(2*pi*sigma**2): square sigma inside the log (you used "
+              "0.5*log(2*pi*sigma))", _LOG_N), ref + 0.5 * log_s),
+        (Hint("the normaliser is twice what it should be: the square root in the density becomes a half in its "
+              "log", f"{_NORM}: the normaliser is -0.5*log(2*pi*sigma**2): its 1/2 is missing", _LOG_N),
+         ref - log_s - HALF_LOG_2PI),
+        (Hint("the log-density is not symmetric about the mean: the distance to the mean enters squared",
+              f"{_QUAD}: square the distance", "-(a - mu)**2 / (2 sigma**2), not -(a - mu) / (2 sigma**2)"),
+         ref + quad - 0.5 * (a - mu) / sigma**2),
+        (Hint("a wider Gaussian falls off faster in your answer: the variance divides the squared distance",
+              f"{_QUAD}: brackets: (a - mu)**2 / 2 * sigma**2 MULTIPLIES by sigma**2",
+              "write (a - mu)**2 / (2 * sigma**2)"), ref + quad - 0.5 * (a - mu) ** 2 * sigma**2),
+        (Hint("the quadratic term divides by the spread four times: the variance divides the squared distance once",
+              f"{_QUAD}: you divided by sigma**4", "((a - mu) / sigma)**2 / 2, not ((a - mu) / sigma**2)**2 / 2"),
+         ref + quad - quad / sigma**2),
+        (Hint("the log-density is largest away from the mean: the quadratic term measures the distance from the "
+              "mean", f"{_QUAD}: it is (a - mu)**2, not (a + mu)**2", "-(a - mu)**2 / (2 sigma**2)"),
+         ref + quad - 0.5 * ((a + mu) / sigma) ** 2),
+    ]
+    return [(hint, v.detach().numpy()) for hint, v in slips]
 
 
 def _log_prob_against_normal(seed: int, shape_a: tuple[int, ...], shape_p: tuple[int, ...], what: str) -> Case:
-    def case(fn: Callable[..., torch.Tensor]) -> str | None:
+    def case(fn: Callable[..., torch.Tensor]) -> Hint | None:
         a, mu, sigma = _inputs(seed, shape_a, shape_p)
         want = torch.distributions.Normal(mu, sigma).log_prob(a).numpy()
         got, hint = _call(fn, a.clone(), mu.clone(), sigma.clone())
         if hint:
             return hint
+        if got is None:
+            return LOG_PROB_NOTHING
         arr = _array(got)
         if arr is not None and arr.shape == () and want.shape != ():
-            return (f"{what}: you returned one number; return one log-density per element, shape {want.shape} "
-                    "(do not sum or average)")
-        return diagnose(got, want, _log_prob_slips(a, mu, sigma).items(), what,
-                        otherwise=lambda arr: _constant_offset(arr - want, what))
+            return Hint("gaussian_log_prob returned one number for a batch of actions: the notebook needs one "
+                        "log-density per action", f"{what}: you returned one number (a sum or a mean?), expected "
+                        f"shape {want.shape}", "do not sum or average: return the log-density of every element, "
+                        "broadcast over a, mu and sigma")
+        return _as_hint(
+            diagnose(got, want, _log_prob_slips(a, mu, sigma), what,
+                     otherwise=lambda arr: _constant_offset(arr - want, what)),
+            "the log-density differs from the Gaussian's: compare each term with the density you took the log of",
+            _LOG_N)
 
     return case
 
 
-def _constant_offset(off: np.ndarray, what: str) -> str | None:
+def _constant_offset(off: np.ndarray, what: str) -> Hint | None:
     """The hint for a log-density off by the same amount ``off`` at every a (a constant term wrong), else None."""
     if np.ptp(off) < 1e-6 and abs(float(off.mean())) > 1e-6:
-        return (f"{what}: yours is off by the same amount, {float(off.mean()):+.4g}, at every a: check the "
-                "terms without a, -log(sigma) - 0.5*log(2*pi)")
+        return Hint("the log-density is shifted by the same amount at every action: a term that does not depend "
+                    "on the action is wrong",
+                    f"{what}: yours is off by the same amount, {float(off.mean()):+.4g}, at every a: check the "
+                    "terms without a", "-log(sigma) - 0.5*log(2*pi)")
     return None
 
 
-def _log_prob_is_differentiable(fn: Callable[..., torch.Tensor]) -> str | None:
+def _log_prob_is_differentiable(fn: Callable[..., torch.Tensor]) -> Hint | None:
     a, mu, sigma = _inputs(3, (6,), ())
     mu.requires_grad_(True)
     sigma.requires_grad_(True)
@@ -164,24 +218,29 @@ def _log_prob_is_differentiable(fn: Callable[..., torch.Tensor]) -> str | None:
     if hint:
         return hint
     if not isinstance(out, torch.Tensor) or not out.requires_grad:
-        return (
-            "autograd cannot differentiate your result with respect to mu and sigma: use torch operations "
-            "(torch.log, **, /), not numpy or math.log on tensors, and do not call .item() or .detach()"
-        )
+        return Hint("autograd cannot differentiate your result with respect to the mean and the spread: the "
+                    "notebook needs the gradient of the log-density",
+                    f"your function returned {_kind(out) if not isinstance(out, torch.Tensor) else 'a tensor'} "
+                    "that carries no gradient (numpy, math.log on tensors, .item() or .detach() cut it)",
+                    "use torch operations (torch.log, **, /) on a, mu and sigma, and return their result")
     g_mu, g_sigma = torch.autograd.grad(out.sum(), (mu, sigma), allow_unused=True)
     if g_mu is None or g_sigma is None:
-        return "your result does not depend on both mu and sigma"
+        return Hint("your result does not depend on both the mean and the spread",
+                    f"d/dmu is {'missing' if g_mu is None else 'there'}, d/dsigma is "
+                    f"{'missing' if g_sigma is None else 'there'}", _LOG_N)
     mu2, sigma2 = mu.detach().clone().requires_grad_(True), sigma.detach().clone().requires_grad_(True)
     r_mu, r_sigma = torch.autograd.grad(reference_log_prob(a, mu2, sigma2).sum(), (mu2, sigma2))
     if np.isclose(float(g_sigma), float(r_sigma) + len(a) / float(sigma.detach()), atol=1e-6, rtol=1e-6):
-        return ("the -log(sigma) term carries no gradient: math.log or np.log turned sigma into a plain number; "
-                "use torch.log(sigma)")
-    return compare(g_mu, r_mu.numpy(), "the gradient of your log-density with respect to mu") or compare(
+        return Hint("the normaliser's spread term carries no gradient: it was computed on a plain number, so "
+                    "autograd does not see it", "the -log(sigma) term: math.log or np.log turned sigma into a "
+                    "plain number", "use torch.log(sigma)")
+    symptom = "the gradient of your log-density differs from the Gaussian's: a term depends on the mean or the spread"
+    return _as_hint(compare(g_mu, r_mu.numpy(), "the gradient of your log-density with respect to mu") or compare(
         g_sigma, r_sigma.numpy(), "the gradient of your log-density with respect to sigma"
-    )
+    ), symptom, _LOG_N)
 
 
-def _log_prob_under_torch_func(fn: Callable[..., torch.Tensor]) -> str | None:
+def _log_prob_under_torch_func(fn: Callable[..., torch.Tensor]) -> Hint | None:
     """The notebook's per-sample score: ``vmap(grad(log_pi))`` with ``log_pi = fn(a, mu, exp(log_sigma))``."""
     a, _, _ = _inputs(4, (7,), ())
     mu, log_sigma = torch.tensor(0.3, dtype=torch.float64), torch.tensor(0.2, dtype=torch.float64)
@@ -195,14 +254,17 @@ def _log_prob_under_torch_func(fn: Callable[..., torch.Tensor]) -> str | None:
         raise
     except Exception as exc:  # noqa: BLE001 - torch.func's refusal becomes the hint
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-        return ("the notebook differentiates your function one sample at a time with torch.func "
-                f"(vmap(grad(...))), and there it raised {type(exc).__name__}: {first[:160]}; write it with plain "
-                "torch operations on a, mu and sigma (no .item(), numpy, in-place changes or if on tensor values)")
+        return Hint("the notebook differentiates your function one sample at a time, and that fails: it must be "
+                    "plain tensor arithmetic on its inputs",
+                    f"under torch.func (vmap(grad(...))) it raised {type(exc).__name__}: {first[:160]}",
+                    "write it with plain torch operations on a, mu and sigma (no .item(), numpy, in-place "
+                    "changes or if on tensor values)")
     sigma = torch.exp(log_sigma)
-    return compare(g_mu, ((a - mu) / sigma**2).numpy(), "d log pi / d mu by torch.func.grad of your function") or (
-        compare(g_log_sigma, (((a - mu) / sigma) ** 2 - 1).numpy(),
-                "d log pi / d log sigma by torch.func.grad of your function")
-    )
+    return _as_hint(
+        compare(g_mu, ((a - mu) / sigma**2).numpy(), "d log pi / d mu by torch.func.grad of your function") or (
+            compare(g_log_sigma, (((a - mu) / sigma) ** 2 - 1).numpy(),
+                    "d log pi / d log sigma by torch.func.grad of your function")),
+        "differentiated one sample at a time, your log-density gives another gradient than the Gaussian's", _LOG_N)
 
 
 LOG_PROB_CASES: list[Case] = [
@@ -215,42 +277,62 @@ LOG_PROB_CASES: list[Case] = [
 
 
 # --------------------------------------------------------------- 2. the score
-def _score_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> dict[str, np.ndarray]:
+_SCORE = "the score is (a - mu) / sigma**2"
+
+
+def _score_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> list[tuple[Hint, np.ndarray]]:
     d = a - mu
-    slips = {
-        "the 1/sigma**2 factor is missing: d/dmu log N = (a - mu) / sigma**2": d,
-        "sign flipped: the score points from mu towards a, (a - mu) / sigma**2": -d / sigma**2,
-        "divide by sigma**2 (the variance), not by sigma": d / sigma,
-        "divide by sigma**2, not by sigma, and the sign is flipped: (a - mu) / sigma**2": -d / sigma,
-        "that is the log-density itself; the score is its derivative with respect to mu": reference_log_prob(
-            a, mu, sigma
-        ),
-        "that is d/d(log sigma) log N = ((a - mu)/sigma)**2 - 1; this exercise asks for d/dmu": (d / sigma) ** 2
-        - 1,
-        "the factor 2 of d/dmu (a - mu)**2 cancels the 1/2: the score is (a - mu) / sigma**2": 0.5 * d / sigma**2,
-        "the 2 of d/dmu (a - mu)**2 cancels the 1/2 of the log-density: (a - mu) / sigma**2, not "
-        "2 (a - mu) / sigma**2": 2 * d / sigma**2,
-        "divide by sigma**2, not by sigma**3: d/dmu of -(a - mu)**2 / (2 sigma**2)": d / sigma**3,
-        "divide by sigma**2, do not multiply: the score is (a - mu) / sigma**2": d * sigma**2,
-        "the score is linear in a: d/dmu of -(a - mu)**2 / (2 sigma**2) is (a - mu) / sigma**2, you kept the "
-        "square": d**2 / sigma**2,
-        "that is the log-density's quadratic term -(a - mu)**2 / (2 sigma**2); differentiate it with respect to mu":
-            -0.5 * d**2 / sigma**2,
-    }
-    return {k: v.detach().numpy() for k, v in slips.items()}
+    slips = [
+        (Hint("the score does not grow as the Gaussian narrows: differentiating the quadratic term keeps its "
+              "variance", "the 1/sigma**2 factor is missing", f"d/dmu log N: {_SCORE}"), d),
+        (Hint("the score points away from the sampled action: raising the mean towards an action makes that "
+              "action more likely", "sign flipped: the score points from mu towards a", _SCORE), -d / sigma**2),
+        (Hint("the spread is used as the variance: sigma is the standard deviation", "divide by sigma**2 (the "
+              "variance), not by sigma", _SCORE), d / sigma),
+        (Hint("the score points away from the sampled action, and the spread is used as the variance",
+              "divide by sigma**2, not by sigma, and the sign is flipped", _SCORE), -d / sigma),
+        (Hint("this is the log-density itself: the score is its rate of change as the mean moves",
+              "that is the log-density itself; the score is its derivative with respect to mu", _SCORE),
+         reference_log_prob(a, mu, sigma)),
+        (Hint("this is the score of the spread: the exercise asks for the score of the mean",
+              "that is d/d(log sigma) log N = ((a - mu)/sigma)**2 - 1; this exercise asks for d/dmu", _SCORE),
+         (d / sigma) ** 2 - 1),
+        (Hint("the score is half what it should be: the factor that differentiating a square brings cancels the "
+              "one half", "the factor 2 of d/dmu (a - mu)**2 cancels the 1/2", _SCORE), 0.5 * d / sigma**2),
+        (Hint("the score is twice what it should be: the factor that differentiating a square brings cancels the "
+              "one half of the log-density", "the 2 of d/dmu (a - mu)**2 cancels the 1/2 of the log-density: not "
+              "2 (a - mu) / sigma**2", _SCORE), 2 * d / sigma**2),
+        (Hint("the score shrinks too fast with the spread: only the variance divides", "divide by sigma**2, not "
+              "by sigma**3", _SCORE), d / sigma**3),
+        (Hint("the score grows with the spread: a narrower Gaussian reacts more strongly to a move of its mean",
+              "divide by sigma**2, do not multiply", _SCORE), d * sigma**2),
+        (Hint("the score does not change sign at the mean: the derivative of a square is linear in the distance",
+              "the score is linear in a: you kept the square", _SCORE), d**2 / sigma**2),
+        (Hint("this is the quadratic term of the log-density, not yet differentiated",
+              "that is the log-density's quadratic term -(a - mu)**2 / (2 sigma**2); differentiate it with respect "
+              "to mu", _SCORE), -0.5 * d**2 / sigma**2),
+    ]
+    return [(hint, v.detach().numpy()) for hint, v in slips]
 
 
 def _score_case(seed: int, shape_a: tuple[int, ...], shape_p: tuple[int, ...], what: str) -> Case:
-    def case(fn: Callable[..., torch.Tensor]) -> str | None:
+    def case(fn: Callable[..., torch.Tensor]) -> Hint | None:
         a, mu, sigma = _inputs(seed, shape_a, shape_p)
         want = reference_score_mu(a, mu, sigma).numpy()
         got = fn(a.clone(), mu.clone(), sigma.clone())
         if got is None:
-            return "gaussian_score_mu returned None: return the score, a tensor"
+            return Hint("gaussian_score_mu returned nothing: a function hands back only what it returns",
+                        "gaussian_score_mu returned None: the return statement is missing",
+                        "end with return followed by the score, a tensor")
         if not isinstance(got, torch.Tensor) and _array(got) is not None:
-            return (f"gaussian_score_mu returned {_kind(got)}: return a torch tensor (torch operations on "
-                    "a, mu and sigma, no .numpy() or .tolist()); the notebook torch.stack-s it with autograd's score")
-        return diagnose(got, want, _score_slips(a, mu, sigma).items(), what)
+            return Hint("gaussian_score_mu returns numbers that are not a tensor: the next cell stacks them with "
+                        "autograd's scores, which are tensors",
+                        f"gaussian_score_mu returned {_kind(got)}: return a torch tensor",
+                        "torch operations on a, mu and sigma, no .numpy() or .tolist(); the notebook torch.stack-s "
+                        "it with autograd's score")
+        return _as_hint(diagnose(got, want, _score_slips(a, mu, sigma), what),
+                        "the score differs from the derivative of the log-density with respect to the mean",
+                        f"differentiate exercise 1's formula by mu: {_SCORE}")
 
     return case
 
@@ -263,6 +345,9 @@ SCORE_CASES: list[Case] = [
 
 
 # ----------------------------------------------------- 3. the optimal baseline
+_B_STAR = "b* = sum(s**2 * r) / sum(s**2)"
+
+
 def _baseline_inputs(seed: int, n: int) -> tuple[torch.Tensor, torch.Tensor]:
     g = torch.Generator().manual_seed(seed)
     z = torch.randn(n, generator=g, dtype=torch.float64)
@@ -271,47 +356,73 @@ def _baseline_inputs(seed: int, n: int) -> tuple[torch.Tensor, torch.Tensor]:
     return scores, rewards
 
 
-def _baseline_slips(s: torch.Tensor, r: torch.Tensor) -> dict[str, np.ndarray]:
+def _baseline_slips(s: torch.Tensor, r: torch.Tensor) -> list[tuple[Hint, np.ndarray]]:
     w = s**2
-    slips = {
-        "that is E[r], the plain average reward: b* weights each reward by its squared score, "
-        "sum(s**2 * r) / sum(s**2)": r.mean(),
-        "square the scores: b* = sum(s**2 * r) / sum(s**2), not sum(s * r) / sum(s)": (s * r).sum() / s.sum(),
-        "normalise by the sum (or mean) of s**2: b* = E[s**2 r] / E[s**2]": (w * r).mean(),
-        "normalise by the sum of s**2: b* = sum(s**2 * r) / sum(s**2)": (w * r).sum(),
-        "the weights are the squared scores s**2, not |s|": (s.abs() * r).sum() / s.abs().sum(),
-        "numerator and denominator are swapped: b* = sum(s**2 * r) / sum(s**2)": w.sum() / (w * r).sum(),
-        "the weights are s**2: b* = sum(s**2 * r) / sum(s**2), not sum(s**2 * r**2) / sum(s**2 * r)": (
-            w * r * r
-        ).sum() / (w * r).sum(),
-        "only the score is squared: b* = sum(s**2 * r) / sum(s**2), not sum((s * r)**2) / sum(s**2)": (
-            (s * r) ** 2
-        ).sum() / w.sum(),
-        "the denominator is E[s**2], the mean of the squares, not E[s]**2": (w * r).mean() / s.mean() ** 2,
-        "numerator and denominator must both be sums (or both means): mean(s**2 * r) / sum(s**2) is n times too "
-        "small": (w * r).mean() / w.sum(),
-    }
-    return {k: v.detach().numpy() for k, v in slips.items()}
+    slips = [
+        (Hint("that is the plain average reward: the minimiser of the variance weighs each reward by how large its "
+              "score is", "you returned E[r]; b* weights each reward by its squared score", _B_STAR), r.mean()),
+        (Hint("the weights are the scores themselves, which can be negative: the variance depends on the squared "
+              "score", "square the scores: not sum(s * r) / sum(s)", _B_STAR), (s * r).sum() / s.sum()),
+        (Hint("the weighted rewards are not divided by the total weight: a weighted average divides by the sum "
+              "of its weights", "normalise by the sum (or mean) of s**2: you returned E[s**2 r]",
+              "b* = E[s**2 r] / E[s**2]"), (w * r).mean()),
+        (Hint("the weighted rewards are not divided by the total weight: a weighted average divides by the sum "
+              "of its weights", "normalise by the sum of s**2: you returned sum(s**2 * r)", _B_STAR),
+         (w * r).sum()),
+        (Hint("the weights are the sizes of the scores: setting the derivative of the variance to zero gives "
+              "their squares", "the weights are the squared scores s**2, not |s|", _B_STAR),
+         (s.abs() * r).sum() / s.abs().sum()),
+        (Hint("numerator and denominator are swapped: the baseline is an average of rewards, a number of the "
+              "rewards' size", "numerator and denominator are swapped", _B_STAR), w.sum() / (w * r).sum()),
+        (Hint("the rewards are squared too: the variance is quadratic in the baseline, and its minimiser is "
+              "linear in the rewards", "the weights are s**2: not sum(s**2 * r**2) / sum(s**2 * r)", _B_STAR),
+         (w * r * r).sum() / (w * r).sum()),
+        (Hint("the rewards are squared with the scores: only the scores are squared in the minimiser",
+              "only the score is squared: not sum((s * r)**2) / sum(s**2)", _B_STAR),
+         ((s * r) ** 2).sum() / w.sum()),
+        (Hint("the denominator is the square of the mean score, not the mean of the squared scores",
+              "the denominator is E[s**2], the mean of the squares, not E[s]**2", "b* = E[s**2 r] / E[s**2]"),
+         (w * r).mean() / s.mean() ** 2),
+        (Hint("the answer is many times too small: numerator and denominator are averaged differently",
+              "numerator and denominator must both be sums (or both means): mean(s**2 * r) / sum(s**2) is n "
+              "times too small", _B_STAR), (w * r).mean() / w.sum()),
+    ]
+    return [(hint, v.detach().numpy()) for hint, v in slips]
+
+
+def _baseline_form(got: object, n: int) -> Hint | None:
+    """A hint if ``got`` is not a 0-d tensor (the notebook torch.stack-s two of them and prints each)."""
+    arr = _array(got)
+    if arr is not None and arr.shape == (n,):
+        return Hint("optimal_baseline returned one value per sample: a constant baseline is one number, the same "
+                    "for every sample", f"optimal_baseline returned shape ({n},)",
+                    "return one number (a 0-d tensor), the same baseline for every sample, not one per sample")
+    if arr is not None and not isinstance(got, torch.Tensor):
+        return Hint("optimal_baseline returns a number that is not a tensor: the notebook stacks the two "
+                    "components' baselines with torch", f"optimal_baseline returned {_kind(got)}: return a 0-d "
+                    "tensor", "for example (w * rewards).sum() / w.sum() without .item() or float(); the notebook "
+                    "torch.stack-s the baselines of the two parameters")
+    if arr is not None and arr.shape != ():
+        return Hint("optimal_baseline returns a tensor with extra dimensions: the baseline is a single number",
+                    f"optimal_baseline returned a tensor of shape {tuple(arr.shape)}",
+                    "return a 0-d tensor, shape () (no keepdim, no [None]); the notebook torch.stack-s two of them "
+                    "and prints each as a number")
+    return None
 
 
 def _baseline_case(seed: int, n: int) -> Case:
-    def case(fn: Callable[..., torch.Tensor]) -> str | None:
+    def case(fn: Callable[..., torch.Tensor]) -> Hint | None:
         s, r = _baseline_inputs(seed, n)
         want = reference_optimal_baseline(s, r).numpy()
         got = fn(s.clone(), r.clone())
         if got is None:
-            return "optimal_baseline returned None: return b*, a 0-d tensor"
-        arr = _array(got)
-        if arr is not None and arr.shape == (n,):
-            return "return one number (a 0-d tensor), the same baseline for every sample, not one per sample"
-        if arr is not None and not isinstance(got, torch.Tensor):
-            return (f"optimal_baseline returned {_kind(got)}: return a 0-d tensor, for example "
-                    "(w * rewards).sum() / w.sum() without .item() or float(); the notebook torch.stack-s the "
-                    "baselines of the two parameters")
-        if arr is not None and arr.shape != ():
-            return (f"optimal_baseline returned a tensor of shape {tuple(arr.shape)}: return a 0-d tensor, shape () "
-                    "(no keepdim, no [None]); the notebook torch.stack-s two of them and prints each as a number")
-        return diagnose(got, want, _baseline_slips(s, r).items(), f"b* for {n} samples")
+            return Hint("optimal_baseline returned nothing: a function hands back only what it returns",
+                        "optimal_baseline returned None: the return statement is missing",
+                        "end with return followed by b*, a 0-d tensor")
+        return _baseline_form(got, n) or _as_hint(
+            diagnose(got, want, _baseline_slips(s, r), f"b* for {n} samples"),
+            "the baseline is not the minimiser of the variance: set the derivative of the variance with respect to "
+            "the baseline to zero", _B_STAR)
 
     return case
 
