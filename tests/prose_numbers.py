@@ -37,17 +37,20 @@ COURSE = "the course's settings (COURSE_FACTS: the homework, its env and its tem
 BUDGET = "a budget or a protocol of the runs (helpers/config.py, helpers/studies), not a result"
 ILLUSTRATION = "a number of an example or a definition in the text, not a measurement"
 ENV = "a constant of the environment (helpers/envs.py; the course's cart-pole)"
+RUBRIC = "the points of a written answer and of each part of its rubric (the answer cell's nbgrader points)"
 PRINTED = "printed by a cell of this notebook in every mode (a deterministic computation, not a training run)"
 
 GIVEN: dict[str, list[tuple[str, list[str]]]] = {
     "00": [
         (ENV, ["(4.8 m and 24°)", "reward** of 1", "at most 500.", "reaching 500 steps", "| 9.8 m/s² |",
                "| 1.0 kg |", "| 0.1 kg |", "| 0.5 m, **half**", "| 0.02 s |", "(50 steps = 1 s)", "cut at 500 steps",
-               "The reward is 1 per step", "A reward of +1 per step", "maximum return of 500"]),
+               "The reward is 1 per step", "A reward of +1 per step", "maximum return of 500",
+               "50 steps are one second", "and a reward of +1 per step"]),
         ("the index of an observation's component, and the origin of x", ["| 0 |", "| 1 |", "| 2 |", "| 3 |",
                                                                            "0 at the track's centre"]),
         ("the course's bound of 1 N, and 10 N for contrast (the env's force_bound)",
          ["±1 N", "±10 N", "(seed 0, ±1 N)"]),
+        (RUBRIC, ["**Rubric** (2 points)", "1 point:"]),
         (ILLUSTRATION, ["asks for 3 N gets 1 N", "much more than 1 N", "(5.7°)", "From a tilt of 0.1 rad"]),
         (PRINTED + " (section 3's returns, the replay of section 2, section 4's episodes from a tilt: "
                    "tests/test_prose_numbers.py checks these)",
@@ -66,6 +69,7 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         ("closed form: with gamma = 0.98 the second step's weight is 1/0.98 = 1.02", ["only 2 % too much"]),
         ("closed form of the two-step problem, printed by section 6's table (its target column) in every mode",
          ["(2.5 instead of 4 in the table)"]),
+        (RUBRIC, ["**Rubric** (2 points)", "**Rubric** (3 points)", "1 point:"]),
     ],
     "02": [
         (COURSE, ["(1000 training episodes, then 100 deterministic test episodes)", "a 4-64-1 ReLU network",
@@ -180,8 +184,6 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
                             " / theory.quadratic_gaussian_variance([16.0], **P, param='mu')[0]"),
         ("resp. 7)", "theory.quadratic_gaussian_variance([0.0], **P, param='log_sigma')[0]"
                      " / theory.quadratic_gaussian_variance([14.0], **P, param='log_sigma')[0]"),
-        ("= 16 and", "theory.quadratic_gaussian_optimal_baseline(**P, param='mu')"),
-        ("and 14 against", "theory.quadratic_gaussian_optimal_baseline(**P, param='log_sigma')"),
     ],
     "02": [
         ("about 8 times", "t('02_lr_sweep', {'variant': '(b) constant b = 20', 'lr': '0.005'}, 'median grad norm') / "
