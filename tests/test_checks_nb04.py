@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 import torch
@@ -539,3 +541,123 @@ def test_softmax_entropy_every_slip_has_its_own_hint():
                    log_pi_is_h_over_t, unnormalised):
             hints.add(ent_hint(fn))
     assert len(hints) == 14
+
+
+# ------------------------------------------------------------ softmax_entropy: a special case for T = inf
+def special_inf(value):
+    """An entropy that special-cases T = inf with ``value(h)`` and is right elsewhere."""
+
+    def fn(h, temperature=1.0):
+        if np.isinf(temperature):
+            return value(np.asarray(h))
+        return ent(h, temperature)
+
+    return fn
+
+
+@pytest.mark.parametrize(
+    "wrong, expected",
+    [
+        (special_inf(lambda h: np.log(h.shape[-1])), "one number for the whole batch"),
+        (special_inf(lambda h: np.log(len(h))), "counts the states"),
+        (special_inf(lambda h: np.full(h.shape[:-1], np.log(h.shape[0]))), "counts the states"),
+        (special_inf(lambda h: np.full(h.shape[:-1], np.log(2))), "assumes two actions"),
+        (special_inf(lambda h: np.zeros(h.shape[:-1])), "entropy of a greedy policy"),
+    ],
+    ids=["scalar-log-A", "log-len-h", "log-B-per-state", "log-2", "zero"],
+)
+def test_a_special_case_for_infinite_temperature_gets_its_own_hint(wrong, expected):
+    msg = ent_hint(wrong)
+    assert expected in msg, msg
+
+
+def test_a_right_special_case_for_infinite_temperature_passes():
+    right = special_inf(lambda h: np.full(h.shape[:-1], np.log(h.shape[-1])))
+    assert evaluate("softmax_entropy", right, ENTROPY_CASES).passed
+
+
+# ------------------------------------------------------------ hints in three steps
+CODE = re.compile(r"`|=|\bnp\.|\btorch\.|\w\[|\[[^\]]*\]|\*\*")
+"""What the first step of a hint may not hold: backticks, '=', numpy or torch calls, indexing brackets, powers."""
+
+
+def code_free(text: str) -> bool:
+    """The first step of a hint is words: no code and no formula (the exercise's own name is allowed)."""
+    return CODE.search(text) is None
+
+
+@pytest.mark.parametrize("text, free", [
+    ("the answer holds the probabilities themselves, not their logarithms", True),
+    ("log_softmax changed the preferences it was given", True),
+    ("use np.log", False), ("x = h / T", False), ("pick `lp`", False), ("lp[rows, actions]", False),
+    ("sum(s**2)", False), ("torch.log_softmax", False), ("a list [1, 2]", False),
+])
+def test_the_code_free_predicate_can_fail(text, free):
+    assert code_free(text) is free
+
+
+def _wrong_answers(test_fn) -> list:
+    """The ``(wrong function, words of its hint)`` rows of a parametrized test above."""
+    return list(test_fn.pytestmark[0].args[1])
+
+
+def _categorical_wrong() -> list:
+    rows = [(lambda h, a, temperature=1.0, kw=kw: cat(h, a, temperature, **kw), words)
+            for kw, words in _wrong_answers(test_categorical_wrong_answers_get_the_right_hint)]
+    return rows + _wrong_answers(test_more_categorical_slips_get_their_hint)
+
+
+ALL_WRONG = (
+    [("log_softmax", LOG_SOFTMAX_CASES, fn, words)
+     for fn, words in _wrong_answers(test_log_softmax_wrong_answers_get_the_right_hint)]
+    + [("categorical_log_prob", CATEGORICAL_CASES, fn, words) for fn, words in _categorical_wrong()]
+    + [("softmax_entropy", ENTROPY_CASES, fn, words)
+       for fn, words in _wrong_answers(test_softmax_entropy_wrong_answers_get_the_right_hint)
+       + _wrong_answers(test_a_special_case_for_infinite_temperature_gets_its_own_hint)]
+)
+
+
+@pytest.mark.parametrize("name, cases, wrong, words", ALL_WRONG,
+                         ids=[f"{name}-{i}-{words}" for i, (name, _, _, words) in enumerate(ALL_WRONG)])
+def test_every_hint_has_three_steps_and_a_first_step_in_words(name, cases, wrong, words):
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        verdict = evaluate(name, wrong, cases)
+    assert not verdict.passed
+    assert len(verdict.levels) == 3, verdict.levels
+    symptom, where, fix = verdict.levels
+    assert code_free(symptom), f"the first step holds code or a formula: {symptom!r}"
+    assert all(step.strip() for step in verdict.levels)
+    assert words in verdict.message, verdict.message  # the hint still names the mistake, in one of its steps
+
+
+@pytest.mark.parametrize("name, cases", [("log_softmax", LOG_SOFTMAX_CASES),
+                                         ("categorical_log_prob", CATEGORICAL_CASES),
+                                         ("softmax_entropy", ENTROPY_CASES)])
+def test_different_mistakes_get_different_first_steps(name, cases):
+    """One first step per distinct mistake: where the words that name it (the rows' expected words) differ, so do the
+    symptoms (rows that name the same mistake, such as both off-by-one shifts, share one)."""
+    by_words: dict[str, set[str]] = {}
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for n, cs, wrong, words in ALL_WRONG:
+            if n == name:
+                by_words.setdefault(words, set()).add(evaluate(n, wrong, cs).levels[0])
+    assert all(len(s) == 1 for s in by_words.values()), by_words  # one mistake, one first step
+    symptoms = [next(iter(s)) for s in by_words.values()]
+    assert len(set(symptoms)) == len(symptoms), sorted(symptoms)
+
+
+def test_a_failing_check_shows_one_more_step_each_run(monkeypatch, capsys):
+    """exercise(): the symptom at the first failed run, then where, then the fix (the steps of this module's hints)."""
+    from helpers.checks import _FAILED_RUNS, exercise
+
+    monkeypatch.delenv("PG_STRICT", raising=False)
+    monkeypatch.delenv("NBGRADER_EXECUTION", raising=False)
+    _FAILED_RUNS.clear()
+    levels = evaluate("log_softmax", probabilities, LOG_SOFTMAX_CASES).levels
+    shown = []
+    for _ in range(3):
+        exercise("log_softmax", probabilities)
+        shown.append(capsys.readouterr().err)
+    assert levels[0] in shown[0] and levels[1] not in shown[0]
+    assert levels[1] in shown[1] and levels[2] not in shown[1]
+    assert levels[2] in shown[2]

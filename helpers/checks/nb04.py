@@ -16,14 +16,21 @@ for the max or the sum, the temperature left out or multiplied, the
 probabilities instead of their log, the sign, log10, an off-by-one action index,
 rows indexed by the actions, the greedy action's log-probability; for the
 entropy also log2, the mean over the actions, h / T taken for log pi, nan from
-0 log 0 or hidden by nansum, the per-action terms left unsummed) and names the
-one the answer equals (``helpers.checks.diagnose``). An answer that is infinite
-somewhere is compared with the unstable slips by where it is infinite.
+0 log 0 or hidden by nansum, the per-action terms left unsummed, and a special
+case for T = inf that returns one number for a batch, counts the states or
+assumes two actions) and names the one the answer equals
+(``helpers.checks.diagnose``). An answer that is infinite somewhere is compared
+with the unstable slips by where it is infinite.
+
+Every hint is a ``helpers.checks.Hint`` in three steps: the symptom and the idea
+of the notebook to revisit in words, then where in the answer the mistake is
+(with the values the case computed), then the fix. A generic difference that no
+slip explains gets the same three steps (``_stepped``).
 
 ``log_softmax`` must return an array (or a tensor): the solution of the next
-exercise indexes it as ``lp[rows, actions]``. ``softmax_entropy`` may return
-any numbers of the right shape (the cell after it takes ``float`` of one state's
-and ``np.asarray`` of a batch's). No function may change ``h``.
+exercise indexes it by rows and actions. ``softmax_entropy`` may return any
+numbers of the right shape (the cell after it takes ``float`` of one state's and
+``np.asarray`` of a batch's). No function may change ``h``.
 """
 
 from __future__ import annotations
@@ -32,7 +39,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from helpers.checks import Case
+from helpers.checks import Case, Hint
 from helpers.checks import as_array as _array
 from helpers.checks.diagnose import diagnose, first_slip
 from helpers.discrete import categorical_log_prob as reference_categorical_log_prob
@@ -49,12 +56,35 @@ __all__ = [
 ]
 
 STABLE = (
-    "subtract the max of each row before exp (log pi does not change when every h is shifted by the same amount, "
-    "and exp(h - max) is at most 1)"
+    "subtract the max of each row before exp, z = x - x.max(axis=-1, keepdims=True) (log pi does not change when "
+    "every h is shifted by the same amount, and exp(z) is at most 1), then log pi = z - log(sum(exp(z)))"
 )
+LOG_SOFTMAX_FIX = ("x = h / temperature; z = x - x.max(axis=-1, keepdims=True); "
+                   "return z - np.log(np.exp(z).sum(axis=-1, keepdims=True))")
 
 
-Slips = list[tuple[str, np.ndarray]]
+Slips = list[tuple[Hint, np.ndarray]]
+Said = str | Hint | None
+
+
+def _stepped(said: Said, name: str, symptom: str, fix: str) -> Hint | None:
+    """``said`` as a hint in three steps: a ``Hint`` as it is; a line of ``compare`` (the answer's form or a
+    difference no slip explains) becomes the ``where`` under a symptom in words, with ``fix`` as the last step."""
+    if said is None or isinstance(said, Hint):
+        return said
+    if " is None" in said:
+        return Hint(f"{name} gives nothing back: a function hands its result to the caller with a return statement",
+                    f"{said} (printing a value does not return it)", "end the function with return and the array")
+    if "should be an array of numbers" in said:
+        return Hint(f"{name} gives back something that is not numbers: the later cells compute with its result",
+                    said, "return a numpy array of floats")
+    if " has shape " in said:
+        return Hint(f"{name} gives back an array of the wrong size: check which axis holds the actions and which "
+                    "the states", said, fix)
+    if "NaN or infinity" in said:
+        return Hint(f"{name} is not finite everywhere: section 3 shows how the shifted form avoids overflow and "
+                    "underflow", said, fix)
+    return Hint(symptom, said, fix)
 
 
 def _same_breakdown(arr: np.ndarray, value: np.ndarray) -> bool:
@@ -64,14 +94,33 @@ def _same_breakdown(arr: np.ndarray, value: np.ndarray) -> bool:
             and bool(np.allclose(arr[~bad], value[~bad], atol=1e-6, rtol=1e-5)))
 
 
-def _breakdown(want: np.ndarray, breakdowns: Slips, otherwise: str | None) -> Callable[[np.ndarray], str | None]:
+def _breakdown(want: np.ndarray, breakdowns: Slips, otherwise: Hint | None) -> Callable[[np.ndarray], Said]:
     """The hint for an answer with NaN or infinity: the unstable slip that breaks down where it does, else
     ``otherwise``."""
 
-    def hint(arr: np.ndarray) -> str | None:
+    def hint(arr: np.ndarray) -> Said:
         return first_slip(arr, want, breakdowns, _same_breakdown) or otherwise
 
     return hint
+
+
+def _in_place(name: str) -> Hint:
+    return Hint(f"{name} changed the preferences it was given: the caller's array must stay as it was, since the "
+                "trainer uses it again",
+                f"{name} changed the h it was given: an in-place operation (h -= ... or h /= ...) writes into the "
+                "caller's array", "compute new arrays and leave h as it was: x = h / temperature, not h /= temperature")
+
+
+def _axis_error(name: str, what: str, exc: Exception) -> Hint:
+    return Hint(f"{name} fails on one state alone: the actions are the last axis, for one state as for a batch",
+                f"{name} {what}: {exc}", "use axis=-1, the last axis, which is the actions' for one state (A,) and "
+                "for a batch (B, A)")
+
+
+def _broadcast_error(name: str, what: str, exc: Exception, reduced: str) -> Hint:
+    return Hint(f"{name} fails on a batch: each state's largest value and total must keep their axis to be taken "
+                "away from that state's row", f"{name} {what}: shapes do not broadcast ({exc})",
+                f"keep the reduced axis, {reduced}, so that (B, A) - (B, 1) works")
 
 
 # ------------------------------------------------------------ 1. log_softmax
@@ -80,43 +129,86 @@ def _log_softmax_slips(h: np.ndarray, t: float) -> Slips:
         return _log_softmax_slips_raw(h, t)
 
 
+def _temperature_slips(name: str, missing: object, times: object) -> Slips:
+    """The temperature left out, or multiplied instead of divided (only told apart from the right answer at T != 1)."""
+    return [
+        (Hint(f"{name} does not depend on the temperature: the softmax is taken of the preferences divided by it",
+              "the temperature is missing: the preferences are never divided by T",
+              "x = h / temperature first, and everything after it on x"), missing),
+        (Hint(f"{name} uses the temperature the wrong way round: a higher temperature must flatten the distribution, "
+              "and yours sharpens it", "you multiplied by the temperature: pi = softmax(h / T), divide by T",
+              "x = h / temperature, not h * temperature"), times),
+    ]
+
+
 def _log_softmax_slips_raw(h: np.ndarray, t: float) -> Slips:
     ref = reference_log_softmax(h, t)
     x = h / t
     slips = [
-        ("you returned the probabilities pi, not their log: return log pi", np.exp(ref)),
-        ("the rows are shifted but not normalised: subtract log sum_b exp(x_b - max) as well as the max",
-         x - x.max(-1, keepdims=True)),
+        (Hint("the answer holds the probabilities themselves, not their logarithms: the policy gradient needs the "
+              "log-probability", "you returned the probabilities pi, not their log: every value lies between 0 and "
+              "1", "return log pi itself, z - log(sum(exp(z))), without an exp at the end"), np.exp(ref)),
+        (Hint("each row is shifted by its largest value but not normalised: its probabilities do not sum to one",
+              "the rows are shifted but not normalised: the largest value of every row is exactly 0, the log of "
+              "the sum of exponentials is never taken away",
+              "subtract np.log(np.exp(z).sum(axis=-1, keepdims=True)) as well, with z = x - x.max(axis=-1, "
+              "keepdims=True)"), x - x.max(-1, keepdims=True)),
     ]
     if t != 1.0:
-        slips += [
-            ("the temperature is missing: divide the preferences by T before normalising", reference_log_softmax(h)),
-            ("you multiplied by the temperature: pi = softmax(h / T), divide by T", reference_log_softmax(h * t)),
-            ("T was applied after normalising: divide h by T first, then take the log-softmax",
-             reference_log_softmax(h) / t),
-        ]
+        slips += _temperature_slips("log_softmax", reference_log_softmax(h), reference_log_softmax(h * t))
+        slips.append((Hint("the temperature comes in at the wrong moment: the softmax is taken of the scaled "
+                           "preferences, so the scaling comes before normalising",
+                           "T was applied after normalising: you divided the log-softmax of h by T, so the rows no "
+                           "longer normalise", "divide h by T first, then take the log-softmax of h / T"),
+                      reference_log_softmax(h) / t))
     z = x - x.max(-1, keepdims=True)
     slips += [
-        ("the sign is flipped: log pi <= 0, you returned -log pi", -ref),
-        ("np.log10 is the base-10 log: log pi needs the natural log, np.log",
-         z - np.log10(np.exp(z).sum(-1, keepdims=True))),
+        (Hint("every value has the wrong sign: a log-probability is never positive",
+              "the sign is flipped: log pi <= 0, you returned -log pi", "return z - log(sum(exp(z))) without the "
+              "minus in front"), -ref),
+        (Hint("the logarithm has the wrong base: the log-softmax takes the natural logarithm, the inverse of the "
+              "exponential", "np.log10 is the base-10 log, in the log of the sum of exponentials",
+              "log pi needs the natural log, np.log"), z - np.log10(np.exp(z).sum(-1, keepdims=True))),
     ]
     if h.ndim == 2:
-        z0 = x - x.max(0, keepdims=True)
-        slips += [
-            ("you normalised over axis 0 (the batch of states): the actions are the LAST axis (axis=-1)",
-             z0 - np.log(np.exp(z0).sum(0, keepdims=True))),
-            ("you subtracted the max of each column (axis=0): subtract the max of each row, axis=-1 (a shift "
-             "leaves log pi unchanged only if it is the same for every action of the row)",
-             z0 - np.log(np.exp(z0).sum(-1, keepdims=True))),
-            ("the sum in log sum exp runs over axis 0 (the batch): sum each row's actions, axis=-1, keepdims=True",
-             z - np.log(np.exp(z).sum(0, keepdims=True))),
-            ("the sum in log sum exp runs over the whole array: sum each row's actions, axis=-1, keepdims=True",
-             z - np.log(np.exp(z).sum())),
-            ("the log sum exp runs over the whole array: compute it for each row, axis=-1, keepdims=True",
-             x - x.max() - np.log(np.exp(x - x.max()).sum())),
-        ]
+        slips += _log_softmax_axis_slips(x, z)
     return slips
+
+
+def _log_softmax_axis_slips(x: np.ndarray, z: np.ndarray) -> Slips:
+    """A batch normalised, shifted or summed over the states (axis 0) or the whole array instead of each row."""
+    z0 = x - x.max(0, keepdims=True)
+    return [
+        (Hint("the batch is normalised across the states instead of across the actions: each state's probabilities "
+              "sum to one on their own", "you normalised over axis 0 (the batch of states): the actions are the "
+              "LAST axis (axis=-1)", "axis=-1 with keepdims=True, in the max and in the sum"),
+         z0 - np.log(np.exp(z0).sum(0, keepdims=True))),
+        (Hint("each row is shifted by numbers that differ from action to action, which changes its probabilities: a "
+              "shift leaves the softmax unchanged only when it is the same for every action of a state",
+              "you subtracted the max of each column (axis=0)", "subtract the max of each row, x.max(axis=-1, "
+              "keepdims=True)"), z0 - np.log(np.exp(z0).sum(-1, keepdims=True))),
+        (Hint("the normalising total runs across the states instead of across the actions of one state",
+              "the sum in log sum exp runs over axis 0 (the batch)", "sum each row's actions: np.exp(z).sum(axis=-1, "
+              "keepdims=True)"), z - np.log(np.exp(z).sum(0, keepdims=True))),
+        (Hint("the normalising total mixes every state of the batch: each state has a total of its own",
+              "the sum in log sum exp runs over the whole array", "sum each row's actions, axis=-1, keepdims=True"),
+         z - np.log(np.exp(z).sum())),
+        (Hint("the whole batch is normalised as one big distribution: each state needs its own largest value and its "
+              "own total", "the log sum exp (its max and its sum) runs over the whole array",
+              "compute both for each row, axis=-1, keepdims=True"), x - x.max() - np.log(np.exp(x - x.max()).sum())),
+    ]
+
+
+GLOBAL_MAX = Hint(
+    "one state far below the others breaks the answer: the shift that keeps the exponential finite is chosen state "
+    "by state, not once for the whole batch",
+    "you subtracted one max for the whole batch (h.max()): a row far below the batch's max underflows to exp(...) = 0, "
+    "and its log is -inf", "subtract the max of each row, h.max(axis=-1, keepdims=True)")
+LOG_OF_SOFTMAX = Hint(
+    "minus infinity where a probability rounds to zero: the logarithm was taken of a probability that underflowed; "
+    "section 3 asks for a form that never forms the probability",
+    "-inf where pi underflowed to 0: the log of a softmax, log(0) = -inf",
+    "compute log pi = x - max - log sum exp(x - max) directly instead of the log of a softmax")
 
 
 def _log_softmax_breakdowns(h: np.ndarray, t: float) -> Slips:
@@ -124,60 +216,61 @@ def _log_softmax_breakdowns(h: np.ndarray, t: float) -> Slips:
     x = h / t
     with np.errstate(all="ignore"):
         e = np.exp(x - x.max(-1, keepdims=True))
-        slips = [
-            (f"exp overflowed: {STABLE}", x - np.log(np.exp(x).sum(-1, keepdims=True))),
-            ("you subtracted one max for the whole batch (h.max()): subtract the max of each row, "
-             "h.max(axis=-1, keepdims=True); a row far below the batch's max underflows to exp(...) = 0, and its "
-             "log is -inf", x - x.max() - np.log(np.exp(x - x.max()).sum(-1, keepdims=True))),
-            ("-inf where pi underflowed to 0: log(0) = -inf; compute log pi = x - max - log sum exp(x - max) "
-             "directly instead of the log of a softmax", np.log(e / e.sum(-1, keepdims=True))),
+        return [
+            (Hint("the answer breaks down for large preferences: the exponential overflows; section 3 shows the "
+                  "shift by one number per state that avoids it",
+                  "exp overflowed: exp of the preferences themselves is inf for h near 1000, and inf / inf is nan",
+                  STABLE), x - np.log(np.exp(x).sum(-1, keepdims=True))),
+            (GLOBAL_MAX, x - x.max() - np.log(np.exp(x - x.max()).sum(-1, keepdims=True))),
+            (LOG_OF_SOFTMAX, np.log(e / e.sum(-1, keepdims=True))),
         ]
-    return slips
 
 
-def _call_log_softmax(fn: Callable[..., object], h: np.ndarray, t: float, what: str) -> tuple[object, str | None]:
+def _call_log_softmax(fn: Callable[..., object], h: np.ndarray, t: float, what: str) -> tuple[object, Hint | None]:
     """``(fn(h[, t]), None)``, or ``(None, hint)`` when numpy refused an axis or a broadcast."""
     try:
         with np.errstate(all="ignore"):
             return (fn(h, t) if t != 1.0 else fn(h)), None
     except np.exceptions.AxisError as exc:
-        return None, (f"log_softmax {what}: {exc}; use axis=-1, the last axis, which is the actions' for one state "
-                      "(A,) and for a batch (B, A)")
+        return None, _axis_error("log_softmax", what, exc)
     except ValueError as exc:
         if "broadcast" not in str(exc):
             raise
-        return None, (f"log_softmax {what}: shapes do not broadcast ({exc}); keep the reduced axis, "
-                      "h.max(axis=-1, keepdims=True), so that (B, A) - (B, 1) works")
+        return None, _broadcast_error("log_softmax", what, exc, "h.max(axis=-1, keepdims=True)")
 
 
-def _rows_not_normalised(arr: np.ndarray, label: str) -> str | None:
+def _rows_not_normalised(arr: np.ndarray, label: str) -> Hint | None:
     """For a batch whose rows' probabilities do not sum to 1 (a sum over the wrong axis that broadcast), the hint."""
     if arr.ndim == 2 and not np.allclose(np.exp(arr).sum(-1), 1, atol=1e-6):
-        return (f"{label}: exp of each row does not sum to 1: normalise over the last axis "
-                "(max and sum with axis=-1, keepdims=True)")
+        return Hint("the probabilities of a state do not sum to one: the normalisation runs over the wrong axis",
+                    f"{label}: exp of each row does not sum to 1", "normalise over the last axis (max and sum with "
+                    "axis=-1, keepdims=True)")
     return None
 
 
-def _log_softmax_case(h: list, t: float, what: str, nonfinite: str | None = None) -> Case:
+def _log_softmax_case(h: list, t: float, what: str, nonfinite: Hint | None = None) -> Case:
     """A case on preferences ``h`` at temperature ``t`` (called without ``t`` when it is 1: the default)."""
     h_arr = np.asarray(h, dtype=np.float64)
 
-    def case(fn: Callable[..., object]) -> str | None:
+    def case(fn: Callable[..., object]) -> Hint | None:
         given = h_arr.copy()
         got, hint = _call_log_softmax(fn, given, t, what)
         if hint:
             return hint
         if not np.array_equal(given, h_arr):
-            return ("log_softmax changed the h it was given (h -= ... or h /= ... work in place): compute new arrays "
-                    "and leave h as it was")
+            return _in_place("log_softmax")
         if got is not None and not isinstance(got, np.ndarray | np.generic) and not hasattr(got, "detach"):
-            return (f"log_softmax returned a {type(got).__name__}: return a numpy array of h's shape (the next "
-                    "exercise indexes it, lp[rows, actions])")
+            kind = type(got).__name__
+            return Hint(f"log_softmax gives back a {kind}, not an array: the next exercise picks entries of the "
+                        "result by row and by action", f"log_softmax returned a {kind}",
+                        "return a numpy array of h's shape (drop the .tolist() or the conversion)")
         label = f"log_softmax(h, T={t:g}) {what}"
         want = reference_log_softmax(h_arr, t)
-        return diagnose(got, want, _log_softmax_slips(h_arr, t), label,
+        said = diagnose(got, want, _log_softmax_slips(h_arr, t), label,
                         nonfinite=_breakdown(want, _log_softmax_breakdowns(h_arr, t), nonfinite),
                         otherwise=lambda arr: _rows_not_normalised(arr, label))
+        return _stepped(said, "log_softmax", "log_softmax gives other numbers than the log-softmax, and none of the "
+                        "usual slips: go through the stable form of section 3 step by step", LOG_SOFTMAX_FIX)
 
     case.__doc__ = f"log_softmax {what}"
     return case
@@ -189,11 +282,12 @@ LOG_SOFTMAX_CASES: list[Case] = [
                       "for a batch, h of shape (3, 4)"),
     _log_softmax_case([[1.0, 3.0, -2.0], [0.0, 0.5, 4.0], [-1.0, 2.0, 0.5]], 1.0, "for a square batch (3, 3)"),
     _log_softmax_case([[1000.0, 1001.0, 999.0], [-1000.0, -1002.0, -1001.0]], 1.0,
-                      "for large preferences (+-1000)", nonfinite=f"NaN or infinity for preferences near +-1000: "
-                      f"{STABLE}"),
+                      "for large preferences (+-1000)",
+                      nonfinite=Hint("the answer is not finite for preferences near a thousand: the exponential "
+                                     "overflows, and section 3 shows the shift that avoids it",
+                                     "NaN or infinity for preferences near +-1000", STABLE)),
     _log_softmax_case([[0.0, -800.0], [40.0, -40.0]], 0.5, "for preferences far apart (0 and -800)",
-                      nonfinite="-inf for preferences far apart: pi underflowed to 0 and log(0) = -inf; compute "
-                      "log pi = x - max - log sum exp(x - max) directly instead of the log of a softmax"),
+                      nonfinite=LOG_OF_SOFTMAX),
 ]
 
 
@@ -202,58 +296,69 @@ def _categorical_slips(h: np.ndarray, a: np.ndarray, t: float) -> Slips:
     lp = reference_log_softmax(h, t)
     rows = np.arange(len(a))
     n = h.shape[1]
-    off = "off by one in the action index: action a is column a of h (0-based), pick lp[i, actions[i]]"
+    off = Hint("the right kind of numbers, but of a neighbouring action: actions are numbered from zero, like the "
+               "columns of the preferences", "off by one in the action index: action a is column a of h (0-based)",
+               "pick lp[i, actions[i]], with no +1 or -1")
     slips = [
-        ("you returned pi(a|s), not log pi(a|s)", np.exp(lp[rows, a])),
-        ("the sign is flipped: log pi <= 0, you returned -log pi(a|s) (the loss's sign belongs in the loss)",
-         -lp[rows, a]),
-        ("that is the log-probability of the most likely action (the max of each row): pick the action taken, "
-         "lp[i, actions[i]]", lp.max(-1)),
-        ("the preference h(s, a) / T is not a log-probability: subtract log sum_b exp(h_b / T) (your log_softmax)",
-         h[rows, a] / t),
+        (Hint("the answer holds probabilities, not log-probabilities: REINFORCE's loss weights the logarithm",
+              "you returned pi(a|s), not log pi(a|s): every value lies between 0 and 1",
+              "pick the entries of log_softmax(h, temperature) without an exp"), np.exp(lp[rows, a])),
+        (Hint("every value has the wrong sign: a log-probability is never positive, and the minus of the loss "
+              "belongs to the loss", "the sign is flipped: log pi <= 0, you returned -log pi(a|s)",
+              "return the picked entries of log_softmax(h, temperature) as they are"), -lp[rows, a]),
+        (Hint("the answer ignores the actions that were taken: it is the log-probability of each state's most "
+              "likely action", "that is the log-probability of the most likely action (the max of each row)",
+              "pick the action taken, lp[np.arange(len(actions)), actions]"), lp.max(-1)),
+        (Hint("the answer is the scaled preference of the action taken, not its log-probability: the preferences "
+              "are not normalised yet", "the preference h(s, a) / T is not a log-probability: the log sum exp of "
+              "the row is missing", "start from your log_softmax: lp = log_softmax(h, temperature), then pick "
+              "lp[np.arange(len(actions)), actions]"), h[rows, a] / t),
         (off, lp[rows, (a + 1) % n]),
         (off, lp[rows, (a - 1) % n]),
     ]
     if t != 1.0:
-        slips += [
-            ("the temperature is missing: log pi = log_softmax(h / T)", reference_log_softmax(h)[rows, a]),
-            ("you multiplied by the temperature: log pi = log_softmax(h / T), divide by T",
-             reference_log_softmax(h * t)[rows, a]),
-        ]
+        slips += _temperature_slips("categorical_log_prob", reference_log_softmax(h)[rows, a],
+                                    reference_log_softmax(h * t)[rows, a])
     return slips
 
 
-def _categorical_shape_hint(arr: np.ndarray | None, b: int, n_actions: int, label: str) -> str | None:
+def _categorical_shape_hint(arr: np.ndarray | None, b: int, n_actions: int, label: str) -> Hint | None:
     """The hint for the shapes a batch of ``b`` log-probabilities is usually given by mistake, else None."""
     if arr is None or arr.shape == (b,):
         return None
     if arr.shape in ((b, n_actions), (b, b)):
-        return (f"{label} has shape {arr.shape}, expected ({b},): index row i with actions[i], "
-                "lp[np.arange(len(actions)), actions] (not lp[actions] or lp[:, actions])")
+        return Hint("the answer has a whole row of values per state: each state's row is read at its own action "
+                    "only", f"{label} has shape {arr.shape}, expected ({b},): lp[actions] or lp[:, actions] pick "
+                    "whole rows or whole columns", "index row i with actions[i]: lp[np.arange(len(actions)), actions]")
     if arr.shape == (b, 1):
-        return (f"{label} has shape ({b}, 1), expected ({b},): one number per row, drop the last axis "
-                "(take_along_axis keeps it: add [:, 0])")
+        return Hint("one value per state, but each wrapped in an axis of its own: the loss expects a flat array of "
+                    "one log-probability per step", f"{label} has shape ({b}, 1), expected ({b},): take_along_axis "
+                    "keeps the last axis", "drop the last axis: add [:, 0]")
     if arr.shape == ():
-        return (f"{label} is one number, expected shape ({b},): one log-probability per row, do not sum or "
-                "average them")
+        return Hint("the answer is one number for the whole batch: REINFORCE weights each step's log-probability by "
+                    "that step's return", f"{label} is one number, expected shape ({b},)",
+                    "one log-probability per row: do not sum or average them")
     return None
 
 
-def _categorical_case(h: list, a: list[int], t: float, what: str, nonfinite: str | None = None) -> Case:
+def _categorical_case(h: list, a: list[int], t: float, what: str, nonfinite: Hint | None = None) -> Case:
     h_arr = np.asarray(h, dtype=np.float64)
     a_arr = np.asarray(a, dtype=np.int64)
 
-    def case(fn: Callable[..., object]) -> str | None:
+    def case(fn: Callable[..., object]) -> Hint | None:
         given = h_arr.copy()
         with np.errstate(all="ignore"):
             got = fn(given, a_arr.copy(), t) if t != 1.0 else fn(given, a_arr.copy())
         if not np.array_equal(given, h_arr):
-            return ("categorical_log_prob changed the h it was given (h -= ... or h /= ... work in place): compute "
-                    "new arrays and leave h as it was")
+            return _in_place("categorical_log_prob")
         label = f"categorical_log_prob {what}"
         hint = None if got is None else _categorical_shape_hint(_array(got), len(a_arr), h_arr.shape[1], label)
-        return hint or diagnose(got, reference_categorical_log_prob(h_arr, a_arr, t),
+        said = hint or diagnose(got, reference_categorical_log_prob(h_arr, a_arr, t),
                                 _categorical_slips(h_arr, a_arr, t), label, nonfinite=nonfinite)
+        return _stepped(said, "categorical_log_prob", "categorical_log_prob gives other numbers than the "
+                        "log-probabilities of the actions taken, and none of the usual slips: check your "
+                        "log-softmax of the scaled preferences, then which entry of each row you read",
+                        "lp = log_softmax(h, temperature); return lp[np.arange(len(actions)), actions]")
 
     case.__doc__ = f"categorical_log_prob {what}"
     return case
@@ -265,8 +370,11 @@ CATEGORICAL_CASES: list[Case] = [
     _categorical_case([[0.3, -0.4], [1.2, 0.1], [-2.0, 0.7]], [1, 0, 0], 0.5,
                       "for CartPole's 2 actions at T = 0.5"),
     _categorical_case([[900.0, 1000.0], [-700.0, 0.0], [5.0, 5.0]], [0, 0, 1], 1.0,
-                      "for large preferences", nonfinite=f"NaN or infinity for large preferences: use your stable "
-                      f"log_softmax ({STABLE})"),
+                      "for large preferences",
+                      nonfinite=Hint("the answer is not finite for large preferences: the log-probability has to "
+                                     "come from the stable log-softmax of exercise 1",
+                                     "NaN or infinity for preferences near 1000",
+                                     f"use your stable log_softmax ({STABLE})")),
 ]
 
 
@@ -287,17 +395,18 @@ def check_against_policy(fn: Callable[..., object], seed: int = 0, batch: int = 
     return float(np.max(np.abs(got - want)))
 
 
-
 # ------------------------------------------------------------ 3. softmax_entropy
-ZERO_LOG_ZERO = (
-    "NaN where a probability underflowed to 0: in floating point 0 * log(0) = 0 * (-inf) = nan, but the term's limit "
-    "is 0 (0 log 0 = 0): take log pi from a stable log-softmax (your log_softmax, finite for any finite h) instead of "
-    "np.log of the probabilities"
-)
-OVERFLOW = (
-    f"exp overflowed: np.exp(h / T) is inf for large preferences and inf / inf is nan; {STABLE}, or build on your "
-    "log_softmax"
-)
+ZERO_LOG_ZERO = Hint(
+    "NaN where a probability is zero: an action that is never taken adds nothing to the entropy, the limit of its "
+    "term, but floating point does not know that",
+    "NaN where a probability underflowed to 0: in floating point 0 * log(0) = 0 * (-inf) = nan",
+    "the term's limit is 0 (0 log 0 = 0): take log pi from a stable log-softmax (your log_softmax, finite for any "
+    "finite h) instead of np.log of the probabilities")
+OVERFLOW = Hint(
+    "the entropy is not finite for large preferences: the exponential overflows, and section 3 shows the shift that "
+    "avoids it", "exp overflowed: np.exp(h / T) is inf for large preferences and inf / inf is nan",
+    f"{STABLE}; or build on your log_softmax")
+ENTROPY_FIX = "lp = log_softmax(h, temperature); return -(np.exp(lp) * lp).sum(axis=-1)"
 
 
 def _entropy_parts(h: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -318,41 +427,60 @@ def _entropy_slips_raw(h: np.ndarray, t: float) -> Slips:
     e = np.exp(z)
     naive = np.exp(x) / np.exp(x).sum(-1, keepdims=True)
     slips = [
-        ("np.log2 gives bits: the entropy here is in nats, use the natural log, np.log", ref / np.log(2)),
-        ("np.log10 is the base-10 log: the entropy in nats needs the natural log, np.log", ref / np.log(10)),
-        ("the sign is flipped: H = -sum_a pi(a) log pi(a) >= 0 (log pi <= 0), you returned sum_a pi(a) log pi(a)",
-         -ref),
-        ("you averaged over the actions: the entropy is the SUM over the actions of -pi(a) log pi(a), not their mean",
+        (Hint("the entropy is in bits: this notebook measures it in nats, with the natural logarithm",
+              "np.log2 gives bits: your answer is the entropy in nats divided by log 2",
+              "use the natural log, np.log (or log pi from your log_softmax)"), ref / np.log(2)),
+        (Hint("the entropy is in base-ten units: this notebook measures it in nats, with the natural logarithm",
+              "np.log10 is the base-10 log: your answer is the entropy in nats divided by log 10",
+              "the entropy in nats needs the natural log, np.log"), ref / np.log(10)),
+        (Hint("the entropy comes out negative: it never is, since every log-probability is at most zero",
+              "the sign is flipped: you returned sum_a pi(a) log pi(a)",
+              "H = -sum_a pi(a) log pi(a) >= 0: put the minus in front"), -ref),
+        (Hint("the entropy comes out too small by the number of actions: it is a total over the actions, not an "
+              "average", "you averaged over the actions (a mean over the last axis)",
+              "the entropy is the SUM over the actions of -pi(a) log pi(a): .sum(axis=-1), not .mean(axis=-1)"),
          ref / h.shape[-1]),
-        ("log pi is not h / T: subtract log sum_b exp(h_b / T) as well (your log_softmax gives log pi)",
-         -(p * x).sum(-1)),
-        ("log pi is not h / T - max: the rows are shifted but not normalised, subtract log sum_b exp(x_b - max) as "
-         "well (your log_softmax gives log pi)", -(p * z).sum(-1)),
-        ("the probabilities are not normalised: divide exp(h / T - max) by its sum over the actions, so that pi sums "
-         "to 1 (or take pi = exp(log_softmax(h, T)))", -(e * z).sum(-1)),
-        (f"H came out 0 where exp(h / T) overflowed: inf / inf is nan, and nansum or np.where(p > 0, ...) turned "
-         f"that nan into 0; {STABLE}, or build on your log_softmax", np.nansum(-naive * np.log(naive), -1)),
+        (Hint("the log-probabilities inside the entropy are the scaled preferences themselves, which are not "
+              "normalised", "log pi is not h / T: the log sum exp of the row is missing",
+              "take log pi from your log_softmax(h, temperature)"), -(p * x).sum(-1)),
+        (Hint("the log-probabilities inside the entropy are shifted by the largest preference but not normalised",
+              "log pi is not h / T - max: the rows are shifted but not normalised, the log sum exp(x_b - max) is "
+              "missing", "take log pi from your log_softmax(h, temperature)"), -(p * z).sum(-1)),
+        (Hint("the probabilities inside the entropy do not sum to one: they are the exponentials of the shifted "
+              "preferences, not yet divided by their total", "the probabilities are not normalised: exp(h / T - max) "
+              "is not divided by its sum over the actions", "divide by the sum so that pi sums to 1, or take pi = "
+              "exp(log_softmax(h, T))"), -(e * z).sum(-1)),
+        (Hint("the entropy comes out zero where the exponential overflowed: a NaN was hidden instead of avoided "
+              "(section 3's shifted form avoids it)", "H came out 0 where exp(h / T) overflowed: inf / inf is nan, and "
+              "nansum or np.where(p > 0, ...) turned that nan into 0", f"{STABLE}; or build on your log_softmax"),
+         np.nansum(-naive * np.log(naive), -1)),
     ]
     if t != 1.0:
-        slips += [
-            ("the temperature is missing: pi = softmax(h / T), divide the preferences by T",
-             reference_softmax_entropy(h)),
-            ("you multiplied by the temperature: pi = softmax(h / T), divide by T", reference_softmax_entropy(h * t)),
-        ]
+        slips += _temperature_slips("softmax_entropy", reference_softmax_entropy(h), reference_softmax_entropy(h * t))
     if h.ndim == 2:
-        z0 = x - x.max(0, keepdims=True)
-        p0 = np.exp(z0) / np.exp(z0).sum(0, keepdims=True)
-        g = np.exp(x - x.max())
-        pg = g / g.sum(-1, keepdims=True)
-        slips += [
-            ("you normalised over axis 0 (the batch of states): the actions are the LAST axis (axis=-1)",
-             -(p0 * np.log(p0)).sum(-1)),
-            ("you summed over axis 0 (the batch of states): sum each state's actions, axis=-1", -(p * lp).sum(0)),
-            ("you subtracted one max for the whole batch (h.max()): subtract the max of each row, "
-             "h.max(axis=-1, keepdims=True); a row far below the batch's max underflows to exp(...) = 0 for every "
-             "action, 0 / 0 is nan, and nansum or np.where turned it into 0", np.nansum(-pg * np.log(pg), -1)),
-        ]
+        slips += _entropy_axis_slips(x, p, lp)
     return slips
+
+
+def _entropy_axis_slips(x: np.ndarray, p: np.ndarray, lp: np.ndarray) -> Slips:
+    """A batch normalised or summed over the states, or shifted by one max for the whole batch (nansum hiding it)."""
+    z0 = x - x.max(0, keepdims=True)
+    p0 = np.exp(z0) / np.exp(z0).sum(0, keepdims=True)
+    g = np.exp(x - x.max())
+    pg = g / g.sum(-1, keepdims=True)
+    return [
+        (Hint("the batch is normalised across the states instead of across the actions: each state's probabilities "
+              "sum to one on their own", "you normalised over axis 0 (the batch of states): the actions are the LAST "
+              "axis", "axis=-1, keepdims=True in the max and the sum of the softmax"), -(p0 * np.log(p0)).sum(-1)),
+        (Hint("the total runs across the states instead of across the actions of each state",
+              "you summed over axis 0 (the batch of states)", "sum each state's actions, axis=-1"),
+         -(p * lp).sum(0)),
+        (Hint("one state far below the others comes out with entropy zero: the shift that keeps the exponential "
+              "finite is chosen state by state, not once for the whole batch",
+              "you subtracted one max for the whole batch (h.max()): a row far below the batch's max underflows to "
+              "exp(...) = 0 for every action, 0 / 0 is nan, and nansum or np.where turned it into 0",
+              "subtract the max of each row, h.max(axis=-1, keepdims=True)"), np.nansum(-pg * np.log(pg), -1)),
+    ]
 
 
 def _entropy_breakdowns(h: np.ndarray, t: float) -> Slips:
@@ -370,79 +498,127 @@ def _entropy_breakdowns(h: np.ndarray, t: float) -> Slips:
         if h.ndim == 2:
             g = np.exp(x - x.max())
             pg = g / g.sum(-1, keepdims=True)
-            slips.append(("you subtracted one max for the whole batch (h.max()): subtract the max of each row, "
-                          "h.max(axis=-1, keepdims=True); a row far below the batch's max underflows to exp(...) = 0 "
-                          "for every action, and 0 / 0 is nan", -(pg * np.log(pg)).sum(-1)))
+            slips.append((Hint("NaN for one state far below the others: the shift that keeps the exponential finite "
+                               "is chosen state by state, not once for the whole batch",
+                               "you subtracted one max for the whole batch (h.max()): a row far below the batch's max "
+                               "underflows to exp(...) = 0 for every action, and 0 / 0 is nan",
+                               "subtract the max of each row, h.max(axis=-1, keepdims=True)"),
+                          -(pg * np.log(pg)).sum(-1)))
     return slips
 
 
-def _entropy_shape_hint(arr: np.ndarray | None, h: np.ndarray, t: float, label: str) -> str | None:
+def _entropy_shape_hint(arr: np.ndarray | None, h: np.ndarray, t: float, label: str) -> Hint | None:
     """The hint for the shapes the entropy is usually given by mistake, else None."""
     want = h.shape[:-1]
     if arr is None or arr.shape == want:
         return None
     one = "one number per state" if h.ndim == 2 else "one number (shape ())"
     if arr.shape == h.shape:
-        _, lp, p = _entropy_parts(h, t)
-
-        def close(v: np.ndarray) -> bool:
-            return bool(np.allclose(arr, v, atol=1e-6, rtol=1e-5))
-
-        if close(-p * lp) or close(p * lp):
-            return (f"{label} has shape {arr.shape}, expected {want}: you returned -pi(a) log pi(a) for each action; "
-                    "the entropy is their sum over the actions (axis=-1)")
-        if close(p):
-            return f"{label}: you returned the probabilities pi; the entropy is {one}, -sum_a pi(a) log pi(a)"
-        if close(lp):
-            return f"{label}: you returned log pi; the entropy is {one}, -sum_a pi(a) log pi(a)"
-        return (f"{label} has shape {arr.shape}, the shape of h, expected {want}: the entropy is {one}, a sum over "
-                "the actions (axis=-1)")
+        return _per_action_hint(arr, h, t, label, one)
     if arr.shape == (*want, 1):
-        return (f"{label} has shape {arr.shape}, expected {want}: {one}, drop keepdims=True from the sum over the "
-                "actions (or index [..., 0])")
+        return Hint("one entropy per state, but each wrapped in an axis of its own",
+                    f"{label} has shape {arr.shape}, expected {want}: the sum over the actions kept its axis",
+                    f"{one}: drop keepdims=True from the sum over the actions (or index [..., 0])")
     if h.ndim == 2 and arr.shape == ():
-        return (f"{label} is one number, expected shape {want}: one entropy per state; sum over the actions only "
-                "(axis=-1), not over the whole array, and do not average over the states")
+        return Hint("the answer is one number for the whole batch: the figure needs one entropy per state",
+                    f"{label} is one number, expected shape {want}",
+                    "one entropy per state; sum over the actions only (axis=-1), not over the whole array, and do not "
+                    "average over the states")
     if h.ndim == 2 and arr.shape == h.shape[1:]:
-        return (f"{label} has shape {arr.shape}, expected {want}: you summed over axis 0 (the batch of states); sum "
-                "each state's actions, axis=-1")
+        return Hint("the total runs across the states instead of across the actions of each state",
+                    f"{label} has shape {arr.shape}, expected {want}: you summed over axis 0 (the batch of states)",
+                    "sum each state's actions, axis=-1")
     return None
 
 
-def _call_entropy(fn: Callable[..., object], h: np.ndarray, t: float, what: str) -> tuple[object, str | None]:
+def _per_action_hint(arr: np.ndarray, h: np.ndarray, t: float, label: str, one: str) -> Hint:
+    """An answer of h's shape: the per-action terms, the probabilities, log pi, or something else per action."""
+    _, lp, p = _entropy_parts(h, t)
+
+    def close(v: np.ndarray) -> bool:
+        return bool(np.allclose(arr, v, atol=1e-6, rtol=1e-5))
+
+    if close(-p * lp) or close(p * lp):
+        return Hint("the answer has one value per action: a state's entropy is a single number, the total of those "
+                    "values over its actions", f"{label} has shape {arr.shape}, expected {h.shape[:-1]}: you returned "
+                    "-pi(a) log pi(a) for each action", "the entropy is their sum over the actions (axis=-1)")
+    if close(p):
+        return Hint("the answer holds the probabilities, not the entropy they have",
+                    f"{label}: you returned the probabilities pi", f"the entropy is {one}, -sum_a pi(a) log pi(a)")
+    if close(lp):
+        return Hint("the answer holds the log-probabilities, not the entropy they have",
+                    f"{label}: you returned log pi", f"the entropy is {one}, -sum_a pi(a) log pi(a)")
+    return Hint("the answer has one value per action, not one per state", f"{label} has shape {arr.shape}, the shape "
+                f"of h, expected {h.shape[:-1]}", f"the entropy is {one}, a sum over the actions (axis=-1)")
+
+
+def _infinite_temperature_hint(arr: np.ndarray | None, h: np.ndarray) -> Hint | None:
+    """For a special case of T = inf that returns one constant: one number for a batch, log of the number of states,
+    log 2 whatever the number of actions, or 0 (the greedy policy's entropy); else None."""
+    if arr is None or arr.size == 0 or not np.all(np.isfinite(arr)) or not np.allclose(arr, arr.reshape(-1)[0]):
+        return None
+    value, (b, n) = float(arr.reshape(-1)[0]), h.shape
+    want = h.shape[:-1]
+    if np.isclose(value, np.log(n)) and arr.shape != want:
+        return Hint("your special case for an infinite temperature gives one number for the whole batch: the "
+                    "entropy is still one number per state", f"at T = inf you returned log {n} = {value:.4f} once, "
+                    f"shape {arr.shape}, for a batch of {b} states: expected shape {want}",
+                    "return np.full(h.shape[:-1], np.log(h.shape[-1])), or drop the special case: h / np.inf is 0, "
+                    "and the stable form then gives log |A| in every row")
+    if np.isclose(value, np.log(b)):
+        return Hint("at an infinite temperature your answer counts the states, not the actions: the uniform policy's "
+                    "entropy depends on the number of actions", f"at T = inf you returned log {b} = {value:.4f}, "
+                    f"the log of the number of states (len(h) or h.shape[0]); there are {n} actions",
+                    "the uniform policy over |A| actions has entropy np.log(h.shape[-1]), in every row")
+    if np.isclose(value, np.log(2)):
+        return Hint("at an infinite temperature your answer assumes two actions: the uniform policy's entropy depends "
+                    "on how many actions there are", f"at T = inf you returned log 2 = {value:.4f} for {n} actions",
+                    "np.log(h.shape[-1]) in every row, not np.log(2)")
+    if np.isclose(value, 0.0):
+        return Hint("at an infinite temperature your answer is zero, the entropy of a greedy policy: a high "
+                    "temperature flattens the distribution towards uniform, the most uncertain one",
+                    "at T = inf you returned 0 for every state", "the uniform policy over |A| actions has entropy "
+                    "np.log(h.shape[-1]); h / np.inf is 0, so the stable form gives it without a special case")
+    return None
+
+
+def _call_entropy(fn: Callable[..., object], h: np.ndarray, t: float, what: str) -> tuple[object, Hint | None]:
     """``(fn(h, t), None)``, or ``(None, hint)`` when numpy refused an axis or a broadcast."""
     try:
         with np.errstate(all="ignore"):
             return fn(h, t), None
     except np.exceptions.AxisError as exc:
-        return None, (f"softmax_entropy {what}: {exc}; use axis=-1, the last axis, which is the actions' for one "
-                      "state (A,) and for a batch (B, A)")
+        return None, _axis_error("softmax_entropy", what, exc)
     except ValueError as exc:
         if "broadcast" not in str(exc):
             raise
-        return None, (f"softmax_entropy {what}: shapes do not broadcast ({exc}); keep the reduced axis in the max "
-                      "and the sum you normalise with, x.max(axis=-1, keepdims=True), so that (B, A) - (B, 1) works")
+        return None, _broadcast_error("softmax_entropy", what, exc, "x.max(axis=-1, keepdims=True) and the sum you "
+                                      "normalise with")
 
 
-def _entropy_case(h: list, t: float, what: str, nonfinite: str | None = None) -> Case:
+def _entropy_case(h: list, t: float, what: str, nonfinite: Hint | None = None) -> Case:
     """A case on preferences ``h`` at temperature ``t`` (always passed, even when it is 1)."""
     h_arr = np.asarray(h, dtype=np.float64)
 
-    def case(fn: Callable[..., object]) -> str | None:
+    def case(fn: Callable[..., object]) -> Hint | None:
         given = h_arr.copy()
         got, hint = _call_entropy(fn, given, t, what)
         if hint:
             return hint
         if not np.array_equal(given, h_arr):
-            return ("softmax_entropy changed the h it was given (h -= ... or h /= ... work in place): compute new "
-                    "arrays and leave h as it was")
+            return _in_place("softmax_entropy")
         label = f"softmax_entropy(h, T={t:g}) {what}"
-        hint = None if got is None else _entropy_shape_hint(_array(got), h_arr, t, label)
+        arr = None if got is None else _array(got)
+        hint = (_infinite_temperature_hint(arr, h_arr) if np.isinf(t) and h_arr.ndim == 2 else None) or (
+            None if got is None else _entropy_shape_hint(arr, h_arr, t, label))
         if hint:
             return hint
         want = reference_softmax_entropy(h_arr, t)
-        return diagnose(got, want, _entropy_slips(h_arr, t), label,
+        said = diagnose(got, want, _entropy_slips(h_arr, t), label,
                         nonfinite=_breakdown(want, _entropy_breakdowns(h_arr, t), nonfinite))
+        return _stepped(said, "softmax_entropy", "softmax_entropy gives other numbers than the entropy of the "
+                        "softmax, and none of the usual slips: check the probabilities and their logarithms you "
+                        "build it from, then the total over the actions", ENTROPY_FIX)
 
     case.__doc__ = f"softmax_entropy {what}"
     return case
@@ -456,12 +632,18 @@ ENTROPY_CASES: list[Case] = [
     _entropy_case([[0.0, -800.0], [40.0, -40.0]], 1.0, "for preferences far apart (0 and -800)",
                   nonfinite=ZERO_LOG_ZERO),
     _entropy_case([[1000.0, 1001.0, 999.0], [-1000.0, -1002.0, -1001.0]], 1.0, "for large preferences (+-1000)",
-                  nonfinite=f"NaN or infinity for preferences near +-1000: {OVERFLOW}"),
+                  nonfinite=Hint(OVERFLOW.symptom, f"NaN or infinity for preferences near +-1000: {OVERFLOW.where}",
+                                 OVERFLOW.fix)),
     _entropy_case([2.0, 1.0, -1.0], 0.002, "near T = 0 (pi is almost greedy, H almost 0)",
-                  nonfinite="NaN or infinity near T = 0: h / T is large, so exp(h / T) overflows and the smaller "
-                  "probabilities underflow to 0; shift by the max before exp and count 0 log 0 as 0 (your "
-                  "log_softmax does both)"),
-    _entropy_case([[0.5, -1.0, 2.0], [3.0, 3.0, -3.0]], np.inf, "at T = inf (pi uniform, H = log 3)",
-                  nonfinite="NaN or infinity at T = inf: h / T is 0 for every finite h, so pi is uniform and "
-                  "H = log A; divide h by T (do not multiply by 1 / T after something infinite)"),
+                  nonfinite=Hint("the entropy is not finite near a temperature of zero: the scaled preferences are "
+                                 "huge, so the exponential overflows and the smaller probabilities underflow",
+                                 "NaN or infinity near T = 0: h / T is large, exp(h / T) overflows and the smaller "
+                                 "probabilities underflow to 0", "shift by the max before exp and count 0 log 0 as 0 "
+                                 "(your log_softmax does both)")),
+    _entropy_case([[0.5, -1.0, 2.0], [3.0, 3.0, -3.0], [0.0, 1.0, 0.0], [-2.0, 0.5, 1.5]], np.inf,
+                  "at T = inf (pi uniform, H = log 3, for 4 states)",
+                  nonfinite=Hint("the entropy is not finite at an infinite temperature: there every scaled preference "
+                                 "is zero and the softmax is uniform",
+                                 "NaN or infinity at T = inf: h / T is 0 for every finite h, so H = log A",
+                                 "divide h by T (do not multiply by 1 / T after something infinite)")),
 ]
