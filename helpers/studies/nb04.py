@@ -6,7 +6,10 @@ with a discrete policy from ``helpers.discrete``:
 * the softmax policy at three fixed temperatures T (0.1, 1, 10);
 * epsilon-greedy behaviour over the same preferences, eps in (0.05, 0.2), training
   the softmax with per-step importance weights rho = pi / b, and eps = 0.2
-  without them (the biased update that ignores the mismatch).
+  without them (the biased update that ignores the mismatch);
+* the student's own experiment (``own_experiment``): one temperature or epsilon
+  of their choice against the softmax at T = 1 on seeds the study does not use,
+  compared seed by seed (``sign_flip_p``).
 
 The course's settings otherwise (Adam, lr 5e-3, gamma 0.98, one update per
 episode, 100 deterministic test episodes with the argmax action); weights w_t
@@ -45,6 +48,12 @@ EPS_UNCORRECTED = 0.2
 CACHE_NAME = "04_discrete"
 SOFTMAX_T1 = "softmax, T = 1"
 LN2 = float(np.log(2.0))
+FULL_RUN_SEEDS = (0, 1, 2, 3, 4)
+"""The seeds of the committed full run (``default_budget`` in full mode): the first-episode entropies are shown for
+these in both modes."""
+OWN_CACHE_NAME = "04_own"
+AT_500 = 499.5
+"""A test reward at or above this counts as the ceiling of CartPole-v1 (500)."""
 
 
 def train_discrete(config: ReinforceConfig, seed: int) -> TrainResult:
@@ -139,6 +148,105 @@ def trained_entropy(result: TrainResult) -> list[float]:
     ``softmax_entropy`` (``helpers.discrete``, the policies' ``diagnostics``).
     """
     return result.extras.get("softmax_entropy", result.extras["entropy"])
+
+
+def test_medians(results: dict[str, list[TrainResult]], labels: Sequence[str] | None = None) -> dict[str, float]:
+    """The median over seeds of the test reward of each label (all of ``results``'s by default): what
+    ``helpers.plotting.fast_vs_full`` compares with the committed table's column "test reward median"."""
+    return {k: float(np.median([r.test_return for r in results[k]])) for k in (labels or list(results))}
+
+
+def first_episode_entropies(temperatures: Sequence[float] = TEMPERATURES,
+                            seeds: Sequence[int] = FULL_RUN_SEEDS) -> dict[float, list[float]]:
+    """The softmax's mean entropy over the states of each seed's FIRST training episode, before any update (nats).
+
+    One episode of ``train`` per temperature and seed (the same initial weights and the same first episode as the
+    study's runs of that seed, whatever the budget): where training starts, computed in a fraction of a second.
+    """
+    out: dict[float, list[float]] = {}
+    for t in temperatures:
+        cfg = dataclasses.replace(config(temperature=t), episodes=1, test_episodes=0)
+        out[t] = [float(trained_entropy(train(cfg, s))[0]) for s in seeds]
+    return out
+
+
+# ------------------------------------------------------------------ the student's own experiment
+def sign_flip_p(differences: Sequence[float]) -> float:
+    """The exact two-sided sign-flip (paired permutation) p-value of the mean of per-seed ``differences``.
+
+    Under the null hypothesis each seed's difference is as likely to have either sign, so every one of the 2^n sign
+    patterns is equally likely: p = share of patterns whose |mean| is at least the observed |mean|. Exact, no random
+    numbers; with n seeds it is at least 2 / 2^n (all differences of one sign), and 1 when every difference is 0.
+    """
+    d = np.asarray(differences, dtype=np.float64)
+    if d.ndim != 1 or d.size == 0 or d.size > 20 or not np.all(np.isfinite(d)):
+        raise ValueError(f"sign_flip_p needs 1 to 20 finite per-seed differences, got {d.tolist()!r}")
+    signs = 1.0 - 2.0 * ((np.arange(2 ** d.size)[:, None] >> np.arange(d.size)) & 1)
+    means = np.abs((signs * d).mean(axis=1))
+    return float(np.mean(means >= abs(d.mean()) - 1e-12))
+
+
+def own_seeds() -> list[int]:
+    """Seeds of the student's experiment: after the study's (fast 5-7, full 5-9), so that no comparison of the
+    notebook used them."""
+    return list(range(5, 5 + budget(fast=3, full=5)))
+
+
+def own_config(temperature: float | None = None, epsilon: float | None = None) -> ReinforceConfig:
+    """The arm the student chooses: the softmax at ``temperature``, or epsilon-greedy with rho at ``epsilon``."""
+    if (temperature is None) == (epsilon is None):
+        raise ValueError("choose either a temperature or an epsilon (one of the two, not both)")
+    if temperature is not None and not temperature > 0:
+        raise ValueError(f"the temperature must be > 0, got {temperature!r}")
+    if epsilon is not None and not 0 < epsilon <= 1:
+        raise ValueError(f"epsilon must be in (0, 1], got {epsilon!r}")
+    cfg = config(temperature=temperature) if temperature is not None else config(
+        "egreedy", epsilon=epsilon, correction="importance")
+    return dataclasses.replace(cfg, episodes=budget(fast=150, full=500))
+
+
+@dataclass(frozen=True)
+class OwnResult:
+    """The student's arm against the softmax at T = 1, paired by seed: every seed's test reward of both."""
+
+    label: str
+    """The chosen arm, "softmax, T = ..." or "eps-greedy, eps = ..., rho"."""
+    seeds: tuple[int, ...]
+    mine: tuple[float, ...]
+    """Test reward of the chosen arm, per seed."""
+    reference: tuple[float, ...]
+    """Test reward of the softmax at T = 1, per seed (the same seeds: same initial weights, same test starts)."""
+
+    @property
+    def differences(self) -> list[float]:
+        return [a - b for a, b in zip(self.mine, self.reference, strict=True)]
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One row per seed: both test rewards and their difference."""
+        return [{"seed": s, self.label: a, SOFTMAX_T1: b, "difference": a - b}
+                for s, a, b in zip(self.seeds, self.mine, self.reference, strict=True)]
+
+    def summary(self) -> str:
+        """Seeds ahead, behind and tied; seeds at 500 per arm; the exact sign-flip p and the smallest one possible."""
+        d, n = self.differences, len(self.seeds)
+        ahead, behind = sum(x > 0 for x in d), sum(x < 0 for x in d)
+        return (f"{n} paired seeds: {self.label} ahead on {ahead}, behind on {behind}, tied on {n - ahead - behind}; "
+                f"at 500: {sum(a >= AT_500 for a in self.mine)} of {n} against "
+                f"{sum(b >= AT_500 for b in self.reference)} of {n} for {SOFTMAX_T1}.\n"
+                f"Exact two-sided sign-flip test of the mean difference: p = {sign_flip_p(d):.3f} "
+                f"(with {n} seeds it cannot be below 2 / 2^{n} = {2 / 2 ** n:.4f}).")
+
+
+def own_experiment(temperature: float | None = None, epsilon: float | None = None,
+                   progress: bool = False) -> OwnResult:
+    """The chosen arm and the softmax at T = 1, trained and tested alike on ``own_seeds()`` (cached as the study)."""
+    mine = own_config(temperature, epsilon)
+    reference = dataclasses.replace(config(temperature=1.0), episodes=mine.episodes)
+    label = f"softmax, T = {temperature:g}" if temperature is not None else f"eps-greedy, eps = {epsilon:g}, rho"
+    seeds = own_seeds()
+    ours, ref = run(train_discrete, [mine, reference], seeds, name=OWN_CACHE_NAME, progress=progress,
+                    parse=TrainResult.from_dict)
+    return OwnResult(label, tuple(seeds), tuple(r.test_return for r in ours), tuple(r.test_return for r in ref))
 
 
 # ------------------------------------------------------------------ pictures of the softmax
@@ -321,9 +429,10 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
     """Learning curves, entropy of the trained softmax, and test reward: softmax vs epsilon-greedy."""
     results = results or study()
     labels = comparison_labels()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), gridspec_kw={"width_ratios": [1.2, 1.2, 1]})
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.0), gridspec_kw={"width_ratios": [1.2, 1.2, 1]})
     learning_curves(axes[0], _curves(results, labels, _returns), window(), centre="median",
                     ylabel=f"return ({window()}-episode running mean)")
+    axes[0].get_legend().remove()  # one legend for (a) and (b), below them: the curves fill both panels
     axes[0].set_title("(a) training return (behaviour policy)")
     learning_curves(axes[1], _curves(results, labels, trained_entropy), window(), centre="median",
                     ylabel=f"entropy of softmax pi (nats, {window()}-episode mean)")
@@ -331,7 +440,8 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
         axes[1].axhline(D.EpsilonGreedyPolicy(epsilon=eps).behaviour_entropy(), color="gray",
                         ls=["--", ":"][i % 2], lw=1, label=f"acting entropy of eps-greedy, eps = {eps:g}")
     axes[1].set_ylim(bottom=0)
-    axes[1].legend(fontsize=7)
+    axes[1].get_legend().remove()
+    handles, names = axes[1].get_legend_handles_labels()
     axes[1].set_title("(b) entropy of the softmax being trained")
     ax = axes[2]
     for i, k in enumerate(labels):
@@ -344,7 +454,8 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
     ax.set_xticks(range(len(labels)), [short_label(k) for k in labels], fontsize=8)
     ax.set(ylabel="test reward (mean of deterministic episodes)", ylim=RETURN_YLIM,
            title="(c) test: argmax h, each seed + mean +- std")
-    fig.tight_layout()
+    fig.legend(handles, names, loc="lower left", bbox_to_anchor=(0.04, 0.0), ncol=3, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     return fig
 
 
@@ -367,7 +478,7 @@ def table_discrete(results: dict[str, list[TrainResult]] | None = None) -> list[
             **summary_columns([r.test_return for r in rs]),
             f"training return, last {last} ep.": late_ret,
             f"entropy of pi, last {last} ep. (nats)": late_ent,
-            "seeds at 500": sum(r.test_return >= 499.5 for r in rs),
+            "seeds at 500": sum(r.test_return >= AT_500 for r in rs),
             "train s per seed": mean_and_spread([r.seconds for r in rs])[0],
         })
     return rows
