@@ -545,6 +545,17 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "keepdims": ("lp = log_softmax(h, temperature)\nreturn -(np.exp(lp) * lp).sum(axis=-1, keepdims=True)",
                      "drop keepdims=True"),
         "0 log 0": ("p = np.exp(log_softmax(h, temperature))\nreturn -(p * np.log(p)).sum(axis=-1)", "0 log 0 = 0"),
+        "T = inf special-cased, per state": ("if np.isinf(temperature):\n"
+                                             "    return np.full(np.shape(h)[:-1], np.log(np.shape(h)[-1]))\n"
+                                             "lp = log_softmax(h, temperature)\nreturn -(np.exp(lp) * lp).sum(axis=-1)",
+                                             None),
+        "T = inf special-cased, one number": ("if temperature == np.inf:\n    return np.log(np.shape(h)[-1])\n"
+                                              "lp = log_softmax(h, temperature)\n"
+                                              "return -(np.exp(lp) * lp).sum(axis=-1)",
+                                              "one number for the whole batch"),
+        "T = inf special-cased, len(h)": ("if temperature == np.inf:\n    return np.log(len(h))\n"
+                                          "lp = log_softmax(h, temperature)\nreturn -(np.exp(lp) * lp).sum(axis=-1)",
+                                          "counts the states"),
     },
     "td_advantage": {
         "solution": (None, None),
