@@ -136,8 +136,8 @@ def _temperature_slips(name: str, missing: object, times: object) -> Slips:
               "the temperature is missing: the preferences are never divided by T",
               "x = h / temperature first, and everything after it on x"), missing),
         (Hint(f"{name} uses the temperature the wrong way round: a higher temperature must flatten the distribution, "
-              "and yours sharpens it", "you multiplied by the temperature: pi = softmax(h / T), divide by T",
-              "x = h / temperature, not h * temperature"), times),
+              "and yours sharpens it", "you multiplied by the temperature where the preferences are divided by it",
+              "pi = softmax(h / T): x = h / temperature, not h * temperature"), times),
     ]
 
 
@@ -181,7 +181,7 @@ def _log_softmax_axis_slips(x: np.ndarray, z: np.ndarray) -> Slips:
     return [
         (Hint("the batch is normalised across the states instead of across the actions: each state's probabilities "
               "sum to one on their own", "you normalised over axis 0 (the batch of states): the actions are the "
-              "LAST axis (axis=-1)", "axis=-1 with keepdims=True, in the max and in the sum"),
+              "LAST axis", "axis=-1 with keepdims=True, in the max and in the sum"),
          z0 - np.log(np.exp(z0).sum(0, keepdims=True))),
         (Hint("each row is shifted by numbers that differ from action to action, which changes its probabilities: a "
               "shift leaves the softmax unchanged only when it is the same for every action of a state",
