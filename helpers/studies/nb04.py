@@ -51,7 +51,6 @@ LN2 = float(np.log(2.0))
 FULL_RUN_SEEDS = (0, 1, 2, 3, 4)
 """The seeds of the committed full run (``default_budget`` in full mode): the first-episode entropies are shown for
 these in both modes."""
-OWN_CACHE_NAME = "04_own"
 AT_500 = 499.5
 """A test reward at or above this counts as the ceiling of CartPole-v1 (500)."""
 
@@ -239,12 +238,13 @@ class OwnResult:
 
 def own_experiment(temperature: float | None = None, epsilon: float | None = None,
                    progress: bool = False) -> OwnResult:
-    """The chosen arm and the softmax at T = 1, trained and tested alike on ``own_seeds()`` (cached as the study)."""
+    """The chosen arm and the softmax at T = 1, trained and tested alike on ``own_seeds()`` (cached with the study's
+    runs, under other seeds)."""
     mine = own_config(temperature, epsilon)
     reference = dataclasses.replace(config(temperature=1.0), episodes=mine.episodes)
     label = f"softmax, T = {temperature:g}" if temperature is not None else f"eps-greedy, eps = {epsilon:g}, rho"
     seeds = own_seeds()
-    ours, ref = run(train_discrete, [mine, reference], seeds, name=OWN_CACHE_NAME, progress=progress,
+    ours, ref = run(train_discrete, [mine, reference], seeds, name=CACHE_NAME, progress=progress,
                     parse=TrainResult.from_dict)
     return OwnResult(label, tuple(seeds), tuple(r.test_return for r in ours), tuple(r.test_return for r in ref))
 
