@@ -10,8 +10,8 @@
 * ``time_to_threshold``: the Kaplan-Meier median of a time to a threshold when some seeds never get there
   within their budget (right-censored, ``scipy.stats.ecdf``), instead of a mean over the seeds that did;
 * ``effective_sample_size``: how many of a set of importance-weighted samples a weighted mean really uses;
-* for a few seeds (below 10, where a percentile bootstrap does not cover): ``paired`` (arms on the same seeds,
-  the exact Wilcoxon signed-rank test and the seeds where each arm is ahead), ``holm`` (a family of tests),
+* for a few seeds (below 10, where a percentile bootstrap does not cover): ``paired`` (arms on the same seeds:
+  the seeds where each is ahead and the exact sign-flip test, ``sign_flip_p``), ``holm`` (a family of tests),
   ``median_ci`` (the order-statistic interval for the median, with its exact coverage), ``share_ci``
   (Clopper-Pearson, for the share of seeds at the ceiling) and ``seeds_needed`` (a power estimate).
 """
@@ -169,21 +169,39 @@ def effective_sample_size(log_weights: np.ndarray) -> float:
 # Arms trained on the same run seeds share their initial weights, noise and test starts: compare them seed by seed
 # (``paired``); Mann-Whitney (``superiority``) is for disjoint seeds. Intervals for the median come from the order
 # statistics (``median_ci``), shares of seeds from the binomial (``share_ci``); none of them depends on an RNG seed.
-EXACT_SIGN_FLIPS = 12
-"""Up to this many non-zero differences with ties among their sizes, ``paired`` enumerates every sign pattern
-(2**n, exact whatever the ties); without ties, scipy's exact null of the signed-rank statistic (up to 50); else its
-normal approximation, ties corrected."""
+EXACT_SIGN_FLIPS = 16
+"""Up to this many seeds, ``sign_flip_p`` enumerates every sign pattern (2**n: exact); above, it draws
+``SIGN_FLIP_DRAWS`` patterns from a fixed seed (the same p every time, within about 0.003 of the exact one)."""
+SIGN_FLIP_DRAWS = 100_000
 
 
-def _signed_rank_p(d: np.ndarray, enumerate_ties: bool = True) -> tuple[float, str]:
-    """The two-sided Wilcoxon signed-rank p-value of the non-zero differences ``d`` (``scipy.stats.wilcoxon``)."""
-    tied = np.unique(np.abs(d)).size < d.size
-    if d.size < 2 or (not tied and d.size <= 50):
-        return float(stats.wilcoxon(d, method="exact").pvalue), "exact"
-    if tied and enumerate_ties and d.size <= EXACT_SIGN_FLIPS:
-        method = stats.PermutationMethod(n_resamples=np.inf)
-        return float(stats.wilcoxon(d, method=method).pvalue), "exact (every sign pattern)"
-    return float(stats.wilcoxon(d, method="approx").pvalue), "normal approximation"
+def sign_flip_p(differences: Sequence[float] | np.ndarray) -> float:
+    """The two-sided sign-flip (paired permutation) p-value of the mean of per-seed differences B - A.
+
+    If the two arms did equally well, each seed's difference would be as likely to have either sign, so each of the
+    2^n sign patterns is equally likely: p is the share of patterns whose mean is at least as far from zero as the
+    observed one (``scipy.stats.permutation_test`` with ``permutation_type="samples"`` on one sample). With n seeds
+    it is never below 2 / 2^n (every difference of one sign: 0.0625 at n = 5), and it is 1 when all are zero.
+    """
+    d = _values(differences, "differences")
+    if np.all(d == 0):
+        return 1.0
+    exact = d.size <= EXACT_SIGN_FLIPS
+    res = stats.permutation_test(
+        (d,), _mean, permutation_type="samples", vectorized=True, alternative="two-sided",
+        n_resamples=np.inf if exact else SIGN_FLIP_DRAWS, rng=None if exact else np.random.default_rng(0),
+    )
+    return float(min(res.pvalue, 1.0))
+
+
+def _sign_flip_p_normal(d: np.ndarray) -> float:
+    """The large-n form of ``sign_flip_p``: under random signs, sum(d) has mean 0 and variance sum(d^2)."""
+    scale = float(np.sqrt(np.sum(d**2)))
+    return 1.0 if scale == 0 else float(2 * stats.norm.sf(abs(float(np.sum(d))) / scale))
+
+
+def _mean(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.mean(x, axis=axis)
 
 
 @dataclass(frozen=True)
@@ -199,30 +217,27 @@ class Paired:
     median_difference: float
     """Median over the seeds of B - A."""
     p: float
-    """Two-sided p-value of the Wilcoxon signed-rank test (zero differences dropped); 1.0 when all pairs tie."""
-    method: str
-    """How ``p`` was computed: "exact (every sign pattern)", "exact" or "normal approximation"."""
+    """Two-sided sign-flip p-value of the mean difference (``sign_flip_p``)."""
 
     @property
     def ties(self) -> int:
         return self.n - self.ahead - self.behind
 
+    def describe(self, a: str = "A", b: str = "B") -> str:
+        """One line: "B ahead on 4 of 5 seeds, behind on 1; median difference +12.0; sign-flip p = 0.19"."""
+        tie = f", tied on {self.ties}" if self.ties else ""
+        return (f"{b} ahead of {a} on {self.ahead} of {self.n} seeds, behind on {self.behind}{tie}; median difference "
+                f"{self.median_difference:+.1f}; sign-flip p = {self.p:.3g} (smallest possible: {2 / 2**self.n:.3g})")
+
 
 def paired(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> Paired:
     """Compare ``b`` with ``a`` seed by seed (``a[i]`` and ``b[i]`` from the same run seed): the seeds where B is
-    ahead and behind, the median difference, and the two-sided Wilcoxon signed-rank p-value
-    (``scipy.stats.wilcoxon``, zero differences dropped: a seed that never learns in either arm says nothing).
-    How the p-value is computed: ``EXACT_SIGN_FLIPS``."""
+    ahead and behind, the median difference, and the sign-flip p-value of the mean difference (``sign_flip_p``)."""
     x, y = _values(a, "a"), _values(b, "b")
     if x.size != y.size:
         raise ValueError(f"a paired comparison needs one value per seed on each side, got {x.size} and {y.size}")
     d = y - x
-    nonzero = d[d != 0]
-    ahead, behind = int(np.sum(d > 0)), int(np.sum(d < 0))
-    if nonzero.size == 0:
-        return Paired(int(d.size), 0, 0, 0.0, 1.0, "all pairs tie")
-    p, how = _signed_rank_p(nonzero)
-    return Paired(int(d.size), ahead, behind, float(np.median(d)), min(p, 1.0), how)
+    return Paired(int(d.size), int(np.sum(d > 0)), int(np.sum(d < 0)), float(np.median(d)), sign_flip_p(d))
 
 
 def holm(pvalues: Sequence[float]) -> list[float]:
@@ -277,8 +292,8 @@ def paired_power(differences: Sequence[float] | np.ndarray, n: int, alpha: float
                  seed: int = 0) -> float:
     """The chance that ``paired`` finds p < ``alpha`` on ``n`` seeds, if the seed-by-seed differences B - A were
     drawn like the observed ``differences`` (resampled with replacement; an optimistic estimate: the observed
-    differences are taken as the truth). Ties among the drawn differences are read with the normal approximation,
-    so that a power curve takes seconds."""
+    differences are taken as the truth). Above 10 seeds, the sign-flip test's normal approximation stands in for it
+    (``_sign_flip_p_normal``), so that a power curve takes seconds."""
     d = _values(differences, "differences")
     if n < 1 or simulations < 1:
         raise ValueError(f"n and simulations must be positive, got n={n}, simulations={simulations}")
@@ -286,8 +301,7 @@ def paired_power(differences: Sequence[float] | np.ndarray, n: int, alpha: float
     hits = 0
     for _ in range(simulations):
         draw = rng.choice(d, size=n, replace=True)
-        nonzero = draw[draw != 0]
-        hits += nonzero.size > 0 and _signed_rank_p(nonzero, enumerate_ties=False)[0] < alpha
+        hits += (sign_flip_p(draw) if n <= 10 else _sign_flip_p_normal(draw)) < alpha
     return hits / simulations
 
 

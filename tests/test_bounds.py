@@ -490,20 +490,6 @@ def test_force_energy_figure_marks_each_method_median(tiny_runs):
 
 
 # ------------------------------------------------------------ the student's own penalty experiment
-def test_sign_flip_p_enumerates_every_sign_pattern():
-    assert nb03.sign_flip_p([1.0, 2.0, 3.0]) == pytest.approx(2 / 8)  # all one way: the smallest p of 3 pairs
-    assert nb03.sign_flip_p([1.0, -2.0, 3.0]) == pytest.approx(6 / 8)  # |sum| >= 2 for 6 of the 8 patterns
-    assert nb03.sign_flip_p([0.5, 1.0, 2.0, 3.0, 4.0]) == pytest.approx(2 / 32)
-    assert nb03.sign_flip_p([0.0, 0.0]) == 1.0
-    rng = np.random.default_rng(0)  # against a Monte Carlo of random signs on 6 pairs
-    d = np.array([3.0, -1.0, 2.5, 0.5, 4.0, 1.5])
-    signs = rng.choice([-1.0, 1.0], size=(200_000, d.size))
-    assert nb03.sign_flip_p(d) == pytest.approx(np.mean(np.abs(signs @ d) >= d.sum() - 1e-9), abs=0.005)
-    for bad in ([], [1.0, np.nan], [[1.0, 2.0]]):
-        with pytest.raises(ValueError, match="finite differences"):
-            nb03.sign_flip_p(bad)
-
-
 def test_own_experiment_pairs_the_chosen_penalty_with_the_reference_on_fresh_seeds():
     b = nb03.own_budget()
     assert not set(b.seeds) & set(nb03.seeds()) and not set(b.seeds) & {0, 1, 2, 3, 4}

@@ -103,36 +103,42 @@ def test_summary_columns_are_summarise_under_a_table_s_names():
 
 
 # ------------------------------------------------------------------------------- paired tests, Holm, small-n intervals
-def _sign_flip_p(d: np.ndarray) -> float:
-    """Brute force: the share of all 2^n sign patterns of the ranks of |d| whose |W+ - n(n+1)/4| is at least the
-    observed one (ties take their mean rank), the two-sided exact Wilcoxon signed-rank p-value."""
-    d = d[d != 0]
-    ranks = np.argsort(np.argsort(np.abs(d), kind="stable"), kind="stable").astype(float) + 1
-    for value in np.unique(np.abs(d)):  # mean ranks for ties
-        same = np.abs(d) == value
-        ranks[same] = ranks[same].mean()
-    centre = ranks.sum() / 2
-    observed = abs(ranks[d > 0].sum() - centre)
-    hits = sum(abs(sum(r for r, s in zip(ranks, signs, strict=True) if s) - centre) >= observed - 1e-9
-               for signs in itertools.product((False, True), repeat=len(d)))
-    return hits / 2 ** len(d)
+def _every_sign_pattern(d: list[float]) -> float:
+    """Brute force: the share of the 2^n sign patterns whose |sum| is at least the observed |sum|."""
+    observed = abs(sum(d))
+    patterns = itertools.product((-1, 1), repeat=len(d))
+    sums = [abs(sum(s * x for s, x in zip(signs, d, strict=True))) for signs in patterns]
+    return sum(v >= observed - 1e-9 for v in sums) / len(sums)
 
 
 @pytest.mark.parametrize("b_minus_a", [
     [3.0, 5.0, 1.0, 7.0, 2.0],  # 5 of 5 ahead: 2/32
     [2.0, 2.0, -2.0, 5.0, 0.0, 5.0, 1.0, -1.0, 4.0],  # ties in size and a zero difference
     [475.0, -475.0, 475.0, 475.0, 10.0, 0.0, 0.0, 3.0],  # ceiling seeds tie at 475
-    [0.5, -3.0, 2.0, 9.0, -1.0, 4.0, 6.0, 8.0, 7.0, 10.0, 11.0, 12.0, 13.0, 14.0],  # no ties, 14 pairs
+    [0.5, -3.0, 2.0, 9.0, -1.0, 4.0, 6.0, 8.0, 7.0, 10.0, 11.0, 12.0, 13.0, 14.0],  # 14 pairs
 ])
-def test_paired_is_the_exact_signed_rank_test(b_minus_a):
+def test_paired_is_the_exact_sign_flip_test(b_minus_a):
     d = np.array(b_minus_a)
     a = np.linspace(20.0, 300.0, d.size)
     res = stats.paired(a, a + d)
-    assert res.p == pytest.approx(_sign_flip_p(d), abs=1e-9)
+    assert res.p == pytest.approx(_every_sign_pattern(b_minus_a), abs=1e-9)
     assert (res.n, res.ahead, res.behind, res.ties) == (d.size, int(np.sum(d > 0)), int(np.sum(d < 0)),
                                                         int(np.sum(d == 0)))
     assert res.median_difference == pytest.approx(float(np.median(d)))
     assert stats.paired(a + d, a).p == pytest.approx(res.p)  # two-sided: the order of the arms does not matter
+
+
+def test_sign_flip_p_refuses_what_it_cannot_test():
+    for bad, words in (([], "empty"), ([1.0, float("nan")], "NaN")):
+        with pytest.raises(ValueError, match=words):
+            stats.sign_flip_p(bad)
+
+
+def test_sign_flip_p_above_the_exact_limit_is_fixed_and_close():
+    d = np.random.default_rng(4).normal(0.4, 1.0, size=stats.EXACT_SIGN_FLIPS + 4)
+    p = stats.sign_flip_p(d)
+    assert p == stats.sign_flip_p(d)  # no RNG of its own moves it
+    assert p == pytest.approx(stats._sign_flip_p_normal(d), abs=0.02)
 
 
 def test_paired_at_five_seeds_and_its_edge_cases():
@@ -149,6 +155,7 @@ def test_paired_is_not_the_unpaired_test():
     a = np.array([25.0, 60.0, 120.0, 200.0, 310.0, 420.0, 480.0, 30.0, 90.0, 150.0])
     b = a + np.array([4.0, 6.0, 3.0, 8.0, 5.0, 7.0, 2.0, 9.0, 1.0, 10.0])
     assert stats.paired(a, b).p < 0.01 < 0.5 < stats.superiority(b, a)[1]
+    assert "ahead of A on 10 of 10 seeds" in stats.paired(a, b).describe()
 
 
 def test_holm_adjusts_step_down():

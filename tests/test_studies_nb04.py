@@ -3,38 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-import itertools
 
-import numpy as np
 import pytest
 
 from helpers.reinforce import train
 from helpers.studies import nb04
-
-
-def brute_force_sign_flip(d: list[float]) -> float:
-    """The sign-flip p-value written out: every sign pattern, its mean, the share at least as extreme."""
-    observed = abs(np.mean(d))
-    means = [abs(np.mean([s * x for s, x in zip(signs, d, strict=True)]))
-             for signs in itertools.product((1, -1), repeat=len(d))]
-    return sum(m >= observed - 1e-12 for m in means) / len(means)
-
-
-@pytest.mark.parametrize("d, p", [([1.0, 2.0, 3.0], 0.25), ([4.0, 1.0, 2.0, 3.0, 5.0], 2 / 32), ([0.0, 0.0, 0.0], 1.0),
-                                  ([1.0, -1.0], 1.0)])
-def test_sign_flip_p_is_exact(d, p):
-    assert nb04.sign_flip_p(d) == pytest.approx(p)
-
-
-@pytest.mark.parametrize("d", [[-176.7, 36.9, -135.4], [12.0, -3.0, 0.0, 7.5, -1.0, 2.0], [5.0, 5.0, -5.0, 1.0]])
-def test_sign_flip_p_agrees_with_the_enumeration_written_out(d):
-    assert nb04.sign_flip_p(d) == pytest.approx(brute_force_sign_flip(d))
-
-
-@pytest.mark.parametrize("bad", [[], [1.0, np.nan], [[1.0, 2.0]], list(range(21))])
-def test_sign_flip_p_refuses_what_it_cannot_test(bad):
-    with pytest.raises(ValueError, match="per-seed differences"):
-        nb04.sign_flip_p(bad)
 
 
 def test_first_episode_entropies_are_those_of_the_studys_runs():

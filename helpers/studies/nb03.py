@@ -59,7 +59,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
-from helpers.stats import summary_columns
+from helpers.stats import sign_flip_p, summary_columns
 from helpers.wrappers import make_env
 
 SIGMA2 = 5.0
@@ -526,22 +526,6 @@ def own_runs(coef: float | None, kind: str = "force2") -> list[TrainResult]:
     b = own_budget()
     (row,) = run(run_bounds, [own_spec(coef, kind, b)], list(b.seeds), name=CACHE_NAME, parse=TrainResult.from_dict)
     return row
-
-
-def sign_flip_p(differences: list[float] | np.ndarray) -> float:
-    """The exact two-sided sign-flip (permutation) p-value of paired differences: H0, each sign equally likely.
-
-    Every one of the 2^n sign patterns is enumerated; p is the share whose |sum| is at least the observed one.
-    With n pairs the smallest p is 2 / 2^n (0.25 at n = 3, 0.0625 at n = 5).
-    """
-    d = np.asarray(differences, dtype=np.float64)
-    if d.ndim != 1 or len(d) == 0 or not np.all(np.isfinite(d)):
-        raise ValueError(f"sign_flip_p needs a non-empty 1-d array of finite differences, got {d!r}")
-    if len(d) > 20:
-        raise ValueError(f"sign_flip_p enumerates 2^n patterns; n = {len(d)} is too many (at most 20)")
-    signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * len(d), indexing="ij")).reshape(len(d), -1)
-    sums = np.abs(d @ signs)
-    return float(np.mean(sums >= abs(d.sum()) - 1e-9 * max(1.0, float(np.abs(d).sum()))))
 
 
 def _own_metrics(r: TrainResult) -> dict[str, float]:

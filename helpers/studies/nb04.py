@@ -38,7 +38,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.plotting import RETURN_YLIM, learning_curves, style
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
-from helpers.stats import effective_sample_size, summary_columns
+from helpers.stats import effective_sample_size, sign_flip_p, summary_columns
 from helpers.wrappers import make_env
 
 ENV_ID = "CartPole-v1"
@@ -170,21 +170,6 @@ def first_episode_entropies(temperatures: Sequence[float] = TEMPERATURES,
 
 
 # ------------------------------------------------------------------ the student's own experiment
-def sign_flip_p(differences: Sequence[float]) -> float:
-    """The exact two-sided sign-flip (paired permutation) p-value of the mean of per-seed ``differences``.
-
-    Under the null hypothesis each seed's difference is as likely to have either sign, so every one of the 2^n sign
-    patterns is equally likely: p = share of patterns whose |mean| is at least the observed |mean|. Exact, no random
-    numbers; with n seeds it is at least 2 / 2^n (all differences of one sign), and 1 when every difference is 0.
-    """
-    d = np.asarray(differences, dtype=np.float64)
-    if d.ndim != 1 or d.size == 0 or d.size > 20 or not np.all(np.isfinite(d)):
-        raise ValueError(f"sign_flip_p needs 1 to 20 finite per-seed differences, got {d.tolist()!r}")
-    signs = 1.0 - 2.0 * ((np.arange(2 ** d.size)[:, None] >> np.arange(d.size)) & 1)
-    means = np.abs((signs * d).mean(axis=1))
-    return float(np.mean(means >= abs(d.mean()) - 1e-12))
-
-
 def own_seeds() -> list[int]:
     """Seeds of the student's experiment: after the study's (fast 5-7, full 5-9), so that no comparison of the
     notebook used them."""
