@@ -41,7 +41,7 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, overload
 
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
@@ -230,6 +230,18 @@ def _claimed(lock: Path) -> bool:
 def release(path: Path) -> None:
     """Drop the claim of ``claim(path)``."""
     path.with_suffix(".lock").unlink(missing_ok=True)
+
+
+@overload
+def run(fn: JobFn, configs: Sequence[Any] | Any, seeds: Sequence[int], name: str = ..., n_jobs: int | None = ...,
+        backend: str | None = ..., cache: bool = ..., root: Path | None = ..., progress: bool = ..., *,
+        parse: Callable[[dict[str, Any]], T]) -> list[list[T]]: ...
+
+
+@overload
+def run(fn: JobFn, configs: Sequence[Any] | Any, seeds: Sequence[int], name: str = ..., n_jobs: int | None = ...,
+        backend: str | None = ..., cache: bool = ..., root: Path | None = ..., progress: bool = ..., *,
+        parse: None = ...) -> list[list[dict[str, Any]]]: ...
 
 
 def run(

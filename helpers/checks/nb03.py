@@ -256,6 +256,7 @@ def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dty
     hint = _squash_form_hint(got, arr, u)
     if hint:
         return hint
+    assert arr is not None  # the form hint above speaks for an answer that is not numbers
     want = reference_squashed_log_prob(u.double(), lp.detach().double(), bound).numpy()
     rtol = 1e-5 if dtype == torch.float64 else 1e-4
     at = _at(values, arr, want, f"log pi(a) {where}")
@@ -404,7 +405,9 @@ def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requeste
     if form:
         return form
     want = reference_penalised_reward(reward, info, coef)
-    at = f"{where}: got {float(_array(got)):.6g}, expected {want:.6g}"
+    value = _array(got)
+    assert value is not None  # _one_number above speaks for an answer that is not one number
+    at = f"{where}: got {float(value):.6g}, expected {want:.6g}"
     generic = Hint("your penalised reward is not the one of eq. (3.3) for this step", at, RIGHT)
     found = diagnose(got, want, _penalty_slips(reward, info, coef, at), "the penalised reward", atol=1e-6, rtol=1e-6,
                      match=_isclose, nonfinite=generic, otherwise=lambda a: generic)  # float32 passes, every slip

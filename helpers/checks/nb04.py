@@ -129,7 +129,7 @@ def _log_softmax_slips(h: np.ndarray, t: float) -> Slips:
         return _log_softmax_slips_raw(h, t)
 
 
-def _temperature_slips(name: str, missing: object, times: object) -> Slips:
+def _temperature_slips(name: str, missing: np.ndarray, times: np.ndarray) -> Slips:
     """The temperature left out, or multiplied instead of divided (only told apart from the right answer at T != 1)."""
     return [
         (Hint(f"{name} does not depend on the temperature: the softmax is taken of the preferences divided by it",
