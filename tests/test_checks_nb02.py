@@ -6,6 +6,7 @@ import nbformat
 import numpy as np
 import pytest
 import torch
+from hint_rules_nb02 import code_in, in_three_steps  # tests/hint_rules_nb02.py
 
 from helpers.checks import evaluate
 from helpers.checks.nb02 import (
@@ -149,6 +150,15 @@ def string_array(rewards, gamma):
     return backward_loop(rewards, gamma).astype(str)
 
 
+def reversed_view(rewards, gamma):
+    """The right numbers, built backwards and returned as a view with negative strides (torch.as_tensor refuses it)."""
+    out, g = [], 0.0
+    for r in reversed(rewards):
+        g = r + gamma * g
+        out.append(g)
+    return np.array(out)[::-1]
+
+
 @pytest.mark.parametrize("fn", [reference_discounted_returns, discounted_returns, backward_loop, vectorised])
 def test_right_returns_pass(fn):
     v = verdict_returns(fn)
@@ -158,24 +168,25 @@ def test_right_returns_pass(fn):
 @pytest.mark.parametrize(
     "wrong, expected",
     [
-        (off_by_one, "off by one in the discount"),
-        (forward_sum, "from the START of the episode"),
+        (off_by_one, "discounted once too often"),
+        (forward_sum, "sums the rewards up to step t"),
         (not_reversed, "reverse order"),
-        (no_discount, "no discount"),
-        (gamma_on_reward, "gamma multiplies the reward"),
-        (discount_from_start, "counted from the start of the episode (gamma^k)"),
-        (only_g0, "only G_0"),
-        (zeros_like_int, "rounded to whole numbers"),
-        (hard_coded_gamma, "ignores the gamma argument"),
-        (in_place, "changed the rewards it was given"),
-        (list_answer, "not a Python list"),
-        (as_tensor, "not a torch tensor"),
+        (no_discount, "not discounted"),
+        (gamma_on_reward, "multiplies the reward instead of the future return"),
+        (discount_from_start, "counted from the start of the episode"),
+        (only_g0, "only the return of the whole episode"),
+        (zeros_like_int, "rounds its results to whole numbers"),
+        (hard_coded_gamma, "ignores the discount it is given"),
+        (in_place, "changes the rewards it was given"),
+        (list_answer, "gives back a Python list"),
+        (as_tensor, "gives back a torch tensor"),
         (column, "shape (3, 1)"),
-        (stored_before_update, "stored G[t] before adding r_t"),
-        (as_string, "returned a str"),
-        (string_array, "should be floats"),
-        (lambda r, g: "1.5", "returned a str"),
-        (lambda r, g: None, "returned None"),
+        (stored_before_update, "stored before r_t is added"),
+        (as_string, "gives back text"),
+        (string_array, "something other than numbers"),
+        (lambda r, g: "1.5", "gives back text"),
+        (reversed_view, "reversed view"),
+        (lambda r, g: None, "gives back nothing"),
     ],
     ids=lambda x: getattr(x, "__name__", str(x))[:30],
 )
@@ -183,6 +194,18 @@ def test_wrong_returns_get_the_right_hint(wrong, expected):
     v = verdict_returns(wrong)
     assert not v.passed, "the check accepted a wrong answer"
     assert expected in v.message, v.message
+    assert in_three_steps(v.levels) is None, in_three_steps(v.levels)
+
+
+def test_the_first_step_rule_flags_code_and_passes_words():
+    """The rule of in_three_steps can fail: the hints that hand over code, as they were, break it."""
+    for code in ("lp[np.arange(len(actions)), actions]", "b* weights each reward by its squared score, "
+                 "sum(s**2 * r) / sum(s**2)", "use `torch.log`", "G_t = r_t + gamma G_{t+1}", "torch.as_tensor(G)"):
+        assert code_in(code), code
+    assert not code_in("the discount multiplies the reward instead of the future return")
+    assert in_three_steps(("one line only",)) is not None
+    assert in_three_steps(("G[t] is stored first", "where", "fix")) is not None
+    assert in_three_steps(("words only", "where: G[t]", "fix: G[t] = g")) is None
 
 
 def test_not_done_yet():
@@ -265,23 +288,25 @@ def test_right_normalised_returns_pass(fn):
 @pytest.mark.parametrize(
     "wrong, expected",
     [
-        (_norm(ddof=1), "divides by T - 1 (ddof=1"),
-        (_norm(centre=False), "did not subtract the mean: centre first"),
-        (_norm(centre=False, ddof=1), "(with ddof=1) but did not subtract the mean"),
-        (_norm(scale="none"), "did not divide by the std"),
-        (_norm(scale="var"), "not the variance"),
-        (_norm(sign=-1.0), "the sign is flipped"),
-        (_norm(scale="sqrt"), "outside the square root"),
-        (_norm(eps=0.0), "the 1e-8 is missing: divide by std G + 1e-8"),
-        (lambda G: (G - G.mean()) / G.std() if G.std() == 0 else normalise(G), "std G = 0; divide by std G + 1e-8"),
+        (_norm(ddof=1), "over T - 1 steps"),
+        (_norm(centre=False), "scaled but not centred: normalising"),
+        (_norm(centre=False, ddof=1), "and the spread is taken over T - 1 steps"),
+        (_norm(scale="none"), "centred but not scaled"),
+        (_norm(scale="var"), "divided by their variance"),
+        (_norm(sign=-1.0), "wrong sign"),
+        (_norm(scale="sqrt"), "inside the square root"),
+        (_norm(eps=0.0), "guard against a zero spread is missing"),
+        (lambda G: (G - G.mean()) / G.std() if G.std() == 0 else normalise(G),
+         "every return of the episode is the same"),
         (lambda G: (G - G.min()) / (G.max() - G.min()), "min-max scaling"),
-        (normalise_in_place, "changed the returns it was given"),
-        (lambda G: list(normalise(G)), "not a Python list"),
-        (lambda G: torch.as_tensor(normalise(G)), "not a torch tensor"),
+        (normalise_in_place, "changes the returns it was given"),
+        (lambda G: list(normalise(G)), "gives back a Python list"),
+        (lambda G: torch.as_tensor(normalise(G)), "gives back a torch tensor"),
         (lambda G: normalise(G)[:, None], "shape (4, 1)"),
-        (lambda G: float(normalise(G)[0]), "returned one number"),
-        (lambda G: None, "returned None"),
-        (lambda G: normalise(G) + 0.1, "w for G = [1, 2, 3, 4] is wrong: at index"),
+        (lambda G: float(normalise(G)[0]), "gives back one number"),
+        (lambda G: None, "gives back nothing"),
+        (lambda G: normalise(G) + 0.1,
+         "none of the usual slips explains them; w for G = [1, 2, 3, 4] is wrong: at index"),
     ],
     ids=lambda x: getattr(x, "__name__", str(x))[:30],
 )
@@ -290,6 +315,7 @@ def test_wrong_normalised_returns_get_the_right_hint(wrong, expected):
         v = verdict_normalise(wrong)
     assert not v.passed, "the check accepted a wrong answer"
     assert expected in v.message, v.message
+    assert in_three_steps(v.levels) is None, in_three_steps(v.levels)
 
 
 def test_normalise_not_done_yet():
@@ -373,25 +399,26 @@ def test_right_losses_pass(fn):
 @pytest.mark.parametrize(
     "wrong, expected",
     [
-        (_with(sign=-1.0), "sign is flipped"),
-        (_with(reduce="sum"), "you summed over the steps"),
+        (_with(sign=-1.0), "the loss has the wrong sign"),
+        (_with(reduce="sum"), "sums over the episode's steps"),
         (_with(reduce="none"), "reduce it to one number"),
-        (_with(norm="none"), "not normalised"),
-        (_with(unbiased=True), "divides by T - 1 (torch's default"),
+        (_with(norm="none"), "were not normalised"),
+        (_with(unbiased=True), "over T - 1 steps"),
         (_with(eps=0.0), "divide by std G + 1e-8"),
-        (_with(norm="std only"), "did not subtract the mean"),
-        (_with(norm="mean only"), "did not divide by the std"),
-        (_with(detach=False), "values.detach()"),
-        (_with(hard_b=20.0), "not the argument b"),
-        (_with(add=True), "you added the baseline"),
-        (_with(in_place=True), "changed the returns it was given"),
-        (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, baseline, b, values).item(), "no .item()"),
+        (_with(norm="std only"), "scaled but not centred"),
+        (_with(norm="mean only"), "centred but not divided by their spread"),
+        (_with(detach=False), "gradient into the critic's values"),
+        (_with(hard_b=20.0), "written into the function, not taken from its argument"),
+        (_with(add=True), "added to the returns instead of subtracted"),
+        (_with(in_place=True), "changes the returns it was given"),
+        (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, baseline, b, values).item(),
+         "gives back a plain number, so no gradient"),
         (lambda lp, G, baseline, b=20.0, values=None: _with()(lp.detach(), G, baseline, b, values),
-         "no gradient reaches log_probs"),
+         "no gradient flows back"),
         (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, "constant" if baseline == "none" else baseline,
-                                                              b, values), "nothing is subtracted"),
+                                                              b, values), "something was subtracted"),
         (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, "constant" if baseline == "value" else baseline,
-                                                              b, values), "not the constant b"),
+                                                              b, values), "the constant b was subtracted"),
         (lambda lp, G, baseline, b=20.0, values=None: _with()(lp, G, "value" if baseline == "normalized" else
                                                               baseline, b, values) if baseline != "normalized"
          else -(lp * G).mean(), "raise a ValueError"),
@@ -402,6 +429,7 @@ def test_wrong_losses_get_the_right_hint(wrong, expected):
     v = verdict_loss(wrong)
     assert not v.passed, "the check accepted a wrong answer"
     assert expected in v.message, v.message
+    assert in_three_steps(v.levels) is None, in_three_steps(v.levels)
 
 
 def test_reference_loss_is_the_trainers_formula():

@@ -404,11 +404,11 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
                                   "k_minus_t = t[None, :] - t[:, None]\n"
                                   "return np.where(k_minus_t >= 0, gamma ** np.maximum(k_minus_t, 0), 0.0) @ r",
                                   None),
-        "a list": (RETURNS + "return out[::-1]", "not a Python list"),
-        "a torch tensor": (RETURNS + "return torch.tensor(out[::-1])", "not a torch tensor"),
+        "a list": (RETURNS + "return out[::-1]", "gives back a Python list"),
+        "a torch tensor": (RETURNS + "return torch.tensor(out[::-1])", "gives back a torch tensor"),
         "ints, from zeros_like": ("G = np.zeros_like(rewards)\ng = 0.0\n"
                                   "for t in reversed(range(len(rewards))):\n    g = rewards[t] + gamma * g\n"
-                                  "    G[t] = g\nreturn G", "rounded to whole numbers"),
+                                  "    G[t] = g\nreturn G", "rounds its results to whole numbers"),
 
         "a reversed view, np.array(out)[::-1]": (RETURNS + "return np.array(out)[::-1]", "reversed view"),
         "scipy's lfilter, reversed": (
@@ -425,13 +425,13 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "zeros for a constant return": ("std = returns.std()\nif std == 0:\n    return np.zeros_like(returns)\n"
                                         "return (returns - returns.mean()) / (std + 1e-8)", None),
         "a list": ("G = np.asarray(returns)\nreturn ((G - G.mean()) / (G.std() + 1e-8)).tolist()",
-                   "not a Python list"),
+                   "gives back a Python list"),
         "a torch tensor": ("G = torch.as_tensor(returns)\nreturn (G - G.mean()) / (G.std(correction=0) + 1e-8)",
-                           "not a torch tensor"),
+                           "gives back a torch tensor"),
         "in place": ("returns -= returns.mean()\nreturns /= returns.std() + 1e-8\nreturn returns",
-                     "changed the returns it was given"),
-        "ddof=1": ("return (returns - returns.mean()) / (returns.std(ddof=1) + 1e-8)", "divides by T - 1"),
-        "no 1e-8": ("return (returns - returns.mean()) / returns.std()", "divide by std G + 1e-8"),
+                     "changes the returns it was given"),
+        "ddof=1": ("return (returns - returns.mean()) / (returns.std(ddof=1) + 1e-8)", "over T - 1 steps"),
+        "no 1e-8": ("return (returns - returns.mean()) / returns.std()", "guard against a zero spread is missing"),
     },
     "reinforce_loss": {
         "solution": (None, None),
@@ -449,7 +449,7 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "a numpy number": (WEIGHTS + "return -(log_probs * w.to(log_probs.dtype)).mean().detach().numpy()",
                            "return the torch tensor itself"),
         "detached": (WEIGHTS + "return -(log_probs.detach() * w.to(log_probs.dtype)).mean()",
-                     "no gradient reaches log_probs"),
+                     "no gradient flows back"),
     },
     "reinforce": {
         "solution": (None, None),
@@ -457,9 +457,15 @@ ANSWERS: dict[str, dict[str, tuple[str | None, str | None]]] = {
         "a numpy array": (loop(end="return np.array(episode_returns)"), None),
         "a tuple": (loop(end="return tuple(episode_returns)"), None),
         "a list of tensors": (loop("episode_returns.append(torch.tensor(rewards).sum())"), "torch tensors"),
-        "a tensor": (loop(end="return torch.tensor(episode_returns)"), "returned a Tensor"),
-        "a dict": (loop(end='return {"returns": episode_returns}'), "returned a dict"),
-        "a deque": (loop(end="return collections.deque(episode_returns)"), "return a list"),
+        "a tensor": (loop(end="return torch.tensor(episode_returns)"), "gives back a torch tensor"),
+        "a dict": (loop(end='return {"returns": episode_returns}'), "gives back a dict"),
+        "a deque": (loop(end="return collections.deque(episode_returns)"), "gives back a deque"),
+        "done set once": ("done = False\n" + loop().replace("states, zs, rewards, done = [], [], [], False",
+                                                            "states, zs, rewards = [], [], []"), "had no steps at all"),
+        "reseeded every episode": (loop().replace("env.reset(seed=seed) if episode == 0 else env.reset()",
+                                                  "env.reset(seed=seed + episode)"), "reseeded at every episode"),
+        "the rng made anew": (loop().replace("    states, zs, rewards, done", "    rng = np.random.default_rng(seed)\n"
+                                             "    states, zs, rewards, done"), "made anew"),
     },
     "gaussian_log_prob": {
         "solution": (None, None),

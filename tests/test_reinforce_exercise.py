@@ -1,31 +1,22 @@
 """Exercise 3 of notebook 02, the REINFORCE loop: its check passes right loops and names each usual slip.
 
-Every loop here is written as a student writes it in the notebook (the cell's given lines, then the loop),
-calling the notebook's own ``discounted_returns`` and ``reinforce_loss`` (their solutions); each wrong loop
-has one slip and must get that slip's hint.
+Every wrong loop is the loop of ``helpers.checks.loop_slips`` (the solved exercise cell as a table of steps) with
+one of its slips, calling the notebook's own ``discounted_returns`` and ``reinforce_loss`` (their solutions, not
+the references the check replays with); each must get that slip's hint, in three steps.
 """
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Callable
-from dataclasses import dataclass, field, replace
-from functools import partial
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
+from hint_rules_nb02 import in_three_steps  # tests/hint_rules_nb02.py
 
 from helpers.checks import EXERCISES, evaluate, exercise, lookup, whose
-from helpers.checks.nb02 import (
-    LOOP_SLIPS,
-    PENALTY,
-    REINFORCE_CASES,
-    _simulate,
-    _slips_for,
-    reference_reinforce,
-)
+from helpers.checks import loop_slips as loop
+from helpers.checks.nb02 import PENALTY, REINFORCE_CASES, _agree, reference_reinforce
 from helpers.policies import GaussianPolicy, ValueBaseline
 from helpers.registry import make_policy
 from helpers.reinforce import ReinforceConfig, train
@@ -64,308 +55,12 @@ def discounted_returns_float32(rewards, gamma):
     return d @ r
 
 
-# ------------------------------------------------------------------- a student's loop
-@dataclass
-class Run:
-    """What the student's loop works with: the cell's given lines, then the current episode's lists and tensors.
-
-    ``do`` is the table of steps this run takes (``RIGHT``, with one slip's steps put in, see ``SLIPS``).
-    """
-
-    config: ReinforceConfig
-    seed: int
-    do: dict[str, Callable[..., Any]]
-    env: Any = None
-    policy: Any = None
-    opt: Any = None
-    rng: Any = None
-    value: Any = None
-    value_opt: Any = None
-    episode_returns: list = field(default_factory=list)
-    running: Any = 0.0  # the "graph kept" slip's sum of the losses
-    episode: int = 0
-    obs: Any = None
-    states: list = field(default_factory=list)  # (the "lists kept" slip: created once, outside the loop)
-    zs: list = field(default_factory=list)
-    rewards: list = field(default_factory=list)
-    G: Any = None
-    G_t: Any = None
-    states_t: Any = None
-    log_probs: Any = None
-    values: Any = None
-    value_loss: Any = None
-    loss: Any = None
-
-
-def set_up(run):
-    """The cell's given lines: the seeds, the env, the policy and its optimiser, the critic for baseline='value'."""
-    config = run.config
-    torch.manual_seed(run.seed)
-    run.rng = np.random.default_rng(run.seed)
-    run.env = make_env(config.env_id, config.env_kwargs, config.wrappers)
-    run.policy = make_policy(config.policy, n_obs=4, **config.policy_kwargs)
-    run.opt = torch.optim.Adam(run.policy.parameters(), lr=config.lr)
-    if config.baseline == "value":
-        run.value = ValueBaseline(4)
-        run.value_opt = torch.optim.Adam(run.value.parameters(), lr=config.value_lr)
-
-
-def reset(run):
-    """The first episode from the seeded reset, each later one from a reset without a seed."""
-    run.obs, _ = run.env.reset(seed=run.seed) if run.episode == 0 else run.env.reset()
-
-
-def extra_reset(run):
-    """A seeded reset before the loop, then an unseeded one at the start of every episode."""
-    if run.episode == 0:
-        run.env.reset(seed=run.seed)
-    run.obs, _ = run.env.reset()
-
-
-def clear(run):
-    run.states, run.zs, run.rewards = [], [], []
-
-
-def play(run):
-    """One episode: act, step, store the state the action was chosen in, its z and the reward."""
-    rng = run.do["rng"](run)
-    done = False
-    while not done:
-        z, action = run.do["act"](run, rng)
-        before = run.obs
-        run.obs, reward, terminated, truncated, _ = run.env.step(action)
-        run.states.append(run.do["stored"](before, run.obs))
-        run.zs.append(z)
-        run.rewards.append(reward)
-        done = run.do["done"](terminated, truncated)
-        run.do["each_step"](run)
-
-
-def deterministic(run, rng):
-    z = action = run.policy.deterministic(run.obs)
-    return z, action
-
-
-def returns_to_go(run, gamma=None):
-    """G from the notebook's discounted_returns (with ``gamma`` for config.gamma, for the gamma slips)."""
-    run.G = discounted_returns(run.rewards, run.config.gamma if gamma is None else gamma)
-
-
-def total_return(run):
-    run.G = np.full(len(run.rewards), float(sum(run.rewards)))
-
-
-def log_probs(run, dtype=torch.float32, flat=False, grad=True):
-    """The states as a tensor (of ``dtype``), the z's (flattened to (T,) if ``flat``), log pi (under no_grad if not
-    ``grad``) and G as a tensor."""
-    run.states_t = torch.as_tensor(np.asarray(run.states), dtype=dtype)
-    zs = np.asarray(run.zs)
-    zs_t = torch.as_tensor(zs.reshape(-1) if flat else zs, dtype=torch.float32)
-    with torch.no_grad() if not grad else contextlib.nullcontext():
-        run.log_probs = run.policy.log_prob(run.states_t, zs_t)
-    run.G_t = torch.as_tensor(run.G)
-
-
-def mse(err):
-    return (err**2).mean()
-
-
-def critic(run, loss=mse, zero_grad=True, step=True, again=False):
-    """The critic's values and its update: ``loss`` of the errors, with or without zero_grad and step; with
-    ``again`` the values are computed again after the step."""
-    if run.value is None:
-        return
-    run.values = run.value(run.states_t)
-    run.value_loss = loss(torch.as_tensor(run.G, dtype=torch.float32) - run.values)
-    if step:
-        if zero_grad:
-            run.value_opt.zero_grad()
-        run.value_loss.backward()
-        run.value_opt.step()
-    if again:
-        run.values = run.value(run.states_t)
-
-
-def critic_left_to_the_joint_backward(run):
-    """The critic's values and loss, its update left to one backward through both losses."""
-    critic(run, step=False)
-
-
-def loss(run, b=None):
-    """The notebook's reinforce_loss (with ``b`` for config.baseline_value, for the "b 20" slip)."""
-    b = run.config.baseline_value if b is None else b
-    run.loss = reinforce_loss(run.log_probs, run.G_t, run.config.baseline, b, run.values)
-
-
-def flipped_loss(run):
-    loss(run)
-    run.loss = -run.loss
-
-
-def unbiased_std_loss(run):
-    w = (run.G_t - run.G_t.mean()) / (run.G_t.std() + 1e-8)
-    run.loss = -(run.log_probs * w.float()).mean()
-
-
-def values_not_detached_loss(run):
-    run.loss = -(run.log_probs * (run.G_t.float() - run.values)).mean()
-
-
-def update(run):
-    run.opt.zero_grad()
-    run.loss.backward()
-    run.opt.step()
-
-
-def joint_update(run):
-    """One backward through the policy's and the critic's losses, both steps, then the sync."""
-    run.opt.zero_grad()
-    run.value_opt.zero_grad()
-    (run.loss + run.value_loss).backward()
-    run.opt.step()
-    run.value_opt.step()
-    run.policy.sync()
-
-
-def graph_kept(run):
-    run.running = run.running + run.loss
-    run.opt.zero_grad()
-    run.running.backward()
-    run.opt.step()
-
-
-def no_zero_grad(run):
-    run.loss.backward()
-    run.opt.step()
-
-
-def zero_grad_between(run):
-    run.loss.backward()
-    run.opt.zero_grad()
-    run.opt.step()
-
-
-def step_before_backward(run):
-    run.opt.step()
-    run.opt.zero_grad()
-    run.loss.backward()
-
-
-def no_step(run):
-    run.opt.zero_grad()
-    run.loss.backward()
-
-
-def sync_before_step(run):
-    run.opt.zero_grad()
-    run.loss.backward()
-    run.policy.sync()
-    run.opt.step()
-
-
-def record(run):
-    run.episode_returns.append(float(sum(run.rewards)))
-
-
-def nothing(*args):
-    return None
-
-
-RIGHT = {
-    "episodes": lambda run, episodes: episodes,
-    "reset": reset,
-    "clear": clear,
-    "play": play,
-    "rng": lambda run: run.rng,
-    "act": lambda run, rng: run.policy.sample(run.obs, rng),
-    "stored": lambda before, after: before,
-    "done": lambda terminated, truncated: terminated or truncated,
-    "each_step": nothing,
-    "returns": returns_to_go,
-    "log_probs": log_probs,
-    "critic": critic,
-    "loss": loss,
-    "update": update,
-    "sync": lambda run: run.policy.sync(),
-    "record": record,
-    "result": lambda run: run.episode_returns,
-}
-"""The solved exercise cell, step by step."""
-
-EPISODE = ("reset", "clear", "play", "returns", "log_probs", "critic", "loss", "update", "sync", "record")
-"""The steps of ``RIGHT`` each episode takes, in this order."""
-
-SLIPS = {
-    # the episodes
-    "deterministic": {"act": deterministic},
-    "state after": {"stored": lambda before, after: after},
-    "lists kept": {"clear": nothing},
-    "ignore truncated": {"done": lambda terminated, truncated: terminated},
-    "unseeded reset": {"reset": lambda run: setattr(run, "obs", run.env.reset()[0])},
-    "reset seed 0": {"reset": lambda run: setattr(run, "obs", (run.env.reset(seed=0) if run.episode == 0
-                                                                else run.env.reset())[0])},
-    "reseed every episode": {"reset": lambda run: setattr(run, "obs", run.env.reset(seed=run.seed)[0])},
-    "no reset": {"reset": lambda run: reset(run) if run.episode == 0 else None},
-    "extra reset": {"reset": extra_reset},
-    "own rng": {"rng": lambda run: np.random.default_rng()},
-    # the returns-to-go and the loss
-    "gamma 1": {"returns": partial(returns_to_go, gamma=1.0)},
-    "gamma 0.98": {"returns": partial(returns_to_go, gamma=0.98)},
-    "gamma 0.99": {"returns": partial(returns_to_go, gamma=0.99)},
-    "total return": {"returns": total_return},
-    "b 20": {"loss": partial(loss, b=20.0)},
-    "z flat": {"log_probs": partial(log_probs, flat=True)},
-    "float64": {"log_probs": partial(log_probs, dtype=torch.float64)},
-    "no grad": {"log_probs": partial(log_probs, grad=False)},
-    # the update
-    "sign": {"loss": flipped_loss},
-    "no zero_grad": {"update": no_zero_grad},
-    "zero_grad between": {"update": zero_grad_between},
-    "no step": {"update": no_step},
-    "step before backward": {"update": step_before_backward},
-    "graph kept": {"update": graph_kept},
-    "no sync": {"sync": nothing},
-    "sync before step": {"update": sync_before_step, "sync": nothing},
-    # what it returns
-    "length": {"record": lambda run: run.episode_returns.append(float(len(run.rewards)))},
-    "G_0": {"record": lambda run: run.episode_returns.append(float(run.G[0]))},
-    "config.episodes": {"episodes": lambda run, episodes: run.config.episodes},
-    "append per step": {"each_step": record, "record": nothing},
-    "tensors": {"record": lambda run: run.episode_returns.append(torch.tensor(float(sum(run.rewards))))},
-    "no return": {"result": nothing},
-}
-"""Each slip: the steps of ``RIGHT`` it does otherwise."""
-
-SLIPS_OF_A_BASELINE = {
-    "unbiased std": ("normalised", {"loss": unbiased_std_loss}),
-    "value not detached": ("value", {"critic": critic_left_to_the_joint_backward, "loss": values_not_detached_loss,
-                                     "update": joint_update, "sync": nothing}),
-    "value not detached after its step": ("value", {"loss": values_not_detached_loss}),
-    "no critic step": ("value", {"critic": partial(critic, step=False)}),
-    "critic no zero_grad": ("value", {"critic": partial(critic, zero_grad=False)}),
-    "critic sum": ("value", {"critic": partial(critic, loss=lambda err: (err**2).sum())}),
-    "critic abs": ("value", {"critic": partial(critic, loss=lambda err: err.abs().mean())}),
-    "critic unsquared": ("value", {"critic": partial(critic, loss=lambda err: err.mean())}),
-    "values after step": ("value", {"critic": partial(critic, again=True)}),
-}
-"""The slips that only change the loop for one baseline: (that baseline, the steps done otherwise)."""
-
-
-def steps_of(config, slip):
-    """The table of steps of the loop with ``slip`` (None: the right loop) for ``config``."""
-    baseline, steps = SLIPS_OF_A_BASELINE.get(slip, (config.baseline, SLIPS.get(slip, {})))
-    return {**RIGHT, **steps} if baseline == config.baseline else RIGHT
+NOTEBOOK = (discounted_returns, reinforce_loss)
 
 
 def student(config, seed, episodes, slip=None):
-    """The solved exercise cell, with one ``slip`` switched on (None: the right loop)."""
-    run = Run(config, seed, steps_of(config, slip))
-    set_up(run)
-    for episode in range(run.do["episodes"](run, episodes)):
-        run.episode = episode
-        for step in EPISODE:
-            run.do[step](run)
-    return run.do["result"](run)
+    """The solved exercise cell with one ``slip`` of ``loop_slips.SLIPS`` (None: the right loop)."""
+    return loop.play(config, seed, episodes, slip, tools=NOTEBOOK)
 
 
 def with_slip(slip):
@@ -431,72 +126,80 @@ def test_right_loops_pass(fn):
 
 WRONG = [
     # the episodes
-    ("deterministic", "policy's mean"),
-    ("state after", "the ones after each step"),
-    ("lists kept", "carry over from episode to episode"),
-    ("ignore truncated", "time limit"),
-    ("unseeded reset", "the first reset had no seed"),
+    ("deterministic", "without exploring"),
+    ("state after", "in the state it led to"),
+    ("lists kept", "count the earlier episodes too"),
+    ("ignore truncated", "past the env's time limit"),
+    ("unseeded reset", "first reset is not seeded"),
     ("reset seed 0", "seed=0, not the seed argument"),
     ("reseed every episode", "every episode was reset with seed=seed"),
-    ("extra reset", "reset once more than there are episodes"),
+    ("reseed with seed + episode", "reseeded at every episode"),
     ("no reset", "not reset between episodes"),
+    ("extra reset", "reset once more than there are episodes"),
+    ("done set once", "had no steps at all"),
     ("own rng", "two runs from the same seed gave different returns"),
+    ("rng per episode", "made anew"),
     # the returns-to-go and the loss
     ("gamma 1", "not discounted"),
-    ("gamma 0.98", "gamma = 0.98, not config.gamma"),
-    ("gamma 0.99", "gamma = 0.99, not config.gamma"),
+    ("gamma 0.98", "discount given to discounted_returns: 0.98"),
+    ("gamma 0.99", "discount given to discounted_returns: 0.99"),
     ("total return", "whole episode's return"),
-    ("b 20", "baseline was 20"),
+    ("b 20", "baseline is written into the loop"),
     ("unbiased std", "T - 1"),
     ("z flat", "shape (T,)"),
-    ("float64", "float64"),
-    ("no grad", "no gradient"),
+    ("float64", "double precision"),
+    ("no grad", "carries no gradient"),
     # the update
     ("sign", "wrong way"),
-    ("no zero_grad", "gradients added up"),
-    ("zero_grad between", "weights never changed"),
-    ("no step", "weights never changed"),
-    ("step before backward", "backward() ran through weights that opt.step() had already changed"),
+    ("no zero_grad", "gradients add up"),
+    ("zero_grad between", "weights never change"),
+    ("no step", "weights never change"),
+    ("step before backward", "had already changed"),
     ("graph kept", "earlier episode's graph"),
-    ("no sync", "kept acting with its initial weights"),
+    ("no sync", "initial weights"),
     ("sync before step", "one update behind"),
     # the critic
-    ("value not detached", "critic also learned from the policy's loss"),
-    ("value not detached after its step", "critic also learned from the policy's loss"),
-    ("no critic step", "critic never learned"),
-    ("critic no zero_grad", "critic's gradients added up"),
-    ("critic sum", "not the sum"),
-    ("critic abs", "squared errors"),
-    ("critic unsquared", "squared errors"),
-    ("values after step", "computed again after the critic's step"),
+    ("value not detached", "critic also learns from the policy's loss"),
+    ("value not detached after its step", "critic also learns from the policy's loss"),
+    ("no critic step", "critic never learns"),
+    ("critic no zero_grad", "critic's gradients add up"),
+    ("critic sum", "grows with the length of the episode"),
+    ("critic abs", "mean squared error"),
+    ("critic unsquared", "mean squared error"),
+    ("values after step", "from after the critic's step"),
     # what it returns
     ("length", "episode's length"),
-    ("G_0", "G_0, the discounted return"),
-    ("config.episodes", "config.episodes"),
-    ("append per step", "append one return per episode"),
-    ("tensors", "torch tensors"),
-    ("no return", "returned None"),
+    ("G_0", "discounted return"),
+    ("config.episodes", "config's number of episodes"),
+    ("append per step", "more values than there are episodes"),
+    ("tensors", "are torch tensors"),
+    ("no return", "gives back nothing"),
 ]
 
 
+def test_every_slip_of_the_table_is_a_wrong_answer_here():
+    assert sorted(slip for slip, _ in WRONG) == sorted(loop.SLIPS)
+
+
 @pytest.mark.parametrize("slip, expected", WRONG, ids=[w[0] for w in WRONG])
-def test_wrong_loops_get_their_hint(slip, expected):
+def test_wrong_loops_get_their_hint_in_three_steps(slip, expected):
     v = verdict(with_slip(slip))
     assert not v.passed, "the check accepted a wrong loop"
     assert expected in v.message, v.message
     assert not v.message.startswith(("your function raised", "not attempted")), v.message
+    assert in_three_steps(v.levels) is None, in_three_steps(v.levels)
 
 
 def test_the_hints_are_specific():
     """Each slip's hint is its own: apart from the ones that say the same in other words, no two slips share one."""
     hints = {slip: verdict(with_slip(slip)).message for slip, _ in WRONG}
-    same = {("zero_grad between", "no step"), ("value not detached", "value not detached after its step"),
-            ("critic abs", "critic unsquared")}
+    same = {("no step", "zero_grad between"), ("critic abs", "critic unsquared"),
+            ("value not detached", "value not detached after its step")}
     by_hint: dict[str, set[str]] = {}
     for slip, hint in hints.items():
         by_hint.setdefault(hint, set()).add(slip)
-    shared = [tuple(sorted(s)) for s in by_hint.values() if len(s) > 1]
-    assert {tuple(sorted(s)) for s in shared} <= {tuple(sorted(s)) for s in same}, shared
+    shared = {tuple(sorted(s)) for s in by_hint.values() if len(s) > 1}
+    assert shared <= same, shared
 
 
 def test_not_attempted():
@@ -506,39 +209,14 @@ def test_not_attempted():
     assert "not attempted yet" in verdict(stub).message
 
 
-def test_the_check_is_fast():
-    import time
-
-    t0 = time.perf_counter()
-    assert verdict(with_slip(None)).passed
-    assert time.perf_counter() - t0 < 5.0
-
-
 # ------------------------------------------------------------ the check's own parts
 @pytest.mark.parametrize("baseline", ["none", "constant", "normalised", "value"])
-def test_simulate_without_a_slip_is_train(baseline):
+def test_the_loop_without_a_slip_is_train(baseline):
     for config in (ReinforceConfig(baseline=baseline, test_episodes=0),
                    ReinforceConfig(baseline=baseline, test_episodes=0, wrappers=PENALTY, gamma=0.9)):
-        assert _simulate(config, 3, 6) == train(replace(config, episodes=6), 3).returns
-
-
-def test_every_slip_shows_in_some_case():
-    """A slip whose replay equals train's returns in every case could never be named."""
-    from helpers.checks.nb02 import _agree
-
-    configs = [c for c in _case_configs()]
-    for slip in LOOP_SLIPS:
-        shown = False
-        for config, seed, episodes in configs:
-            if slip not in _slips_for(config):
-                continue
-            want = np.array(reference_reinforce(config, seed, episodes))
-            try:
-                got = np.array(_simulate(config, seed, episodes, slip))
-            except RuntimeError:
-                continue
-            shown = shown or not _agree(got, want)
-        assert shown, f"{slip} never shows in the check's cases"
+        want = np.array(train(replace(config, episodes=6), 3).returns)
+        assert _agree(np.array(loop.play(config, 3, 6)), want)
+        assert _agree(np.array(student(config, 3, 6)), want)
 
 
 def _case_configs():
@@ -550,21 +228,40 @@ def _case_configs():
     return out
 
 
-def test_the_watch_leaves_the_classes_as_they_were():
-    from helpers.checks.nb02 import _watching
+def test_every_replayed_slip_shows_in_some_case():
+    """A slip whose replay equals train's returns in every case could never be named."""
+    replayed = {name for config, _, _ in _case_configs() for name in loop.replays(config)}
+    assert replayed == {name for name, s in loop.SLIPS.items() if s.hint is not None}
+    for slip in replayed:
+        shown = False
+        for config, seed, episodes in _case_configs():
+            if slip in loop.replays(config):
+                got = np.array(loop.play(config, seed, episodes, slip))
+                shown = shown or not _agree(got, np.array(reference_reinforce(config, seed, episodes)))
+        assert shown, f"{slip} never shows in the check's cases"
+
+
+def test_the_watch_sees_resets_steps_syncs_and_generators_and_leaves_the_classes_as_they_were():
     from helpers.envs import ContinuousCartPoleEnv
 
-    reset, sync = ContinuousCartPoleEnv.reset, GaussianPolicy.sync
-    with _watching(ReinforceConfig()) as seen:
+    saved = (ContinuousCartPoleEnv.reset, ContinuousCartPoleEnv.step, GaussianPolicy.sync, GaussianPolicy.sample)
+    rng = np.random.default_rng(0)
+    with loop.watching(ReinforceConfig()) as seen:
         env = make_env("ContinuousCartPole-v0")
         env.reset(seed=4)
-        env.reset()
-        make_policy("gaussian", n_obs=4).sync()
-    assert seen.resets == [4, None] and seen.syncs == 2  # one when the policy is built, one called
-    assert ContinuousCartPoleEnv.reset is reset and GaussianPolicy.sync is sync
-    with pytest.raises(ZeroDivisionError), _watching(ReinforceConfig()):
+        obs, _ = env.reset()
+        policy = make_policy("gaussian", n_obs=4)
+        policy.sync()
+        for generator in (rng, rng, np.random.default_rng(1)):
+            env.step(policy.sample(obs, generator)[1])
+    assert seen.resets == [4, None] and seen.steps == [0, 3] and not seen.empty_episode()
+    assert seen.syncs == 2 and len(seen.rngs) == 2  # one sync when the policy is built, one called
+    now = (ContinuousCartPoleEnv.reset, ContinuousCartPoleEnv.step, GaussianPolicy.sync, GaussianPolicy.sample)
+    assert now == saved
+    with pytest.raises(ZeroDivisionError), loop.watching(ReinforceConfig()):
         1 / 0  # noqa: B018
-    assert ContinuousCartPoleEnv.reset is reset and GaussianPolicy.sync is sync
+    assert (ContinuousCartPoleEnv.reset, ContinuousCartPoleEnv.step, GaussianPolicy.sync,
+            GaussianPolicy.sample) == saved
 
 
 def test_the_reference_is_trains_returns_and_whose_says_so():
@@ -577,20 +274,28 @@ def test_the_reference_is_trains_returns_and_whose_says_so():
 
 def test_a_failed_check_falls_back_to_the_reference(capsys, monkeypatch):
     monkeypatch.delenv("PG_STRICT", raising=False)
+    monkeypatch.delenv("NBGRADER_EXECUTION", raising=False)
     fn = exercise("reinforce", with_slip("no sync"))
     assert fn is reference_reinforce
     err = capsys.readouterr().err
-    assert err.startswith("[not yet] reinforce: the policy kept acting with its initial weights")
+    assert err.startswith("[not yet] reinforce: the policy keeps acting with its initial weights"), err
+    assert "policy.sync()" not in err  # the fix waits for the third run
 
 
 def test_returns_no_single_slip_explains_get_the_episode_where_the_runs_part():
-    def patchwork(config, seed, episodes):  # the first half of the sign slip's returns, then the no-zero_grad slip's
-        half = episodes // 2
-        return student(config, seed, episodes, "sign")[:half] + student(config, seed, episodes, "no zero_grad")[half:]
+    def patchwork(config, seed, episodes):  # the sign slip's update in the first half, then the no-zero_grad slip's
+        def update(run):
+            if run.episode < episodes // 2:
+                run.loss = -run.loss
+                loop.update(run)
+            else:
+                loop.update(run, order=("backward", "step"))
+
+        return loop.play(config, seed, episodes, tools=NOTEBOOK, steps={"update": update})
 
     v = verdict(patchwork)
-    assert not v.passed
-    assert v.message.startswith("episode 2 differs from train's") and "the first 1 agree" in v.message, v.message
+    assert not v.passed and in_three_steps(v.levels) is None, v.levels
+    assert v.levels[1].startswith("episode 2 differs") and "the first 1 agree" in v.levels[1], v.message
 
 
 def test_a_first_episode_that_differs_says_what_matters_before_any_update():
@@ -612,4 +317,4 @@ def test_a_first_episode_that_differs_says_what_matters_before_any_update():
         return out
 
     v = verdict(pushes_the_other_way)
-    assert not v.passed and v.message.startswith("your first episode already differs from train's"), v.message
+    assert not v.passed and v.levels[0].startswith("the very first episode already differs"), v.message

@@ -16,6 +16,11 @@ which is ``None`` when ``got`` is right and otherwise one line, found in this or
 3. the difference: ``compare``'s "at index i got x, expected y", or the case's
    own ``otherwise`` hint.
 
+An exercise's ``Form`` (what the answer must be: an array, a tensor or one
+number; of floats; of the reference's shape; leaving its inputs as they were)
+turns step 1 into hints in three steps (``form_hint``), with the reasons the
+later cells give; a check passes it as ``diagnose(..., form=FORM)``.
+
 ``diagnose_behaviour`` does steps 2 and 3 for what is compared with ``==`` rather
 than as numbers (when a callback stopped training). Where a slip must also explain
 the answer on other inputs before it is named, the case leaves it out of ``slips``,
@@ -25,21 +30,184 @@ which may be a generator: it is run only once the answer is found wrong.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable, Iterable
-from typing import TypeVar
+from dataclasses import dataclass
+from typing import Literal, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 from helpers.checks import Hint, as_array, compare
 
-__all__ = ["diagnose", "diagnose_behaviour", "first_slip"]
+__all__ = ["Form", "diagnose", "diagnose_behaviour", "first_slip", "form_hint", "kind_of"]
 
 T = TypeVar("T")
 Slips = Iterable[tuple[str | Hint, object]]
-"""(hint (a ``Hint`` in three steps, or one line), the output of the slip on the case's inputs): a tensor, an array, a list or a number."""
+"""(hint (a ``Hint`` in three steps, or one line), the slip's output on the case's inputs: a tensor, an array, a list
+or a number)."""
 Match = Callable[[np.ndarray, np.ndarray], bool]
 """``match(answer, slip_output)``: does the answer equal this slip's output (both float64 arrays)?"""
+
+
+Kind = Literal["array", "tensor", "number", "list"]
+KIND_WORDS: dict[str, str] = {"array": "a numpy array", "tensor": "a torch tensor", "number": "one number",
+                              "list": "a list of numbers"}
+
+
+@dataclass(frozen=True)
+class Form:
+    """What an exercise's answer must be before its values are compared; ``form_hint`` reads it.
+
+    ``kind``: ``"array"`` (a numpy array), ``"tensor"`` (a torch tensor; of one element where the reference is
+    one number), ``"number"`` (a Python or numpy number, or a 0-d array or tensor) or ``"list"`` (a list, tuple
+    or 1-d numpy array of plain numbers, not tensors). ``result`` names the answer in words ("the returns-to-go,
+    one per step"); ``why`` says what the later cells do with it, which is why the kind matters ("the next cells
+    compute G - b and G.mean() on it"); ``shape`` says in words how its shape follows from the inputs (the shape
+    itself is the reference's); ``formula`` is what to compute, for the fix when no usual slip explains a wrong
+    answer. ``dtype``: ``"float"`` (integers would round the answer) or ``"real"`` (integers are fine).
+    ``grad``: the input the answer's gradient must reach (a tensor answer), or ``""``. ``unchanged``: the
+    arguments the answer must leave as they were. ``reversed_view``: accept an array with negative strides
+    (``G[::-1]``), which ``torch.as_tensor`` refuses.
+    """
+
+    name: str
+    kind: Kind
+    result: str
+    why: str
+    shape: str = ""
+    formula: str = ""
+    dtype: Literal["float", "real"] = "float"
+    grad: str = ""
+    unchanged: tuple[str, ...] = ()
+    reversed_view: bool = False
+
+    def __post_init__(self) -> None:
+        if self.kind not in KIND_WORDS:
+            raise ValueError(f"Form.kind must be one of {', '.join(KIND_WORDS)}, got {self.kind!r}")
+        if self.dtype not in ("float", "real"):
+            raise ValueError(f"Form.dtype must be 'float' or 'real', got {self.dtype!r}")
+
+
+def kind_of(x: object) -> str:
+    """The kind of ``x`` in ``Form``'s words, or its type's name if it is none of them."""
+    if isinstance(x, (str, bytes)):
+        return "text"
+    if type(x).__module__.split(".")[0] == "torch" and hasattr(x, "requires_grad"):
+        return "tensor"
+    if isinstance(x, np.ndarray):
+        return "array"
+    if isinstance(x, (numbers.Real, np.number)) and not isinstance(x, (bool, np.bool_)):
+        return "number"
+    if isinstance(x, (list, tuple)):
+        return "list"
+    return type(x).__name__
+
+
+def _changed_hint(form: Form, arg: str) -> Hint:
+    return Hint(f"{form.name} changes the {arg} it was given, so the caller's {arg} are no longer what they were",
+                f"an in-place operation on {arg}: {arg} -= ..., {arg} /= ..., or {arg}[t] += ... writes into them",
+                f"compute the result into a new array or tensor: w = {arg} - m, never {arg} -= m "
+                f"(or start from {arg}.copy())")
+
+
+def _kind_hint(form: Form, got: object, kind: str) -> Hint:
+    """The hint for an answer of another kind than ``form.kind`` (text, a tensor for an array, a list...)."""
+    want, typename = KIND_WORDS[form.kind], type(got).__name__
+    fix = {"array": "build it with numpy and return it: np.array(values, dtype=float), or np.zeros(n) filled in",
+           "tensor": "return the torch tensor itself: no .item(), .numpy() or float() on it",
+           "number": "return one number: float(...) of the result",
+           "list": "return the list itself, one float per entry (list(...) of them)"}[form.kind]
+    if kind == "text":
+        return Hint(f"{form.name} gives back text, not numbers", f"it returned the {typename} {str(got)[:30]!r}", fix)
+    if form.kind == "tensor" and form.grad and kind in ("number", "array"):
+        return Hint(f"{form.name} gives back a plain number, so no gradient can flow back through it",
+                    f"the value returned is a {typename}, not a tensor: {form.why}", fix)
+    said = {"tensor": "a torch tensor", "array": "a numpy array", "number": "a plain number",
+            "list": f"a Python {typename}"}.get(kind, f"a {typename}")
+    return Hint(f"{form.name} gives back {said}, but the later cells need {want}",
+                f"the value returned is {said} ({typename}): {form.why}", fix)
+
+
+def _shape_hint(form: Form, shape: tuple[int, ...], want: tuple[int, ...]) -> Hint:
+    words = form.shape or f"the shape of {form.result}"
+    if not want:
+        fix = f"reduce it to one number: {words}"
+    elif len(shape) > len(want):
+        fix = f"drop the extra axis ([:, 0] or .squeeze()): {words}, shape {want}"
+    else:
+        fix = f"return an array of shape {want}: {words}"
+    return Hint(f"{form.name} gives back the wrong number of values: {words}",
+                f"the value returned has shape {shape}, expected {want}", fix)
+
+
+def _array_hint(form: Form, got: object, kind: str, shape: tuple[int, ...] | None) -> Hint | None:
+    """The hint for an array or tensor of the right kind that is not numbers, of the wrong shape or dtype."""
+    dtype = np.asarray(got.detach().cpu() if kind == "tensor" else got).dtype  # type: ignore[attr-defined]
+    if dtype.kind not in "iuf":
+        return Hint(f"{form.name} gives back an array of something other than numbers",
+                    f"its entries have dtype {dtype}", "build it from the numbers themselves, as floats")
+    arr = np.asarray(as_array(got))
+    one_number = shape == () and kind == "tensor" and arr.size == 1  # a tensor of shape (1,) backward()s as well
+    if shape is not None and arr.shape != shape and not one_number:
+        return _shape_hint(form, arr.shape, shape)
+    if form.dtype == "float" and dtype.kind in "iu":
+        return Hint(f"{form.name} rounds its results to whole numbers",
+                    f"the array it returns has the integer dtype {dtype}",
+                    "create it with a float dtype: np.zeros(len(x)), or dtype=float, not np.zeros_like(x) of "
+                    "integer inputs")
+    if kind == "array" and not form.reversed_view and any(stride < 0 for stride in got.strides):  # type: ignore
+        return Hint(f"{form.name} gives back a reversed view of another array, which the later cells cannot "
+                    "turn into a tensor", "the value returned has negative strides (a [::-1] slice or np.flip): "
+                    "torch.as_tensor refuses them", "return a copy: np.array(G[::-1]) or G[::-1].copy()")
+    if kind == "tensor" and form.grad and not getattr(got, "requires_grad", False):
+        return Hint(f"no gradient flows back from {form.name}'s result to its {form.grad}, so the update cannot "
+                    "change the policy", f"the result was cut from the graph of {form.grad} on the way",
+                    f"keep it a torch expression of {form.grad}: no .detach(), .item(), numpy or torch.no_grad() "
+                    "on them")
+    return None
+
+
+def _list_hint(form: Form, got: object) -> Hint | None:
+    """The hint for a list whose entries are not plain numbers."""
+    for i, item in enumerate(got):  # type: ignore[attr-defined]
+        kind = kind_of(item)
+        if kind == "tensor":
+            return Hint(f"the values in the list {form.name} gives back are torch tensors, not plain numbers",
+                        f"entry {i} is a tensor: {form.why}", "append float(...) of each value")
+        if kind != "number":
+            return Hint(f"each entry of the list {form.name} gives back should be one number",
+                        f"entry {i} is a {type(item).__name__}", "append float(...) of each value")
+    return None
+
+
+def form_hint(form: Form, got: object, shape: tuple[int, ...] | None, changed: Iterable[str] = ()) -> Hint | None:
+    """The hint if ``got`` does not have ``form`` (or changed the arguments named in ``changed``), else None.
+
+    In this order: an argument changed in place, None, another kind, not numbers, the wrong shape (``shape``, the
+    reference's; None: not checked), integers where floats are needed, a reversed view, no gradient.
+    """
+    for arg in changed:
+        return _changed_hint(form, arg)
+    if got is None:
+        return Hint(f"{form.name} gives back nothing: it ends without returning {form.result}",
+                    "the end of the function: no return statement, or a return before the result is computed",
+                    f"end {form.name} with return followed by the result")
+    kind = kind_of(got)
+    if form.kind == "list" and kind == "array" and np.ndim(got) == 1:
+        kind = "list"
+    accepted = {"number": ("number", "array", "tensor"), "list": ("list",)}.get(form.kind, (form.kind,))
+    if kind not in accepted:
+        if kind == "number" and shape:
+            return Hint(f"{form.name} gives back one number, but it should give {form.result}",
+                        f"it returned {float(got):.6g}; expected shape {shape}",  # type: ignore[arg-type]
+                        f"return {form.shape or 'the whole array'}: an array of shape {shape}")
+        return _kind_hint(form, got, kind)
+    if form.kind == "list":
+        return _list_hint(form, got)
+    if kind == "number":
+        return None if shape in (None, ()) else _shape_hint(form, (), shape)
+    return _array_hint(form, got, kind, shape)
 
 
 def first_slip(
@@ -63,8 +231,10 @@ def diagnose(
     match: Match | None = None,
     nonfinite: str | Hint | Callable[[np.ndarray], str | Hint | None] | None = None,
     otherwise: Callable[[np.ndarray], str | Hint | None] | None = None,
+    form: Form | None = None,
+    changed: Iterable[str] = (),
 ) -> str | Hint | None:
-    """None if ``got`` equals ``want`` (to ``atol``, ``rtol``); else the one-line hint that says why not.
+    """None if ``got`` equals ``want`` (to ``atol``, ``rtol``); else the hint that says why not.
 
     ``what`` names the answer in ``compare``'s hints ("delta with a fall at t = 2 has shape ...").
     ``match`` replaces "same shape and ``allclose`` to ``atol``, ``rtol``" as the test of a slip
@@ -72,10 +242,17 @@ def diagnose(
     the right shape with NaN or infinity in it, or a function of the answer returning it (None: say
     "contains NaN or infinity"); ``otherwise`` is a function of the answer that returns the hint when
     no slip matches (None: ``compare``'s generic difference).
+    With ``form`` (the exercise's ``Form``), step 1 is ``form_hint``'s (``changed``: the arguments the answer
+    changed in place), and the generic NaN and difference hints come in three steps, the fix from ``form.formula``.
     """
-    if got is None:
-        return f"{what} is None: did you forget to return it?"
     ref = np.asarray(want, dtype=np.float64)
+    if form is not None:
+        said = form_hint(form, got, ref.shape, changed)
+        if said is not None:
+            return said
+        got = np.reshape(as_array(got), ref.shape) if ref.ndim == 0 else got
+    elif got is None:
+        return f"{what} is None: did you forget to return it?"
     hint = compare(got, ref, what, atol=atol, rtol=rtol)
     if hint is None:
         return None
@@ -84,13 +261,20 @@ def diagnose(
         return hint
     if not np.all(np.isfinite(arr)):
         said = nonfinite(arr) if callable(nonfinite) else nonfinite
-        return said or hint
+        return said or (_generic(form, hint, "NaN or infinite values") if form else hint)
 
     def close(a: np.ndarray, b: np.ndarray) -> bool:
         return a.shape == b.shape and bool(np.allclose(a, b, atol=atol, rtol=rtol))
 
     outputs = ((text, out) for text, value in slips if (out := as_array(value)) is not None)
-    return first_slip(arr, ref, outputs, match or close) or (otherwise(arr) if otherwise else None) or hint
+    found = first_slip(arr, ref, outputs, match or close) or (otherwise(arr) if otherwise else None)
+    return found or (_generic(form, hint, "numbers") if form else hint)
+
+
+def _generic(form: Form, where: str, what: str) -> Hint:
+    """A wrong answer that no usual slip explains, in three steps: what it is, where it differs, what to compute."""
+    return Hint(f"{form.name} gives {what} that are not {form.result}, and none of the usual slips explains them",
+                where, f"compute {form.formula or form.result}, and check it by hand on a short input")
 
 
 def diagnose_behaviour(
