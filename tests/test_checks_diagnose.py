@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
-from helpers.checks.diagnose import diagnose, diagnose_behaviour, first_slip
+from helpers.checks import Hint
+from helpers.checks.diagnose import Form, diagnose, diagnose_behaviour, first_slip, form_hint
 
 WANT = np.array([1.0, 2.0, 3.0])
 SLIPS = [("you forgot the 2", WANT / 2), ("the sign is flipped", -WANT), ("the order is reversed", WANT[::-1])]
@@ -58,3 +60,75 @@ def test_behaviour_is_compared_with_equality():
     assert diagnose_behaviour(10, 10, slips, "stops at the wrong time") is None
     assert diagnose_behaviour(11, 10, slips, "stops at the wrong time") == "you stop one episode late"
     assert diagnose_behaviour(7, 10, slips, "stops at the wrong time") == "stops at the wrong time"
+
+
+# ------------------------------------------------------------ forms
+ARRAY = Form("g", "array", result="the returns, one per step", why="the next cell computes G.mean() on it",
+             shape="one per step", unchanged=("rewards",), formula="G_t = r_t + gamma G_{t+1}")
+LOSS = Form("loss", "tensor", result="the loss", why="backward() must reach the policy", grad="log_probs")
+ROWS = Form("rows", "list", result="one return per episode", why="the next cell slices it", dtype="real")
+
+
+def steps(hint):
+    assert isinstance(hint, Hint), hint
+    return hint.levels
+
+
+@pytest.mark.parametrize("got, words", [
+    (None, "gives back nothing"),
+    ("1.5", "gives back text"),
+    ([1.0, 2.0, 3.0], "gives back a Python list"),
+    (torch.tensor(WANT), "gives back a torch tensor"),
+    (2.0, "gives back one number"),
+    (WANT[:, None], "shape (3, 1), expected (3,)"),
+    (np.array([1, 2, 3]), "rounds its results to whole numbers"),
+    (WANT.astype(str), "other than numbers"),
+    (WANT[::-1].copy()[::-1], "reversed view"),
+])
+def test_a_form_names_what_the_answer_is_instead(got, words):
+    hint = form_hint(ARRAY, got, (3,))
+    assert words in str(hint), hint
+    assert diagnose(got, WANT, SLIPS, "G", form=ARRAY) == hint  # diagnose reads the form first
+
+
+def test_a_right_answer_has_the_form():
+    for got in (WANT, WANT.astype(np.float32)):
+        assert form_hint(ARRAY, got, (3,)) is None and diagnose(got, WANT, SLIPS, "G", form=ARRAY) is None
+
+
+def test_an_input_changed_in_place_comes_before_everything():
+    hint = form_hint(ARRAY, None, (3,), changed=("rewards",))
+    assert "changes the rewards it was given" in steps(hint)[0]
+    assert "changes the rewards" in str(diagnose(WANT, WANT, SLIPS, "G", form=ARRAY, changed=("rewards",)))
+
+
+def test_a_tensor_form_wants_a_tensor_with_a_gradient():
+    lp = torch.ones(3, requires_grad=True)
+    assert form_hint(LOSS, (lp * 2).mean(), ()) is None
+    assert form_hint(LOSS, (lp * 2).mean().reshape(1), ()) is None  # one element backward()s as well
+    assert "no gradient can flow back" in steps(form_hint(LOSS, 2.0, ()))[0]
+    assert "no gradient flows back" in steps(form_hint(LOSS, (lp * 2).detach().mean(), ()))[0]
+    assert "reduce it to one number" in steps(form_hint(LOSS, lp * 2, ()))[2]
+    assert diagnose((lp * 2).mean(), 2.0, [("doubled", 4.0)], "the loss", form=LOSS) is None
+
+
+def test_a_list_form_wants_plain_numbers():
+    assert form_hint(ROWS, [1.0, 2, np.float32(3)], None) is None
+    assert form_hint(ROWS, np.array([1.0, 2.0]), None) is None
+    assert "are torch tensors" in str(form_hint(ROWS, [torch.tensor(1.0)], None))
+    assert "gives back a dict" in str(form_hint(ROWS, {"a": 1.0}, None))
+    assert "gives back a torch tensor" in str(form_hint(ROWS, torch.ones(2), None))
+
+
+def test_with_a_form_the_generic_hints_come_in_three_steps_with_the_formula_as_the_fix():
+    symptom, where, fix = steps(diagnose(WANT + 6, WANT, SLIPS, "G", form=ARRAY))
+    assert "none of the usual slips" in symptom and "at index 0 got 7, expected 1" in where
+    assert "G_t = r_t + gamma G_{t+1}" in fix
+    assert "NaN" in steps(diagnose(np.array([1.0, np.nan, 3.0]), WANT, SLIPS, "G", form=ARRAY))[0]
+
+
+def test_a_form_refuses_what_it_cannot_be():
+    with pytest.raises(ValueError, match="kind"):
+        Form("g", "matrix", result="r", why="w")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="dtype"):
+        Form("g", "array", result="r", why="w", dtype="int")  # type: ignore[arg-type]

@@ -143,7 +143,8 @@ def _shape_hint(form: Form, shape: tuple[int, ...], want: tuple[int, ...]) -> Hi
 
 def _array_hint(form: Form, got: object, kind: str, shape: tuple[int, ...] | None) -> Hint | None:
     """The hint for an array or tensor of the right kind that is not numbers, of the wrong shape or dtype."""
-    dtype = np.asarray(got.detach().cpu() if kind == "tensor" else got).dtype  # type: ignore[attr-defined]
+    raw = got.detach().cpu().numpy() if hasattr(got, "detach") else got  # a tensor's numbers, or the array
+    dtype = np.asarray(raw).dtype
     if dtype.kind not in "iuf":
         return Hint(f"{form.name} gives back an array of something other than numbers",
                     f"its entries have dtype {dtype}", "build it from the numbers themselves, as floats")
@@ -156,7 +157,7 @@ def _array_hint(form: Form, got: object, kind: str, shape: tuple[int, ...] | Non
                     f"the array it returns has the integer dtype {dtype}",
                     "create it with a float dtype: np.zeros(len(x)), or dtype=float, not np.zeros_like(x) of "
                     "integer inputs")
-    if kind == "array" and not form.reversed_view and any(stride < 0 for stride in got.strides):  # type: ignore
+    if isinstance(got, np.ndarray) and not form.reversed_view and any(stride < 0 for stride in got.strides):
         return Hint(f"{form.name} gives back a reversed view of another array, which the later cells cannot "
                     "turn into a tensor", "the value returned has negative strides (a [::-1] slice or np.flip): "
                     "torch.as_tensor refuses them", "return a copy: np.array(G[::-1]) or G[::-1].copy()")
@@ -168,9 +169,9 @@ def _array_hint(form: Form, got: object, kind: str, shape: tuple[int, ...] | Non
     return None
 
 
-def _list_hint(form: Form, got: object) -> Hint | None:
+def _list_hint(form: Form, items: list[object]) -> Hint | None:
     """The hint for a list whose entries are not plain numbers."""
-    for i, item in enumerate(got):  # type: ignore[attr-defined]
+    for i, item in enumerate(items):
         kind = kind_of(item)
         if kind == "tensor":
             return Hint(f"the values in the list {form.name} gives back are torch tensors, not plain numbers",
@@ -194,17 +195,17 @@ def form_hint(form: Form, got: object, shape: tuple[int, ...] | None, changed: I
                     "the end of the function: no return statement, or a return before the result is computed",
                     f"end {form.name} with return followed by the result")
     kind = kind_of(got)
-    if form.kind == "list" and kind == "array" and np.ndim(got) == 1:
+    if form.kind == "list" and isinstance(got, np.ndarray) and got.ndim == 1:
         kind = "list"
     accepted = {"number": ("number", "array", "tensor"), "list": ("list",)}.get(form.kind, (form.kind,))
     if kind not in accepted:
-        if kind == "number" and shape:
+        if isinstance(got, (numbers.Real, np.number)) and kind == "number" and shape:
             return Hint(f"{form.name} gives back one number, but it should give {form.result}",
-                        f"it returned {float(got):.6g}; expected shape {shape}",  # type: ignore[arg-type]
+                        f"it returned {float(got):.6g}; expected shape {shape}",
                         f"return {form.shape or 'the whole array'}: an array of shape {shape}")
         return _kind_hint(form, got, kind)
-    if form.kind == "list":
-        return _list_hint(form, got)
+    if isinstance(got, (list, tuple, np.ndarray)) and form.kind == "list":
+        return _list_hint(form, list(got))
     if kind == "number":
         return None if shape in (None, ()) else _shape_hint(form, (), shape)
     return _array_hint(form, got, kind, shape)
@@ -247,10 +248,11 @@ def diagnose(
     """
     ref = np.asarray(want, dtype=np.float64)
     if form is not None:
-        said = form_hint(form, got, ref.shape, changed)
-        if said is not None:
-            return said
-        got = np.reshape(as_array(got), ref.shape) if ref.ndim == 0 else got
+        form_said = form_hint(form, got, ref.shape, changed)
+        if form_said is not None:
+            return form_said
+        numbers_of = as_array(got)
+        got = numbers_of.reshape(()) if numbers_of is not None and ref.ndim == 0 else got
     elif got is None:
         return f"{what} is None: did you forget to return it?"
     hint = compare(got, ref, what, atol=atol, rtol=rtol)

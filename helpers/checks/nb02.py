@@ -496,10 +496,15 @@ def _count_hint(n: int, episodes: int, config_episodes: int) -> Hint | None:
 
 def _as_returns(got: object, episodes: int, config_episodes: int) -> tuple[np.ndarray | None, Hint | None]:
     """The student's returns as a float array, or a hint about their form and number."""
-    hint = form_hint(LOOP_FORM, got, None) or _count_hint(len(got), episodes, config_episodes)  # type: ignore
+    hint = form_hint(LOOP_FORM, got, None)
     if hint:
         return None, hint
-    arr = np.array([float(x) for x in got], dtype=np.float64)  # type: ignore[attr-defined]
+    assert isinstance(got, (list, tuple, np.ndarray))  # what form_hint lets through
+    items = list(got)
+    hint = _count_hint(len(items), episodes, config_episodes)
+    if hint:
+        return None, hint
+    arr = np.array([float(x) for x in items], dtype=np.float64)
     if not np.all(np.isfinite(arr)):
         return None, Hint("a return is NaN or infinite, where each episode's return is the sum of its rewards",
                           f"the returns: {arr[~np.isfinite(arr)][:3]}", loop.RECORD_FIX)
@@ -555,7 +560,7 @@ def _parting_hint(got: np.ndarray, want: np.ndarray, where: str) -> Hint:
 
 
 def _check_loop(fn: Callable[..., object], config: ReinforceConfig, seed: int, episodes: int,
-                where: str) -> Hint | None:
+                where: str) -> str | Hint | None:
     """None if ``fn`` trains as ``train`` does; else the hint of its error, its episodes, resets and generators, its
     seeding, its slip, or the episode where the two runs part."""
     want = np.array(reference_reinforce(config, seed, episodes))
@@ -565,8 +570,9 @@ def _check_loop(fn: Callable[..., object], config: ReinforceConfig, seed: int, e
     assert got is not None
     if _agree(got, want):
         return None
-    hint = (loop.EMPTY_EPISODE if seen.empty_episode() else None) or loop.reset_hint(seen.resets, seed, episodes)
-    if hint := hint or loop.rng_hint(seen, episodes):
+    hint = ((loop.EMPTY_EPISODE if seen.empty_episode() else None) or loop.reset_hint(seen.resets, seed, episodes)
+            or loop.rng_hint(seen, episodes))
+    if hint:
         return hint
     again, _, _ = _run_loop(fn, config, seed, episodes)
     if again is None or not _agree(again, got):
@@ -575,7 +581,7 @@ def _check_loop(fn: Callable[..., object], config: ReinforceConfig, seed: int, e
 
 
 def _loop_case(name: str, config: ReinforceConfig, seed: int, episodes: int, where: str) -> Case:
-    def case(fn: Callable[..., object]) -> Hint | None:
+    def case(fn: Callable[..., object]) -> str | Hint | None:
         return _check_loop(fn, config, seed, episodes, where)
 
     case.__name__ = f"case_loop_{name}"
