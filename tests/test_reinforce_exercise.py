@@ -254,7 +254,8 @@ def test_the_watch_sees_resets_steps_syncs_and_generators_and_leaves_the_classes
         policy.sync()
         for generator in (rng, rng, np.random.default_rng(1)):
             env.step(policy.sample(obs, generator)[1])
-    assert seen.resets == [4, None] and seen.steps == [0, 3] and not seen.empty_episode()
+    assert seen.resets == [4, None] and seen.steps == [0, 3] and not seen.empty_episode(finished=False)
+    assert loop.Seen(steps=[5, 0, 7, 0]).empty_episode() and not loop.Seen(steps=[5, 6, 7, 0]).empty_episode()
     assert seen.syncs == 2 and len(seen.rngs) == 2  # one sync when the policy is built, one called
     now = (ContinuousCartPoleEnv.reset, ContinuousCartPoleEnv.step, GaussianPolicy.sync, GaussianPolicy.sample)
     assert now == saved
@@ -278,7 +279,7 @@ def test_a_failed_check_falls_back_to_the_reference(capsys, monkeypatch):
     fn = exercise("reinforce", with_slip("no sync"))
     assert fn is reference_reinforce
     err = capsys.readouterr().err
-    assert err.startswith("[not yet] reinforce: the policy keeps acting with its initial weights"), err
+    assert err.startswith("[not yet] reinforce: the policy kept acting with its initial weights"), err
     assert "policy.sync()" not in err  # the fix waits for the third run
 
 

@@ -126,7 +126,7 @@ def _kind_hint(form: Form, got: object, kind: str) -> Hint:
     said = {"tensor": "a torch tensor", "array": "a numpy array", "number": "a plain number",
             "list": f"a Python {typename}"}.get(kind, f"a {typename}")
     return Hint(f"{form.name} gives back {said}, but the later cells need {want}",
-                f"the value returned is {said} ({typename}): {form.why}", fix)
+                f"the value returned is {said}: {form.why}", fix)
 
 
 def _shape_hint(form: Form, shape: tuple[int, ...], want: tuple[int, ...]) -> Hint:

@@ -278,7 +278,7 @@ NO_STEP = Hint("the policy's weights never change: its gradient is computed but 
                "the update: no opt.step(), or an opt.zero_grad() between backward() and step() that erases the "
                "gradient before the step uses it", "opt.zero_grad(), then loss.backward(), then opt.step(), in "
                                                    "this order, in every episode")
-NO_SYNC = Hint("the policy keeps acting with its initial weights: the copy of its network it acts with is never "
+NO_SYNC = Hint("the policy kept acting with its initial weights: the copy of its network it acts with was never "
                "refreshed", "after the step: nothing copies the new weights into the numpy copy the policy acts "
                             "with (section 1)", "policy.sync() after opt.step(), in every episode")
 VALUE_NOT_DETACHED = Hint(
@@ -442,9 +442,10 @@ class Seen:
     rngs: list[Any] = field(default_factory=list)
     syncs: int = 0
 
-    def empty_episode(self) -> bool:
-        """A reset after the first with no step before the next one (a reset before the loop is no episode)."""
-        return any(n == 0 for n in self.steps[1:])
+    def empty_episode(self, finished: bool = True) -> bool:
+        """A reset after the first with no step before the next one: neither a reset before the loop nor, once the
+        loop has ``finished``, one after its last episode is an episode."""
+        return any(n == 0 for n in (self.steps[1:-1] if finished else self.steps[1:]))
 
 
 @contextlib.contextmanager

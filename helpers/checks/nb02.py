@@ -91,8 +91,9 @@ def _returns_slips(r: np.ndarray, gamma: float) -> Slips:
         (Hint("each return-to-go is discounted once too often: the first reward of a return counts in full",
               "the discount of the first term: every G_t comes out gamma times too small",
               "G_t = r_t + gamma G_{t+1}: add r_t as it is (gamma^(k-t), not gamma^(k-t+1))"), gamma * ref),
-        (Hint("the returns-to-go are not discounted: at each step back the future return is multiplied by the "
-              "discount", "the recursion: the future return is added without gamma", "G_t = r_t + gamma G_{t+1}"),
+        (Hint("no discount: the returns-to-go are not discounted, where at each step back the future return is "
+              "multiplied by the discount gamma", "the recursion: the future return is added without gamma",
+              "G_t = r_t + gamma G_{t+1}"),
          np.cumsum(r[::-1])[::-1]),
         (Hint("the discount multiplies the reward instead of the future return",
               "the recursion: gamma multiplies r_t, and G_{t+1} is added as it is",
@@ -263,7 +264,7 @@ NORMALISE_RETURNS_CASES: list[Case] = [_normalise_case(G, where) for G, where in
 # ------------------------------------------------------------ 2. the loss
 LOSS_FORM = Form(
     "reinforce_loss", "tensor", result="the loss, one number", why="loss.backward() must reach the policy through it",
-    shape="one number, the mean over the episode's steps (the course's loss is the mean)", grad="log_probs",
+    shape="the mean over the episode's steps, as the course's loss is", grad="log_probs",
     unchanged=("returns",), formula="loss = -(1/T) sum_t w_t log pi_t, with the weights w_t of the baseline")
 MEAN_LOSS = "-(log_probs * w).mean()"
 
@@ -524,7 +525,7 @@ def _run_loop(fn: Callable[..., object], config: ReinforceConfig, seed: int,
         try:
             got = fn(given, seed, episodes)
         except RuntimeError as exc:
-            hint = loop.EMPTY_EPISODE if seen.empty_episode() else loop.error_hint(exc, config)
+            hint = loop.EMPTY_EPISODE if seen.empty_episode(finished=False) else loop.error_hint(exc, config)
             if hint is None:
                 raise
             return None, hint, seen
