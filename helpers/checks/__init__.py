@@ -206,8 +206,9 @@ def whose(fn: Any) -> str:
 def as_array(x: object) -> np.ndarray | None:
     """``x`` (a tensor, array, list or number) as a float64 array, or None if it is not numbers."""
     try:
-        if hasattr(x, "detach"):
-            x = x.detach().cpu().numpy()  # type: ignore[union-attr]
+        detach = getattr(x, "detach", None)  # a tensor, without importing torch here
+        if detach is not None:
+            x = detach().cpu().numpy()
         return np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError):
         return None

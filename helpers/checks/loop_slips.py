@@ -478,7 +478,8 @@ def watching(config: ReinforceConfig) -> Iterator[Seen]:
             seen.rngs.append(rng)
         return sample(self, obs, rng, *args, **kwargs)
 
-    for (cls, name), watched in zip(names, (watched_reset, watched_step, watched_sync, watched_sample), strict=True):
+    watchers: tuple[Callable[..., Any], ...] = (watched_reset, watched_step, watched_sync, watched_sample)
+    for (cls, name), watched in zip(names, watchers, strict=True):
         setattr(cls, name, watched)
     try:
         yield seen
