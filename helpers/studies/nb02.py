@@ -12,7 +12,11 @@ each study names changes. Budgets come from ``helpers.config.budget`` (full:
   step size?), with the gradient norms each run recorded;
 * ``centre_and_scale``: normalisation taken apart, w = (G - centre) / scale with
   centre in {0, b = 20, the episode's mean} and scale in {1, the episode's std};
-* ``baseline_sweep``: the constant baseline b from 0 to 40.
+* ``baseline_sweep``: the constant baseline b from 0 to 40;
+* ``own_baseline``: a baseline the student chooses, against (b) on seeds of its own (``OWN_SEEDS``).
+
+The tables carry every seed's test reward (columns ``seed 0``, ``seed 1``, ...), so that each statistic of the
+notebook can be recomputed from them, and ``02_seed_pairs`` holds the paired comparisons of sections 5 and 6.3.
 
 Every study goes through the cached runner under one cache name, so a run
 shared by two studies (the main runs are the lr = 5e-3 column of the sweep and
@@ -28,8 +32,10 @@ from typing import Any, TypeVar
 
 import matplotlib.pyplot as plt
 import numpy as np
+from IPython.display import Markdown
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from scipy import stats as scipy_stats
 
 from helpers import plotting, stats
 from helpers.config import budget
@@ -37,7 +43,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, episode_weights, train
 from helpers.results import TrainResult
 from helpers.returns import discounted_returns
-from helpers.stats import superiority  # noqa: F401 (the notebook calls study.superiority)
+from helpers.stats import superiority
 
 K = TypeVar("K", bound=Hashable)
 Runs = list[TrainResult]
@@ -79,6 +85,29 @@ COURSE_REPORTS: dict[str, dict[str, str]] = {
 }
 """Test rewards students reported for the course, each from ONE training run (COURSE_FACTS.md)."""
 
+PAIRS: tuple[tuple[str, str], ...] = (("constant", "normalised"), ("constant", "none"), ("value", "constant"),
+                                      ("none", "normalised"))
+"""The comparisons of section 5: (first variant, second variant)."""
+
+GRID_PAIRS: tuple[tuple[tuple[str, bool], tuple[str, bool]], ...] = (
+    (("b = 20", True), ("episode mean", True)),
+    (("b = 20", False), ("b = 20", True)),
+    (("b = 20", False), ("episode mean", False)),
+)
+"""The comparisons of single cells of the centre/scale grid in section 6.3: (first cell, second cell)."""
+
+OWN_SEEDS: tuple[int, ...] = (5, 6, 7, 8, 9)
+"""Seeds of the student's own experiment: the ones neither sweep of section 6 used (run seeds are 0-9,
+``helpers.seeds``), so that a b chosen from the b sweep is tested on seeds the sweep did not see. Section 5's main
+runs did use them: (b) here is b = 20 on the same seeds (in the full mode, the very same runs)."""
+
+WORKED_EXAMPLE: dict[str, Any] = {"baseline": "constant", "baseline_value": 30.0}
+"""The solved notebook's choice for the student's own experiment: b = 30, the other end of the range where the b
+sweep peaked."""
+
+OWN_CHOICE_KEYS: frozenset[str] = frozenset({"baseline", "baseline_value", "value_lr"})
+"""What the student's own experiment may change in the template's config."""
+
 
 @dataclass(frozen=True)
 class Budget:
@@ -94,14 +123,17 @@ class Budget:
     """Seeds of the learning-rate sweep (the first main seeds: its lr = 5e-3 column is the main runs)."""
     b_seeds: tuple[int, ...] = (0, 1)
     """Seeds of the sweep over the constant b (the first main seeds: b = 0 and b = 20 are the main runs)."""
+    own_episodes: int = 300
+    """Training episodes per run of the student's own experiment (``own_baseline``)."""
 
 
 def default_budget() -> Budget:
     """Full: 10 seeds x 1000 episodes, the course's 100 test episodes; the lr sweep on the first 3 seeds, the b
-    sweep on the first 5. Fast: 2 seeds x 80 episodes, 20 test episodes."""
+    sweep on the first 5; the student's own experiment 1000 episodes. Fast: 2 seeds x 80 episodes, 20 test
+    episodes; the student's own experiment 300 episodes (enough to learn a little, in a few minutes)."""
     return budget(
-        fast=Budget(80, (0, 1), 20, lr_seeds=(0, 1), b_seeds=(0, 1)),
-        full=Budget(1000, tuple(range(10)), 100, lr_seeds=(0, 1, 2), b_seeds=tuple(range(5))),
+        fast=Budget(80, (0, 1), 20, lr_seeds=(0, 1), b_seeds=(0, 1), own_episodes=300),
+        full=Budget(1000, tuple(range(10)), 100, lr_seeds=(0, 1, 2), b_seeds=tuple(range(5)), own_episodes=1000),
     )
 
 
@@ -153,6 +185,29 @@ def baseline_sweep(b: Budget | None = None, values: Sequence[float] = BASELINE_V
     return run_grid(cfgs, b.b_seeds)
 
 
+def own_reference(b: Budget | None = None, seeds: Sequence[int] = OWN_SEEDS) -> Runs:
+    """(b), b = 20, on the seeds of the student's own experiment, trained for the budget's ``own_episodes``."""
+    b = b or default_budget()
+    return run_grid({"(b)": config("constant", b, episodes=b.own_episodes)}, seeds)["(b)"]
+
+
+def own_baseline(choice: Mapping[str, Any], b: Budget | None = None, seeds: Sequence[int] = OWN_SEEDS) -> Runs:
+    """The student's own experiment: the template with ``choice`` (a baseline of ``helpers.reinforce.BASELINES``,
+    and for a constant its ``baseline_value``) on ``seeds``, trained for the budget's ``own_episodes``
+    (``own_reference`` is (b) on the same seeds)."""
+    b = b or default_budget()
+    unknown = set(choice) - OWN_CHOICE_KEYS
+    if unknown:
+        raise ValueError(f"your choice may set only {sorted(OWN_CHOICE_KEYS)}, not {sorted(unknown)}")
+    if "baseline" not in choice:
+        raise ValueError('your choice needs a "baseline", e.g. {"baseline": "constant", "baseline_value": 30.0}')
+    if not isinstance(choice.get("baseline_value", 0.0), (int, float)):
+        raise ValueError(f"baseline_value must be a number, got {choice['baseline_value']!r}")
+    changes = {k: v for k, v in choice.items() if k != "baseline"}
+    mine = config(choice["baseline"], b, **{**changes, "episodes": b.own_episodes})
+    return run_grid({"yours": mine}, seeds)["yours"]
+
+
 # ------------------------------------------------------------------ summaries
 def test_rewards(runs: Runs) -> np.ndarray:
     """The course's test reward (mean of the deterministic test episodes) of each seed."""
@@ -169,6 +224,127 @@ def summarise(runs: Runs) -> dict[str, float | int]:
     return {"mean": m, "std": s, "n": len(t), "min": float(t.min()), "max": float(t.max()),
             "median": robust["median"], "iqm": robust["iqm"], "iqm_ci95_low": robust["iqm_lo"],
             "iqm_ci95_high": robust["iqm_hi"]}
+
+
+def per_seed(runs: Runs, seeds: Sequence[int]) -> dict[str, float]:
+    """Every seed's test reward, one column per seed (``seed 0``, ``seed 1``, ...): the tables carry them, so that
+    every statistic of the notebook can be recomputed from the committed results."""
+    t = test_rewards(runs)
+    if len(t) != len(seeds):
+        raise ValueError(f"{len(t)} runs for {len(seeds)} seeds: give the seeds the runs were trained on, in order")
+    return {f"seed {s}": float(v) for s, v in zip(seeds, t, strict=True)}
+
+
+HALVES = ("mean, first half of the seeds", "mean, second half of the seeds")
+"""The columns of section 5's two halves of the seeds (the first ``n // 2`` seeds, and the others)."""
+
+
+def halves(runs: Runs) -> dict[str, float]:
+    """The mean test reward of the first half of the seeds and of the second half (section 5: had we stopped at
+    half the seeds?)."""
+    t = test_rewards(runs)
+    half = len(t) // 2
+    if half < 1:
+        raise ValueError(f"two halves need at least 2 seeds, got {len(t)}")
+    return {HALVES[0]: float(t[:half].mean()), HALVES[1]: float(t[half:].mean())}
+
+
+def paired_comparison(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> dict[str, float | int]:
+    """Two arms trained on the same seeds (seed i of ``x`` and of ``y`` share the initial weights, the action
+    noise and the test starts): the number of seeds where ``x`` is ahead, the ties, and the exact two-sided p-value
+    of the Wilcoxon signed-rank test on the per-seed differences ``x_i - y_i`` (``scipy.stats.wilcoxon``,
+    ``method="exact"``; tied seeds are dropped, Wilcoxon's convention; 1 if every seed ties)."""
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if x.ndim != 1 or x.shape != y.shape or len(x) == 0:
+        raise ValueError(f"a paired comparison needs two 1-d arrays of the same seeds, got shapes {x.shape}, {y.shape}")
+    d = x - y
+    ties = int(np.sum(d == 0))
+    p = 1.0 if ties == len(d) else float(scipy_stats.wilcoxon(x, y, method="exact").pvalue)
+    return {"seeds": len(d), "first ahead": int(np.sum(d > 0)), "ties": ties, "p": p}
+
+
+PAIRED_DESIGN = "paired: the same seeds"
+"""The design of every comparison of ``seed_pair_rows``: both arms trained on each seed."""
+
+
+def comparison_row(section: str, first: str, second: str, x: np.ndarray, y: np.ndarray) -> dict[str, Any]:
+    """One comparison of two arms on the same seeds: the paired test, and the share of seed pairs (all n x n
+    pairs of seeds, as if the seeds were disjoint) with its exact Mann-Whitney p-value (``superiority``)."""
+    paired = paired_comparison(x, y)
+    share, p_mw = superiority(x, y)
+    return {"comparison": f"{first} vs {second}", "section": section, "design": PAIRED_DESIGN,
+            "n seeds": paired["seeds"], "seeds where the first is ahead": paired["first ahead"],
+            "tied seeds": paired["ties"], "Wilcoxon signed-rank p (exact, paired)": paired["p"],
+            "share of seed pairs the first wins": share, "Mann-Whitney p (exact, as if unpaired)": p_mw}
+
+
+def _cell_label(cell: tuple[str, bool]) -> str:
+    return f"centre {cell[0]}{', / std G' if cell[1] else ''}"
+
+
+PAIR_COLUMNS: dict[str, str] = {
+    "comparison": "comparison", "n seeds": "n seeds", "seeds where the first is ahead": "first ahead (seeds)",
+    "tied seeds": "tied", "Wilcoxon signed-rank p (exact, paired)": "paired p (Wilcoxon, exact)",
+    "share of seed pairs the first wins": "share of seed pairs", "Mann-Whitney p (exact, as if unpaired)":
+    "p as if unpaired (Mann-Whitney)"}
+"""The columns of ``02_seed_pairs`` the notebook shows, with shorter names."""
+
+SUMMARY_COLUMNS: list[str] = ["variant", "mean", "std", "n", "median", "iqm", "iqm_ci95_low", "iqm_ci95_high"]
+"""The columns of ``02_test_rewards`` that summarise the seeds (the notebook shows the course's reports beside them)."""
+
+
+def seed_columns(name: str) -> list[str]:
+    """The per-seed columns (``seed 0``, ``seed 1``, ...) of the committed table ``figures/<name>.csv``."""
+    columns = [c for c in plotting.read_full_run(name)[0] if c.startswith("seed ")]
+    if not columns:
+        raise KeyError(f"figures/{name}.csv has no per-seed column: `python -m helpers.report` writes them")
+    return columns
+
+
+def variant_pair_rows(results: Mapping[str, Runs]) -> list[dict[str, Any]]:
+    """The four comparisons of section 5 (``PAIRS``), paired on the same seeds (``comparison_row``)."""
+    return [comparison_row("5", VARIANTS[x], VARIANTS[y], test_rewards(results[x]), test_rewards(results[y]))
+            for x, y in PAIRS]
+
+
+def grid_pair_rows(grid: Mapping[tuple[str, bool], Runs]) -> list[dict[str, Any]]:
+    """The five comparisons of section 6.3: three single cells (``GRID_PAIRS``), then the centres pooled over the
+    scale and the scales pooled over the centres (each seed's mean over the pooled cells, so that every seed counts
+    once); each paired on the same seeds (``comparison_row``)."""
+    tr = {key: test_rewards(runs) for key, runs in grid.items()}
+    rows = [comparison_row("6.3", _cell_label(x), _cell_label(y), tr[x], tr[y]) for x, y in GRID_PAIRS]
+    pooled = {c: (tr[(c, False)] + tr[(c, True)]) / 2 for c in CENTRES}
+    rows.append(comparison_row("6.3", "centre b = 20 (pooled over the scale)",
+                               "centre episode mean (pooled over the scale)", pooled["b = 20"], pooled["episode mean"]))
+    unscaled = np.mean([tr[(c, False)] for c in CENTRES], axis=0)
+    scaled = np.mean([tr[(c, True)] for c in CENTRES], axis=0)
+    rows.append(comparison_row("6.3", "unscaled (pooled over the centres)", "/ std G (pooled over the centres)",
+                               unscaled, scaled))
+    return rows
+
+
+def seed_pair_rows(results: Mapping[str, Runs] | None = None,
+                   grid: Mapping[tuple[str, bool], Runs] | None = None) -> list[dict[str, Any]]:
+    """The notebook's nine comparisons: the four of section 5 and the five of section 6.3, each paired."""
+    results = results if results is not None else variants()
+    grid = grid if grid is not None else centre_and_scale()
+    return variant_pair_rows(results) + grid_pair_rows(grid)
+
+
+def own_baseline_rows(yours: Runs, reference: Runs, seeds: Sequence[int] = OWN_SEEDS,
+                      label: str = "your baseline") -> list[dict[str, Any]]:
+    """The student's own experiment as a table: each arm's test reward per seed, its mean, median and std, and
+    for ``yours`` the paired comparison with (b) on the same seeds (``paired_comparison``)."""
+    c = paired_comparison(test_rewards(yours), test_rewards(reference))
+    rows: list[dict[str, Any]] = []
+    for runs, arm in ((yours, label), (reference, "(b) constant b = 20")):
+        t = test_rewards(runs)
+        rows.append({"arm": arm, **per_seed(runs, seeds), "mean": float(t.mean()), "median": float(np.median(t)),
+                     "std": float(t.std(ddof=1)) if len(t) > 1 else float("nan"),
+                     "seeds ahead of (b)": c["first ahead"] if runs is yours else "-",
+                     "tied seeds": c["ties"] if runs is yours else "-",
+                     "paired p (Wilcoxon, exact)": c["p"] if runs is yours else "-"})
+    return rows
 
 
 UNTRAINED_LABEL = "untrained (1 update)"
@@ -190,6 +366,11 @@ def test_rewards_rows(results: Mapping[str, Runs] | None = None, before: Runs | 
     return rows
 
 
+def lr_arm(variant: str, lr: float) -> str:
+    """The name of one (variant, learning rate) cell of the sweep (``variant`` as in ``VARIANTS``)."""
+    return f"{VARIANTS[variant]}, lr {lr:g}"
+
+
 def lr_sweep_rows(sweep: Mapping[str, Mapping[float, Runs]] | None = None) -> list[dict[str, Any]]:
     """One row per (variant, lr): test reward over seeds and the median policy-gradient norm."""
     sweep = sweep if sweep is not None else lr_sweep()
@@ -199,6 +380,14 @@ def lr_sweep_rows(sweep: Mapping[str, Mapping[float, Runs]] | None = None) -> li
             gn = float(np.median([np.median(r.extras["grad_norms"]) for r in runs]))
             rows.append({"variant": VARIANTS[v], "lr": f"{lr:g}", **summarise(runs), "median grad norm": gn})
     return rows
+
+
+def lr_sweep_fast_vs_full(sweep: Mapping[str, Mapping[float, Runs]]) -> list[Markdown]:
+    """One note per learning rate: does this run order the variants at that rate as the committed full run does
+    (``plotting.fast_vs_full`` on the sweep's mean test rewards)?"""
+    lrs = sorted({lr for by_lr in sweep.values() for lr in by_lr})
+    return [plotting.fast_vs_full({lr_arm(v, lr): float(test_rewards(by_lr[lr]).mean()) for v, by_lr in sweep.items()},
+                                  "02_lr_sweep", "arm", "mean", what=f"variants at lr = {lr:g}") for lr in lrs]
 
 
 def centre_scale_rows(grid: Mapping[tuple[str, bool], Runs] | None = None) -> list[dict[str, Any]]:
@@ -264,6 +453,15 @@ def episode_weights_figure(G: np.ndarray, b: float = 20.0) -> Figure:
     return fig
 
 
+def test_axis_label(runs: Runs) -> str:
+    """The test reward's axis label, with the number of deterministic test episodes these runs were tested on."""
+    n = {len(r.test_returns) for r in runs}
+    if len(n) != 1:
+        raise ValueError(f"the runs were tested on different numbers of episodes: {sorted(n)}")
+    episodes = n.pop()
+    return f"test reward ({episodes} deterministic episode{'' if episodes == 1 else 's'})"
+
+
 def _mean_std_title(runs: Runs) -> str:
     s = summarise(runs)
     return f"test reward {s['mean']:.1f} ± {s['std']:.1f} (mean ± std over {s['n']} seeds)"
@@ -323,8 +521,10 @@ def fig_variants() -> Figure:
     """All four variants: learning curves, and test rewards per seed beside the course's single runs."""
     results = variants()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 4.2), gridspec_kw={"width_ratios": [1.35, 1]})
-    plotting.learning_curves(ax, {VARIANTS[v]: [r.returns for r in runs] for v, runs in results.items()})
-    ax.set(ylabel="training return (100-episode running mean)", title="learning curves (mean ± std over seeds)")
+    plotting.learning_curves(ax, {VARIANTS[v]: [r.returns for r in runs] for v, runs in results.items()},
+                             centre="median")
+    ax.set(ylabel="training return (100-episode running mean)",
+           title="learning curves (median and interquartile band over seeds)")
     for i, runs in enumerate(results.values()):
         _strip(ax2, i, test_rewards(runs), i, None)
     report_markers = ["x", "+", "1", "4", "*"]
@@ -339,7 +539,7 @@ def fig_variants() -> Figure:
     ax2.axhspan(u["mean"] - u["std"], u["mean"] + u["std"], color="0.6", alpha=0.25, lw=0)
     ax2.axhline(u["mean"], color="0.4", ls=":", lw=1.5, label=f"{UNTRAINED_LABEL}, mean ± std")
     ax2.set_xticks(range(len(VARIANTS)), [lbl.replace(" ", "\n", 1) for lbl in VARIANTS.values()], fontsize=8)
-    ax2.set(xlabel="variant", ylabel="test reward (100 deterministic episodes)", ylim=plotting.RETURN_YLIM,
+    ax2.set(xlabel="variant", ylabel=test_axis_label(results["none"]), ylim=plotting.RETURN_YLIM,
             title="test reward: our seeds (dots, mean ± std) and the course's single runs (grey)")
     ax2.title.set_fontsize(9)
     ax2.legend(fontsize=7, loc="upper left")
@@ -360,7 +560,8 @@ def _lr_axis(ax: Axes, sweep: Mapping[str, Mapping[float, Runs]]) -> None:
         ax.errorbar(lrs * offset, means, yerr=stds, color=s["color"], ls=s["linestyle"], marker=s["marker"],
                     capsize=4, lw=1.6, ms=6, mfc="white", label=f"{VARIANTS[v]} (n={len(by_lr[lrs[0]])})")
     ax.set_xscale("log")
-    ax.set(xlabel="Adam learning rate", ylabel="test reward (100 deterministic episodes)", ylim=plotting.RETURN_YLIM,
+    first = next(iter(next(iter(sweep.values())).values()))
+    ax.set(xlabel="Adam learning rate", ylabel=test_axis_label(first), ylim=plotting.RETURN_YLIM,
            title="test reward against the learning rate")
     ax.set_xticks(list(LRS), [f"{lr:g}" for lr in LRS])
     ax.legend(fontsize=7)
@@ -397,7 +598,7 @@ def fig_centre_scale() -> Figure:
                                         "centre = episode mean\n(course (c) when / std)"], fontsize=8)
     n = len(next(iter(grid.values())))
     ax.set(xlabel="centre of the weights (what is subtracted from G_t)",
-           ylabel="test reward (100 deterministic episodes)", ylim=plotting.RETURN_YLIM,
+           ylabel=test_axis_label(next(iter(grid.values()))), ylim=plotting.RETURN_YLIM,
            title=f"same update scale, different centre (dots: seeds, n={n}; bars: mean ± std)")
     ax.title.set_fontsize(10)
     ax.legend(fontsize=8, loc="upper left")
@@ -421,7 +622,7 @@ def fig_baseline_sweep() -> Figure:
     s3 = plotting.style(3)
     ax.axhspan(v["mean"] - v["std"], v["mean"] + v["std"], color=s3["color"], alpha=0.12, lw=0)
     ax.axhline(v["mean"], color=s3["color"], ls=s3["linestyle"], label=f"{VARIANTS['value']} (mean ± std)")
-    ax.set(xlabel="constant baseline b (b = 0: no baseline)", ylabel="test reward (100 deterministic episodes)",
+    ax.set(xlabel="constant baseline b (b = 0: no baseline)", ylabel=test_axis_label(sweep[bs[0]]),
            ylim=plotting.RETURN_YLIM, title=f"choosing b (n={len(sweep[bs[0]])} seeds per b)")
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
@@ -467,18 +668,43 @@ def fig_normalised_returns() -> Figure:
 
 # ---------------------------------------------------------------------- tables
 def table_test_rewards() -> list[dict[str, Any]]:
-    """Our test reward per variant (mean, std, n, min, max over seeds) and the course's single-run reports."""
-    return test_rewards_rows()
+    """Our test reward per variant (mean, std, n, min, max over seeds) and the course's single-run reports, then
+    every seed's value and the means of the two halves of the seeds."""
+    b = default_budget()
+    results = {"untrained": untrained(b), **variants(b)}
+    rows = test_rewards_rows({v: results[v] for v in VARIANTS}, results["untrained"])
+    return [{**row, **per_seed(runs, b.seeds), **halves(runs)}
+            for row, runs in zip(rows, results.values(), strict=True)]
 
 
 def table_lr_sweep() -> list[dict[str, Any]]:
-    """Test reward per variant and learning rate, with the median gradient norm."""
-    return lr_sweep_rows()
+    """Test reward per variant and learning rate, with the median gradient norm, then the cell's name and every
+    seed's value."""
+    b = default_budget()
+    sweep = lr_sweep(b)
+    cells = [(v, lr) for v, by_lr in sweep.items() for lr in by_lr]
+    return [{**row, "arm": lr_arm(v, lr), **per_seed(sweep[v][lr], b.lr_seeds)}
+            for row, (v, lr) in zip(lr_sweep_rows(sweep), cells, strict=True)]
 
 
 def table_centre_scale() -> list[dict[str, Any]]:
-    """Test reward of each (centre, scale) cell."""
-    return centre_scale_rows()
+    """Test reward of each (centre, scale) cell, then every seed's value."""
+    b = default_budget()
+    grid = centre_and_scale(b)
+    return [{**row, **per_seed(runs, b.seeds)} for row, runs in zip(centre_scale_rows(grid), grid.values(),
+                                                                    strict=True)]
+
+
+def table_own_baseline() -> list[dict[str, Any]]:
+    """The worked example of the student's own experiment (``WORKED_EXAMPLE``, b = 30) against (b) on its seeds."""
+    b = default_budget()
+    label = f"worked example: b = {WORKED_EXAMPLE['baseline_value']:g}"
+    return own_baseline_rows(own_baseline(WORKED_EXAMPLE, b), own_reference(b), label=label)
+
+
+def table_seed_pairs() -> list[dict[str, Any]]:
+    """The nine comparisons of sections 5 and 6.3, each paired on the same seeds (``seed_pair_rows``)."""
+    return seed_pair_rows()
 
 
 FIGURES: dict[str, Callable[[], Figure]] = {
@@ -497,5 +723,7 @@ TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "02_test_rewards": table_test_rewards,
     "02_lr_sweep": table_lr_sweep,
     "02_centre_scale": table_centre_scale,
+    "02_seed_pairs": table_seed_pairs,
+    "02_own_baseline": table_own_baseline,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
