@@ -87,6 +87,14 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          ["falls below 0.05 is far above 5 %", "near 0.05 as a hint", "below 0.05 / 9, about 0.006"]),
         ("closed form: G_t < 20 once fewer than 25 steps remain, (1 - 0.98^k)/0.02 < 20 for k < 25.3",
          ["last 25 steps", "about 25 steps", "shorter than 25 steps"]),
+        (BUDGET + "; section 7's own experiment (OWN_SEEDS, own_episodes; run seeds are 0-9, helpers/seeds.py)",
+         ["on the first 5 seeds, section 6.3", "seeds 5-9, each trained for 300 episodes in the fast mode (1000 in",
+          "Run seeds stop at 9", "with its 5 seeds too few to separate", "seeds 5-9 are fresh for the sweeps"]),
+        ("the IQM's definition (helpers.stats.iqm, trim_mean(x, 0.25)): of 10 values it drops 2 at each end, and the "
+         "confidence level of its bootstrap interval", ["it averages the middle 6), with its 95 %"]),
+        ("the 5 % level of a test", ["far above the 5 % level", "significant at the 5 % level", "reach the 5 % level"]),
+        ("the points of a written answer and of each part of its rubric (the answer cell's nbgrader points)",
+         ["**Rubric** (2 points)", "**Rubric** (3 points)", "**Rubric** (4 points)", "1 point:"]),
     ],
     "03": [
         (COURSE + "; the bounds of this notebook's methods (helpers/studies/nb03.py)",

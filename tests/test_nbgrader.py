@@ -89,6 +89,13 @@ def wrong_fill(name: str) -> dict[str, str]:
     return fill
 
 
+def check_points(name: str, exercise: str) -> float:
+    """The nbgrader points of the check cell of ``exercise`` in the solved notebook ``name``."""
+    nb = nbformat.read(SOLUTIONS / f"{name}.ipynb", as_version=4)
+    return next(c.metadata["nbgrader"]["points"] for c in nb.cells
+                if c.metadata.get("nbgrader", {}).get("grade_id") == f"check_{exercise}")
+
+
 def check_output(course: Path, student: str, name: str, exercise: str) -> str:
     """What the check cell of ``exercise`` printed to stderr when it was autograded."""
     nb = nbformat.read(course / "autograded" / student / "pg" / f"{name}.ipynb", as_version=4)
@@ -138,7 +145,7 @@ def test_autograde_and_feedback(name: str, tmp_path: Path):
     assert maximum >= 1
     assert got["solved", name] == (maximum, maximum)
     # one check fails: its points are lost although the student replaced every check cell with `pass`
-    assert got["one_wrong", name] == (maximum - 1, maximum)
+    assert got["one_wrong", name] == (maximum - check_points(name, WRONG[name][0]), maximum)
     if name == GRADED[0]:
         assert got["untouched", name] == (0, maximum)
         # right answers whose check cells were deleted: the checks are not there to pass, so no points
