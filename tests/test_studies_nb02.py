@@ -153,16 +153,26 @@ def test_the_test_axis_names_the_episodes_the_runs_were_tested_on():
 
 
 def test_notes_and_columns_read_the_committed_tables(monkeypatch):
-    full = [{"arm": study.lr_arm(v, lr), "mean": str(m), "seed 0": "1", "seed 2": "2"}
-            for v, m in zip(study.VARIANTS, (1.0, 4.0, 3.0, 2.0), strict=True) for lr in (5e-3,)]
+    means = (1.0, 4.0, 3.0, 2.0)  # (a), (b), (c), (d) in the committed table, at both rates
+    full = [{"variant": study.VARIANTS[v], "lr": f"{lr:g}", "mean": str(m), "seed 0": "1", "seed 2": "2"}
+            for lr in (5e-3, 2e-2) for v, m in zip(study.VARIANTS, means, strict=True)]
     monkeypatch.setattr(plotting, "read_full_run", lambda name: full)
     assert study.seed_columns("02_lr_sweep") == ["seed 0", "seed 2"]
-    same = {v: {5e-3: fake_runs([m])} for v, m in zip(study.VARIANTS, (1.0, 4.0, 3.0, 2.0), strict=True)}
+    same = {v: {5e-3: fake_runs([m])} for v, m in zip(study.VARIANTS, means, strict=True)}
     (note,) = study.lr_sweep_fast_vs_full(same)
     assert "as the committed full run does" in note.data
-    swapped = {v: {5e-3: fake_runs([m])} for v, m in zip(study.VARIANTS, (1.0, 3.0, 4.0, 2.0), strict=True)}
-    (note,) = study.lr_sweep_fast_vs_full(swapped)
-    assert "differently" in note.data and "lr = 0.005" in note.data
+    swapped = {v: {5e-3: fake_runs([m]), 2e-2: fake_runs([m])}
+               for v, m in zip(study.VARIANTS, (1.0, 3.0, 4.0, 2.0), strict=True)}
+    notes = study.lr_sweep_fast_vs_full(swapped)
+    assert len(notes) == 2 and all("differently" in n.data for n in notes)
+    assert "lr = 0.005" in notes[0].data and "(b) constant b = 20 > (c) normalised returns" in notes[0].data
+    # a table whose rows name their cell in one column (``arm``, as the table writer adds it) reads the same
+    cells = [(lr, v) for lr in (5e-3, 2e-2) for v in study.VARIANTS]  # the order of ``full``'s rows
+    by_arm = [{**r, "arm": study.lr_arm(v, lr), "variant": "?"} for r, (lr, v) in zip(full, cells, strict=True)]
+    monkeypatch.setattr(plotting, "read_full_run", lambda name: by_arm)
+    assert "as the committed full run does" in study.lr_sweep_fast_vs_full(same)[0].data
+    with pytest.raises(KeyError, match="no row"):
+        study.lr_sweep_fast_vs_full({v: {1e-3: fake_runs([1.0])} for v in study.VARIANTS})
     monkeypatch.setattr(plotting, "read_full_run", lambda name: [{"arm": "x", "mean": "1"}])
     with pytest.raises(KeyError, match="per-seed"):
         study.seed_columns("02_lr_sweep")
