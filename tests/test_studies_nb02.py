@@ -140,7 +140,7 @@ def test_own_baseline_rows_compare_on_the_same_seeds():
     rows = study.own_baseline_rows(fake_runs([30.0, 10.0, 50.0]), fake_runs([20.0, 20.0, 20.0]), seeds=(5, 6, 7))
     assert [r["arm"] for r in rows] == ["your baseline", "(b) constant b = 20"]
     assert rows[0]["seed 6"] == 10.0 and rows[0]["mean"] == 30.0 and rows[0]["seeds ahead of (b)"] == 2
-    assert rows[0]["paired p (Wilcoxon, exact)"] == study.paired_comparison([30, 10, 50], [20, 20, 20])["p"]
+    assert rows[0]["paired p (sign-flip, exact)"] == study.paired_comparison([30, 10, 50], [20, 20, 20])["p"]
     assert rows[1]["seeds ahead of (b)"] == "-"
 
 

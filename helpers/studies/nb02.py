@@ -35,7 +35,6 @@ import numpy as np
 from IPython.display import Markdown
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from scipy import stats as scipy_stats
 
 from helpers import plotting, stats
 from helpers.config import budget
@@ -43,7 +42,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, episode_weights, train
 from helpers.results import TrainResult
 from helpers.returns import discounted_returns
-from helpers.stats import superiority
+from helpers.stats import paired, superiority
 
 K = TypeVar("K", bound=Hashable)
 Runs = list[TrainResult]
@@ -251,16 +250,13 @@ def halves(runs: Runs) -> dict[str, float]:
 
 def paired_comparison(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> dict[str, float | int]:
     """Two arms trained on the same seeds (seed i of ``x`` and of ``y`` share the initial weights, the action
-    noise and the test starts): the number of seeds where ``x`` is ahead, the ties, and the exact two-sided p-value
-    of the Wilcoxon signed-rank test on the per-seed differences ``x_i - y_i`` (``scipy.stats.wilcoxon``,
-    ``method="exact"``; tied seeds are dropped, Wilcoxon's convention; 1 if every seed ties)."""
+    noise and the test starts): the number of seeds where ``x`` is ahead, the ties, and the exact two-sided
+    sign-flip p-value of the mean per-seed difference ``x_i - y_i`` (``helpers.stats.paired``)."""
     x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
     if x.ndim != 1 or x.shape != y.shape or len(x) == 0:
         raise ValueError(f"a paired comparison needs two 1-d arrays of the same seeds, got shapes {x.shape}, {y.shape}")
-    d = x - y
-    ties = int(np.sum(d == 0))
-    p = 1.0 if ties == len(d) else float(scipy_stats.wilcoxon(x, y, method="exact").pvalue)
-    return {"seeds": len(d), "first ahead": int(np.sum(d > 0)), "ties": ties, "p": p}
+    res = paired(y, x)  # x - y seed by seed
+    return {"seeds": res.n, "first ahead": res.ahead, "ties": res.ties, "p": res.p}
 
 
 PAIRED_DESIGN = "paired: the same seeds"
@@ -270,11 +266,11 @@ PAIRED_DESIGN = "paired: the same seeds"
 def comparison_row(section: str, first: str, second: str, x: np.ndarray, y: np.ndarray) -> dict[str, Any]:
     """One comparison of two arms on the same seeds: the paired test, and the share of seed pairs (all n x n
     pairs of seeds, as if the seeds were disjoint) with its exact Mann-Whitney p-value (``superiority``)."""
-    paired = paired_comparison(x, y)
+    pair = paired_comparison(x, y)
     share, p_mw = superiority(x, y)
     return {"comparison": f"{first} vs {second}", "section": section, "design": PAIRED_DESIGN,
-            "n seeds": paired["seeds"], "seeds where the first is ahead": paired["first ahead"],
-            "tied seeds": paired["ties"], "Wilcoxon signed-rank p (exact, paired)": paired["p"],
+            "n seeds": pair["seeds"], "seeds where the first is ahead": pair["first ahead"],
+            "tied seeds": pair["ties"], "sign-flip p (exact, paired)": pair["p"],
             "share of seed pairs the first wins": share, "Mann-Whitney p (exact, as if unpaired)": p_mw}
 
 
@@ -284,7 +280,7 @@ def _cell_label(cell: tuple[str, bool]) -> str:
 
 PAIR_COLUMNS: dict[str, str] = {
     "comparison": "comparison", "n seeds": "n seeds", "seeds where the first is ahead": "first ahead (seeds)",
-    "tied seeds": "tied", "Wilcoxon signed-rank p (exact, paired)": "paired p (Wilcoxon, exact)",
+    "tied seeds": "tied", "sign-flip p (exact, paired)": "paired p (sign-flip, exact)",
     "share of seed pairs the first wins": "share of seed pairs", "Mann-Whitney p (exact, as if unpaired)":
     "p as if unpaired (Mann-Whitney)"}
 """The columns of ``02_seed_pairs`` the notebook shows, with shorter names."""
@@ -343,7 +339,7 @@ def own_baseline_rows(yours: Runs, reference: Runs, seeds: Sequence[int] = OWN_S
                      "std": float(t.std(ddof=1)) if len(t) > 1 else float("nan"),
                      "seeds ahead of (b)": c["first ahead"] if runs is yours else "-",
                      "tied seeds": c["ties"] if runs is yours else "-",
-                     "paired p (Wilcoxon, exact)": c["p"] if runs is yours else "-"})
+                     "paired p (sign-flip, exact)": c["p"] if runs is yours else "-"})
     return rows
 
 
