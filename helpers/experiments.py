@@ -38,7 +38,7 @@ import sys
 import tempfile
 import time
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar, overload
@@ -333,7 +333,7 @@ def _wait_for(jobs: list[Job], paths: list[Path | None], waiting: list[int]) -> 
     return got
 
 
-def mean_and_spread(values: Sequence[float]) -> tuple[float, float]:
+def mean_and_spread(values: Collection[float]) -> tuple[float, float]:
     """Mean and sample standard deviation (0 for one value)."""
     vals = [float(v) for v in values]
     m = sum(vals) / len(vals)

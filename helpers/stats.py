@@ -97,7 +97,7 @@ def summary_columns(x: Sequence[float] | np.ndarray, what: str = "test reward") 
             "IQM 95% CI high": s["iqm_hi"], f"{what} per seed": " / ".join(f"{v:.0f}" for v in s["seeds"])}
 
 
-def superiority(a: Sequence[float], b: Sequence[float]) -> tuple[float, float]:
+def superiority(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> tuple[float, float]:
     """How often a seed of ``a`` beats a seed of ``b`` (ties count half), and the exact two-sided p-value.
 
     P(a > b) is the Mann-Whitney U of ``a`` over ``n_a n_b``; the p-value of "no difference" is scipy's
