@@ -5,6 +5,12 @@ Unset means full; the test suite sets fast (see ``conftest.py``). Notebooks take
 every budget from here, e.g. ``episodes = budget(fast=60, full=1000)``, so
 switching modes never means editing cells.
 
+``PG_GRADING_MODE`` is the mode of a notebook graded by nbgrader: it counts only
+while nbgrader executes the notebook (nbgrader sets ``NBGRADER_EXECUTION`` in the
+kernel's environment for ``autograde`` and ``validate``), and then wins over
+``PG_MODE``. A course's ``nbgrader_config.py`` sets it, so grading runs fast while a
+JupyterLab started in the course folder (which reads that file too) stays in full mode.
+
 ``PG_STRICT=1`` turns a failed exercise check into an error instead of a
 fallback to the reference (the test suite sets it for the solved notebooks).
 """
@@ -16,6 +22,8 @@ from pathlib import Path
 from typing import Literal, TypeVar
 
 MODE_VAR = "PG_MODE"
+GRADING_MODE_VAR = "PG_GRADING_MODE"
+GRADING_VAR = "NBGRADER_EXECUTION"
 STRICT_VAR = "PG_STRICT"
 CACHE_VAR = "PG_CACHE_DIR"
 
@@ -23,10 +31,13 @@ T = TypeVar("T")
 
 
 def mode() -> Literal["fast", "full"]:
-    """The current mode, from ``$PG_MODE`` (default ``full``)."""
-    value = os.environ.get(MODE_VAR, "full").strip().lower()
+    """The current mode, from ``$PG_MODE`` (default ``full``), or ``$PG_GRADING_MODE`` while nbgrader grades."""
+    var = MODE_VAR
+    if os.environ.get(GRADING_VAR) and os.environ.get(GRADING_MODE_VAR):
+        var = GRADING_MODE_VAR
+    value = os.environ.get(var, "full").strip().lower()
     if value not in ("fast", "full"):
-        raise ValueError(f"{MODE_VAR} must be 'fast' or 'full', got {value!r}")
+        raise ValueError(f"{var} must be 'fast' or 'full', got {value!r}")
     return value  # type: ignore[return-value]
 
 
