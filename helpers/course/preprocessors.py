@@ -115,10 +115,14 @@ FULL_RUN = re.compile(r"show_full_run\(\s*[\"']([\w.-]+)[\"']")
 
 
 def _first_sentence(markdown: str, limit: int = 160) -> str:
-    text = re.sub(r"[#*`$]|\[([^]]*)\]\([^)]*\)", r"\1", markdown)
-    text = " ".join(text.split())
-    sentence = re.split(r"(?<=[.:?!])\s", text, maxsplit=1)[0]
-    return sentence if len(sentence) <= limit else sentence[: limit - 1].rstrip() + "…"
+    """The first heading or sentence of ``markdown``, without its markup."""
+    block = next((b for b in markdown.strip().split("\n\n") if b.strip()), "")
+    heading = block.lstrip().startswith("#")
+    text = re.sub(r"\[([^]]*)\]\([^)]*\)", r"\1", block.splitlines()[0] if heading and block else block)
+    text = " ".join(re.sub(r"[#*`$]", "", text).split())
+    if not heading:
+        text = re.split(r"(?<=[a-z)\]][.?!:])\s", text, maxsplit=1)[0]
+    return text if len(text) <= limit else text[: limit - 1].rstrip() + "…"
 
 
 def alt_text(cell: NotebookNode, context: str) -> str:
