@@ -226,8 +226,10 @@ def test_a_deleted_check_cell_is_named_scored_zero_and_not_left_to_grade(term: T
 
 def test_feedback_reads_hints_wrap_and_every_image_has_alternative_text(term: Term):
     page = feedback_page(term.course, "alice")
-    rules = re.findall(r"([^{}]*output_stderr[^{}]*)\{([^}]*)\}", page)
-    assert any("pre-wrap" in body for _, body in rules), "no rule wraps the hints (stderr) in their box"
+    styles = " ".join(re.findall(r"<style[^>]*>(.*?)</style>", page, flags=re.S))
+    rules = [rule.split("{", 1) for rule in styles.split("}") if "{" in rule]
+    wraps = [selector for selector, body in rules if "output_stderr" in selector and "pre-wrap" in body]
+    assert wraps, "no rule wraps the hints (stderr) in their box"
     images = re.findall(r"<img\b[^>]*>", page)
     assert images, "notebook 00's feedback shows no figure: nothing to check"
     for tag in images:
