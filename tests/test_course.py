@@ -16,6 +16,7 @@ from helpers.course import guide, nbcourse
 from helpers.course.preprocessors import (
     MISSING,
     alt_text,
+    html_with_alt,
     missing_check_cell,
     restore_missing_checks,
     strip_solution_markers,
@@ -238,3 +239,9 @@ def test_alt_text_names_the_committed_figure_or_the_drawn_one():
     assert alt_text(shown, context) == "The committed full run's figure figures/02_lr_sweep.png: 3. The learning rate"
     expected = "Figure drawn by this cell: The sweep over five rates."
     assert alt_text(drawn, "The sweep over **five** rates. More.") == expected
+
+
+def test_html_with_alt_describes_only_the_images_without_one():
+    markup = '<div><img id="frame" src="x.png"/><img alt="kept" src="y.png"></div>'
+    got = html_with_alt(markup, 'Episode "0"')
+    assert got == '<div><img alt="Episode &quot;0&quot;" id="frame" src="x.png"/><img alt="kept" src="y.png"></div>'

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import re
+from html import escape
 
 from nbconvert.preprocessors import Preprocessor
 from nbformat import NotebookNode
@@ -143,7 +144,8 @@ def alt_text(cell: NotebookNode, context: str) -> str:
 
 
 class FigureAltText(Preprocessor):
-    """generate_feedback: give every PNG or JPEG output without alternative text one (``alt_text``).
+    """generate_feedback: give every PNG or JPEG output, and every ``<img>`` of an HTML output (an animation's
+    player), without alternative text one (``alt_text``).
 
     nbconvert's templates read an image's alt text from the output's metadata (``metadata[mime]["alt"]``);
     an alt text already there is kept.
@@ -158,12 +160,22 @@ class FigureAltText(Preprocessor):
                 context = cell.source
                 continue
             for output in cell.get("outputs", []):
+                data = output.get("data", {})
                 for mime in IMAGE_TYPES:
-                    if mime not in output.get("data", {}):
-                        continue
-                    meta = output.setdefault("metadata", NotebookNode()).setdefault(mime, NotebookNode())
-                    meta.setdefault("alt", alt_text(cell, context))
+                    if mime in data:
+                        meta = output.setdefault("metadata", NotebookNode()).setdefault(mime, NotebookNode())
+                        meta.setdefault("alt", alt_text(cell, context))
+                if "text/html" in data:
+                    data["text/html"] = html_with_alt("".join(data["text/html"]), alt_text(cell, context))
         return nb, resources
+
+
+IMG_WITHOUT_ALT = re.compile(r"<img\b(?![^>]*\balt\s*=)", re.IGNORECASE)
+
+
+def html_with_alt(markup: str, alt: str) -> str:
+    """``markup`` with ``alt`` given to every ``<img>`` that has no alt text (e.g. an animation's frame)."""
+    return IMG_WITHOUT_ALT.sub(lambda _: f'<img alt="{escape(alt, quote=True)}"', markup)
 
 
 def strip_solution_markers(source: str) -> str:
