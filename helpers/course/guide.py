@@ -143,7 +143,8 @@ def markdown(assignment: str, notebooks: list[NotebookGuide]) -> str:
     for nb in notebooks:
         out += [f"## {nb.name}", "",
                 f"Total {_points(nb.auto_points + nb.hand_points)}: {_points(nb.auto_points)} autograded (checks), "
-                f"{_points(nb.hand_points)} graded by hand ({len(nb.answers)} answers).", ""]
+                f"{_points(nb.hand_points)} graded by hand ({len(nb.answers)} "
+                f"{'answer' if len(nb.answers) == 1 else 'answers'}).", ""]
         for a in nb.answers:
             out += [f"### `{a.grade_id}` ({_points(a.points)})", "", "**Question**", "", _quote(a.question) or "> -",
                     "", "**Model answer**", "", _quote(a.model) or "> (none written)", ""]

@@ -90,12 +90,14 @@ class RestoreMissingChecks(Preprocessor):
 
 
 FEEDBACK_CSS = """
-/* helpers.course: a check's hint (stderr) and every other text output wrap inside their box */
+/* helpers.course: a check's hint (stderr) and every other text output wrap inside their box. nbgrader's
+   feedback page widens the prompt to 21ex while the output keeps calc(100% - 14ex): the output may shrink. */
+div.output_area div.output_subarea { flex: 1 1 0; min-width: 0; max-width: none; }
 div.output_area pre, div.output_stderr pre, div.output_text pre {
   white-space: pre-wrap;
-  overflow-wrap: anywhere;
+  overflow-wrap: break-word;
+  word-break: normal;
 }
-div.output_stderr { overflow-x: hidden; }
 div.output_area img { max-width: 100%; height: auto; }
 """
 
