@@ -73,6 +73,10 @@ def init(course: Path, solutions: Path = SOLUTIONS) -> dict[str, Path]:
         what = "a file" if not course.is_dir() else "a folder that is not empty"
         raise CourseError(f"{course} is {what}: give a new folder for the course (init never overwrites one)")
     found = assignments(solutions)
+    try:
+        import nbgrader  # noqa: F401 (the course is nbgrader's: check before making anything)
+    except ImportError as e:
+        raise CourseError("a course needs nbgrader: pip install -r requirements-instructor.txt") from e
     course.mkdir(parents=True, exist_ok=True)
     course.chmod(COURSE_MODE)
     for name in PRIVATE:
