@@ -57,6 +57,7 @@ def _not_clipped(state, force):
 def fresh_kernel(monkeypatch):
     """One kernel's count of failed runs, starting from none, with no nbgrader and no strict mode."""
     monkeypatch.setattr(checks, "_FAILED_RUNS", {})
+    monkeypatch.setattr(checks, "_ANSWERS", {})
     monkeypatch.delenv("NBGRADER_EXECUTION", raising=False)
     monkeypatch.delenv("PG_STRICT", raising=False)
     return monkeypatch
@@ -92,6 +93,27 @@ def test_another_mistake_starts_again_at_the_symptom(fresh_kernel, capsys):
     assert exercise("euler_step", lambda s, f: None) is lookup("euler_step")[0]
     err = capsys.readouterr().err
     assert "returned nothing" in err and "where:" not in err
+
+
+def test_the_check_cell_run_again_unchanged_checks_the_students_answer_again(fresh_kernel, capsys):
+    """A check cell reads ``euler_step = exercise("euler_step", euler_step)``: after a failure the name holds the
+    reference, so running the cell again hands the reference in. It must check the student's answer again (and
+    show the next step), never pass the reference."""
+    reference = lookup("euler_step")[0]
+    _, where, fix = evaluate("euler_step", _not_clipped, lookup("euler_step")[1]).levels
+    euler_step = exercise("euler_step", _not_clipped)
+    first = capsys.readouterr()
+    for _ in range(2):  # the cell run twice more, unchanged
+        euler_step = exercise("euler_step", euler_step)
+    again = capsys.readouterr()
+    assert euler_step is reference and "[ok]" not in first.out + again.out
+    assert where in again.err and fix in again.err
+    fixed = exercise("euler_step", _right_step)  # the student's fix, then the cell run again: it passes
+    assert "[ok] euler_step" in capsys.readouterr().out and fixed is _right_step
+
+
+def _right_step(state, force):
+    return _slipped_step(np.asarray(state, dtype=np.float64), force)
 
 
 @pytest.mark.parametrize("text, kind", [

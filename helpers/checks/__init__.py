@@ -175,9 +175,22 @@ def hint_lines(name: str, verdict: Verdict) -> list[str]:
     return lines
 
 
+_ANSWERS: dict[str, Any] = {}
+"""The last answer each exercise's check was given in this kernel: what it checks again when the check cell runs a
+second time after a failure (the name then holds the reference the first run handed back)."""
+
+
 def exercise(name: str, student_fn: F) -> F:
-    """Check ``student_fn`` against exercise ``name``; return it if right, else say why and return the reference."""
+    """Check ``student_fn`` against exercise ``name``; return it if right, else say why and return the reference.
+
+    Run again with the reference it handed back (the check cell run a second time, unchanged, after a failure), it
+    checks the student's last answer again and shows the next step of its hint.
+    """
     reference, cases = lookup(name)
+    if student_fn is reference and name in _ANSWERS:
+        student_fn = _ANSWERS[name]
+    else:
+        _ANSWERS[name] = student_fn
     # The verdict alone speaks: a warning the student's code prints on the hidden inputs would land on stderr,
     # where nbgrader reads a failed test (no points for a right answer).
     with warnings.catch_warnings(), np.errstate(all="ignore"):
