@@ -11,7 +11,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
-from helpers.checks import ExerciseFailed, evaluate, exercise
+from helpers.checks import ExerciseFailed, Verdict, evaluate, exercise
 from helpers.checks.nb05 import (
     CALLBACK_CASES,
     TD_ADVANTAGE_CASES,
@@ -20,6 +20,35 @@ from helpers.checks.nb05 import (
     reference_td_advantage,
 )
 from helpers.envs import make
+
+# ================================================================== hint levels
+CODE_MARKS = ("`", "=", "np.", "torch.", "[", "]", "**")
+"""What a first step of a hint may not hold: code (backticks, assignments, library calls, indexing, powers)."""
+
+
+def code_free(text: str) -> bool:
+    """True if ``text`` reads as words: none of ``CODE_MARKS`` in it."""
+    return not any(mark in text for mark in CODE_MARKS)
+
+
+@pytest.mark.parametrize("text", ["use `x`", "delta = r", "np.mean of it", "torch.stack them", "values[t + 1]",
+                                  "x ** 2"])
+def test_code_free_flags_code(text):
+    assert not code_free(text)
+
+
+def test_code_free_passes_words():
+    assert code_free("the sign is flipped: the advantage is the target minus the value, positive when it went well")
+
+
+def three_levels(verdict: Verdict) -> tuple[str, str, str]:
+    """The verdict's three steps, the first of them in words; fails if the hint is one line or holds code first."""
+    assert not verdict.passed, "the check accepted a wrong answer"
+    assert len(verdict.levels) == 3, f"a one-line hint, not three steps: {verdict.message}"
+    symptom, where, fix = verdict.levels
+    assert code_free(symptom), f"the first step holds code: {symptom}"
+    assert len({symptom, where, fix}) == 3, verdict.levels
+    return symptom, where, fix
 
 
 # ================================================================== td_advantage
@@ -46,7 +75,7 @@ def td_with_if(r, v, vn, term, trunc, gamma):
 
 def td_hint(fn) -> str:
     verdict = evaluate("td_advantage", fn, TD_ADVANTAGE_CASES)
-    assert not verdict.passed, "the check accepted a wrong answer"
+    three_levels(verdict)
     return verdict.message
 
 
@@ -67,35 +96,51 @@ def test_float32_answer_passes():
     assert evaluate("td_advantage", lambda *a: td(*a).astype(np.float32), TD_ADVANTAGE_CASES).passed
 
 
-@pytest.mark.parametrize(
-    "wrong, expected",
-    [
-        (lambda *a: td(*a, use_term=False), "bootstraps through a fall"),
-        (lambda *a: td(*a, done_is_either=True), "no bootstrap at the time limit"),
-        (lambda *a: td(*a, trunc_overrides=True), "terminated alone decides"),
-        (lambda *a: td(*a, sign=-1.0), "sign is flipped"),
-        (lambda *a: td(*a, gamma_on_bootstrap=False), "gamma is missing"),
-        (lambda *a: td(*a, gamma_on_reward=True), "not the reward"),
-        (lambda *a: td(*a, target_only=True), "TD target"),
-        (lambda *a: td(*a, shifted=True), "values[t + 1]"),
-        (lambda *a: td(*a, zero_all=True), "zeroes only the bootstrap"),
-        (lambda *a: td(*a)[:-1], "shape"),
-        (lambda *a: None, "returned None"),
-        (lambda r, v, vn, te, tr, g: td(r, v, vn, tr, te, g), "other way round"),
-        (lambda r, v, vn, te, tr, g: td(r, v, vn, np.asarray(te) & np.asarray(tr), tr, g), "not only where both"),
-        (lambda r, v, vn, te, tr, g: r + g * vn * te - v, "not by terminated"),
-        (lambda r, v, vn, te, tr, g: td(r, vn, v, te, tr, g), "swapped"),
-        (td_with_if, "`if`, `not`, `and` and `or`"),
-        (lambda *a: td(*a).sum(), "shape"),
-        (lambda *a: td(*a)[:, None], "shape"),
-    ],
-    ids=["through-fall", "done-either", "trunc-overrides", "sign", "no-gamma", "gamma-on-reward", "target",
-         "values-shifted", "zero-all", "short", "none", "flags-swapped", "both-flags", "times-terminated",
-         "values-swapped", "if-on-array", "summed", "column"],
-)
+TD_WRONG = [
+    (lambda *a: td(*a, use_term=False), "bootstraps through a fall"),
+    (lambda *a: td(*a, done_is_either=True), "no bootstrap at the time limit"),
+    (lambda *a: td(*a, trunc_overrides=True), "terminated alone decides"),
+    (lambda *a: td(*a, sign=-1.0), "sign is flipped"),
+    (lambda *a: td(*a, gamma_on_bootstrap=False), "gamma is missing"),
+    (lambda *a: td(*a, gamma_on_reward=True), "not the reward"),
+    (lambda *a: td(*a, target_only=True), "TD target"),
+    (lambda *a: td(*a, shifted=True), "values[t + 1]"),
+    (lambda *a: td(*a, zero_all=True), "zeroes only the bootstrap"),
+    (lambda *a: td(*a)[:-1], "shape"),
+    (lambda *a: None, "gives back nothing"),
+    (lambda r, v, vn, te, tr, g: td(r, v, vn, tr, te, g), "other way round"),
+    (lambda r, v, vn, te, tr, g: td(r, v, vn, np.asarray(te) & np.asarray(tr), tr, g), "not only where both"),
+    (lambda r, v, vn, te, tr, g: r + g * vn * te - v, "not by terminated"),
+    (lambda r, v, vn, te, tr, g: td(r, vn, v, te, tr, g), "swapped"),
+    (td_with_if, "an if, not, and or or"),
+    (lambda *a: td(*a).sum(), "shape"),
+    (lambda *a: td(*a)[:, None], "shape"),
+]
+TD_IDS = ["through-fall", "done-either", "trunc-overrides", "sign", "no-gamma", "gamma-on-reward", "target",
+          "values-shifted", "zero-all", "short", "none", "flags-swapped", "both-flags", "times-terminated",
+          "values-swapped", "if-on-array", "summed", "column"]
+
+
+@pytest.mark.parametrize("wrong, expected", TD_WRONG, ids=TD_IDS)
 def test_td_slips_are_named(wrong, expected):
     msg = td_hint(wrong)
     assert expected in msg, msg
+
+
+def own_hints(wrongs, name, cases):
+    """{words each wrong answer's hint must hold: the set of first steps those answers got}."""
+    out: dict[str, set[str]] = {}
+    for wrong, expected in wrongs:
+        out.setdefault(expected, set()).add(evaluate(name, wrong, cases).levels[0])
+    return out
+
+
+def test_each_td_slip_has_its_own_hint():
+    """Two different slips never share a first step (the shape slips share one: they are the same mistake)."""
+    got = own_hints(TD_WRONG, "td_advantage", TD_ADVANTAGE_CASES)
+    firsts = [s for group in got.values() for s in group]
+    assert all(len(group) == 1 for group in got.values()), got
+    assert len(set(firsts)) == len(firsts), got
 
 
 def test_in_place_change_is_named():
@@ -111,7 +156,8 @@ def test_not_done_yet():
     def todo(*a):
         raise NotImplementedError()
 
-    assert "not attempted yet" in td_hint(todo)
+    verdict = evaluate("td_advantage", todo, TD_ADVANTAGE_CASES)
+    assert not verdict.passed and "not attempted yet" in verdict.message
 
 
 def test_strict_mode_raises_and_fallback_returns_reference(monkeypatch, capsys):
@@ -176,6 +222,18 @@ def make_callback(*, all_infos=True, use_n_calls=False, key="r", window_mean=Tru
             return step_flag(reached, swapped=swapped, return_none=return_none)
 
     return CB
+
+
+def resetting(*names):
+    """The hand-written callback that empties ``names`` (its records) at the start of every call: the slip."""
+
+    class Reset(make_callback()):
+        def _on_step(self):
+            for name in names:
+                setattr(self, name, [])
+            return super()._on_step()
+
+    return Reset
 
 
 class ByRewards(BaseCallback):
@@ -251,7 +309,7 @@ class ReadsTrainingEnv(BaseCallback):
 
 def cb_hint(cls) -> str:
     verdict = evaluate("StopAtMeanReturn", cls, CALLBACK_CASES)
-    assert not verdict.passed, "the check accepted a wrong answer"
+    three_levels(verdict)
     return verdict.message
 
 
@@ -269,37 +327,68 @@ def test_other_right_callbacks_pass(cls):
     assert verdict.passed, verdict.message
 
 
-@pytest.mark.parametrize(
-    "wrong, expected",
-    [
-        (make_callback(return_none=True), "returned None"),
-        (make_callback(swapped=True), "swapped"),
-        (make_callback(all_infos=False), "one dict per env"),
-        (make_callback(use_n_calls=True), "n_calls"),
-        (make_callback(key="l"), "episode lengths"),
-        (make_callback(window_mean=False), "last `window` episodes only"),
-        (make_callback(full_window=False), "before `window` episodes had finished"),
-        (make_callback(ge=False), ">= threshold (you used >)"),
-        (ReferenceStopAtMeanReturn.__init__, "derived from"),
-        (make_callback(wait_gt=True), "one episode more than `window`"),
-        (make_callback(sum_over_window=True), "sum(last returns) / window"),
-        (make_callback(last=-1), "window - 1 returns"),
-        (make_callback(last=1), "window + 1 returns"),
-        (make_callback(late=True), "one step late"),
-        (make_callback(exit_in_loop=True), "record every episode that ended on this step"),
-        (make_callback(container=deque), "is a deque: keep it a list"),
-        (ReadsModelBuffer, "reads self.model.rollout_buffer"),
-        (ReadsLocals, "reads self.locals['log_probs']"),
-        (ReadsTrainingEnv, "reads self.training_env.envs"),
-    ],
-    ids=["none", "swapped", "infos-0", "n_calls", "lengths", "mean-all", "no-wait", "gt", "self", "wait-one-more",
-         "sum-over-window", "window-minus-one", "window-plus-one", "late", "exit-in-loop", "deque", "model-attr",
-         "locals-key", "env-attr"],
-)
+CB_WRONG = [
+    (make_callback(return_none=True), "returned None"),
+    (make_callback(swapped=True), "swapped"),
+    (make_callback(all_infos=False), "one dict per env"),
+    (make_callback(use_n_calls=True), "n_calls"),
+    (make_callback(key="l"), "episode lengths"),
+    (make_callback(window_mean=False), "last `window` episodes only"),
+    (make_callback(full_window=False), "before `window` episodes had finished"),
+    (make_callback(ge=False), "strict (you used >)"),
+    (ReferenceStopAtMeanReturn.__init__, "derived from"),
+    (make_callback(wait_gt=True), "one episode more than `window`"),
+    (make_callback(sum_over_window=True), "sum(last returns) / window"),
+    (make_callback(last=-1), "window - 1 returns"),
+    (make_callback(last=1), "window + 1 returns"),
+    (make_callback(late=True), "one step late"),
+    (make_callback(exit_in_loop=True), "record every episode that ended on this step"),
+    (make_callback(container=deque), "self.steps is a deque"),
+    (ReadsModelBuffer, "reads self.model.rollout_buffer"),
+    (ReadsLocals, "reads self.locals['log_probs']"),
+    (ReadsTrainingEnv, "reads self.training_env.envs"),
+    (resetting("steps", "returns"), "emptied inside _on_step"),
+    (resetting("returns"), "emptied inside _on_step"),
+]
+CB_IDS = ["none", "swapped", "infos-0", "n_calls", "lengths", "mean-all", "no-wait", "gt", "self", "wait-one-more",
+          "sum-over-window", "window-minus-one", "window-plus-one", "late", "exit-in-loop", "deque", "model-attr",
+          "locals-key", "env-attr", "reset-both", "reset-returns"]
+
+
+@pytest.mark.parametrize("wrong, expected", CB_WRONG, ids=CB_IDS)
 def test_callback_slips_are_named(wrong, expected):
     msg = cb_hint(wrong)
     assert expected in msg, msg
     assert "Fake" not in msg and "SimpleNamespace" not in msg and "_Locals" not in msg, msg
+
+
+def test_each_callback_slip_has_its_own_hint():
+    """Two different slips never share a first step; the three unsimulated reads are one mistake, as are the resets."""
+    got = own_hints([(w, "reads" if "reads " in e else e) for w, e in CB_WRONG], "StopAtMeanReturn", CALLBACK_CASES)
+    firsts = [s for group in got.values() for s in group]
+    assert all(len(group) == 1 for group in got.values()), got
+    assert len(set(firsts)) == len(firsts), got
+
+
+def test_a_failing_check_shows_one_more_step_per_run(monkeypatch, capsys):
+    """Run 1: the symptom alone; run 2: and where; run 3: and the fix. Under nbgrader: all three at once."""
+    monkeypatch.delenv("PG_STRICT", raising=False)
+    monkeypatch.delenv("NBGRADER_EXECUTION", raising=False)
+    wrong = lambda *a: td(*a, done_is_either=True)  # noqa: E731
+    symptom, where, fix = three_levels(evaluate("td_advantage", wrong, TD_ADVANTAGE_CASES))
+    shown = []
+    for _ in range(3):
+        exercise("td_advantage", wrong)
+        shown.append(capsys.readouterr().err)
+    assert symptom in shown[0] and where not in shown[0] and fix not in shown[0]
+    assert where in shown[1] and fix not in shown[1]
+    assert where in shown[2] and fix in shown[2]
+    monkeypatch.setenv("NBGRADER_EXECUTION", "autograde")
+    slip = make_callback(ge=False)
+    cb_symptom, cb_where, cb_fix = three_levels(evaluate("StopAtMeanReturn", slip, CALLBACK_CASES))
+    exercise("StopAtMeanReturn", slip)
+    err = capsys.readouterr().err
+    assert cb_symptom in err and cb_where in err and cb_fix in err
 
 
 def test_fake_driver_matches_sb3_on_a_real_run():

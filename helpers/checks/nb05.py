@@ -1,6 +1,8 @@
 """Hidden cases of notebook 05 (actor-critic methods).
 
-Two exercises:
+Every wrong answer gets a ``helpers.checks.Hint`` in three steps: the symptom
+and the idea to revisit in words, then where in the answer the mistake is (with
+the values the case computed), then the fix. Two exercises:
 
 * ``td_advantage(rewards, values, next_values, terminated, truncated, gamma)``:
   the one-step TD advantage ``delta_t = r_t + gamma V(s_{t+1}) (1 - terminated_t) - V(s_t)``,
@@ -29,7 +31,8 @@ Two exercises:
   mean over all episodes or over ``window - 1`` or ``window + 1``, stopping
   before ``window`` episodes (a mean of fewer, or a sum divided by ``window``),
   waiting for ``window + 1``, ``>`` for ``>=``, testing before recording (one
-  step late). The stopping scripts reach the threshold exactly when the window
+  step late), emptying ``self.returns`` (or ``self.steps``) at every call.
+  The stopping scripts reach the threshold exactly when the window
   first fills, and a slip is named only if it stops as the answer does on all
   of them.
 """
@@ -46,7 +49,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
 
 from helpers.actor_critic import td_advantage as reference_td_advantage
-from helpers.checks import Case
+from helpers.checks import Case, Hint
 from helpers.checks.diagnose import diagnose, diagnose_behaviour
 
 __all__ = [
@@ -61,62 +64,117 @@ __all__ = [
 
 # =========================================================== exercise 1: td_advantage
 def _slips(r: np.ndarray, v: np.ndarray, vn: np.ndarray, term: np.ndarray, trunc: np.ndarray,
-           gamma: float) -> list[tuple[str, np.ndarray]]:
-    """The usual wrong answers on these inputs, each with its hint (most specific first)."""
+           gamma: float) -> list[tuple[Hint, np.ndarray]]:
+    """The usual wrong answers on these inputs, each with its hint in three steps (most specific first)."""
     t, tr = term.astype(float), trunc.astype(float)
     shifted = np.concatenate([v[1:], vn[-1:]])
+    only_fall = "multiply gamma * next_values by 1.0 - terminated, and by nothing that involves truncated"
     return [
-        ("no bootstrap at the time limit: truncated is not a fall, the state after it is worth gamma V(s_{t+1}) "
-         "like any balanced state; only terminated stops the bootstrap (do not use done = terminated or truncated)",
+        (Hint("no bootstrap at the time limit: a time limit is not a fall, the state after it is as good as any "
+              "balanced state, so its future still counts (section 1)",
+              "the factor on the bootstrap is zero where truncated is True: you stop on terminated or truncated",
+              only_fall + " (do not use done = terminated or truncated)"),
          r + gamma * vn * (1 - np.maximum(t, tr)) - v),
-        ("the target bootstraps through a fall: where terminated is True there is no next state, so drop "
-         "gamma V(s_{t+1}) there (multiply it by 1 - terminated)",
+        (Hint("the target bootstraps through a fall: after a fall there is no next state and no future reward",
+              "the bootstrap term on the steps where terminated is True: it should be zero there",
+              "multiply gamma * next_values by 1.0 - terminated"),
          r + gamma * vn - v),
-        ("a fall on the last allowed step (terminated AND truncated) is still a fall: terminated alone decides, "
-         "truncated never restores the bootstrap",
+        (Hint("a fall on the last allowed step is taken for a time limit, but a step that is both a fall and the "
+              "end of the time limit is still a fall: terminated alone decides",
+              "the steps where terminated and truncated are both True keep their bootstrap in your answer",
+              "let the fall alone decide: " + only_fall),
          r + gamma * vn * (1 - t * (1 - tr)) - v),
-        ("the sign is flipped: delta_t = (r_t + gamma V(s_{t+1}) (1 - terminated_t)) - V(s_t), target minus value",
+        (Hint("the sign is flipped: the advantage is the target minus the critic's value, positive when a step went "
+              "better than expected",
+              "the order of the subtraction: you return the value minus the target",
+              "delta_t = (r_t + gamma V(s_{t+1}) (1 - terminated_t)) - V(s_t), target minus value"),
          -(r + gamma * vn * (1 - t) - v)),
-        ("gamma is missing: the bootstrap is gamma V(s_{t+1}), not V(s_{t+1})", r + vn * (1 - t) - v),
-        ("gamma multiplies only V(s_{t+1}), not the reward r_t", gamma * (r + vn * (1 - t)) - v),
-        ("that is the TD target r_t + gamma V(s_{t+1}) (1 - terminated_t); the advantage subtracts V(s_t)",
+        (Hint("gamma is missing: the future is not discounted, though the bootstrap is the discounted value of the "
+              "next state",
+              "the bootstrap term: gamma is missing in front of next_values",
+              "the bootstrap is gamma * next_values * (1.0 - terminated), not next_values * (1.0 - terminated)"),
+         r + vn * (1 - t) - v),
+        (Hint("the discount shrinks this step's reward too, though only the future is discounted",
+              "gamma multiplies the reward r_t as well: gamma * (r + ...)",
+              "gamma multiplies only V(s_{t+1}), not the reward r_t: r + gamma * next_values * (1.0 - terminated) "
+              "- values"),
+         gamma * (r + vn * (1 - t)) - v),
+        (Hint("that is the TD target, what the critic aims at, not the advantage: the advantage says how much better "
+              "than expected the step went, so the critic's own value of the state is taken away",
+              "the end of the expression: V(s_t), the values array, is not subtracted",
+              "subtract values from the TD target r_t + gamma V(s_{t+1}) (1 - terminated_t)"),
          r + gamma * vn * (1 - t)),
-        ("you used values[t + 1] as V(s_{t+1}): use next_values[t], the value of the observation step t "
-         "returned (at an episode's end values[t + 1] belongs to the next episode)",
+        (Hint("the value of the next state comes from the wrong place: at the end of an episode the next entry of "
+              "the batch belongs to a new episode (section 1 says which observation to use)",
+              "you used values[t + 1] as V(s_{t+1})",
+              "use next_values[t], the value of the observation step t returned"),
          r + gamma * shifted * (1 - t) - v),
-        ("a fall zeroes only the bootstrap gamma V(s_{t+1}); r_t - V(s_t) stays: delta_t = r_t - V(s_t) there",
+        (Hint("a fall wipes out the whole advantage in your answer, though only the future is gone: the step's "
+              "reward and the critic's value of the state still count",
+              "on the steps where terminated is True your delta is 0; it should be r_t - V(s_t) there",
+              "a fall zeroes only the bootstrap gamma V(s_{t+1}): multiply only that term by 1.0 - terminated"),
          (r + gamma * vn - v) * (1 - t)),
-        ("you stopped the bootstrap at the time limit (truncated) and kept it through falls: it is the other way "
-         "round, only terminated stops it",
+        (Hint("the two flags have swapped roles: your bootstrap stops at the time limit and goes on through falls, "
+              "which is the other way round",
+              "the factor on the bootstrap uses truncated where it should use terminated",
+              only_fall),
          r + gamma * vn * (1 - tr) - v),
-        ("the bootstrap stops at every fall (terminated), not only where both flags are set",
+        (Hint("the bootstrap stops only where a fall and the time limit coincide, yet every fall ends the future",
+              "the factor on the bootstrap uses terminated and truncated together (terminated * truncated)",
+              "the bootstrap stops at every fall (terminated), not only where both flags are set: " + only_fall),
          r + gamma * vn * (1 - t * tr) - v),
-        ("the bootstrap is multiplied by 1 - terminated (kept while the pole is up), not by terminated",
+        (Hint("the bootstrap is kept only at falls and dropped everywhere else, the opposite of what a fall means",
+              "the bootstrap is multiplied by terminated",
+              "multiply it by 1.0 - terminated (kept while the pole is up), not by terminated"),
          r + gamma * vn * t - v),
-        ("values and next_values are swapped: delta_t = r_t + gamma next_values[t] (1 - terminated_t) - values[t]",
+        (Hint("the critic's values of this state and of the next state have swapped places",
+              "values and next_values are swapped",
+              "delta_t = r_t + gamma next_values[t] (1 - terminated_t) - values[t]"),
          r + gamma * v * (1 - t) - vn),
     ]
 
 
-def _call_td(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> tuple[Any, str | None]:
+_TD_FIX = "delta = rewards + gamma * next_values * (1.0 - terminated) - values, elementwise, as a float array"
+
+
+def _td_form_hint(text: str | Hint | None) -> Hint | None:
+    """``diagnose``'s one-line verdicts on the form or a difference no slip explains, as hints in three steps."""
+    if text is None or isinstance(text, Hint):
+        return text
+    if "shape" in text:
+        return Hint("the answer does not hold one advantage per transition of the batch", text,
+                    "compute elementwise over the batch and return an array of shape (N,): no sum, no extra axis, "
+                    "no element dropped")
+    if "NaN or infinity" in text:
+        return Hint("the answer holds numbers that are not finite, though every input is finite", text, _TD_FIX)
+    if "should be an array of numbers" in text or " is None" in text:
+        return Hint("td_advantage does not give back numbers the update can use", text,
+                    "return the array delta (floats), shape (N,)")
+    return Hint("the advantage differs from the one-step TD error on some transitions, in a way none of the usual "
+                "slips explains: go back over the key equations and which flag stops the bootstrap", text, _TD_FIX)
+
+
+def _call_td(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> tuple[Any, Hint | None]:
     """``(fn(*args, gamma), None)``, or ``(None, hint)`` when the boolean flags were used as one value or in ``-``."""
     try:
         return fn(*args, gamma), None
     except TypeError as exc:
         if "boolean subtract" in str(exc):
-            return None, ("terminated is a boolean array and 1 - terminated fails on booleans: use "
-                          "1.0 - terminated.astype(float) (or np.where(terminated, 0.0, ...))")
+            return None, Hint("the flags are yes-or-no values, and the arithmetic on them fails as written",
+                              f"1 - terminated on a boolean array raises TypeError ({exc})",
+                              "use 1.0 - terminated.astype(float) (or np.where(terminated, 0.0, ...))")
         raise
     except ValueError as exc:
         if "truth value of an array" in str(exc):
-            return None, ("terminated and truncated are arrays, one flag per transition: `if`, `not`, `and` and "
-                          "`or` need one value; work elementwise, e.g. 1.0 - terminated.astype(float) or "
-                          "np.where(terminated, ...)")
+            return None, Hint("the flags hold one value per transition, but the answer treats them as one yes-or-no "
+                              "for the whole batch",
+                              "an if, not, and or or on the terminated or truncated array: they need one value",
+                              "work elementwise, e.g. 1.0 - terminated.astype(float) or np.where(terminated, ...)")
         raise
 
 
 def _check_td(fn: Callable[..., Any], r: Sequence[float], v: Sequence[float], vn: Sequence[float],
-              term: Sequence[bool], trunc: Sequence[bool], gamma: float, where: str) -> str | None:
+              term: Sequence[bool], trunc: Sequence[bool], gamma: float, where: str) -> Hint | None:
     args = [np.array(r, dtype=np.float64), np.array(v, dtype=np.float64), np.array(vn, dtype=np.float64),
             np.array(term, dtype=bool), np.array(trunc, dtype=bool)]
     copies = [a.copy() for a in args]
@@ -124,13 +182,18 @@ def _check_td(fn: Callable[..., Any], r: Sequence[float], v: Sequence[float], vn
     if hint:
         return hint
     if got is None:
-        return "td_advantage returned None: return the array delta of shape (N,)"
+        return Hint("td_advantage gives back nothing, though the update needs the advantages",
+                    "the end of the function: it has no return statement (or returns None)",
+                    "return the array delta of shape (N,)")
     if any(not np.array_equal(a, c) for a, c in zip(args, copies, strict=True)):
-        return "td_advantage changed one of its inputs in place: compute a new array and leave the inputs as given"
-    return diagnose(got, reference_td_advantage(*args, gamma), _td_slips(fn, args, gamma), f"delta {where}")
+        return Hint("td_advantage changes the batch it was given, and the update reads those arrays again after it",
+                    "one of the inputs was changed in place (an augmented assignment such as -= or *= on it)",
+                    "compute a new array (delta = rewards + ...) and leave the inputs as given")
+    return _td_form_hint(diagnose(got, reference_td_advantage(*args, gamma), _td_slips(fn, args, gamma),
+                                  f"delta {where}"))
 
 
-def _td_slips(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> Iterator[tuple[str, np.ndarray]]:
+def _td_slips(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> Iterator[tuple[Hint, np.ndarray]]:
     """The slips on ``args``, each only if it also gives ``fn``'s answers on the probes (run when first needed)."""
     outputs = [_td_output(fn, p) for p in _TD_PROBES]
     on_probes = [_slips(*p) for p in _TD_PROBES]
@@ -161,38 +224,38 @@ def _td_output(fn: Callable[..., Any], probe: tuple[Any, ...]) -> np.ndarray | N
     return arr if arr.shape == probe[0].shape else None
 
 
-def case_no_flags(fn: Callable[..., Any]) -> str | None:
+def case_no_flags(fn: Callable[..., Any]) -> Hint | None:
     """Inside one episode: delta_t = r_t + gamma V(s_{t+1}) - V(s_t)."""
     return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [10.0, 12.0, 15.0, 9.0], [12.0, 15.0, 9.0, 11.0],
                      [False] * 4, [False] * 4, 0.9, "inside one episode (no flags set)")
 
 
-def case_rewards_and_values_vary(fn: Callable[..., Any]) -> str | None:
+def case_rewards_and_values_vary(fn: Callable[..., Any]) -> Hint | None:
     rng = np.random.default_rng(5)
     r, v, vn = rng.normal(size=6), rng.normal(size=6) * 3, rng.normal(size=6) * 3
     return _check_td(fn, r, v, vn, [False] * 6, [False] * 6, 0.97, "with varied rewards and values")
 
 
-def case_fall(fn: Callable[..., Any]) -> str | None:
+def case_fall(fn: Callable[..., Any]) -> Hint | None:
     """A fall at t = 2: no bootstrap there."""
     return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [20.0, 18.0, 5.0, 30.0], [18.0, 5.0, 40.0, 31.0],
                      [False, False, True, False], [False] * 4, 0.99, "with a fall at t = 2")
 
 
-def case_time_limit(fn: Callable[..., Any]) -> str | None:
+def case_time_limit(fn: Callable[..., Any]) -> Hint | None:
     """The 500-step limit cuts the episode at t = 1: the target still bootstraps."""
     return _check_td(fn, [1.0, 1.0, 1.0], [99.0, 98.0, 97.0], [98.5, 99.5, 96.0],
                      [False, False, False], [False, True, False], 0.99, "with the time limit at t = 1")
 
 
-def case_fall_on_last_step(fn: Callable[..., Any]) -> str | None:
+def case_fall_on_last_step(fn: Callable[..., Any]) -> Hint | None:
     """A fall, both flags on one step (a fall on step 500) and a plain time limit in one batch."""
     return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [50.0, 60.0, 70.0, 80.0], [55.0, 65.0, 75.0, 85.0],
                      [True, True, False, False], [False, True, False, True], 0.95,
                      "with a fall at t = 0, a fall on the last allowed step (t = 1) and a time limit at t = 3")
 
 
-def case_gamma_one_and_zero(fn: Callable[..., Any]) -> str | None:
+def case_gamma_one_and_zero(fn: Callable[..., Any]) -> Hint | None:
     for gamma in (1.0, 0.0):
         hint = _check_td(fn, [0.5, 2.0], [1.0, 3.0], [4.0, 6.0], [False, True], [False, False], gamma,
                          f"with gamma = {gamma:g}")
@@ -201,7 +264,7 @@ def case_gamma_one_and_zero(fn: Callable[..., Any]) -> str | None:
     return None
 
 
-def case_long_random_batch(fn: Callable[..., Any]) -> str | None:
+def case_long_random_batch(fn: Callable[..., Any]) -> Hint | None:
     rng = np.random.default_rng(2024)
     n = 64
     term = rng.random(n) < 0.1
@@ -359,9 +422,11 @@ def _script(n_envs: int, calls: int, ends: dict[tuple[int, int], float]) -> Scri
     return [[ends.get((c, e)) for e in range(n_envs)] for c in range(calls)]
 
 
-def _unsimulated_hint(what: str) -> str:
-    return (f"your callback reads {what}, which this check does not simulate: the exercise needs only "
-            "self.locals['infos'] (info['episode']['r'] of each finished episode) and self.num_timesteps")
+def _unsimulated_hint(what: str) -> Hint:
+    return Hint("the callback reads something of the training loop that this exercise does not need",
+                f"your callback reads {what}, which this check does not simulate",
+                "the exercise needs only self.locals['infos'] (info['episode']['r'] of each finished episode) and "
+                "self.num_timesteps")
 
 
 def _flags(cls: Callable[..., Any], script: Script, threshold: float, window: int) -> list[bool] | None:
@@ -372,10 +437,13 @@ def _flags(cls: Callable[..., Any], script: Script, threshold: float, window: in
         return None
 
 
-def _check_callback(cls: Callable[..., Any], script: Script, threshold: float, window: int, where: str) -> str | None:
+def _check_callback(cls: Callable[..., Any], script: Script, threshold: float, window: int,
+                    where: str) -> Hint | None:
     """None if ``cls`` records and stops as the reference does on ``script``; else the most specific hint."""
     if not (isinstance(cls, type) and issubclass(cls, BaseCallback)):
-        return "StopAtMeanReturn should be a class derived from stable_baselines3.common.callbacks.BaseCallback"
+        return Hint("StopAtMeanReturn is not a callback class that SB3 can call during training",
+                    "the name StopAtMeanReturn is bound to something that is not a class derived from BaseCallback",
+                    "keep the cell's class StopAtMeanReturn(BaseCallback) and write only the body of _on_step")
     try:
         got = drive(cls, script, threshold, window)
     except (_Unsimulated, _UnsimulatedKey) as exc:
@@ -385,69 +453,105 @@ def _check_callback(cls: Callable[..., Any], script: Script, threshold: float, w
             or _stopping_hint(cls, got, want, script, threshold, window, where))
 
 
-def _protocol_hint(got: dict[str, Any], want: dict[str, Any], script: Script) -> str | None:
+_FLAG_FIX = ("return True to go on, False to stop: after recording this step's episodes, "
+             "return not (len(self.returns) >= self.window and np.mean(self.returns[-self.window:]) >= self.threshold)")
+
+
+def _protocol_hint(got: dict[str, Any], want: dict[str, Any], script: Script) -> Hint | None:
     """The hint if ``_on_step``'s flags or the recorded containers are not what SB3 and the notebook need."""
     if any(f is None for f in got["flags"]):
-        return ("_on_step returned None, which SB3 reads as 'stop training' (it tests `if not callback.on_step()`): "
-                "return True to go on, False to stop")
+        return Hint("the callback gives SB3 no answer to whether training goes on, and SB3 reads no answer as stop",
+                    "_on_step returned None (a missing return, or a return on one path only); SB3 tests "
+                    "`if not callback.on_step()`", _FLAG_FIX)
     if len(got["flags"]) == 1 and len(want["flags"]) > 1 and not any(e is not None for e in script[0]):
-        return ("training stopped at the first step, before any episode ended: _on_step returns True to keep "
-                "training and False to stop (are they swapped?)")
+        return Hint("training stopped at the first step, before any episode ended: the callback's answer means the "
+                    "opposite of what SB3 reads", "_on_step's return value: True and False are swapped", _FLAG_FIX)
     for container, name in zip(got["containers"], ("steps", "returns"), strict=True):
         if container is type(None):
-            return f"self.{name} is missing: keep the list __init__ creates and append to it"
+            return Hint("the callback loses the record of the episodes that the notebook plots",
+                        f"self.{name} is missing (deleted or set to None)",
+                        f"keep the list __init__ creates and append to it: self.{name}.append(...)")
         if not issubclass(container, list | np.ndarray):
-            return (f"self.{name} is a {container.__name__}: keep it a list (append to it); the notebook slices it, "
-                    f"self.{name}[-10:], and plots it")
+            return Hint("the record of the episodes is kept in a container the notebook cannot slice and plot",
+                        f"self.{name} is a {container.__name__}",
+                        f"keep it a list (append to it); the notebook slices it, self.{name}[-10:], and plots it")
     return None
 
 
-def _recorded_hint(got: dict[str, Any], want: dict[str, Any], script: Script, where: str) -> str | None:
+def _reset_each_call(got: dict[str, Any], script: Script, calls: int) -> bool:
+    """True if a record holds only the episodes of the last call run (the list emptied at every call)."""
+    last = [e for e in script[calls - 1] if e is not None]
+    total = sum(e is not None for c in script[:calls] for e in c)
+    now = calls * len(script[0])  # num_timesteps at the last call
+    return total > len(last) and (got["returns"] == last or got["steps"] == [now] * len(last))
+
+
+def _recorded_hint(got: dict[str, Any], want: dict[str, Any], script: Script, where: str) -> Hint | None:
     """The hint if what was recorded differs from the reference's, up to where both were still running."""
     calls = min(len(got["flags"]), len(want["flags"]))
     n = sum(e is not None for c in script[:calls] for e in c)
+    if _reset_each_call(got, script, calls):
+        return Hint("the callback forgets the episodes of earlier steps: its record starts afresh at every call, so "
+                    "the mean over the last episodes never sees them",
+                    f"self.returns (or self.steps) is emptied inside _on_step: {where} it ends with "
+                    f"{got['returns'][:8]}, expected {want['returns'][:8]}",
+                    "create the lists once, in __init__ (as the cell does), and only append to them in _on_step")
     if len(got["returns"]) != len(got["steps"]):
-        return "self.steps and self.returns should grow together: one entry of each per finished episode"
+        return Hint("the two records, env steps and returns, no longer pair up episode by episode",
+                    f"self.steps has {len(got['steps'])} entries and self.returns {len(got['returns'])}",
+                    "append to both in the same place, once per finished episode")
     if got["returns"][:n] != want["returns"][:n]:
         return _returns_hint(got, want, script[:calls], n, where)
     if got["steps"][:n] != want["steps"][:n]:
         ended_calls = [i + 1 for i, c in enumerate(script[:calls]) for e in c if e is not None]
         if got["steps"][:n] == ended_calls:
-            return ("self.steps holds n_calls (calls of on_step); with several envs each call is n_envs env steps: "
-                    "record self.num_timesteps")
-        return f"self.steps {where} is {got['steps'][:8]}, expected {want['steps'][:8]} (self.num_timesteps)"
+            return Hint("the env steps recorded count calls of the callback, not env steps: with several envs each "
+                        "call is several env steps", "self.steps holds n_calls (calls of on_step)",
+                        "record self.num_timesteps (env steps over all envs)")
+        return Hint("the env steps recorded for the episodes are not the training loop's count of env steps",
+                    f"self.steps {where} is {got['steps'][:8]}, expected {want['steps'][:8]}",
+                    "append self.num_timesteps when an episode ends")
     return None
 
 
-def _returns_hint(got: dict[str, Any], want: dict[str, Any], script: Script, n: int, where: str) -> str:
+def _returns_hint(got: dict[str, Any], want: dict[str, Any], script: Script, n: int, where: str) -> Hint:
     """Why the first ``n`` returns recorded on ``script`` (the calls both ran) are not the reference's."""
     mine = got["returns"]
     if len(mine) < n and mine == want["returns"][: len(mine)] and len(got["flags"]) == len(want["flags"]):
-        return ("record every episode that ended on this step before you stop: with several envs several "
-                "episodes can end on one step, and the test of the mean comes after the loop over the infos")
+        return Hint("when several episodes end on one step, the callback stops before it has recorded all of them",
+                    "the stopping test sits inside the loop over the infos",
+                    "record every episode that ended on this step before you stop: with several envs several "
+                    "episodes can end on one step, and the test of the mean comes after the loop over the infos")
     if mine[:n] == _lengths(script) and n:
-        return "you recorded the episode lengths info['episode']['l']; the return is info['episode']['r']"
+        return Hint("the callback records how long the episodes lasted, not what they earned",
+                    "you recorded the episode lengths info['episode']['l']",
+                    "the return is info['episode']['r']: append float(info['episode']['r'])")
     first_env = [c[0] for c in script if c[0] is not None]
     if len(script[0]) > 1 and mine[: len(first_env)] == first_env and len(mine) < n:
-        return ("episodes of some envs are missing: self.locals['infos'] is a list with one dict per env; "
-                "look at every one of them")
-    return (f"self.returns {where} is {mine[:8]}, expected {want['returns'][:8]}: append "
-            "info['episode']['r'] for every info that has an 'episode' key")
+        return Hint("episodes of some envs are missing: with several envs, each env reports its own episodes",
+                    "you read only the first env's info: self.locals['infos'] is a list with one dict per env",
+                    "loop over every dict of self.locals['infos'] (for info in self.locals['infos']: ...)")
+    return Hint("the returns recorded are not those of the episodes that ended",
+                f"self.returns {where} is {mine[:8]}, expected {want['returns'][:8]}",
+                "append info['episode']['r'] for every info that has an 'episode' key")
 
 
 def _stopping_hint(cls: Callable[..., Any], got: dict[str, Any], want: dict[str, Any], script: Script,
-                   threshold: float, window: int, where: str) -> str | None:
+                   threshold: float, window: int, where: str) -> Hint | None:
     """None if ``cls`` stopped when the reference did; else the slip of the stopping rule it made, or when."""
     flags, right = [bool(x) for x in got["flags"]], [bool(x) for x in want["flags"]]
     stopped = len(flags) if not flags[-1] else None
-    otherwise = (f"training {'stopped at call ' + str(stopped) if stopped else 'did not stop'} {where}; it should "
-                 f"stop at call {len(right)}, the first time the mean of the last {window} returns is >= "
-                 f"{threshold:g}")
-    return diagnose_behaviour(flags, right, _stop_slips(cls, script, threshold, window), otherwise)
+    otherwise = Hint("training stops at another moment than the criterion says, in a way none of the usual slips "
+                     "explains: reread when the callback should stop",
+                     f"training {'stopped at call ' + str(stopped) if stopped else 'did not stop'} {where}; it should "
+                     f"stop at call {len(right)}, the first time the mean of the last {window} returns is >= "
+                     f"{threshold:g}", _FLAG_FIX)
+    result = diagnose_behaviour(flags, right, _stop_slips(cls, script, threshold, window), otherwise)
+    return result if result is None or isinstance(result, Hint) else otherwise
 
 
 def _stop_slips(cls: Callable[..., Any], script: Script, threshold: float,
-                window: int) -> Iterator[tuple[str, list[bool] | None]]:
+                window: int) -> Iterator[tuple[Hint, list[bool] | None]]:
     """Each slip of ``_STOP_SLIPS`` that stops as ``cls`` does on every stopping script, with its flags on ``script``.
 
     Run when first needed, after the answer is found to stop at the wrong call.
@@ -510,24 +614,47 @@ def _stop_variant(*, window_mean: bool = True, full_window: str = ">=", ge: bool
     return Variant
 
 
-_STOP_SLIPS: list[tuple[type[BaseCallback], str]] = [
-    (_stop_variant(swapped=True), "_on_step returns True to keep training and False to stop (are they swapped?)"),
-    (_stop_variant(full_window="none"), "it stopped before `window` episodes had finished: wait until the last "
-                                        "`window` returns exist (len(self.returns) >= self.window)"),
-    (_stop_variant(divide_by_window=True), "it stopped before `window` episodes had finished: sum(last returns) / "
-                                           "window is not yet a mean of `window` returns; wait until "
-                                           "len(self.returns) >= self.window"),
-    (_stop_variant(full_window=">"), "it waited for one episode more than `window`: stop as soon as `window` "
-                                     "episodes have ended (len(self.returns) >= self.window, not >)"),
-    (_stop_variant(window_mean=False), "the mean should be over the last `window` episodes only "
-                                       "(self.returns[-self.window:]), not over every episode so far"),
-    (_stop_variant(last=-1), "the mean is over the last window - 1 returns: self.returns[-self.window:] holds the "
-                             "last `window`"),
-    (_stop_variant(last=1), "the mean is over the last window + 1 returns: self.returns[-self.window:] holds the "
-                            "last `window`"),
-    (_stop_variant(ge=False), "reaching the threshold counts: stop when the mean is >= threshold (you used >)"),
-    (_stop_variant(late=True), "it stopped one step late: you tested the mean before recording this step's "
-                               "episodes; append them first, then test"),
+_STOP_SLIPS: list[tuple[type[BaseCallback], Hint]] = [
+    (_stop_variant(swapped=True),
+     Hint("the callback's answer to whether training goes on means the opposite of what SB3 reads",
+          "True and False are swapped in _on_step's return",
+          "_on_step returns True to keep training and False to stop (are they swapped?)")),
+    (_stop_variant(full_window="none"),
+     Hint("training stops before as many episodes as the window asks for have finished: a mean of fewer episodes is "
+          "not yet the criterion",
+          "it stopped before `window` episodes had finished: the mean is tested while len(self.returns) < self.window",
+          "wait until the last `window` returns exist (len(self.returns) >= self.window)")),
+    (_stop_variant(divide_by_window=True),
+     Hint("before the window is full, the callback divides the few returns it has by the window size and stops on "
+          "that number, which is not yet a mean over the window",
+          "it stopped before `window` episodes had finished: sum(last returns) / window is not yet a mean of "
+          "`window` returns",
+          "wait until len(self.returns) >= self.window, then take np.mean(self.returns[-self.window:])")),
+    (_stop_variant(full_window=">"),
+     Hint("training stops one episode later than the criterion says: a full window is enough",
+          "it waited for one episode more than `window` (len(self.returns) > self.window)",
+          "stop as soon as `window` episodes have ended (len(self.returns) >= self.window, not >)")),
+    (_stop_variant(window_mean=False),
+     Hint("the stopping rule averages every episode so far, not the last few: the early, poor episodes hold it back",
+          "the mean is over self.returns, all of it",
+          "the mean should be over the last `window` episodes only (self.returns[-self.window:]), not over every "
+          "episode so far")),
+    (_stop_variant(last=-1),
+     Hint("the stopping rule averages one episode fewer than the window holds",
+          "the mean is over the last window - 1 returns",
+          "self.returns[-self.window:] holds the last `window`")),
+    (_stop_variant(last=1),
+     Hint("the stopping rule averages one episode more than the window holds",
+          "the mean is over the last window + 1 returns",
+          "self.returns[-self.window:] holds the last `window`")),
+    (_stop_variant(ge=False),
+     Hint("a mean exactly at the threshold does not stop training, though reaching the threshold is the criterion",
+          "the comparison of the mean with the threshold is strict (you used >)",
+          "reaching the threshold counts: stop when the mean is >= threshold")),
+    (_stop_variant(late=True),
+     Hint("training stops one step late: the decision is taken before this step's episodes are recorded",
+          "it stopped one step late: you tested the mean before the loop that records this step's episodes",
+          "append them first, then test")),
 ]
 
 
@@ -556,7 +683,7 @@ _STOP_SCRIPTS: list[tuple[Script, float, int, str]] = [
 def _stop_case(index: int) -> Case:
     script, threshold, window, where = _STOP_SCRIPTS[index]
 
-    def case(cls: Callable[..., Any]) -> str | None:
+    def case(cls: Callable[..., Any]) -> Hint | None:
         return _check_callback(cls, script, threshold, window, where)
 
     case.__doc__ = f"stopping {where}"
@@ -564,19 +691,19 @@ def _stop_case(index: int) -> Case:
     return case
 
 
-def case_records_episodes(cls: Callable[..., Any]) -> str | None:
+def case_records_episodes(cls: Callable[..., Any]) -> Hint | None:
     """One env, three episodes, never reaching the threshold: what is recorded."""
     ends = {(3, 0): 20.5, (7, 0): 31.0, (11, 0): 44.5}
     return _check_callback(cls, _script(1, 14, ends), threshold=1000.0, window=2, where="with one env")
 
 
-def case_keeps_going_below_threshold(cls: Callable[..., Any]) -> str | None:
+def case_keeps_going_below_threshold(cls: Callable[..., Any]) -> Hint | None:
     """No episode ends in the first steps: training must go on."""
     ends = {(5, 0): 12.5}
     return _check_callback(cls, _script(1, 8, ends), threshold=100.0, window=1, where="before any episode ended")
 
 
-def case_several_envs(cls: Callable[..., Any]) -> str | None:
+def case_several_envs(cls: Callable[..., Any]) -> Hint | None:
     """Three envs; episodes end in env 1 and 2, twice on the same step."""
     ends = {(2, 1): 15.5, (4, 0): 22.0, (4, 2): 18.5, (6, 2): 30.5, (9, 1): 40.0}
     return _check_callback(cls, _script(3, 11, ends), threshold=1000.0, window=3, where="with 3 envs")
