@@ -206,3 +206,109 @@ def test_time_to_solve_marks_each_unsolved_seed_at_its_own_budget():
     assert "own budget" in fig.get_suptitle()
     with pytest.raises(ValueError, match="field"):
         nb05.budget_of(results["ppo_default"][0], "steps")
+
+
+def test_claims_evidence_gives_evidence_not_the_verdict():
+    """The verdict on each claim is the written question's: the printed evidence holds no "not tested" or
+    "supported"."""
+    ppo = [fake_run([0, 25, 50, 100], [20, 100, 480, 500], total=100)] * 2
+    sac = [fake_run([0, 10, 25], [20, 300, 450], seconds=[0, 50, 125], total=25)] * 2
+    text = " ".join(nb05.claims_evidence({"ppo_default": ppo, "sac_default": sac})).lower()
+    for verdict in ("not tested", "cannot be observed", "supported", "contradict"):
+        assert verdict not in text, verdict
+
+
+def test_settings_table_says_how_many_seeds_then_which(monkeypatch):
+    monkeypatch.setenv("PG_MODE", "fast")
+    rows = [r for r in nb05.table_settings() if r["setting"] == "seeds (this study)"]
+    assert rows[0]["default"] == "1 seed: 5"
+    assert nb05.seed_list((5, 6, 7, 8, 9)) == "5 seeds: 5, 6, 7, 8, 9"
+
+
+def test_sb3_job_without_overrides_keeps_its_key_and_with_them_resolves_them():
+    plain = nb05.SB3Job("ppo", "default", 1000, 500)
+    assert "overrides" not in plain.to_dict()
+    changed = nb05.SB3Job("ppo", "default", 1000, 500, overrides=(("n_steps", 256),))
+    assert changed.to_dict()["config"]["n_steps"] == 256 and plain.to_dict()["config"]["n_steps"] == 2048
+    assert changed.to_dict() != plain.to_dict()
+
+
+def test_experiment_rejects_a_default_value_and_an_unknown_setting():
+    with pytest.raises(ValueError, match="default"):
+        nb05.Experiment("ppo", "n_steps", 2048)
+    with pytest.raises(ValueError, match="unknown"):
+        nb05.Experiment("ppo", "n_step", 256)
+    assert nb05.Experiment("sac", "tau", 0.02).label == "SAC, tau = 0.02"
+
+
+def test_experiment_seeds_are_fresh_for_sb3(monkeypatch):
+    from helpers.sb3.settings import TUNING
+
+    tuned_on = {s for t in TUNING.values() for s in t.seeds}
+    for mode in ("fast", "full"):
+        monkeypatch.setenv("PG_MODE", mode)
+        assert not set(nb05.EXPERIMENT_SEEDS) & (tuned_on | set(nb05.default_budget().sb3_seeds))
+
+
+@pytest.mark.parametrize("diffs, p", [([1.0, 2.0], 0.5), ([3.0, -1.0], 1.0), ([1.0, 2.0, 3.0, 4.0, 5.0], 2 / 32),
+                                      ([0.0, 0.0], 1.0), ([-2.0, -1.0, -3.0], 0.25)])
+def test_sign_flip_p_is_exact(diffs, p):
+    assert nb05.sign_flip_p(diffs) == pytest.approx(p)
+
+
+def test_sign_flip_p_rejects_bad_input():
+    for bad in ([], [1.0, float("nan")], [[1.0, 2.0]]):
+        with pytest.raises(ValueError):
+            nb05.sign_flip_p(bad)
+
+
+def test_experiment_rows_pair_by_seed():
+    exp = nb05.Experiment("ppo", "n_steps", 256)
+
+    def runs(tests):
+        out = []
+        for seed, t in zip((3, 4), tests, strict=True):
+            r = fake_run([0, 10], [0, 100], test=t)
+            out.append(TrainResult(**{**r.__dict__, "extras": {"seed": seed}}))
+        return out
+
+    rows = nb05.experiment_rows(runs([100.0, 300.0]), runs([150.0, 250.0]), exp)
+    assert [r["difference"] for r in rows[:2]] == [50.0, -50.0]
+    assert rows[-1]["seeds ahead"] == "1/2" and rows[-1]["sign-flip p"] == 1.0
+    with pytest.raises(ValueError, match="same seeds"):
+        nb05.experiment_rows(runs([1.0, 2.0]), runs([1.0, 2.0])[::-1], exp)
+
+
+def test_course_marks_beyond_a_short_run_are_noted_not_drawn():
+    short = [fake_run([0, 1000, 2048], [20, 40, 60], total=2048)] * 2
+    fig = nb05.curves_figure({"ppo_default": short}, ["ppo_default"], "steps", "t", course=True)
+    ax = fig.axes[0]
+    assert ax.get_xlim()[1] < 3000
+    assert any("beyond this run" in t.get_text() for t in ax.texts)
+    long = [fake_run([0, 40_000, 81_920], [20, 300, 500], total=81_920)] * 2
+    ax = nb05.curves_figure({"ppo_default": long}, ["ppo_default"], "steps", "t", course=True).axes[0]
+    assert ax.get_xlim()[1] >= 100_000 and not any("beyond this run" in t.get_text() for t in ax.texts)
+
+
+def test_legend_of_the_curves_sits_outside_the_axes():
+    runs = [fake_run([0, 10, 20], [0, 480, 490])] * 2
+    fig = nb05.curves_figure({"ppo_default": runs}, ["ppo_default"], "seconds", "t")
+    fig.canvas.draw()
+    legend, axes = fig.axes[0].get_legend().get_window_extent(), fig.axes[0].get_window_extent()
+    assert legend.x0 >= axes.x1
+
+
+def test_time_to_solve_tick_labels_do_not_overlap():
+    """Neighbouring tick labels, slanted and parallel, lie further apart across their direction than a line is high."""
+    runs = [fake_run([0, 10, 20], [0, 480, 490])] * 2
+    fig = nb05.time_to_solve_figure({k: runs for k in nb05.METHODS})
+    fig.canvas.draw()
+    for ax in fig.axes:
+        labels = [t for t in ax.get_xticklabels() if t.get_text()]
+        assert len(labels) == len(nb05.METHODS) and all("\n" not in t.get_text() for t in labels)
+        angle = np.radians(labels[0].get_rotation())
+        across = np.array([-np.sin(angle), np.cos(angle)])
+        anchors = [ax.transData.transform((x, 0))[0] for x in ax.get_xticks()]
+        line_height = labels[0].get_fontsize() * fig.dpi / 72 * 1.2
+        gaps = [abs((b - a) * across[0]) for a, b in zip(anchors, anchors[1:], strict=False)]
+        assert min(gaps) > line_height, (min(gaps), line_height)

@@ -82,11 +82,11 @@ METHODS: dict[str, str] = {
 """Every method of the comparison, with its label in figures and tables."""
 
 SHORT: dict[str, str] = {
-    "ac": "actor-critic", "reinforce_b20": "REINFORCE\nb = 20", "reinforce_value": "REINFORCE\nlearned V(s)",
-    "reinforce_ac": "REINFORCE\nAC's settings", "ppo_default": "PPO\ndefaults", "ppo_tuned": "PPO\ntuned",
-    "sac_default": "SAC\ndefaults", "sac_tuned": "SAC tuned\n(3-step)",
+    "ac": "actor-critic", "reinforce_b20": "REINFORCE, b = 20", "reinforce_value": "REINFORCE, V(s)",
+    "reinforce_ac": "REINFORCE, AC's settings", "ppo_default": "PPO defaults", "ppo_tuned": "PPO tuned",
+    "sac_default": "SAC defaults", "sac_tuned": "SAC tuned (3-step)",
 }
-"""Labels under the ticks of the time-to-solve figure."""
+"""Labels under the ticks of the time-to-solve figure (slanted, one line each)."""
 
 
 def style_index(key: str) -> int:
@@ -219,10 +219,17 @@ class SB3Job:
     """Episodes of the final test (the course: 100)."""
     eval_envs: int = sb3_module.EVAL_ENVS
     """Copies of the env an evaluation runs on at once (it decides the episodes' start states)."""
+    overrides: tuple[tuple[str, Any], ...] = ()
+    """Fields of the config changed from ``settings`` (section 11's experiment), as (name, value) pairs."""
+
+    def config(self) -> sb3_module.Config:
+        return sb3_module.get_config(self.algo, self.settings, dict(self.overrides))  # type: ignore[arg-type]
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        d["config"] = dataclasses.asdict(sb3_module.get_config(self.algo, self.settings))  # type: ignore[arg-type]
+        if not self.overrides:  # the comparison's jobs keep the cache key they always had
+            del d["overrides"]
+        d["config"] = dataclasses.asdict(self.config())
         return d
 
 
@@ -231,7 +238,7 @@ def train_sb3(job: SB3Job, seed: int) -> TrainResult:
     return sb3_module.train(
         job.algo, job.settings, seed=seed, total_timesteps=job.total_timesteps,  # type: ignore[arg-type]
         eval_every=job.eval_every, n_eval_episodes=job.n_eval_episodes, n_test_episodes=job.n_test_episodes,
-        eval_envs=job.eval_envs,
+        eval_envs=job.eval_envs, overrides=dict(job.overrides) or None,
     )
 
 
@@ -293,11 +300,15 @@ def reinforce(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]
     return dict(zip(jobs, res, strict=True))
 
 
-def sb3(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
-    """PPO and SAC, SB3 defaults and tuned: {"ppo_default", "ppo_tuned", "sac_default", "sac_tuned"}."""
+def sb3(b: Budget | None = None, progress: bool = True, keys: Sequence[str] | None = None) -> dict[str, Runs]:
+    """PPO and SAC, SB3 defaults and tuned: {"ppo_default", "ppo_tuned", "sac_default", "sac_tuned"}, or the
+    ``keys`` among them (so that a notebook cell trains only some)."""
     b = b or default_budget()
+    unknown = sorted(set(keys or ()) - set(SB3_METHODS))
+    if unknown:
+        raise ValueError(f"unknown SB3 method(s) {unknown}; the methods are {list(SB3_METHODS)}")
     jobs = {k: SB3Job(algo, settings, b.sb3_steps[k], b.sb3_eval_every[k], n_test_episodes=b.test_episodes)
-            for k, (algo, settings) in SB3_METHODS.items()}
+            for k, (algo, settings) in SB3_METHODS.items() if keys is None or k in keys}
     res = run(train_sb3, list(jobs.values()), seeds=list(b.sb3_seeds), name=CACHE_NAME, progress=progress,
               parse=TrainResult.from_dict)
     return dict(zip(jobs, res, strict=True))
@@ -426,6 +437,12 @@ def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str,
     return rows
 
 
+def test_means(results: Mapping[str, Runs]) -> dict[str, float]:
+    """Each method's mean test reward over its seeds, keyed by its label (the ``method`` column of the tables), for
+    ``helpers.plotting.fast_vs_full``."""
+    return {METHODS.get(k, k): float(np.mean([r.test_return for r in runs])) for k, runs in _ordered(results).items()}
+
+
 def median_iqr(values: Sequence[float]) -> str:
     """"median [25th percentile, 75th percentile]" over the seeds, as the curves draw them; "n/a" if any is NaN."""
     v = np.asarray(values, dtype=float)
@@ -478,14 +495,15 @@ def _at(runs: Runs, point: float, x: str = "steps") -> str:
 
 
 def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
-    """The course report's two claims about PPO and SAC (SB3 defaults), checked on these runs, one line each.
+    """The evidence these runs hold on the course report's two claims about PPO and SAC (SB3 defaults), one line each.
 
     1. "SAC is faster at first, PPO catches up after about 50k steps";
     2. "given enough time SAC would yield a better mean return".
     Evaluation returns (10 deterministic episodes) are median [interquartile range]
     over seeds, as the curves and ``returns_at_rows`` give them; the final test
     reward (100 episodes), the claim being about a mean, is mean ± std with the
-    median [IQR] beside it; all computed from ``results``.
+    median [IQR] beside it; all computed from ``results``. Evidence only: whether it supports a claim, contradicts
+    it or cannot test it is the notebook's written question.
     """
     results = results if results is not None else sb3(progress=False)
     ppo, sac = results["ppo_default"], results["sac_default"]
@@ -495,12 +513,12 @@ def claims_evidence(results: Mapping[str, Runs] | None = None) -> list[str]:
              "defaults): " + "; ".join(f"{p:,} steps: SAC {_at(sac, p)} vs PPO {_at(ppo, p)}" for p in early) + "."]
     catch = catch_up_step(sac, ppo)
     level = float(np.median(curve(sac, "steps")[1], 0)[-1])
+    ppo_end = min(r.steps for r in ppo)
     lines.append(
-        f"**Claim 1b, PPO catches up after about 50k steps**: *not tested by these runs.* SAC's defaults stop at "
-        f"{sac_end:,} steps, so a crossover after 50k steps cannot be observed. What the runs do show: SAC's median "
-        f"return at the end of its budget is {level:.0f}, and PPO's median curve first reaches that level at "
-        + (f"{catch:,.0f} steps" if catch is not None else f"no point of its {min(r.steps for r in ppo):,} "
-           "steps") + " (a level SAC might have left behind had it trained on).")
+        f"**Claim 1b, PPO catches up after about 50k steps**: SAC's defaults trained for {sac_end:,} env steps, "
+        f"PPO's for {ppo_end:,}. SAC's median evaluation return at the end of its budget is {level:.0f}; PPO's "
+        "median curve first reaches that level at "
+        + (f"{catch:,.0f} steps." if catch is not None else f"no point of its {ppo_end:,} steps."))
     t_ppo, t_sac = [r.test_return for r in ppo], [r.test_return for r in sac]
     s_ppo, s_sac = _mean_sd([r.seconds for r in ppo]), _mean_sd([r.seconds for r in sac])
     sac_seconds = s_sac[0]
@@ -522,20 +540,38 @@ def _solved_line(ax: Axes) -> None:
     ax.text(ax.get_xlim()[0], SOLVED_RETURN + 6, " solved (475)", fontsize=7, color="0.3", va="bottom")
 
 
+COURSE_MARKS_REACH = 1.3
+"""The course's marks are drawn where they lie within this factor of the longest run's env steps; the others are
+named in a note, so that a short run's curves are not squeezed into a corner by marks far beyond them."""
+
+
+def _course_marks(ax: Axes, run_end: float) -> None:
+    """The course reports' PPO and SAC results within reach of ``run_end`` env steps, and a note on the others."""
+    beyond = sorted({st for _, st, _, _ in COURSE_SB3 if st > COURSE_MARKS_REACH * run_end})
+    for algo, marker, dx in (("ppo", "x", -0.0075), ("sac", "^", 0.0075)):
+        pts = [(st, m, sd) for a, st, m, sd in COURSE_SB3 if a == algo and st not in beyond]
+        if pts:
+            ax.errorbar([st + dx * run_end for st, _, _ in pts], [m for _, m, _ in pts],
+                        yerr=[sd for _, _, sd in pts], fmt=marker, color="0.35", mfc="none", ms=6, capsize=3, lw=1,
+                        label=f"course reports, {algo.upper()}: one run each (± over test episodes)")
+    if beyond:
+        ax.set_xlim(0, run_end * 1.02)
+        ax.text(0.99, 0.98, "course reports at " + ", ".join(f"{st // 1000}k" for st in beyond) + " env steps lie "
+                f"beyond this run's {run_end:,.0f}: not drawn", transform=ax.transAxes, ha="right", va="top",
+                fontsize=7, color="0.3")
+
+
 def curves_figure(results: Mapping[str, Runs], keys: Sequence[str], x: str, title: str,
                   course: bool = False) -> Figure:
     """Evaluation return (median and interquartile band over seeds, each seed thin) of ``keys`` against env steps
-    or seconds: the statistics of ``returns_at_rows``."""
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    or seconds: the statistics of ``returns_at_rows``. With ``course``, the course reports' results against env
+    steps, those within reach of the runs (``COURSE_MARKS_REACH``). The legend sits to the right of the axes."""
+    fig, ax = plt.subplots(figsize=(10.5, 4.2))
     for k in keys:
         grid, ys = curve(results[k], x)
         plotting.band(ax, grid, ys, METHODS.get(k, k), style_index(k), centre="median")
     if course and x == "steps":
-        for algo, marker, dx in (("ppo", "x", -600), ("sac", "^", 600)):
-            pts = [(st, m, sd) for a, st, m, sd in COURSE_SB3 if a == algo]
-            ax.errorbar([st + dx for st, _, _ in pts], [m for _, m, _ in pts], yerr=[sd for _, _, sd in pts],
-                        fmt=marker, color="0.35", mfc="none", ms=6, capsize=3, lw=1,
-                        label=f"course reports, {algo.upper()}: one run each (± over test episodes)")
+        _course_marks(ax, max(float(_evaluations(r).steps[-1]) for k in keys for r in results[k]))
     if x == "seconds":
         ax.set_xscale("log")
         ax.set_xlim(left=0.5)
@@ -543,7 +579,7 @@ def curves_figure(results: Mapping[str, Runs], keys: Sequence[str], x: str, titl
            ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)", ylim=plotting.RETURN_YLIM,
            title=title)
     _solved_line(ax)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     return fig
 
@@ -617,7 +653,7 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     """
     results = _ordered(results if results is not None else all_methods(progress=False))
     keys = list(results)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.4))
     for ax, (field, unit) in zip(axes, (("solved_step", "env steps"), ("solved_seconds", "training seconds")),
                                  strict=True):
         labels = []
@@ -635,11 +671,12 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
             km = time_to_475(runs, field)["median"]
             if km is not None:
                 ax.plot([i - 0.3, i + 0.3], [km] * 2, color=s["color"], lw=2)
-            labels.append(f"{SHORT.get(k, k)}\n{len(got)}/{len(runs)} seeds")
+            labels.append(f"{SHORT.get(k, k)} ({len(got)}/{len(runs)})")
         ax.set_yscale("log")
         top = max(budget_of(r, field) for runs in results.values() for r in runs)
         ax.set_ylim(top=top * 2.5)
-        ax.set_xticks(range(len(keys)), labels, fontsize=7)
+        ax.set_xticks(range(len(keys)), labels, fontsize=7, rotation=35, ha="right", rotation_mode="anchor")
+        ax.set_xlabel("method (seeds that reached 475 / seeds)", fontsize=8)
         ax.set(ylabel=f"{unit} to a mean return of 475 (log scale)", title=f"{unit} to solve, per seed")
         ax.title.set_fontsize(9)
     fig.suptitle("open marker with an arrow up: not reached, drawn at that run's own budget (> budget); "
@@ -696,11 +733,16 @@ def table_settings() -> list[dict[str, Any]]:
                      "tuned": f"{te:,}", "changed": "*" if de != te else "",
                      "meaning": f"env steps between evaluations ({EVAL_EPISODES} deterministic episodes)"})
         tuned_on = ", ".join(map(str, sb3_module.settings.TUNING[algo].seeds))
-        scored = ", ".join(map(str, b.sb3_seeds))
+        scored = seed_list(b.sb3_seeds)
         rows.append({"algo": algo.upper(), "setting": "seeds (this study)", "default": scored, "tuned": scored,
                      "changed": "", "meaning": f"seeds scored here; the tuned settings were chosen on seeds "
                                                f"{tuned_on}, none of them scored"})
     return rows
+
+
+def seed_list(seeds_: Sequence[int]) -> str:
+    """"1 seed: 5", "5 seeds: 5, 6, 7, 8, 9": how many, then which (a bare "5" reads as a count)."""
+    return f"{len(seeds_)} seed{'s' if len(seeds_) != 1 else ''}: {', '.join(map(str, seeds_))}"
 
 
 def table_truncation() -> list[dict[str, Any]]:
@@ -711,6 +753,110 @@ def table_truncation() -> list[dict[str, Any]]:
 def table_claims() -> list[dict[str, Any]]:
     """Evaluation return of PPO and SAC at fixed env steps and at fixed training seconds (median [IQR] over seeds)."""
     return returns_at_rows()
+
+
+# ------------------------------------------------------------- your own experiment
+EXPERIMENT_SEEDS = (3, 4)
+"""Seeds of the student's experiment (section 11): no PPO or SAC run of this notebook used them (the comparison:
+5-9), and the tuned settings were not chosen on them (``helpers.sb3.settings.TUNING``: 0-2). The same in both modes:
+only the budget changes."""
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One setting of SB3's defaults changed: PPO's or SAC's ``setting`` (a field of ``PPOConfig``/``SACConfig``)
+    set to ``value``, against the same algorithm's defaults on the same seeds (``EXPERIMENT_SEEDS``)."""
+
+    algo: str
+    """"ppo" or "sac"."""
+    setting: str
+    """The field of ``helpers.sb3.PPOConfig`` (or ``SACConfig``) to change, e.g. "n_steps"."""
+    value: Any
+    """Its new value (validated by the config: a bad one raises a ValueError that says why)."""
+
+    def __post_init__(self) -> None:
+        default = sb3_module.get_config(self.algo, "default")  # type: ignore[arg-type]
+        changed = sb3_module.get_config(self.algo, "default", {self.setting: self.value})  # type: ignore[arg-type]
+        if changed == default:
+            raise ValueError(f"{self.setting} = {self.value!r} is SB3's default for {self.algo.upper()}: choose "
+                             "another value, or another setting")
+
+    @property
+    def label(self) -> str:
+        return f"{self.algo.upper()}, {self.setting} = {self.value!r}"
+
+    @property
+    def default_label(self) -> str:
+        return f"{self.algo.upper()}, SB3 defaults"
+
+
+WORKED_EXPERIMENT = Experiment("ppo", "n_steps", 256)
+"""The solved notebook's worked example: PPO with rollouts of 256 env steps instead of SB3's 2048."""
+
+
+def experiment_steps(algo: str) -> int:
+    """Env steps per run of the experiment: fast, a few updates (PPO: three rollouts of SB3's default 2048 steps;
+    SAC, about 25 times dearer per step, 500); full, PPO 30k (where the comparison's defaults are mid-way), SAC 15k."""
+    steps = {"ppo": budget(fast=6_144, full=30_000), "sac": budget(fast=500, full=15_000)}
+    if algo not in steps:
+        raise ValueError(f"algo must be 'ppo' or 'sac', got {algo!r}")
+    return steps[algo]
+
+
+def experiment_runs(exp: Experiment, changed: bool = True, progress: bool = True) -> Runs:
+    """``exp``'s changed setting (``changed``) or the same algorithm's defaults, on ``EXPERIMENT_SEEDS``.
+
+    Each run is evaluated at its start and at its end only (the experiment compares the final test: 100 episodes in
+    full mode, 20 in fast mode), through the cached runner.
+    """
+    steps = experiment_steps(exp.algo)
+    overrides = ((exp.setting, exp.value),) if changed else ()
+    job = SB3Job(exp.algo, "default", steps, steps, n_test_episodes=default_budget().test_episodes,
+                 overrides=overrides)
+    return run(train_sb3, [job], seeds=list(EXPERIMENT_SEEDS), name=CACHE_NAME, progress=progress,
+               parse=TrainResult.from_dict)[0]
+
+
+def sign_flip_p(differences: Sequence[float]) -> float:
+    """The exact two-sided sign-flip (paired permutation) p-value of the mean of ``differences``.
+
+    Under "the setting changes nothing", each seed's difference is as likely to have either sign: the p-value is
+    the share of the ``2^n`` sign patterns whose mean is at least as far from 0 as the observed one. With n seeds it
+    is never below ``2 / 2^n`` (0.5 at n = 2, 0.0625 at n = 5).
+    """
+    d = np.asarray(differences, dtype=float)
+    if d.ndim != 1 or d.size == 0 or not np.all(np.isfinite(d)):
+        raise ValueError(f"differences must be a non-empty 1-d list of finite numbers, got {differences!r}")
+    signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * d.size)).reshape(d.size, -1).T
+    observed = abs(d.mean())
+    return float(np.mean(np.abs((signs * d).mean(axis=1)) >= observed - 1e-9))
+
+
+def experiment_rows(defaults: Runs, changed: Runs, exp: Experiment) -> list[dict[str, Any]]:
+    """Per seed: the final test reward of the defaults and of the change, and their difference (paired by seed);
+    then one row over the seeds: the medians, the mean difference, on how many seeds the change is ahead, and the
+    exact sign-flip p-value (``sign_flip_p``)."""
+    if [r.extras["seed"] for r in defaults] != [r.extras["seed"] for r in changed]:
+        raise ValueError("the two arms must have run on the same seeds, in the same order, to be paired")
+    a, b = [r.test_return for r in defaults], [r.test_return for r in changed]
+    diff = [y - x for x, y in zip(a, b, strict=True)]
+    rows: list[dict[str, Any]] = [
+        {"seed": str(r.extras["seed"]), exp.default_label: round(x, 1), exp.label: round(y, 1),
+         "difference": round(d, 1)}
+        for r, x, y, d in zip(defaults, a, b, diff, strict=True)]
+    ahead = sum(d > 0 for d in diff)
+    rows.append({"seed": f"all {len(diff)} (median; mean difference)", exp.default_label: round(float(np.median(a)), 1),
+                 exp.label: round(float(np.median(b)), 1), "difference": round(float(np.mean(diff)), 1),
+                 "seeds ahead": f"{ahead}/{len(diff)}", "sign-flip p": round(sign_flip_p(diff), 4),
+                 "env steps": int(np.mean([r.steps for r in changed]))})
+    return rows
+
+
+def table_experiment() -> list[dict[str, Any]]:
+    """The worked example of section 11 (``WORKED_EXPERIMENT``) against PPO's defaults, paired by seed."""
+    exp = WORKED_EXPERIMENT
+    return experiment_rows(experiment_runs(exp, changed=False, progress=False), experiment_runs(exp, progress=False),
+                           exp)
 
 
 FIGURES: dict[str, Callable[[], Figure]] = {
@@ -726,5 +872,6 @@ TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "05_settings": table_settings,
     "05_claims": table_claims,
     "05_truncation": table_truncation,
+    "05_experiment": table_experiment,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
