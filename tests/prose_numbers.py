@@ -118,20 +118,20 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
     ],
     "05": [
         (ENV, ["12 degrees", "at step 500 is worth 1", "is 1 after the time limit", "0 after a fall",
-               "500-step", "step 500", "step 100", "up to 500 noisy rewards", "capped at 500"]),
+               "500-step", "step 500", "step 100", "every reward is 1", "up to 500 steps later", "capped at 500"]),
         ("SB3's default SAC networks (05_settings: net_arch)", ["three 256-256 networks"]),
         (COURSE + " (the template's REINFORCE, and the course's SAC budget)",
          ["(4-64-1 network", "SAC for 25k steps", "about 50k steps",
           "at 25k: SAC 431 ± 48, PPO 168 ± 65", "reported 434 ± 53 and 499 ± 5"]),
         ("the threshold of \"solved\" (helpers/sb3, the studies of nb05)",
          ["reach 475", "reaches 475", "reached 475", "reaching 475", "475 after", "return of 475", "steps to 475",
-          "seconds to 475", "To 475", "below 475", "Times to 475", "seeds at 475"]),
+          "seconds to 475", "To 475", "below 475", "Times to 475", "times to 475", "seeds at 475", "at 475 or more"]),
         (BUDGET + " (helpers/studies/nb05.py, helpers.sb3.SETTINGS)",
          ["5 seeds x 100k env steps", "Every 2,500 env steps", "(4 envs)", "(full mode: 5 seeds", "5 seeds of 15k",
           "on all 5 seeds", "all 5 seeds", "all 5 PPO seeds", "(5 seeds per method", "5 seeds: enough",
           "at 5k steps", "at 10k", "over the 5 seeds",
           "from 5k steps", "after 30 s of", "after 50k steps", "between 30k and 50k steps",
-          "at 50k", "to 50k steps", "on 3 seeds of 5",
+          "at 50k", "to 50k steps", "before 50k steps", "on 3 seeds of 5",
           "starting at 1", "this 2-core machine", "32 steps", "batch of 32", "10 episodes",
           "10 copies", "10 deterministic episodes", "(100 deterministic episodes", "1000 episodes"]),
         ("the seeds the tuned settings were chosen on (helpers.sb3.settings.TUNING) and the seeds scored "
@@ -144,6 +144,10 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         ("the exact two-sided Mann-Whitney p-value of five seeds against five that do not overlap: 2 of the "
          "C(10, 5) = 252 ways to split ten seeds are that extreme (helpers.stats.superiority computes it)",
          ["p-value of 2/252"]),
+        ("the seeds of section 11's experiment (helpers/studies/nb05.py: EXPERIMENT_SEEDS) and the points of the "
+         "rubrics (nbgrader's points of each answer cell)", ["seed 3:", "seed 4:", "on seed 3", "on seed 4",
+                                                              "(1 point)", "(2 points)", "(3 points)", "(4 points)",
+                                                              "1 point:"]),
     ],
     README: [
         ("the supported Pythons (pyproject.toml; tests/test_repo.py checks them)",

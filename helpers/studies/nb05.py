@@ -24,6 +24,12 @@ training, the course's test: 100 deterministic episodes.
   The tuned settings were chosen on seeds 0-2 (``helpers.sb3.settings.TUNING``),
   so every SB3 run here, defaults and tuned alike, is scored on seeds 5-9.
 
+* ``experiment_runs``: section 11's experiment of the student's own, one SB3
+  setting changed from SB3's defaults (``Experiment``) against those defaults on
+  the same fresh seeds (``EXPERIMENT_SEEDS``), paired by seed
+  (``experiment_rows``, ``sign_flip_p``); its worked example is the table
+  ``05_experiment``.
+
 Budgets (``helpers.config.budget``): full mode 5 seeds each; actor-critic
 100k env steps, REINFORCE 1000 episodes (the course's; the actor-critic's arm:
 100k env steps), PPO 80k (defaults)
@@ -140,12 +146,13 @@ class Budget:
 
 
 def default_budget() -> Budget:
-    """Full: 5 seeds (SB3: 5-9), the budgets of the module docstring. Fast: 2 seeds (SB3: seed 5), tiny budgets."""
+    """Full: 5 seeds (SB3: 5-9), the budgets of the module docstring. Fast: 2 seeds (SB3: seed 5), tiny budgets
+    (SAC: a few hundred gradient steps, its cost per env step being about 25 times PPO's), a smoke test."""
     return budget(
         fast=Budget(
             seeds=(0, 1), sb3_seeds=(5,), ac_steps=10_000, reinforce_episodes=100,
-            sb3_steps={"sac_default": 300, "sac_tuned": 1500, "ppo_default": 2048, "ppo_tuned": 2048},
-            sb3_eval_every={"sac_default": 150, "sac_tuned": 500, "ppo_default": 2048, "ppo_tuned": 1024},
+            sb3_steps={"sac_default": 150, "sac_tuned": 1200, "ppo_default": 2048, "ppo_tuned": 2048},
+            sb3_eval_every={"sac_default": 75, "sac_tuned": 400, "ppo_default": 2048, "ppo_tuned": 1024},
             eval_every=2500, test_episodes=20,
         ),
         full=Budget(
