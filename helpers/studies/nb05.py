@@ -802,9 +802,10 @@ WORKED_EXPERIMENT = Experiment("ppo", "n_steps", 256)
 
 
 def experiment_steps(algo: str) -> int:
-    """Env steps per run of the experiment: fast, a few updates (PPO: three rollouts of SB3's default 2048 steps;
-    SAC, about 25 times dearer per step, 500); full, PPO 30k (where the comparison's defaults are mid-way), SAC 15k."""
-    steps = {"ppo": budget(fast=6_144, full=30_000), "sac": budget(fast=500, full=15_000)}
+    """Env steps per run of the experiment: fast, a few updates (PPO: two rollouts of SB3's default 2048 steps;
+    SAC, about 25 times dearer per step, 300), each cell within half a minute on a loaded 2-core machine; full, PPO
+    30k (where the comparison's defaults are mid-way), SAC 15k."""
+    steps = {"ppo": budget(fast=4_096, full=30_000), "sac": budget(fast=300, full=15_000)}
     if algo not in steps:
         raise ValueError(f"algo must be 'ppo' or 'sac', got {algo!r}")
     return steps[algo]
