@@ -312,3 +312,22 @@ def test_time_to_solve_tick_labels_do_not_overlap():
         line_height = labels[0].get_fontsize() * fig.dpi / 72 * 1.2
         gaps = [abs((b - a) * across[0]) for a, b in zip(anchors, anchors[1:], strict=False)]
         assert min(gaps) > line_height, (min(gaps), line_height)
+
+
+def test_every_table_a_prompt_of_notebook_05_names_is_displayed():
+    """A prompt or written question that names a committed table (05_truncation ...) has a cell that shows it with
+    show_full_run_table, so the evidence it asks for is on the page in both modes."""
+    import re
+
+    import nbformat
+
+    from helpers.config import REPO_ROOT
+
+    nb = nbformat.read(REPO_ROOT / "notebooks" / "solutions" / "05_actor_critic.ipynb", as_version=4)
+    prompts = " ".join(c.source for c in nb.cells if c.cell_type == "markdown"
+                       and not (c.metadata.get("nbgrader") or {}).get("solution"))
+    named = {n for n in re.findall(r"\b05_[a-z_]+\b", prompts) if n in nb05.TABLES}
+    shown = set(re.findall(r'show_full_run_table\("(05_[a-z_]+)"', " ".join(
+        c.source for c in nb.cells if c.cell_type == "code")))
+    assert {"05_truncation", "05_comparison", "05_claims"} <= named
+    assert named <= shown, f"named in a prompt but never displayed: {sorted(named - shown)}"
