@@ -331,3 +331,10 @@ def test_every_table_a_prompt_of_notebook_05_names_is_displayed():
         c.source for c in nb.cells if c.cell_type == "code")))
     assert {"05_truncation", "05_comparison", "05_claims"} <= named
     assert named <= shown, f"named in a prompt but never displayed: {sorted(named - shown)}"
+
+
+def test_experiment_runs_only_on_the_experiments_seeds():
+    exp = nb05.Experiment("ppo", "n_steps", 256)
+    for bad in ((), (5,), (3, 9)):
+        with pytest.raises(ValueError, match="experiment's seeds"):
+            nb05.experiment_runs(exp, seeds=bad)

@@ -811,17 +811,22 @@ def experiment_steps(algo: str) -> int:
     return steps[algo]
 
 
-def experiment_runs(exp: Experiment, changed: bool = True, progress: bool = True) -> Runs:
-    """``exp``'s changed setting (``changed``) or the same algorithm's defaults, on ``EXPERIMENT_SEEDS``.
+def experiment_runs(exp: Experiment, changed: bool = True, progress: bool = True,
+                    seeds: Sequence[int] | None = None) -> Runs:
+    """``exp``'s changed setting (``changed``) or the same algorithm's defaults, on ``seeds`` (default: all of
+    ``EXPERIMENT_SEEDS``; a notebook cell may train one seed at a time).
 
     Each run is evaluated at its start and at its end only (the experiment compares the final test: 100 episodes in
     full mode, 20 in fast mode), through the cached runner.
     """
+    seeds = tuple(EXPERIMENT_SEEDS if seeds is None else seeds)
+    if not seeds or not set(seeds) <= set(EXPERIMENT_SEEDS):
+        raise ValueError(f"seeds must be some of the experiment's seeds {EXPERIMENT_SEEDS}, got {seeds}")
     steps = experiment_steps(exp.algo)
     overrides = ((exp.setting, exp.value),) if changed else ()
     job = SB3Job(exp.algo, "default", steps, steps, n_test_episodes=default_budget().test_episodes,
                  overrides=overrides)
-    return run(train_sb3, [job], seeds=list(EXPERIMENT_SEEDS), name=CACHE_NAME, progress=progress,
+    return run(train_sb3, [job], seeds=list(seeds), name=CACHE_NAME, progress=progress,
                parse=TrainResult.from_dict)[0]
 
 
