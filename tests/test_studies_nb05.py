@@ -250,18 +250,6 @@ def test_experiment_seeds_are_fresh_for_sb3(monkeypatch):
         assert not set(nb05.EXPERIMENT_SEEDS) & (tuned_on | set(nb05.default_budget().sb3_seeds))
 
 
-@pytest.mark.parametrize("diffs, p", [([1.0, 2.0], 0.5), ([3.0, -1.0], 1.0), ([1.0, 2.0, 3.0, 4.0, 5.0], 2 / 32),
-                                      ([0.0, 0.0], 1.0), ([-2.0, -1.0, -3.0], 0.25)])
-def test_sign_flip_p_is_exact(diffs, p):
-    assert nb05.sign_flip_p(diffs) == pytest.approx(p)
-
-
-def test_sign_flip_p_rejects_bad_input():
-    for bad in ([], [1.0, float("nan")], [[1.0, 2.0]]):
-        with pytest.raises(ValueError):
-            nb05.sign_flip_p(bad)
-
-
 def test_experiment_rows_pair_by_seed():
     exp = nb05.Experiment("ppo", "n_steps", 256)
 

@@ -69,7 +69,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig
 from helpers.reinforce import train as reinforce_train
 from helpers.results import Evaluations, TrainResult
-from helpers.stats import summarise, time_to_threshold
+from helpers.stats import sign_flip_p, summarise, time_to_threshold
 from helpers.wrappers import make_env
 
 Runs = list[TrainResult]
@@ -828,21 +828,6 @@ def experiment_runs(exp: Experiment, changed: bool = True, progress: bool = True
                  overrides=overrides)
     return run(train_sb3, [job], seeds=list(seeds), name=CACHE_NAME, progress=progress,
                parse=TrainResult.from_dict)[0]
-
-
-def sign_flip_p(differences: Sequence[float]) -> float:
-    """The exact two-sided sign-flip (paired permutation) p-value of the mean of ``differences``.
-
-    Under "the setting changes nothing", each seed's difference is as likely to have either sign: the p-value is
-    the share of the ``2^n`` sign patterns whose mean is at least as far from 0 as the observed one. With n seeds it
-    is never below ``2 / 2^n`` (0.5 at n = 2, 0.0625 at n = 5).
-    """
-    d = np.asarray(differences, dtype=float)
-    if d.ndim != 1 or d.size == 0 or not np.all(np.isfinite(d)):
-        raise ValueError(f"differences must be a non-empty 1-d list of finite numbers, got {differences!r}")
-    signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * d.size)).reshape(d.size, -1).T
-    observed = abs(d.mean())
-    return float(np.mean(np.abs((signs * d).mean(axis=1)) >= observed - 1e-9))
 
 
 def experiment_rows(defaults: Runs, changed: Runs, exp: Experiment) -> list[dict[str, Any]]:
