@@ -376,11 +376,37 @@ def test_run_bounds_is_reproducible_and_records_nothing_by_default():
 
 
 def test_methods_share_seeds_and_differ_only_in_the_bounding():
-    ms = nb03.methods(10)
-    assert len({m.name for m in ms}) == len(ms)
-    assert {m.spec.reinforce.baseline for m in ms if m.name != "clip_1N_course"} == {"value"}
-    assert {m.spec.reinforce.episodes for m in ms} == {10}
-    assert len({str(m.spec.to_dict()) for m in ms}) == len(ms)
+    specs = nb03.specs(10)
+    assert list(specs) == [a.key for a in nb03.ARMS]
+    assert {s.reinforce.baseline for k, s in specs.items() if k != "clip_1N_course"} == {"value"}
+    assert {s.reinforce.episodes for s in specs.values()} == {10}
+    assert len({str(s.to_dict()) for s in specs.values()}) == len(specs)
+
+
+def test_the_arms_table_is_the_one_place_an_arm_is_named():
+    keys = [a.key for a in nb03.ARMS]
+    assert list(nb03.method_labels()) == keys  # the table's order is every figure's and table's
+    drawn = [k for names in nb03.curve_groups().values() for k in names]
+    assert drawn == [a.key for a in nb03.ARMS if nb03.GROUPS[a.group].title is not None]
+    assert {a.group for a in nb03.ARMS} == set(nb03.GROUPS)  # no group left empty
+    assert {g.bound for g in nb03.GROUPS.values()} == set(nb03.RANKED_BY)
+    assert nb03.OWN_REFERENCE.startswith(nb03.arm("clip_10N").label)
+    assert nb03.own_spec(None, b=nb03.own_budget()).reinforce == nb03.arm("clip_10N").config(
+        nb03.own_budget().episodes)  # the own experiment's reference is the study's arm
+    with pytest.raises(KeyError, match="no arm 'clip_2N'"):
+        nb03.study(["clip_1N", "clip_2N"])
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (lambda a: replace(a, key="clip_1N"), "same key: \\['clip_1N'\\]"),
+    (lambda a: replace(a, label="scaled Beta, 1 N"), "same label"),
+    (lambda a: replace(a, group="2 N"), "clip_1N_course: '2 N'"),
+])
+def test_an_arm_named_twice_or_in_no_group_is_an_error(change, message):
+    arms = (change(nb03.ARMS[0]), *nb03.ARMS[1:])
+    with pytest.raises(ValueError, match=message):
+        nb03.check_arms(arms)
+    nb03.check_arms(nb03.ARMS)  # the study's own table passes
 
 
 def _differences(a: dict, b: dict, prefix: str = "") -> set[str]:
@@ -401,31 +427,44 @@ def _differences(a: dict, b: dict, prefix: str = "") -> set[str]:
     ("tanh_1N_sigma", "tanh_1N", "reinforce.policy_kwargs.learn_sigma", True),
 ])
 def test_new_arms_change_one_setting_of_their_partner(arm, partner, field, value):
-    ms = {m.name: m for m in nb03.methods(10)}
-    a, b = ms[arm].spec.to_dict(), ms[partner].spec.to_dict()
+    specs = nb03.specs(10)
+    a, b = specs[arm].to_dict(), specs[partner].to_dict()
     assert _differences(a, b) == {field}
     got = a
     for key in field.split("."):
         got = got[key]
     assert got == value
-    assert ms[arm].group == ms[partner].group == "1 N"
+    assert nb03.arm(arm).group == nb03.arm(partner).group == "1 N"
 
 
 def test_the_course_arm_is_the_course_algorithm_and_the_only_one_called_so():
-    ms = nb03.methods(10)
-    course = [m for m in ms if "course" in m.label]
-    assert [m.name for m in course] == ["clip_1N_course"]
-    cfg = course[0].spec.reinforce
+    specs = nb03.specs(10)
+    course = [a.key for a in nb03.ARMS if "course" in a.label]
+    assert course == ["clip_1N_course"]
+    cfg = specs["clip_1N_course"].reinforce
     assert (cfg.baseline, cfg.baseline_value, cfg.policy, cfg.env_kwargs.get("force_bound", 1.0)) == (
         "constant", 20.0, "gaussian", 1.0)
     assert cfg.policy_kwargs["sigma2"] == 5.0 and not cfg.policy_kwargs.get("learn_sigma", False)
     # the learned-sigma arms start from the same sigma as their fixed partners, and really learn it
     for name in ("clip_1N_sigma", "tanh_1N_sigma"):
-        spec = next(m for m in ms if m.name == name).spec.reinforce
+        spec = specs[name].reinforce
         policy = make_policy(spec.policy, **spec.policy_kwargs)
         assert "log_sigma" in dict(policy.named_parameters())
         assert policy.log_sigma.exp().item() ** 2 == pytest.approx(5.0)
-        assert "learned sigma" in next(m for m in ms if m.name == name).label
+        assert "learned sigma" in nb03.arm(name).label
+
+
+def test_fast_vs_full_notes_rank_each_bound_and_name_an_arm_the_full_run_lacks():
+    rows = [{"method": a.label, "group": a.group, "test reward": float(i), "test reward median": float(-i)}
+            for i, a in enumerate(nb03.ARMS)]
+    rows.append({"method": "Gaussian, clipped at 1 N, new", "group": "1 N", "test reward": 1.0,
+                 "test reward median": 1.0})
+    notes = [n.data for n in nb03.fast_vs_full_notes(rows)]
+    assert len(notes) == len(nb03.RANKED_BY)
+    one_n, ten_n = notes
+    assert "1 N arms" in one_n and "test reward median" in one_n and "Gaussian, clipped at 1 N, new" in one_n
+    assert "not compared: Gaussian, clipped at 1 N, new" in one_n
+    assert "10 N arms" in ten_n and nb03.arm("penalty_10N_c0.2").label in ten_n and "not compared" not in ten_n
 
 
 @pytest.fixture(scope="module")
@@ -511,12 +550,13 @@ def test_own_experiment_pairs_the_chosen_penalty_with_the_reference_on_fresh_see
     assert ref.reinforce.wrappers == () and mine.reinforce.wrappers == (("action_penalty", {"coef": 0.03,
                                                                                              "kind": "power"}),)
     assert replace(mine.reinforce, wrappers=()) == ref.reinforce  # the penalty is the one difference
-    assert nb03.own_label(0.02) == nb03.method_labels()["penalty_10N"]
+    assert nb03.penalty_label(0.03, "power") == "Gaussian, 10 N, r - 0.03 abs(F x_dot)"
     for coef in (0.0, -0.1, math.inf, "0.1"):
         with pytest.raises(ValueError, match="coefficient"):
             nb03.own_spec(coef)
-    with pytest.raises(ValueError, match="kind"):
-        nb03.own_spec(0.1, "F^2")
+    for bad_kind in (lambda: nb03.own_spec(0.1, "F^2"), lambda: nb03.penalty_label(0.1, "F^2")):
+        with pytest.raises(ValueError, match="kind"):
+            bad_kind()
 
 
 def test_own_rows_and_verdict_are_seed_by_seed(tiny_runs):

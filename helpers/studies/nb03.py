@@ -1,29 +1,18 @@
 """Notebook 03's experiments: bounded and unbounded continuous actions, side by side.
 
-Every method but one is REINFORCE with the learned value baseline (variant (d)
+Every arm but one is REINFORCE with the learned value baseline (variant (d)
 of ``helpers.reinforce``) and the course's network, on the same seeds; only the
 way the force is bounded changes. The exception is the course's own algorithm,
 the clipped Gaussian with the constant baseline b = 20, which differs from
 ``clip_1N`` in the baseline alone. Clip and tanh keep the course's sigma^2 = 5
 (more than B^2: the applied force is close to bang-bang) while the Beta learns
 its concentration, so each has a twin that learns log sigma from the same start
-(``learn_sigma=True``, nothing else changed):
+(``learn_sigma=True``, nothing else changed).
 
-==============  =========================================================  =========
-method          policy and env                                             bound
-==============  =========================================================  =========
-clip_1N_course  Gaussian N(mu, 5), the env clips, constant b = 20 (course)  1 N hard
-clip_1N         Gaussian N(mu, 5), the env clips, learned V(s)             1 N hard
-clip_1N_sigma   as clip_1N, sigma learned (starting at sigma^2 = 5)        1 N hard
-tanh_1N         a = B tanh(u), u ~ N(mu, 5) (eq. 3.1)                      1 N hard
-tanh_1N_sigma   as tanh_1N, sigma learned (starting at sigma^2 = 5)        1 N hard
-beta_1N         a = B (2x - 1), x ~ Beta(alpha, beta) (eq. 3.2)            1 N hard
-clip_10N        Gaussian N(mu, 5), the env clips                           10 N hard
-penalty_10N     Gaussian, reward - c F^2 (eq. 3.3)                         10 N hard
-power_10N       Gaussian, reward - c |F x_dot| (eq. 3.4)                   10 N hard
-curriculum      Gaussian, bound widened 1 N -> 10 N over the first half    10 N hard
-no_limit        Gaussian, no bound at all                                  none
-==============  =========================================================  =========
+The arms are the rows of one table, ``ARMS`` (key, label, group, config), each
+arm written once: the order of the tables, bars and panels, the groups of the
+learning curves and the fast-versus-full notes all come from it. To add an arm,
+add a row.
 
 The test is the course's (100 deterministic episodes; tanh: B tanh(mu), Beta:
 its mean) on the env WITHOUT training wrappers, so the test reward is the number
@@ -48,6 +37,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from IPython.display import Markdown
 from matplotlib.figure import Figure
 
 from helpers import plotting
@@ -64,8 +54,8 @@ from helpers.wrappers import make_env
 
 SIGMA2 = 5.0
 """The course's fixed variance, for every Gaussian (before the squash for tanh)."""
-CACHE_NAME = "nb03_bounds"
-"""The cache folder of this notebook's runs."""
+CACHE_NAME = "nb03"
+"""The cache folder of this notebook's runs (named after the module, as every study's)."""
 PENALTY_COEF = 0.02
 """c of r - c F^2 (per N^2). The exploration noise alone costs c sigma^2 = 0.1 per step."""
 PENALTY_SWEEP = (0.05, 0.2)
@@ -76,6 +66,131 @@ COURSE_B = 20.0
 """b of the course's constant baseline (notebook 02), the one arm without the learned V(s)."""
 
 
+# ------------------------------------------------------------------ the arms
+@dataclass(frozen=True)
+class Group:
+    """A group of arms: a row of the learning-curves figure, and the arms one fast-versus-full note compares."""
+
+    title: str | None
+    """Its row's title in ``plot_learning_curves`` (None: the group is in the table and the bars, not the curves)."""
+    bound: str
+    """The bound its arms are ranked under in ``fast_vs_full_notes`` (a key of ``RANKED_BY``)."""
+
+
+GROUPS: dict[str, Group] = {
+    "1 N": Group("hard bound of 1 N: clip, squash or Beta", "1 N"),
+    "10 N": Group("10 N or no bound: penalties and a curriculum", "10 N"),
+    "penalty sweep": Group(None, "10 N"),
+}
+"""The groups of ``ARMS``, in the order of the learning curves' rows; the key is the table's column "group"."""
+
+RANKED_BY: dict[str, str] = {"1 N": "test reward median", "10 N": "test reward"}
+"""The column of ``03_bounding`` by which the arms of each bound are ranked against the full run: the 10 N arms by
+the mean, because most of their full-run medians are the maximum, a tie."""
+
+
+@dataclass(frozen=True)
+class Arm:
+    """One arm of the study, named once: the rest (groups, orders, labels of figures and tables) is derived."""
+
+    key: str
+    """The short name: the key of ``study()``'s results and of ``method_labels()``."""
+    label: str
+    """The name in figures and tables (the column "method" of ``03_bounding``)."""
+    group: str
+    """A key of ``GROUPS``."""
+    config: Callable[[int], ReinforceConfig]
+    """The REINFORCE config for a number of training episodes (the budget's: every arm trains on the same seeds,
+    for the same episodes, and is tested alike)."""
+
+
+COURSE_GAUSSIAN: dict[str, Any] = {"hidden": 64, "sigma2": SIGMA2, "init": "normal"}
+"""The course's Gaussian policy: 4-64-1 ReLU, N(0, 1) weights, the fixed sigma^2 = 5."""
+TEN_N: dict[str, Any] = {"force_bound": 10.0}
+"""The env kwargs of the 10 N bound (the default env clips at 1 N)."""
+
+
+def with_value(episodes: int, **changes: Any) -> ReinforceConfig:
+    """REINFORCE with the learned V(s) and the course's Gaussian for ``episodes``, with ``changes`` of the config."""
+    return replace(ReinforceConfig(baseline="value", episodes=episodes, policy_kwargs=dict(COURSE_GAUSSIAN)),
+                   **changes)
+
+
+def penalty(coef: float, kind: str = "force2") -> tuple[tuple[str, dict[str, Any]], ...]:
+    """The training wrappers of the penalty r - c F^2 (eq. 3.3; ``kind`` "power": r - c |F x_dot|, eq. 3.4)."""
+    return (("action_penalty", {"coef": float(coef), "kind": kind}),)
+
+
+def penalty_label(coef: float, kind: str = "force2") -> str:
+    """The label of a penalised arm at 10 N, the study's or the student's own (``r - 0.02 F^2``)."""
+    terms = {"force2": "F^2", "abs_force": "abs(F)", "power": "abs(F x_dot)"}
+    if kind not in terms:
+        raise ValueError(f"the penalty kind must be one of {list(terms)}, got {kind!r}")
+    term = terms[kind]
+    return f"Gaussian, 10 N, r - {coef:g} {term}"
+
+
+def _curriculum(episodes: int) -> ReinforceConfig:
+    """The bound widened from 1 N to 10 N over the first half of training (tested at 10 N)."""
+    widen = {"start": 1.0, "end": 10.0, "episodes": max(episodes // 2, 1)}
+    return with_value(episodes, env_kwargs=TEN_N, wrappers=(("force_curriculum", widen),))
+
+
+ARMS: tuple[Arm, ...] = (
+    # a Gaussian N(mu, 5) that the env clips at 1 N, with the course's constant b = 20
+    Arm("clip_1N_course", f"Gaussian, clipped at 1 N, b = {COURSE_B:g} (course)", "1 N",
+        lambda n: with_value(n, baseline="constant", baseline_value=COURSE_B)),
+    Arm("clip_1N", "Gaussian, clipped at 1 N, with V(s)", "1 N", with_value),
+    Arm("clip_1N_sigma", "Gaussian, clipped at 1 N, with V(s), learned sigma", "1 N",
+        lambda n: with_value(n, policy_kwargs={**COURSE_GAUSSIAN, "learn_sigma": True})),
+    # a = B tanh(u), u ~ N(mu, 5) (eq. 3.1)
+    Arm("tanh_1N", "tanh-squashed Gaussian, 1 N", "1 N",
+        lambda n: with_value(n, policy="tanh_gaussian", policy_kwargs={**COURSE_GAUSSIAN, "bound": 1.0})),
+    Arm("tanh_1N_sigma", "tanh-squashed Gaussian, 1 N, learned sigma", "1 N",
+        lambda n: with_value(n, policy="tanh_gaussian",
+                             policy_kwargs={**COURSE_GAUSSIAN, "bound": 1.0, "learn_sigma": True})),
+    # a = B (2x - 1), x ~ Beta(alpha, beta) (eq. 3.2)
+    Arm("beta_1N", "scaled Beta, 1 N", "1 N",
+        lambda n: with_value(n, policy="beta", policy_kwargs={"hidden": 64, "bound": 1.0, "init": "normal"})),
+    # the Gaussian at 10 N: clipped, penalised (eqs. 3.3-3.4), a curriculum, no bound at all
+    Arm("clip_10N", "Gaussian, clipped at 10 N", "10 N", lambda n: with_value(n, env_kwargs=TEN_N)),
+    Arm("penalty_10N", penalty_label(PENALTY_COEF), "10 N",
+        lambda n: with_value(n, env_kwargs=TEN_N, wrappers=penalty(PENALTY_COEF))),
+    Arm("power_10N", penalty_label(POWER_COEF, "power"), "10 N",
+        lambda n: with_value(n, env_kwargs=TEN_N, wrappers=penalty(POWER_COEF, "power"))),
+    Arm("curriculum", "Gaussian, bound 1 -> 10 N (curriculum)", "10 N", _curriculum),
+    Arm("no_limit", "Gaussian, no limit", "10 N", lambda n: with_value(n, env_kwargs={"force_bound": None})),
+    # larger c of r - c F^2 (PENALTY_SWEEP)
+    *(Arm(f"penalty_10N_c{c:g}", penalty_label(c), "penalty sweep",
+          lambda n, c=c: with_value(n, env_kwargs=TEN_N, wrappers=penalty(c))) for c in PENALTY_SWEEP),
+)
+"""Every arm of notebook 03, in the order of its table, bars and panels (module docstring)."""
+
+
+def check_arms(arms: tuple[Arm, ...]) -> None:
+    """A clear error for a key or a label given twice, or a group ``GROUPS`` does not have."""
+    for field in ("key", "label"):
+        names = [getattr(a, field) for a in arms]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"two arms have the same {field}: {twice}")
+    unknown = [f"{a.key}: {a.group!r}" for a in arms if a.group not in GROUPS]
+    if unknown:
+        raise ValueError(f"arms in a group GROUPS does not have ({', '.join(unknown)}); GROUPS: {list(GROUPS)}")
+
+
+check_arms(ARMS)
+
+
+def arm(key: str) -> Arm:
+    """The arm of ``key``; a clear error for a key ``ARMS`` does not have."""
+    for a in ARMS:
+        if a.key == key:
+            return a
+    raise KeyError(f"notebook 03's study has no arm {key!r}; its arms: {[a.key for a in ARMS]}")
+
+
+# ------------------------------------------------------------------ budget and runs
 @dataclass(frozen=True)
 class Budget:
     """What the mode changes in this notebook's runs."""
@@ -166,68 +281,34 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
     return replace(result, test_returns=[float(n) for n in test["lengths"]], extras=extras)
 
 
-@dataclass(frozen=True)
-class Method:
-    name: str
-    label: str
-    spec: BoundsRun
-    group: str = "1 N"
-
-
-def methods(n_episodes: int | None = None) -> list[Method]:
-    """The methods compared in notebook 03, all on the same seeds (module docstring)."""
+def specs(n_episodes: int | None = None) -> dict[str, BoundsRun]:
+    """Every arm's run at this mode's budget (or ``n_episodes``): ``{key: BoundsRun}``, in the order of ``ARMS``."""
     n = n_episodes or episodes()
     record = max(n // 20, 1)
     test = default_budget().test_episodes
-    g = {"hidden": 64, "sigma2": SIGMA2, "init": "normal"}
-
-    def rc(**kw: Any) -> ReinforceConfig:
-        return ReinforceConfig(baseline="value", episodes=n, policy_kwargs=dict(g), **kw)
-
-    def spec(cfg: ReinforceConfig, **kw: Any) -> BoundsRun:
-        return BoundsRun(cfg, test_episodes=test, record_every=record, **kw)
-
-    ten = {"force_bound": 10.0}
-    clip = rc()
-    tanh = replace(rc(), policy="tanh_gaussian", policy_kwargs={**g, "bound": 1.0})
-    return [
-        Method("clip_1N_course", f"Gaussian, clipped at 1 N, b = {COURSE_B:g} (course)",
-               spec(replace(clip, baseline="constant", baseline_value=COURSE_B))),
-        Method("clip_1N", "Gaussian, clipped at 1 N, with V(s)", spec(clip)),
-        Method("clip_1N_sigma", "Gaussian, clipped at 1 N, with V(s), learned sigma",
-               spec(replace(clip, policy_kwargs={**g, "learn_sigma": True}))),
-        Method("tanh_1N", "tanh-squashed Gaussian, 1 N", spec(tanh)),
-        Method("tanh_1N_sigma", "tanh-squashed Gaussian, 1 N, learned sigma",
-               spec(replace(tanh, policy_kwargs={**tanh.policy_kwargs, "learn_sigma": True}))),
-        Method("beta_1N", "scaled Beta, 1 N",
-               spec(replace(rc(), policy="beta", policy_kwargs={"hidden": 64, "bound": 1.0, "init": "normal"}))),
-        Method("clip_10N", "Gaussian, clipped at 10 N", spec(rc(env_kwargs=ten)), group="10 N"),
-        Method("penalty_10N", f"Gaussian, 10 N, r - {PENALTY_COEF:g} F^2",
-               spec(rc(env_kwargs=ten, wrappers=(("action_penalty", {"coef": PENALTY_COEF}),))), group="10 N"),
-        Method("power_10N", f"Gaussian, 10 N, r - {POWER_COEF:g} abs(F x_dot)",
-               spec(rc(env_kwargs=ten, wrappers=(("action_penalty", {"coef": POWER_COEF, "kind": "power"}),))),
-               group="10 N"),
-        Method("curriculum", "Gaussian, bound 1 -> 10 N (curriculum)",
-               spec(rc(env_kwargs=ten, wrappers=(("force_curriculum",
-                                                  {"start": 1.0, "end": 10.0, "episodes": max(n // 2, 1)}),))),
-               group="10 N"),
-        Method("no_limit", "Gaussian, no limit", spec(rc(env_kwargs={"force_bound": None})), group="10 N"),
-    ] + [
-        Method(f"penalty_10N_c{c:g}", f"Gaussian, 10 N, r - {c:g} F^2",
-               spec(rc(env_kwargs=ten, wrappers=(("action_penalty", {"coef": c}),))), group="penalty sweep")
-        for c in PENALTY_SWEEP
-    ]
+    return {a.key: BoundsRun(a.config(n), test_episodes=test, record_every=record) for a in ARMS}
 
 
 def study(only: list[str] | None = None, n_episodes: int | None = None) -> dict[str, list[TrainResult]]:
-    """Run (or load from the cache) every method on every seed: ``{name: [result per seed]}``."""
-    ms = [m for m in methods(n_episodes) if only is None or m.name in only]
-    grid = run(run_bounds, [m.spec for m in ms], seeds(), name=CACHE_NAME, parse=TrainResult.from_dict)
-    return {m.name: row for m, row in zip(ms, grid, strict=True)}
+    """Run (or load from the cache) every arm (or those of ``only``) on every seed: ``{key: [result per seed]}``.
+
+    The results are in the order of ``ARMS``, whatever the order of ``only``.
+    """
+    for key in only or ():
+        arm(key)
+    runs = {k: s for k, s in specs(n_episodes).items() if only is None or k in only}
+    grid = run(run_bounds, list(runs.values()), seeds(), name=CACHE_NAME, parse=TrainResult.from_dict)
+    return dict(zip(runs, grid, strict=True))
 
 
 def method_labels() -> dict[str, str]:
-    return {m.name: m.label for m in methods(1)}
+    """Each arm's label by its key."""
+    return {a.key: a.label for a in ARMS}
+
+
+def curve_groups() -> dict[str, list[str]]:
+    """The rows of the learning-curves figure: ``{group title: [arm keys]}``, the groups that have a title."""
+    return {g.title: [a.key for a in ARMS if a.group == name] for name, g in GROUPS.items() if g.title is not None}
 
 
 # ------------------------------------------------------------------ analysis
@@ -280,7 +361,7 @@ def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
     (``helpers.stats.summary_columns``): the seeds of a method often split into some that learn and some that
     do not, which mean +- std hides.
     """
-    labels = {m.name: (m.label, m.group) for m in methods(1)}
+    labels = {a.key: (a.label, a.group) for a in ARMS}
     tau = 0.02
     rows = []
     for name, runs in results.items():
@@ -309,6 +390,27 @@ def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
             "n seeds": len(runs),
         })
     return rows
+
+
+def fast_vs_full_notes(rows: list[dict[str, Any]]) -> list[Markdown]:
+    """Per bound of ``RANKED_BY``: does this run order its arms as the committed full run does (``fast_vs_full``)?
+
+    ``rows`` are ``summary_rows``'; an arm the committed ``03_bounding`` has no row for (one added since the full
+    run) is left out of the order, and the note says so.
+    """
+    full = {r["method"] for r in plotting.read_full_run("03_bounding")}
+    notes = []
+    for bound, column in RANKED_BY.items():
+        arms = {r["method"]: r[column] for r in rows if GROUPS[r["group"]].bound == bound}
+        if not arms:
+            continue
+        note = plotting.fast_vs_full({k: v for k, v in arms.items() if k in full}, "03_bounding", "method", column,
+                                     what=f"{bound} arms")
+        new = [k for k in arms if k not in full]
+        if new:
+            note = Markdown(f"{note.data} *Not in the committed full run, so not compared: {'; '.join(new)}.*")
+        notes.append(note)
+    return notes
 
 
 # ------------------------------------------------------------------- figures
@@ -359,12 +461,15 @@ def plot_requested_vs_applied(results: list[TrainResult], label: str, bound: flo
     return fig
 
 
-def plot_learning_curves(results: dict[str, list[TrainResult]], groups: dict[str, list[str]]) -> Figure:
+def plot_learning_curves(results: dict[str, list[TrainResult]],
+                         groups: dict[str, list[str]] | None = None) -> Figure:
     """Episode length (steps survived, the unpenalised return) over training: small multiples.
 
-    One small panel per method, a row per group, every panel on the same axes: each seed thin, the median over
-    the seeds bold with the interquartile band (seeds that learn and seeds that do not make a mean misleading).
+    One small panel per method, a row per group (``curve_groups()`` unless ``groups`` is given: {row title: arm
+    keys}), every panel on the same axes: each seed thin, the median over the seeds bold with the interquartile band
+    (seeds that learn and seeds that do not make a mean misleading).
     """
+    groups = curve_groups() if groups is None else groups
     labels = method_labels()
     rows = [[k for k in names if k in results] for names in groups.values()]
     n_cols = max(len(r) for r in rows)
@@ -495,7 +600,7 @@ def own_budget() -> OwnBudget:
     return budget(fast=OwnBudget((5, 6, 7), 300, 10), full=OwnBudget((5, 6, 7, 8, 9), 1000, 100))
 
 
-OWN_REFERENCE = "Gaussian, clipped at 10 N (no penalty)"
+OWN_REFERENCE = f"{arm('clip_10N').label} (no penalty)"
 """The label of the experiment's reference arm: the study's ``clip_10N`` on the experiment's seeds."""
 
 
@@ -506,16 +611,8 @@ def own_spec(coef: float | None, kind: str = "force2", b: OwnBudget | None = Non
         raise ValueError(f"the penalty coefficient must be a number > 0, got {coef!r}")
     if kind not in PENALTY_KINDS:
         raise ValueError(f"the penalty kind must be one of {PENALTY_KINDS}, got {kind!r}")
-    wrappers = () if coef is None else (("action_penalty", {"coef": float(coef), "kind": kind}),)
-    cfg = ReinforceConfig(baseline="value", episodes=b.episodes, env_kwargs={"force_bound": 10.0},
-                          policy_kwargs={"hidden": 64, "sigma2": SIGMA2, "init": "normal"}, wrappers=wrappers)
-    return BoundsRun(cfg, test_episodes=b.test_episodes)
-
-
-def own_label(coef: float, kind: str = "force2") -> str:
-    """The chosen arm's label, as the study writes its penalties (``r - 0.02 F^2``)."""
-    term = {"force2": "F^2", "abs_force": "abs(F)", "power": "abs(F x_dot)"}[kind]
-    return f"Gaussian, 10 N, r - {coef:g} {term}"
+    cfg = arm("clip_10N").config(b.episodes)
+    return BoundsRun(cfg if coef is None else replace(cfg, wrappers=penalty(coef, kind)), test_episodes=b.test_episodes)
 
 
 def own_runs(coef: float | None, kind: str = "force2") -> list[TrainResult]:
@@ -573,21 +670,13 @@ def own_verdict(rows: list[dict[str, Any]]) -> list[str]:
 
 
 # ----------------------------------------------------- registered for the report
-GROUPS = {
-    "hard bound of 1 N: clip, squash or Beta": ["clip_1N_course", "clip_1N", "clip_1N_sigma", "tanh_1N",
-                                                 "tanh_1N_sigma", "beta_1N"],
-    "10 N or no bound: penalties and a curriculum": ["clip_10N", "penalty_10N", "power_10N", "curriculum",
-                                                      "no_limit"],
-}
-
-
 def figure_requested_vs_applied() -> Figure:
     res = study(["clip_1N"])
     return plot_requested_vs_applied(res["clip_1N"], method_labels()["clip_1N"])
 
 
 def figure_bounding_methods() -> Figure:
-    return plot_learning_curves(study(), GROUPS)
+    return plot_learning_curves(study())
 
 
 def figure_force_energy() -> Figure:
