@@ -5,6 +5,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import importlib
+import re
 import sys
 import types
 
@@ -46,6 +47,19 @@ def test_a_study_has_the_templates_parts_in_order(name: str, monkeypatch: pytest
             assert names.get("name") == "CACHE_NAME", f"{name}: the run() of line {call.lineno} is not in CACHE_NAME"
     # 5. statistics come from helpers.stats: no scipy.stats here
     assert not [n for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and (n.module or "").startswith("scipy")]
+
+
+def test_every_function_the_template_text_names_exists():
+    """A bare ``name()`` of the template is defined in every study (or in ``helpers.studies``); a dotted one imports."""
+    named = re.findall(r"``([A-Za-z_][\w.]*)\(", studies.__doc__ or "")
+    modules = [importlib.import_module(f"helpers.studies.{name}") for name in studies.MODULES]
+    for name in named:
+        if "." in name:
+            module, _, attr = name.rpartition(".")
+            assert callable(getattr(importlib.import_module(module), attr)), name
+        elif not hasattr(studies, name):  # defined there, not imported from elsewhere
+            missing = [m.__name__ for m in modules if getattr(getattr(m, name, None), "__module__", None) != m.__name__]
+            assert not missing, f"the template names {name}(), which {missing} do not define"
 
 
 def test_the_registry_merges_every_study_and_nothing_registers_itself():

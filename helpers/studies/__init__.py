@@ -4,10 +4,14 @@ Every module ``helpers/studies/nbNN.py`` has the same parts, in this order, so
 that reading one teaches how to read (and extend) the others:
 
 1. **What it asks**: the module docstring names the notebook's questions.
-2. **Names**: ``CACHE_NAME`` (the cache folder of its runs; a module that
-   trains nothing has none) and the methods it compares, with their labels.
+2. **Names**: ``CACHE_NAME``, the cache folder of its runs, named after the
+   module (``"nbNN"``; a module that trains nothing has none), and the arms it
+   compares, each written once, in one table of its arms (a short name, the
+   label of figures and tables, a group, the config or job): the orders,
+   groups and labels of its figures and tables are derived from that table,
+   so that adding an arm is adding a row (``nb03.ARMS``).
 3. **Budget**: ``Budget``, a frozen dataclass of everything the mode changes
-   (seeds, episodes, steps), and ``budget()``, which fills it from
+   (seeds, episodes, steps), and ``default_budget()``, which fills it from
    ``helpers.config.budget(fast=..., full=...)``: fast and full side by side,
    in one place.
 4. **Runs**: functions that build the configs and call
