@@ -378,7 +378,9 @@ def test_run_bounds_is_reproducible_and_records_nothing_by_default():
 def test_methods_share_seeds_and_differ_only_in_the_bounding():
     specs = nb03.specs(10)
     assert list(specs) == [a.key for a in nb03.ARMS]
-    assert {s.reinforce.baseline for k, s in specs.items() if k != "clip_1N_course"} == {"value"}
+    for key, s in specs.items():  # the learned V(s), or the course's constant b = 20 on a clipped Gaussian
+        r = s.reinforce
+        assert r.baseline == "value" or (r.baseline, r.baseline_value, r.policy) == ("constant", 20.0, "gaussian"), key
     assert {s.reinforce.episodes for s in specs.values()} == {10}
     assert len({str(s.to_dict()) for s in specs.values()}) == len(specs)
 

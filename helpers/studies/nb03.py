@@ -1,13 +1,13 @@
 """Notebook 03's experiments: bounded and unbounded continuous actions, side by side.
 
-Every arm but one is REINFORCE with the learned value baseline (variant (d)
-of ``helpers.reinforce``) and the course's network, on the same seeds; only the
-way the force is bounded changes. The exception is the course's own algorithm,
-the clipped Gaussian with the constant baseline b = 20, which differs from
-``clip_1N`` in the baseline alone. Clip and tanh keep the course's sigma^2 = 5
-(more than B^2: the applied force is close to bang-bang) while the Beta learns
-its concentration, so each has a twin that learns log sigma from the same start
-(``learn_sigma=True``, nothing else changed).
+Every arm is REINFORCE with the course's network, on the same seeds, and the
+learned value baseline (variant (d) of ``helpers.reinforce``); only the way the
+force is bounded changes. The exception is the course's own algorithm
+(``clip_1N_course``), the clipped Gaussian with the constant baseline b = 20,
+which differs from ``clip_1N`` in the baseline alone. Clip and tanh keep the
+course's sigma^2 = 5 (more than B^2: the applied force is close to bang-bang)
+while the Beta learns its concentration, so each has a twin that learns log
+sigma from the same start (``learn_sigma=True``, nothing else changed).
 
 The arms are the rows of one table, ``ARMS`` (key, label, group, config), each
 arm written once: the order of the tables, bars and panels, the groups of the
