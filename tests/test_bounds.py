@@ -465,7 +465,7 @@ def test_fast_vs_full_notes_rank_each_bound_and_name_an_arm_the_full_run_lacks()
     assert len(notes) == len(nb03.RANKED_BY)
     one_n, ten_n = notes
     assert "1 N arms" in one_n and "test reward median" in one_n and "Gaussian, clipped at 1 N, new" in one_n
-    assert "not compared: Gaussian, clipped at 1 N, new" in one_n
+    assert "Gaussian, clipped at 1 N, new" in one_n.split("not compared: ")[1]  # named, outside the order
     assert "10 N arms" in ten_n and nb03.arm("penalty_10N_c0.2").label in ten_n and "not compared" not in ten_n
 
 
