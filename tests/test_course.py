@@ -245,3 +245,12 @@ def test_html_with_alt_describes_only_the_images_without_one():
     markup = '<div><img id="frame" src="x.png"/><img alt="kept" src="y.png"></div>'
     got = html_with_alt(markup, 'Episode "0"')
     assert got == '<div><img alt="Episode &quot;0&quot;" id="frame" src="x.png"/><img alt="kept" src="y.png"></div>'
+
+
+def test_every_hand_graded_answer_of_the_collection_has_a_rubric_that_adds_up():
+    """The solved notebooks themselves: no answer without its rubric, every rubric worth the cell's points."""
+    for path in sorted((config.REPO_ROOT / "notebooks" / "solutions").glob("*.ipynb")):
+        notebook = guide.read_notebook(path)  # raises RubricError on a rubric that does not add up
+        missing = [a.grade_id for a in notebook.answers if a.rubric is None]
+        assert not missing, f"{path.name}: no rubric for {missing}"
+        assert all(sum(a.rubric_points) == a.points for a in notebook.answers)
