@@ -452,8 +452,10 @@ def plot_requested_vs_applied(results: list[TrainResult], label: str, bound: flo
     sat = saturation_over_training(results, bound=bound)
     plotting.band(axes[2], sat["episode"], sat["outside_mass"], "P(|a| > B) under N(mu(s), 5)", 0)
     plotting.band(axes[2], sat["episode"], sat["invisible_score"], "share of score variance the env cannot see", 1)
-    clip = np.array([plotting.running_mean(r.extras["clip_fraction"], 50) for r in results])
-    plotting.band(axes[2], np.arange(1, clip.shape[1] + 1), clip, "clipped steps (50-episode mean)", 2, seeds=False)
+    window = min(50, len(results[0].extras["clip_fraction"]))
+    clip = np.array([plotting.running_mean(r.extras["clip_fraction"], window) for r in results])
+    plotting.band(axes[2], np.arange(1, clip.shape[1] + 1), clip, f"clipped steps (mean of the last {window} episodes)",
+                  2, seeds=False)
     axes[2].set(xlabel="training episode", ylabel="fraction", ylim=(0, 1),
                 title="(c) saturation over training (visited states)")
     axes[2].legend(fontsize=8)
@@ -505,7 +507,8 @@ def plot_force_energy(results: dict[str, list[TrainResult]]) -> Figure:
     names = list(results)
     tau = 0.02
     metrics = [
-        ("test reward (steps, 100 deterministic episodes)", lambda r: r.test_return),
+        (f"test reward (steps, {len(next(iter(results.values()))[0].test_returns)} deterministic episodes)",
+         lambda r: r.test_return),
         ("mean |F| in test (N)", lambda r: float(np.mean(r.extras["test_mean_abs_force"]))),
         ("mean mechanical power |F x_dot| in test (W)",
          lambda r: float(np.sum(r.extras["test_work"]) / (np.sum(r.test_returns) * tau))),
