@@ -173,10 +173,10 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
     ],
     README: [
         ("the supported Pythons (pyproject.toml; tests/test_repo.py checks them)",
-         ["Python 3.11, 3.12 and 3.13", "on 3.11, and the unit tests and notebook 00 on 3.12 and 3.13"]),
+         ["Python 3.11, 3.12 or 3.13", "Python 3.11, and the unit tests and notebook 00 on 3.12 and 3.13"]),
         (COURSE, ["+-1 N", "[-1, 1] N", "steps of 0.02 s", "|x| > 2.4 m", "a reward of 1 on every step",
                   "not confined to [-1, 1]", "mean return of 475"]),
-        ("a confidence level of notebook 01", ["(95% confidence intervals", "its 95% band"]),
+        ("a confidence level of notebook 01", ["(95% confidence intervals", "is a 95% confidence interval", "its 95% band"]),
         ("nbgrader's settings (nbgrader_config.py) and its points", ["limit of 120 s", "the limit to 3600"]),
         (BUDGET, ["(0, b = 20, the episode mean)", "(0 to 40, 5 seeds each)", "(3 seeds per rate)"]),
         ("the machine of the run (figures/results.md)", ["2-core machine, otherwise idle"]),
