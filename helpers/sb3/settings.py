@@ -14,7 +14,7 @@ import dataclasses
 import math
 import re
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 import torch
@@ -60,10 +60,10 @@ def _check_net(net_arch: Any, activation: Any) -> None:
         raise ValueError(f"activation must be one of {sorted(_ACTIVATIONS)}, got {activation!r}")
 
 
-def _check_algo(algo: Any) -> str:
+def _check_algo(algo: Any) -> Algo:
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
-    return str(algo)
+    return cast(Algo, str(algo))  # one of ALGOS, checked above
 
 
 # ---------------------------------------------------------------------------- configs
@@ -300,7 +300,9 @@ def get_config(
         unknown = sorted(set(overrides) - names)
         if unknown:
             raise ValueError(f"unknown {cls.__name__} field(s) {unknown}; valid: {sorted(names)}")
-        values = {k: tuple(v) if k == "net_arch" and isinstance(v, list) else v for k, v in overrides.items()}
+        values: dict[str, Any] = {
+            k: tuple(v) if k == "net_arch" and isinstance(v, list) else v for k, v in overrides.items()
+        }
         config = dataclasses.replace(config, **values)
     return config
 
