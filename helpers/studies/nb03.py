@@ -136,6 +136,11 @@ def _curriculum(episodes: int) -> ReinforceConfig:
     return with_value(episodes, env_kwargs=TEN_N, wrappers=(("force_curriculum", widen),))
 
 
+def _penalised(coef: float) -> Callable[[int], ReinforceConfig]:
+    """The config of the Gaussian at 10 N trained on r - c F^2 with c = ``coef`` (eq. 3.3), for an arm's ``config``."""
+    return lambda n: with_value(n, env_kwargs=TEN_N, wrappers=penalty(coef))
+
+
 ARMS: tuple[Arm, ...] = (
     # a Gaussian N(mu, 5) that the env clips at 1 N, with the course's constant b = 20
     Arm("clip_1N_course", f"Gaussian, clipped at 1 N, b = {COURSE_B:g} (course)", "1 N",
@@ -161,8 +166,7 @@ ARMS: tuple[Arm, ...] = (
     Arm("curriculum", "Gaussian, bound 1 -> 10 N (curriculum)", "10 N", _curriculum),
     Arm("no_limit", "Gaussian, no limit", "10 N", lambda n: with_value(n, env_kwargs={"force_bound": None})),
     # larger c of r - c F^2 (PENALTY_SWEEP)
-    *(Arm(f"penalty_10N_c{c:g}", penalty_label(c), "penalty sweep",
-          lambda n, c=c: with_value(n, env_kwargs=TEN_N, wrappers=penalty(c))) for c in PENALTY_SWEEP),
+    *(Arm(f"penalty_10N_c{c:g}", penalty_label(c), "penalty sweep", _penalised(c)) for c in PENALTY_SWEEP),
 )
 """Every arm of notebook 03, in the order of its table, bars and panels (module docstring)."""
 
