@@ -154,6 +154,10 @@ def _td_form_hint(text: str | Hint | None) -> Hint | None:
                 "slips explains: go back over the key equations and which flag stops the bootstrap", text, _TD_FIX)
 
 
+_Batch = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""One batch of transitions: rewards, values, next values, terminated, truncated, shape (N,) each."""
+
+
 def _call_td(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> tuple[Any, Hint | None]:
     """``(fn(*args, gamma), None)``, or ``(None, hint)`` when the boolean flags were used as one value or in ``-``."""
     try:
@@ -173,10 +177,11 @@ def _call_td(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> tu
         raise
 
 
-def _check_td(fn: Callable[..., Any], r: Sequence[float], v: Sequence[float], vn: Sequence[float],
-              term: Sequence[bool], trunc: Sequence[bool], gamma: float, where: str) -> Hint | None:
-    args = [np.array(r, dtype=np.float64), np.array(v, dtype=np.float64), np.array(vn, dtype=np.float64),
-            np.array(term, dtype=bool), np.array(trunc, dtype=bool)]
+def _check_td(fn: Callable[..., Any], r: Sequence[float] | np.ndarray, v: Sequence[float] | np.ndarray,
+              vn: Sequence[float] | np.ndarray, term: Sequence[bool] | np.ndarray, trunc: Sequence[bool] | np.ndarray,
+              gamma: float, where: str) -> Hint | None:
+    args: _Batch = (np.array(r, dtype=np.float64), np.array(v, dtype=np.float64), np.array(vn, dtype=np.float64),
+                    np.array(term, dtype=bool), np.array(trunc, dtype=bool))
     copies = [a.copy() for a in args]
     got, hint = _call_td(fn, copies, gamma)
     if hint:
@@ -193,7 +198,7 @@ def _check_td(fn: Callable[..., Any], r: Sequence[float], v: Sequence[float], vn
                                   f"delta {where}"))
 
 
-def _td_slips(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> Iterator[tuple[Hint, np.ndarray]]:
+def _td_slips(fn: Callable[..., Any], args: _Batch, gamma: float) -> Iterator[tuple[Hint, np.ndarray]]:
     """The slips on ``args``, each only if it also gives ``fn``'s answers on the probes (run when first needed)."""
     outputs = [_td_output(fn, p) for p in _TD_PROBES]
     on_probes = [_slips(*p) for p in _TD_PROBES]
@@ -362,7 +367,7 @@ class FakeModel(_StandIn):
         return self._env
 
 
-class _Locals(dict):  # type: ignore[type-arg]
+class _Locals(dict):
     """``self.locals``: the keys SB3's collection loop has that a callback reads; others are reported."""
 
     def __missing__(self, key: object) -> Any:
@@ -385,7 +390,7 @@ def drive(cls: Callable[..., Any], script: Script, threshold: float, window: int
     n_envs = len(script[0])
     cb = cls(threshold=threshold, window=window)
     model = FakeModel(n_envs)
-    cb.init_callback(model)  # type: ignore[arg-type]
+    cb.init_callback(model)
     local_vars = _Locals(infos=[{} for _ in range(n_envs)], dones=np.zeros(n_envs, dtype=bool),
                          rewards=np.zeros(n_envs, dtype=np.float32), new_obs=np.zeros((n_envs, 4), dtype=np.float32))
     cb.on_training_start(local_vars, {})
