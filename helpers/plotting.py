@@ -117,7 +117,7 @@ def learning_curves(
 
 
 def on_grid(
-    xs: Sequence[Sequence[float]], ys: Sequence[Sequence[float]], n: int = 200
+    xs: Sequence[Sequence[float] | np.ndarray], ys: Sequence[Sequence[float] | np.ndarray], n: int = 200
 ) -> tuple[np.ndarray, np.ndarray]:
     """Resample curves with different x (steps, seconds) onto one grid up to the shortest run's end."""
     end = min(float(x[-1]) for x in xs)

@@ -369,7 +369,7 @@ def _fmt(m: float, s: float) -> str:
     return "n/a" if not np.isfinite(m) else f"{m:.1f} ± {s:.1f}"
 
 
-def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
+def _mean_sd(values: Sequence[float | None]) -> tuple[float, float]:
     vals = [v for v in values if v is not None and np.isfinite(v)]
     return mean_and_spread(vals) if vals else (float("nan"), float("nan"))
 
@@ -450,7 +450,7 @@ def test_means(results: Mapping[str, Runs]) -> dict[str, float]:
     return {METHODS.get(k, k): float(np.mean([r.test_return for r in runs])) for k, runs in _ordered(results).items()}
 
 
-def median_iqr(values: Sequence[float]) -> str:
+def median_iqr(values: Sequence[float] | np.ndarray) -> str:
     """"median [25th percentile, 75th percentile]" over the seeds, as the curves draw them; "n/a" if any is NaN."""
     v = np.asarray(values, dtype=float)
     if v.size == 0 or not np.all(np.isfinite(v)):
@@ -477,8 +477,8 @@ def returns_at_rows(results: Mapping[str, Runs] | None = None, keys: Sequence[st
         row: dict[str, Any] = {"method": METHODS.get(k, k), "n_seeds": len(runs)}
         for p in steps:
             row[f"at {p // 1000}k steps"] = median_iqr(value_at(runs, p, "steps"))
-        for p in seconds:
-            row[f"at {p:g} s"] = median_iqr(value_at(runs, p, "seconds"))
+        for s in seconds:
+            row[f"at {s:g} s"] = median_iqr(value_at(runs, s, "seconds"))
         rows.append(row)
     return rows
 
