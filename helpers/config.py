@@ -38,7 +38,7 @@ def mode() -> Literal["fast", "full"]:
     value = os.environ.get(var, "full").strip().lower()
     if value not in ("fast", "full"):
         raise ValueError(f"{var} must be 'fast' or 'full', got {value!r}")
-    return value  # type: ignore[return-value]
+    return "fast" if value == "fast" else "full"
 
 
 def is_fast() -> bool:

@@ -289,11 +289,14 @@ def train(
                 model, test_env, n_eval_episodes=int(n_test_episodes), deterministic=True, return_episode_rewards=True
             )
             test_env.close()
-            test_returns = [float(r) for r in returns]  # type: ignore[union-attr]
-            test_lengths = [int(n) for n in lengths]  # type: ignore[union-attr]
+            assert isinstance(returns, list) and isinstance(lengths, list)  # return_episode_rewards=True: per episode
+            test_returns = [float(r) for r in returns]
+            test_lengths = [int(n) for n in lengths]
     finally:
         eval_env.close()
-        model.get_env().close()  # type: ignore[union-attr]
+        train_env = model.get_env()
+        if train_env is not None:
+            train_env.close()
     extras.update(
         episode_end_steps=callback.episode_end_steps,
         episode_end_seconds=callback.episode_end_seconds,

@@ -69,6 +69,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig
 from helpers.reinforce import train as reinforce_train
 from helpers.results import Evaluations, TrainResult
+from helpers.sb3.settings import Algo, SettingsName
 from helpers.stats import sign_flip_p, summarise, time_to_threshold
 from helpers.wrappers import make_env
 
@@ -99,7 +100,7 @@ def style_index(key: str) -> int:
     """The same line style, marker and colour for a method in every figure."""
     return list(METHODS).index(key) if key in METHODS else len(METHODS)
 
-SB3_METHODS: dict[str, tuple[str, str]] = {
+SB3_METHODS: dict[str, tuple[Algo, SettingsName]] = {
     "sac_default": ("sac", "default"),  # the longest runs first: they are dispatched first
     "sac_tuned": ("sac", "tuned"),
     "ppo_default": ("ppo", "default"),
@@ -212,9 +213,9 @@ def train_reinforce(job: ReinforceEval, seed: int) -> TrainResult:
 class SB3Job:
     """One ``helpers.sb3.train`` run, as plain data (the resolved settings are part of the cache key)."""
 
-    algo: str
+    algo: Algo
     """"ppo" or "sac"."""
-    settings: str
+    settings: SettingsName
     """"default" or "tuned" (``helpers.sb3.SETTINGS``)."""
     total_timesteps: int
     """Training budget in env steps."""
@@ -230,7 +231,7 @@ class SB3Job:
     """Fields of the config changed from ``settings`` (section 11's experiment), as (name, value) pairs."""
 
     def config(self) -> sb3_module.Config:
-        return sb3_module.get_config(self.algo, self.settings, dict(self.overrides))  # type: ignore[arg-type]
+        return sb3_module.get_config(self.algo, self.settings, dict(self.overrides))
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -243,7 +244,7 @@ class SB3Job:
 def train_sb3(job: SB3Job, seed: int) -> TrainResult:
     """``helpers.sb3.train`` with the job's settings, for the cached runner."""
     return sb3_module.train(
-        job.algo, job.settings, seed=seed, total_timesteps=job.total_timesteps,  # type: ignore[arg-type]
+        job.algo, job.settings, seed=seed, total_timesteps=job.total_timesteps,
         eval_every=job.eval_every, n_eval_episodes=job.n_eval_episodes, n_test_episodes=job.n_test_episodes,
         eval_envs=job.eval_envs, overrides=dict(job.overrides) or None,
     )
@@ -774,7 +775,7 @@ class Experiment:
     """One setting of SB3's defaults changed: PPO's or SAC's ``setting`` (a field of ``PPOConfig``/``SACConfig``)
     set to ``value``, against the same algorithm's defaults on the same seeds (``EXPERIMENT_SEEDS``)."""
 
-    algo: str
+    algo: Algo
     """"ppo" or "sac"."""
     setting: str
     """The field of ``helpers.sb3.PPOConfig`` (or ``SACConfig``) to change, e.g. "n_steps"."""
@@ -782,8 +783,8 @@ class Experiment:
     """Its new value (validated by the config: a bad one raises a ValueError that says why)."""
 
     def __post_init__(self) -> None:
-        default = sb3_module.get_config(self.algo, "default")  # type: ignore[arg-type]
-        changed = sb3_module.get_config(self.algo, "default", {self.setting: self.value})  # type: ignore[arg-type]
+        default = sb3_module.get_config(self.algo, "default")
+        changed = sb3_module.get_config(self.algo, "default", {self.setting: self.value})
         if changed == default:
             raise ValueError(f"{self.setting} = {self.value!r} is SB3's default for {self.algo.upper()}: choose "
                              "another value, or another setting")
