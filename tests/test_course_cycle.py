@@ -121,6 +121,13 @@ def set_manual(course: Path, student: str, grade_id: str, score: float) -> None:
         gb.db.commit()
 
 
+def hand_graded(path: Path) -> set[str]:
+    """The grade ids of the notebook's hand-graded answers."""
+    nb = nbformat.read(path, as_version=4)
+    return {c.metadata["nbgrader"]["grade_id"] for c in nb.cells
+            if c.metadata.get("nbgrader", {}).get("grade") and c.metadata["nbgrader"].get("solution")}
+
+
 def source_points(path: Path) -> dict[str, float]:
     nb = nbformat.read(path, as_version=4)
     return {c.metadata["nbgrader"]["grade_id"]: float(c.metadata["nbgrader"]["points"])
@@ -154,6 +161,9 @@ def term(tmp_path_factory: pytest.TempPathFactory) -> Term:
     t.nbgrader("autograde", ASSIGNMENT)
     set_manual(course, "alice", ANSWER_ID, 1)
     set_manual(course, "carol", ANSWER_ID, 2)
+    for other in hand_graded(source) - {ANSWER_ID}:  # the notebook's own written answers, graded in full
+        for who in students:
+            set_manual(course, who, other, t.points[other])
     t.nbgrader("generate_feedback", ASSIGNMENT)
     t.first_feedback = feedback_page(course, "alice")
     set_manual(course, "alice", ANSWER_ID, 2)  # regraded after a second look
@@ -185,12 +195,15 @@ def test_the_course_keeps_the_exchange_inside_it_with_safe_modes(term: Term):
 def test_scores_after_autograde_and_hand_grades(term: Term):
     from nbgrader.api import Gradebook
 
-    checks = sum(v for k, v in term.points.items() if k != ANSWER_ID)
+    source = term.course / "source" / ASSIGNMENT / f"{NAME}.ipynb"
+    hand = hand_graded(source)
+    checks = sum(v for k, v in term.points.items() if k not in hand)
+    others = sum(v for k, v in term.points.items() if k in hand and k != ANSWER_ID)
     lost = term.points[f"check_{EXERCISE}"]
     with Gradebook(f"sqlite:///{term.course / 'gradebook.db'}", course_id="policy-gradients") as gb:
         alice = gb.find_submission_notebook(NAME, ASSIGNMENT, "alice")
         assert (alice.code_score, alice.max_code_score) == (checks - lost, checks)
-        assert (alice.written_score, alice.max_written_score) == (2, 2)
+        assert (alice.written_score, alice.max_written_score) == (2 + others, 2 + others)
         assert not alice.needs_manual_grade
     autograded = nbformat.read(term.course / "autograded" / "alice" / ASSIGNMENT / f"{NAME}.ipynb", as_version=4)
     printed = "".join(o.get("text", "") for c in autograded.cells for o in c.get("outputs", []))

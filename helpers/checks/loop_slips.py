@@ -535,7 +535,7 @@ def error_hint(exc: RuntimeError, config: ReinforceConfig) -> Hint | None:
     return None
 
 
-RESEEDED = "the episodes do not follow on from one another as train's do: the env is reseeded at every episode"
+RESET_EACH_EPISODE = "the episodes do not follow on from one another as train's do: the env is reseeded at every episode"
 
 
 def reset_hint(resets: list[int | None], seed: int, episodes: int) -> Hint | None:
@@ -555,10 +555,10 @@ def reset_hint(resets: list[int | None], seed: int, episodes: int) -> Hint | Non
                     "are episodes", f"{len(resets)} resets for {episodes} episodes: the seeded one is followed by "
                                     "another before the first step", fix + ", one reset per episode")
     if later and all(s == seed for s in later):
-        return Hint(RESEEDED + ", so every episode starts from the same state",
+        return Hint(RESET_EACH_EPISODE + ", so every episode starts from the same state",
                     "the later resets: every episode was reset with seed=seed", fix)
     if later:
-        return Hint(RESEEDED + ", so the later episodes do not start where train's start",
+        return Hint(RESET_EACH_EPISODE + ", so the later episodes do not start where train's start",
                     f"the later resets have seeds of their own ({', '.join(map(str, later[:3]))}...)", fix)
     return None
 
