@@ -124,7 +124,7 @@ UNSYNCED_REINFORCE = """def reinforce(config, seed, episodes):
 
 ROUND_TRIPS = [
     RoundTrip("notebooks/00_cartpole_environment.ipynb", "euler_step", UNCLIPPED_EULER_STEP,
-              hint=r"^the force was not clipped"),
+              hint=r"^the force acts as requested, even beyond the course.s bound"),
     RoundTrip("notebooks/02_reinforce.ipynb", "discounted_returns", UNDISCOUNTED_RETURNS, hint=r"^no discount"),
     RoundTrip("notebooks/02_reinforce.ipynb", "reinforce", UNSYNCED_REINFORCE,
               hint=r"^the policy kept acting with its initial weights"),
