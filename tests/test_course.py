@@ -254,3 +254,15 @@ def test_every_hand_graded_answer_of_the_collection_has_a_rubric_that_adds_up():
         missing = [a.grade_id for a in notebook.answers if a.rubric is None]
         assert not missing, f"{path.name}: no rubric for {missing}"
         assert all(sum(a.rubric_points) == a.points for a in notebook.answers)
+
+
+def test_what_students_must_not_read_is_the_instructors_alone(tmp_path: Path):
+    """On a machine students share: the folders of submissions and grades, and the grading guide's pages."""
+    course = tmp_path / "course"
+    nbcourse.init(course)
+    for name in ("downloaded", "grades", "submitted", "source"):
+        assert (course / name).stat().st_mode & 0o777 == 0o700, name
+    assert "grades/" in (course / ".gitignore").read_text().split()
+    written = guide.write_guides(tmp_path / "guide", guide.source_assignments(course))
+    assert (tmp_path / "guide").stat().st_mode & 0o777 == 0o700
+    assert written and all(p.stat().st_mode & 0o777 == 0o600 for p in written)

@@ -535,7 +535,8 @@ def error_hint(exc: RuntimeError, config: ReinforceConfig) -> Hint | None:
     return None
 
 
-RESET_EACH_EPISODE = "the episodes do not follow on from one another as train's do: the env is reseeded at every episode"
+RESET_EACH_EPISODE = ("the episodes do not follow on from one another as train's do: the env is reseeded at every "
+                      "episode")
 
 
 def reset_hint(resets: list[int | None], seed: int, episodes: int) -> Hint | None:

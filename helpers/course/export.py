@@ -2,7 +2,7 @@
 
 The course's nbgrader_config.py selects it (``c.ExportApp.plugin_class``)::
 
-    nbgrader export                          # grades_per_question.csv
+    nbgrader export                          # grades/grades_per_question.csv
     nbgrader export --to=week2.csv --assignment=02_reinforce
 
 nbgrader's own CSV export (``--ExportApp.plugin_class=nbgrader.plugins.CsvExportPlugin``) gives one row
@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 from collections.abc import Iterator
+from pathlib import Path
 
 from nbgrader.api import Gradebook
 from nbgrader.plugins import ExportPlugin
@@ -22,7 +23,7 @@ COLUMNS = (
     "student", "assignment", "notebook", "grade_id", "graded_by", "score", "max_score",
     "needs_manual_grade", "still_to_grade",
 )
-DEFAULT_DESTINATION = "grades_per_question.csv"
+DEFAULT_DESTINATION = "grades/grades_per_question.csv"
 
 
 def rows(gradebook: Gradebook, assignments: list[str] | None = None,
@@ -62,13 +63,14 @@ def _number(value: float | None) -> str:
 
 
 class QuestionCsvExportPlugin(ExportPlugin):
-    """nbgrader export plugin: ``rows`` of the gradebook to the CSV ``--to`` (default grades_per_question.csv)."""
+    """nbgrader export plugin: ``rows`` of the gradebook to the CSV ``--to`` (default ``DEFAULT_DESTINATION``)."""
 
     def export(self, gradebook: Gradebook) -> None:
         dest = self.to or DEFAULT_DESTINATION
         wanted = [str(a) for a in self.assignment] or None
         who = [str(s) for s in self.student] or None
         self.log.info("Exporting one row per question to %s", dest)
+        Path(dest).parent.mkdir(mode=0o700, parents=True, exist_ok=True)  # grades are the instructor's alone
         with open(dest, "w", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=COLUMNS)
             writer.writeheader()

@@ -186,11 +186,13 @@ def write_guides(out: Path, assignments: dict[str, list[Path]]) -> list[Path]:
     Every notebook is read (and its rubrics checked) before anything is written."""
     pages = {name: markdown(name, [read_notebook(p) for p in paths]) for name, paths in assignments.items()}
     out.mkdir(parents=True, exist_ok=True)
+    out.chmod(0o700)  # it holds the model answers: the grader's alone on a shared machine
     written = []
     for name, text in pages.items():
-        (out / f"{name}.md").write_text(text)
-        (out / f"{name}.html").write_text(to_html(f"Grading guide: {name}", text))
-        written += [out / f"{name}.md", out / f"{name}.html"]
+        for path, body in ((out / f"{name}.md", text), (out / f"{name}.html", to_html(f"Grading guide: {name}", text))):
+            path.write_text(body)
+            path.chmod(0o600)
+            written.append(path)
     return written
 
 

@@ -25,8 +25,9 @@ from helpers.config import REPO_ROOT
 SOLUTIONS = REPO_ROOT / "notebooks" / "solutions"
 CONFIG = REPO_ROOT / "nbgrader_config.py"
 EXCHANGE = "exchange"
-PRIVATE = ("source", "release", "submitted", "autograded", "feedback", "solution")
-"""The instructor's folders (nbgrader's names), made private before nbgrader fills them."""
+PRIVATE = ("source", "release", "submitted", "autograded", "feedback", "solution", "downloaded", "grades")
+"""The instructor's folders (nbgrader's names; ``downloaded/`` for zip_collect, ``grades/`` for the exports), made
+private before anything fills them: students share the machine."""
 COURSE_MODE, PRIVATE_MODE, EXCHANGE_MODE, GRADEBOOK_MODE = 0o711, 0o700, 0o1777, 0o600
 
 GITIGNORE = """\
@@ -35,6 +36,7 @@ submitted/
 autograded/
 feedback/
 downloaded/
+grades/
 exchange/
 gradebook.db
 gradebook.db-journal
