@@ -8,6 +8,7 @@ single seeds as thin lines.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -199,11 +200,21 @@ def read_full_run(name: str) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
-def _number(text: str) -> float | str:
+def _shown(text: str, floatfmt: str) -> str:
+    """A CSV cell as a reader should see it: whole numbers whole, the others with ``floatfmt`` unless that changes
+    them by more than half a percent (a learning rate of 0.0003 must not read 0.0): then to 3 significant digits."""
     try:
-        return float(text)
+        v = float(text)
     except ValueError:
         return text
+    if not math.isfinite(v):
+        return text
+    if v == round(v) and abs(v) < 1e15:
+        return str(int(v))
+    shown = format(v, floatfmt)
+    if abs(float(shown) - v) > 5e-3 * abs(v):  # the format would change the value (0.99 as 1.0, 3e-4 as 0.0)
+        shown = f"{v:.3g}"
+    return shown
 
 
 def show_full_run_table(name: str, columns: Sequence[str] | Mapping[str, str] | None = None,
@@ -218,7 +229,7 @@ def show_full_run_table(name: str, columns: Sequence[str] | Mapping[str, str] | 
     missing = [c for c in names if c not in rows[0]]
     if missing:
         raise KeyError(f"figures/{name}.csv has no column {', '.join(map(repr, missing))}; it has {', '.join(rows[0])}")
-    shown = [{names[c]: _number(r[c]) for c in names} for r in rows]
+    shown = [{names[c]: _shown(r[c], floatfmt) for c in names} for r in rows]
     caption = f"**The committed full run** (`figures/{name}.csv`, made by `python -m helpers.report`):\n\n"
     return Markdown(caption + markdown_table(shown, floatfmt))
 
@@ -240,12 +251,29 @@ def fast_vs_full(fast: Mapping[str, float], name: str, key: str, value: str, wha
     if unknown:
         raise KeyError(f"figures/{name}.csv has no row with {key} = {', '.join(map(repr, unknown))}")
     full = {k: float(rows[k][value]) for k in fast}
-    fast_order, full_order = order(fast), order(full)
-    if fast_order == full_order:
-        text = (f"*This run orders the {what} as the committed full run does ({' > '.join(full_order)}, by "
-                f"{value}); the full run's seeds, not this one's, are the evidence.*")
-    else:
+    here, there = ranking(fast), ranking(full)
+    pairs = [(a, b) for i, a in enumerate(fast) for b in list(fast)[i + 1:]]
+    if any(_sign(fast[a] - fast[b]) * _sign(full[a] - full[b]) < 0 for a, b in pairs):
         text = (f"**Careful: this fast run orders the {what} differently from the committed full run.** "
-                f"Here: {' > '.join(fast_order)}. Full run (`figures/{name}.csv`, {value}): {' > '.join(full_order)}. "
+                f"Here: {here}. Full run (`figures/{name}.csv`, {value}): {there}. "
                 "A fast run is a smoke test with a small budget; answer from the full run.")
+    elif any((fast[a] == fast[b]) != (full[a] == full[b]) for a, b in pairs):
+        text = (f"*This run does not order the {what} as the committed full run does: here {here}, in the full run "
+                f"{there} (by {value}; = is a tie). A fast run is a smoke test; answer from the full run.*")
+    else:
+        text = (f"*This run orders the {what} as the committed full run does ({there}, by {value}); the full run's "
+                "seeds, not this one's, are the evidence.*")
     return Markdown(text)
+
+
+def _sign(x: float) -> int:
+    return (x > 0) - (x < 0)
+
+
+def ranking(values: Mapping[str, float]) -> str:
+    """The labels from the highest value to the lowest, ties joined by "=": "A > B = C"."""
+    labels = order(values)
+    out = labels[0]
+    for prev, label in zip(labels, labels[1:], strict=False):
+        out += (" = " if values[label] == values[prev] else " > ") + label
+    return out
