@@ -143,12 +143,12 @@ def save(fig: Figure, name: str, out: str | Path = "figures") -> list[Path]:
 
 def markdown_table(rows: Sequence[Mapping[str, object]], floatfmt: str = ".1f",
                    columns: Sequence[str] | None = None) -> str:
-    """A markdown table of ``rows`` (dicts with the same keys; ``columns`` picks and orders them, default all of the
-    first row's), floats formatted with ``floatfmt``: the one writer of the notebooks' tables (``table``), the
-    report's results.md and the SB3 settings table."""
+    """A markdown table of ``rows`` (dicts; ``columns`` picks and orders the keys, default every key of any row, in
+    the order they first appear: a summary row may add its own), floats formatted with ``floatfmt``: the one writer
+    of the notebooks' tables (``table``), the report's results.md and the SB3 settings table."""
     if not rows:
         raise ValueError("a markdown table needs at least one row")
-    cols = tuple(rows[0]) if columns is None else tuple(columns)
+    cols = tuple(dict.fromkeys(k for r in rows for k in r)) if columns is None else tuple(columns)
 
     def cell(v: object) -> str:
         return format(v, floatfmt) if isinstance(v, float) else str(v)
