@@ -250,6 +250,7 @@ def fast_vs_full(fast: Mapping[str, float], name: str, key: str, value: str, wha
     unknown = [k for k in fast if k not in rows]
     if unknown:
         raise KeyError(f"figures/{name}.csv has no row with {key} = {', '.join(map(repr, unknown))}")
+    fast = {k: float(v) for k, v in fast.items()}  # numpy scalars, ints: compared as numbers
     full = {k: float(rows[k][value]) for k in fast}
     here, there = ranking(fast), ranking(full)
     pairs = [(a, b) for i, a in enumerate(fast) for b in list(fast)[i + 1:]]
@@ -267,7 +268,7 @@ def fast_vs_full(fast: Mapping[str, float], name: str, key: str, value: str, wha
 
 
 def _sign(x: float) -> int:
-    return (x > 0) - (x < 0)
+    return int(x > 0) - int(x < 0)
 
 
 def ranking(values: Mapping[str, float]) -> str:

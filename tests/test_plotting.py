@@ -51,3 +51,32 @@ def test_one_markdown_table_writer():
     with pytest.raises(ValueError, match="at least one row"):
         markdown_table([])
     assert table([]).data == "(no rows)" and table(rows).data == markdown_table(rows)
+
+
+
+def test_fast_vs_full_says_when_a_fast_run_orders_or_ties_arms_otherwise():
+    """Against the committed table 05_truncation (bootstrap's mean above truncation-as-a-fall's)."""
+    import numpy as np
+
+    from helpers.plotting import fast_vs_full, read_full_run
+
+    full = {r["method"]: float(r["test_mean"]) for r in read_full_run("05_truncation")}
+    hi, lo = sorted(full, key=full.get, reverse=True)[:2]
+    assert full[hi] > full[lo]
+
+    def note(a: float, b: float) -> str:
+        return fast_vs_full({hi: np.float64(a), lo: np.float64(b)}, "05_truncation", "method", "test_mean").data
+
+    assert "as the committed full run does" in note(50, 40)
+    assert note(40, 50).startswith("**Careful") and f"Here: {lo} > {hi}" in note(40, 50)
+    tied = note(42, 42)
+    assert "does not order" in tied and f"{hi} = {lo}" in tied and "Careful" not in tied
+    with pytest.raises(KeyError, match="no row with method"):
+        fast_vs_full({"no such arm": 1.0}, "05_truncation", "method", "test_mean")
+
+
+def test_full_run_tables_keep_each_value_readable():
+    from helpers.plotting import _shown
+
+    assert [_shown(t, ".1f") for t in ("0.0003", "0.99", "232.238", "5.0", "n/a", "500")] == [
+        "0.0003", "0.99", "232.2", "5", "n/a", "500"]
