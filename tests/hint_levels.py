@@ -40,6 +40,24 @@ def code_in(text: str, allowed: Iterable[str] = ()) -> list[str]:
     return found
 
 
+MARKS = re.compile(r"`|=|\bnp\.|\btorch\.|\[[^\]]*\]|\*\*|\^")
+"""The marks of code every notebook's first steps avoid: backticks, '=', numpy or torch names, brackets, powers."""
+
+
+def code_free(text: str) -> bool:
+    """True if ``text`` holds none of ``MARKS`` (the rule of notebooks 02-05's tests; ``code_in`` is stricter)."""
+    return MARKS.search(text) is None
+
+
+def in_three_steps(levels: tuple[str, ...]) -> str | None:
+    """None if ``levels`` are three steps with a first one free of ``MARKS``; else what is wrong with them."""
+    if len(levels) != 3:
+        return f"{len(levels)} step(s), not 3: {levels}"
+    if not code_free(levels[0]):
+        return f"the first step holds code ({', '.join(MARKS.findall(levels[0]))}): {levels[0]!r}"
+    return None
+
+
 def three_levels(verdict: object) -> bool:
     """True if a failed ``Verdict`` carries a hint in three non-empty steps (symptom, where, fix)."""
     levels = getattr(verdict, "levels", ())

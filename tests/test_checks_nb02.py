@@ -6,7 +6,7 @@ import nbformat
 import numpy as np
 import pytest
 import torch
-from hint_rules_nb02 import code_in, in_three_steps  # tests/hint_rules_nb02.py
+from hint_levels import code_free, in_three_steps
 
 from helpers.checks import evaluate
 from helpers.checks.nb02 import (
@@ -201,8 +201,8 @@ def test_the_first_step_rule_flags_code_and_passes_words():
     """The rule of in_three_steps can fail: the hints that hand over code, as they were, break it."""
     for code in ("lp[np.arange(len(actions)), actions]", "b* weights each reward by its squared score, "
                  "sum(s**2 * r) / sum(s**2)", "use `torch.log`", "G_t = r_t + gamma G_{t+1}", "torch.as_tensor(G)"):
-        assert code_in(code), code
-    assert not code_in("the discount multiplies the reward instead of the future return")
+        assert not code_free(code), code
+    assert code_free("the discount multiplies the reward instead of the future return")
     assert in_three_steps(("one line only",)) is not None
     assert in_three_steps(("G[t] is stored first", "where", "fix")) is not None
     assert in_three_steps(("words only", "where: G[t]", "fix: G[t] = g")) is None

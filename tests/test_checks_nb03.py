@@ -8,12 +8,12 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-import re
 
 import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from hint_levels import code_free
 
 import helpers.checks as checks
 from helpers.checks import evaluate
@@ -25,15 +25,6 @@ from helpers.checks.nb03 import (
 )
 
 LOG2 = math.log(2.0)
-
-
-CODE = re.compile(r"`|=|\bnp\.|\btorch\.|\w\[|\*\*|\^")
-"""What a hint's first step may not hold: backticks, '=', numpy or torch calls, indexing, a power."""
-
-
-def code_free(text: str) -> bool:
-    """True if ``text`` reads as words: none of ``CODE``'s marks of code or a formula."""
-    return CODE.search(text) is None
 
 
 @pytest.mark.parametrize("text, free", [

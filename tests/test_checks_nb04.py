@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pytest
 import torch
+from hint_levels import code_free
 
 from helpers.checks import evaluate
 from helpers.checks.nb04 import (
@@ -577,15 +576,6 @@ def test_a_right_special_case_for_infinite_temperature_passes():
 
 
 # ------------------------------------------------------------ hints in three steps
-CODE = re.compile(r"`|=|\bnp\.|\btorch\.|\w\[|\[[^\]]*\]|\*\*")
-"""What the first step of a hint may not hold: backticks, '=', numpy or torch calls, indexing brackets, powers."""
-
-
-def code_free(text: str) -> bool:
-    """The first step of a hint is words: no code and no formula (the exercise's own name is allowed)."""
-    return CODE.search(text) is None
-
-
 @pytest.mark.parametrize("text, free", [
     ("the answer holds the probabilities themselves, not their logarithms", True),
     ("log_softmax changed the preferences it was given", True),

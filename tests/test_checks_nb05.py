@@ -7,6 +7,7 @@ from collections import deque
 import numpy as np
 import pytest
 import torch
+from hint_levels import code_free
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -21,16 +22,8 @@ from helpers.checks.nb05 import (
 )
 from helpers.envs import make
 
+
 # ================================================================== hint levels
-CODE_MARKS = ("`", "=", "np.", "torch.", "[", "]", "**")
-"""What a first step of a hint may not hold: code (backticks, assignments, library calls, indexing, powers)."""
-
-
-def code_free(text: str) -> bool:
-    """True if ``text`` reads as words: none of ``CODE_MARKS`` in it."""
-    return not any(mark in text for mark in CODE_MARKS)
-
-
 @pytest.mark.parametrize("text", ["use `x`", "delta = r", "np.mean of it", "torch.stack them", "values[t + 1]",
                                   "x ** 2"])
 def test_code_free_flags_code(text):

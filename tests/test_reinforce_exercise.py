@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import torch
-from hint_rules_nb02 import in_three_steps  # tests/hint_rules_nb02.py
+from hint_levels import in_three_steps
 
 from helpers.checks import EXERCISES, evaluate, exercise, lookup, whose
 from helpers.checks import loop_slips as loop
