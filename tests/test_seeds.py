@@ -105,12 +105,21 @@ def test_the_scan_passes_the_streams():
     assert seed_arithmetic(clean) == []
 
 
+STUDENTS_SLIP = "# seed arithmetic: the student's slip"
+"""The mark of the one place seed arithmetic is the point: a check replaying a student's mistake."""
+
+
 def test_no_module_but_seeds_does_seed_arithmetic():
     """helpers/ (and the benchmarks, which use it) take every env seed from helpers.seeds."""
     files = sorted(p for p in [*HELPERS.rglob("*.py"), *(ROOT / "benchmarks").rglob("*.py")] if p.name != "seeds.py")
     assert len(files) > 20 and HELPERS / "reinforce.py" in files  # the scan sees the package
-    found = {str(p.relative_to(ROOT)): seed_arithmetic(p.read_text()) for p in files}
-    assert {k: v for k, v in found.items() if v} == {}, "compute env seeds with helpers.seeds"
+    found = {}
+    for p in files:
+        lines = p.read_text().splitlines()
+        hits = [(n, e) for n, e in seed_arithmetic(p.read_text()) if STUDENTS_SLIP not in lines[n - 1]]
+        if hits:
+            found[str(p.relative_to(ROOT))] = hits
+    assert found == {}, "compute env seeds with helpers.seeds"
 
 
 # ------------------------------------------------- the trainers reset from the streams

@@ -291,6 +291,10 @@ CRITIC_SQUARED = Hint("the critic's loss is not the mean squared error between t
                       "value_loss = ((torch.as_tensor(G, dtype=torch.float32) - values) ** 2).mean()")
 RECORD_FIX = "episode_returns.append(float(np.sum(rewards))), after the episode has ended"
 
+
+def _seed_plus_episode(run: Any) -> int:
+    return run.seed + run.episode  # seed arithmetic: the student's slip this entry replays
+
 SLIPS: dict[str, Slip] = {
     # the episodes
     "deterministic": Slip({"act": deterministic}, Hint(
@@ -312,7 +316,7 @@ SLIPS: dict[str, Slip] = {
     "unseeded reset": Slip({"reset": partial(reset, seed=lambda run: None)}),  # the resets say it
     "reset seed 0": Slip({"reset": partial(reset, seed=lambda run: 0 if run.episode == 0 else None)}),
     "reseed every episode": Slip({"reset": partial(reset, seed=lambda run: run.seed)}),
-    "reseed with seed + episode": Slip({"reset": partial(reset, seed=lambda run: run.seed + run.episode)}),
+    "reseed with seed + episode": Slip({"reset": partial(reset, seed=_seed_plus_episode)}),
     "no reset": Slip({"reset": lambda run: reset(run) if run.episode == 0 else None}),  # the env's error says it
     "extra reset": Slip({"reset": extra_reset}),
     "done set once": Slip({"clear": clear_lists}),  # the steps it watches say it: an episode with none
