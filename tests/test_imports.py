@@ -18,6 +18,7 @@ when ``x`` is a submodule.
 from __future__ import annotations
 
 import ast
+import importlib.util
 import json
 import os
 import subprocess
@@ -294,9 +295,31 @@ def alone(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str | None]:
     return json.loads(out.read_text())
 
 
+def instructor_modules(root: Path = REPO_ROOT, package: str = PACKAGE) -> set[str]:
+    """The modules that import nbgrader when they are imported: the instructor's tools, which a student's (and
+    the other Pythons' test) environment does not install."""
+    out = set()
+    for name, path in module_files(root, package).items():
+        for node, at_import in _imports(ast.parse(path.read_text(), str(path))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
+            if at_import and any(n.split(".")[0] == "nbgrader" for n in names):
+                out.add(name)
+    return out
+
+
+HAS_NBGRADER = importlib.util.find_spec("nbgrader") is not None
+
+
 @pytest.mark.parametrize("module", sorted(module_files()))
 def test_module_imports_alone(alone: dict[str, str | None], module: str):
+    if not HAS_NBGRADER and module in instructor_modules():
+        pytest.skip(f"{module} needs the instructor's tools (pip install -r requirements-instructor.txt)")
     assert alone[module] is None, f"`import {module}` in a fresh interpreter failed:\n{alone[module]}"
+
+
+def test_the_instructors_modules_are_found():
+    assert "helpers.course.export" in instructor_modules()  # an nbgrader ExportPlugin
+    assert "helpers.course.kit" not in instructor_modules()  # a student's kit builds without nbgrader
 
 
 def test_importing_helpers_changes_no_matplotlib_setting():
@@ -305,8 +328,10 @@ def test_importing_helpers_changes_no_matplotlib_setting():
         "import importlib, json, pkgutil, matplotlib\n"
         "before = {k: str(v) for k, v in matplotlib.rcParams.items()}\n"
         "import helpers\n"
+        f"skip = {sorted(instructor_modules()) if not HAS_NBGRADER else []!r}\n"
         "for m in pkgutil.walk_packages(helpers.__path__, 'helpers.'):\n"
-        "    importlib.import_module(m.name)\n"
+        "    if m.name not in skip:\n"
+        "        importlib.import_module(m.name)\n"
         "after = {k: str(v) for k, v in matplotlib.rcParams.items()}\n"
         "print(json.dumps(sorted(k for k in before if before[k] != after[k])))\n"
     )
