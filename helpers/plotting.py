@@ -250,8 +250,15 @@ def fast_vs_full(fast: Mapping[str, float], name: str, key: str, value: str, wha
     unknown = [k for k in fast if k not in rows]
     if unknown:
         raise KeyError(f"figures/{name}.csv has no row with {key} = {', '.join(map(repr, unknown))}")
+    return order_note(fast, {k: float(rows[k][value]) for k in fast}, name, value, what)
+
+
+def order_note(fast: Mapping[str, float], full: Mapping[str, float], name: str, value: str,
+               what: str = "arms") -> Markdown:
+    """``fast_vs_full``'s note from the two sets of values themselves (``full``: the committed ``figures/<name>.csv``'s
+    column ``value`` for the same labels), for a table whose rows a single column does not key."""
     fast = {k: float(v) for k, v in fast.items()}  # numpy scalars, ints: compared as numbers
-    full = {k: float(rows[k][value]) for k in fast}
+    full = {k: float(full[k]) for k in fast}
     here, there = ranking(fast), ranking(full)
     pairs = [(a, b) for i, a in enumerate(fast) for b in list(fast)[i + 1:]]
     if any(_sign(fast[a] - fast[b]) * _sign(full[a] - full[b]) < 0 for a, b in pairs):

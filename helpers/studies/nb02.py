@@ -381,30 +381,19 @@ def lr_sweep_rows(sweep: Mapping[str, Mapping[float, Runs]] | None = None) -> li
 def lr_sweep_fast_vs_full(sweep: Mapping[str, Mapping[float, Runs]]) -> list[Markdown]:
     """One note per learning rate: does this run order the variants at that rate as the committed full run does?
 
-    ``plotting.fast_vs_full`` on the sweep's mean test rewards at each rate; its rows are keyed by one column, and
-    the committed ``02_lr_sweep`` keys a cell by two (``variant`` and ``lr``), so each rate's rows are matched
-    through ``arm`` (``lr_arm``), the column the table writer adds; on a table without it, through the two."""
-    full = plotting.read_full_run("02_lr_sweep")
+    ``plotting.order_note`` on the sweep's mean test rewards at each rate (``fast_vs_full`` keys rows by one column,
+    and the committed ``02_lr_sweep`` keys a cell by two (``variant`` and ``lr``), so each rate's rows are matched
+    through ``arm`` (``lr_arm``), the column the table writer adds; on a table without it, through the two)."""
+    rows = {r.get("arm") or f"{r['variant']}, lr {float(r['lr']):g}": r for r in plotting.read_full_run("02_lr_sweep")}
     lrs = sorted({lr for by_lr in sweep.values() for lr in by_lr})
     notes = []
     for lr in lrs:
-        rows = {r.get("arm") or f"{r['variant']}, lr {float(r['lr']):g}": r for r in full}
         missing = [lr_arm(v, lr) for v in sweep if lr_arm(v, lr) not in rows]
         if missing:
             raise KeyError(f"figures/02_lr_sweep.csv has no row for {', '.join(missing)}")
         fast = {VARIANTS[v]: float(test_rewards(by_lr[lr]).mean()) for v, by_lr in sweep.items()}
-        full_order = plotting.order({VARIANTS[v]: float(rows[lr_arm(v, lr)]["mean"]) for v in sweep})
-        fast_order = plotting.order(fast)
-        what = f"variants at lr = {lr:g}"
-        if fast_order == full_order:
-            text = (f"*This run orders the {what} as the committed full run does ({' > '.join(full_order)}, by "
-                    "mean); the full run's seeds, not this one's, are the evidence.*")
-        else:
-            text = (f"**Careful: this fast run orders the {what} differently from the committed full run.** "
-                    f"Here: {' > '.join(fast_order)}. Full run (`figures/02_lr_sweep.csv`, mean): "
-                    f"{' > '.join(full_order)}. A fast run is a smoke test with a small budget; answer from the full "
-                    "run.")
-        notes.append(Markdown(text))
+        full_means = {VARIANTS[v]: float(rows[lr_arm(v, lr)]["mean"]) for v in sweep}
+        notes.append(plotting.order_note(fast, full_means, "02_lr_sweep", "mean", f"variants at lr = {lr:g}"))
     return notes
 
 
