@@ -224,7 +224,7 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     update) and ``sigmas`` (the policy's standard deviation); ``stop_reason``
     ("budget" or "target").
 
-    ``seed`` (0-9) seeds torch and numpy; the env's seeds come from ``helpers.seeds``:
+    ``seed`` (0-99) seeds torch and numpy; the env's seeds come from ``helpers.seeds``:
     training from ``training(seed)``, the evaluation env from ``evaluation(seed)`` (seeded
     once, then its stream runs on), test episode i from ``test(seed, i)``.
     """

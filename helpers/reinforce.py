@@ -252,7 +252,7 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     (off-policy behaviour) has them multiplied into w_t. After training:
     ``test_returns`` (``test_episodes`` deterministic episodes), ``steps``,
     ``seconds`` (training); no ``evaluations``. Same seed, same machine: the
-    same numbers. ``seed`` (0-9) seeds torch, numpy and the action space; the
+    same numbers. ``seed`` (0-99) seeds torch, numpy and the action space; the
     env's seeds come from ``helpers.seeds`` (training: the seed itself; test:
     ``helpers.seeds.test(seed, i)``).
     With ``config.total_steps`` set, the loop ends after the

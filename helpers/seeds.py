@@ -6,21 +6,21 @@ episode, and no two run seeds, ever share one:
 ============  =====================================  ==================  ============================
 stream        seed of (run seed s, index i)          range               what it seeds
 ============  =====================================  ==================  ============================
-training      s + 10 i                               0 - 9 999           the training env (i = 0);
+training      s + 100 i                              0 - 99 999          the training env (i = 0);
                                                                          copy i of a vectorised one
-test          10 000 + 1000 s + i                    10 000 - 19 999     episode i of the final test
-evaluation    20 000 + 1000 s + i                    20 000 - 29 999     the evaluations during
+test          100 000 + 1000 s + i                   100 000 - 199 999   episode i of the final test
+evaluation    200 000 + 1000 s + i                   200 000 - 299 999   the evaluations during
                                                                          training (env copy i)
-probe         30 000 + 1000 s + i                    30 000 - 39 999     episode i of the extra
+probe         300 000 + 1000 s + i                   300 000 - 399 999   episode i of the extra
                                                                          episodes a study runs on a
                                                                          policy (e.g. notebook 04's
                                                                          log ratios)
 ============  =====================================  ==================  ============================
 
-with ``0 <= s < 10`` (``SEEDS``) and ``0 <= i < 1000`` (``INDICES``); anything
+with ``0 <= s < 100`` (``SEEDS``) and ``0 <= i < 1000`` (``INDICES``); anything
 else raises a ``ValueError``, since past those bounds two streams (or two run
 seeds) would overlap. A run seed's training seed is the seed itself, and its
-test episodes are the course's (``10 000 + 1000 s + i``). The streams seed
+test episodes are ``100 000 + 1000 s + i``. The streams seed
 ``env.reset``; the run's own generators (torch, numpy) are seeded with ``s`` by
 the trainers. An env seeded once whose stream then runs on (an evaluation env,
 as SB3's ``EvalCallback`` has it) uses index 0 of its stream, or index i for
@@ -28,19 +28,19 @@ its i-th copy.
 
     >>> from helpers import seeds
     >>> seeds.test(3), seeds.test(3, 99), seeds.training(2, copy=1), seeds.evaluation(0), seeds.probe(1, 5)
-    (13000, 13099, 12, 20000, 31005)
+    (103000, 103099, 102, 200000, 301005)
 """
 
 from __future__ import annotations
 
 import numbers
 
-SEEDS = 10
+SEEDS = 100
 """Run seeds are 0, 1, ..., ``SEEDS - 1``."""
 INDICES = 1000
 """Indices (episodes, env copies) of each stream are 0, 1, ..., ``INDICES - 1`` per run seed."""
 
-STREAMS: dict[str, int] = {"test": 10_000, "evaluation": 20_000, "probe": 30_000}
+STREAMS: dict[str, int] = {"test": 100_000, "evaluation": 200_000, "probe": 300_000}
 """The offset of each stream laid out as ``offset + INDICES * s + i`` (training is ``s + SEEDS * i``, below them)."""
 
 
@@ -69,7 +69,7 @@ def training(seed: int, copy: int = 0) -> int:
 
 
 def test(seed: int, i: int = 0) -> int:
-    """Episode ``i`` of the final test of run ``seed``: ``10 000 + 1000 seed + i``."""
+    """Episode ``i`` of the final test of run ``seed``: ``100 000 + 1000 seed + i``."""
     return seed_of("test", seed, i)
 
 
@@ -77,12 +77,12 @@ test.__test__ = False  # type: ignore[attr-defined]  # not a pytest test, whoeve
 
 
 def evaluation(seed: int, i: int = 0) -> int:
-    """The evaluation env (copy ``i``) of run ``seed``, seeded once during training: ``20 000 + 1000 seed + i``."""
+    """The evaluation env (copy ``i``) of run ``seed``, seeded once during training: ``200 000 + 1000 seed + i``."""
     return seed_of("evaluation", seed, i)
 
 
 def probe(seed: int, i: int = 0) -> int:
-    """Episode ``i`` of a study's extra episodes on a policy of run ``seed``: ``30 000 + 1000 seed + i``."""
+    """Episode ``i`` of a study's extra episodes on a policy of run ``seed``: ``300 000 + 1000 seed + i``."""
     return seed_of("probe", seed, i)
 
 

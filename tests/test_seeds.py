@@ -20,11 +20,11 @@ def stream_set(stream: str) -> set[int]:
 
 
 def test_the_layout_of_the_docstring():
-    assert [seeds.training(3), seeds.training(3, copy=2)] == [3, 23]
-    assert [seeds.test(0), seeds.test(3, 7)] == [10_000, 13_007]  # REINFORCE's test episodes, as before
-    assert [seeds.evaluation(0), seeds.evaluation(4, 1)] == [20_000, 24_001]
-    assert [seeds.probe(0), seeds.probe(9, 999)] == [30_000, 39_999]
-    assert seeds.first("test", 2, 3) == [12_000, 12_001, 12_002]
+    assert [seeds.training(3), seeds.training(3, copy=2), seeds.training(99, copy=999)] == [3, 203, 99_999]
+    assert [seeds.test(0), seeds.test(3, 7), seeds.test(42)] == [100_000, 103_007, 142_000]
+    assert [seeds.evaluation(0), seeds.evaluation(4, 1)] == [200_000, 204_001]
+    assert [seeds.probe(0), seeds.probe(99, 999)] == [300_000, 399_999]
+    assert seeds.first("test", 2, 3) == [102_000, 102_001, 102_002]
     assert seeds.first("probe", 2, 0) == []
 
 
@@ -36,12 +36,12 @@ def test_streams_are_pairwise_disjoint_and_one_to_one():
         for b in STREAMS:
             if a < b:
                 assert not sets[a] & sets[b], f"{a} and {b} share seeds"
-    assert min(sets["training"]) == 0 and max(sets["probe"]) == 39_999
+    assert min(sets["training"]) == 0 and max(sets["probe"]) == 399_999
 
 
 @pytest.mark.parametrize("stream", STREAMS)
 @pytest.mark.parametrize(("seed", "i", "match"), [
-    (-1, 0, "seed must be in"), (10, 0, "seed must be in"), (0, -1, "index must be in"), (0, 1000, "index must be in"),
+    (-1, 0, "seed must be in"), (100, 0, "seed must be in"), (0, -1, "index must be in"), (0, 1000, "index must be in"),
     (1.0, 0, "seed must be an integer"), (True, 0, "seed must be an integer"), (0, "1", "index must be an integer"),
 ])
 def test_out_of_range_seeds_and_indices_raise(stream: str, seed, i, match: str):
@@ -55,7 +55,7 @@ def test_bad_stream_and_count_raise():
     with pytest.raises(ValueError, match="n must be an integer in"):
         seeds.first("test", 0, 1001)
     with pytest.raises(ValueError, match="seed must be in"):
-        seeds.first("test", 12, 0)
+        seeds.first("test", 100, 0)
     with pytest.raises(ValueError, match="index must be in"):
         seeds.training(0, copy=1000)
 
@@ -163,7 +163,7 @@ def test_reinforce_resets_from_the_training_and_test_streams(spied):
     train(ReinforceConfig(episodes=3, test_episodes=4), seed=6)
     training, test = spied
     assert seeded(training) == [6] and len(training) == 3  # seeded once, then the stream runs on
-    assert test == [16_000, 16_001, 16_002, 16_003]
+    assert test == [106_000, 106_001, 106_002, 106_003]
 
 
 def test_actor_critic_resets_from_the_three_streams(spied):
@@ -172,8 +172,8 @@ def test_actor_critic_resets_from_the_three_streams(spied):
     train(ActorCriticConfig(total_steps=200, n_steps=32, eval_every=100, eval_episodes=2, test_episodes=2), seed=3)
     training, evaluation, test = spied
     assert seeded(training) == [3]
-    assert seeded(evaluation) == [23_000] and len(evaluation) > 2  # several evaluations, seeded at the first only
-    assert test == [13_000, 13_001]
+    assert seeded(evaluation) == [203_000] and len(evaluation) > 2  # several evaluations, seeded at the first only
+    assert test == [103_000, 103_001]
 
 
 def test_reinforce_evaluations_of_notebook_05_and_the_probes_of_notebook_04(spied):
@@ -183,7 +183,7 @@ def test_reinforce_evaluations_of_notebook_05_and_the_probes_of_notebook_04(spie
 
     nb05.train_reinforce(nb05.ReinforceEval(ReinforceConfig(episodes=2, test_episodes=1), eval_episodes=2), seed=1)
     evaluation, training, test = spied
-    assert seeded(evaluation) == [21_000] and seeded(training) == [1] and test == [11_000]
+    assert seeded(evaluation) == [201_000] and seeded(training) == [1] and test == [101_000]
     spied.clear()
     nb04.episode_log_ratios(discrete.EpsilonGreedyPolicy(epsilon=0.1), episodes=3, seed=2)
-    assert spied == [[32_000, 32_001, 32_002]]
+    assert spied == [[302_000, 302_001, 302_002]]

@@ -202,7 +202,7 @@ def train(
         algo: ``"ppo"`` (Schulman et al. 2017) or ``"sac"`` (Haarnoja et al. 2018).
         settings: ``"default"`` (SB3's defaults), ``"tuned"`` (ours, see ``helpers.sb3.SETTINGS``),
             or a :class:`PPOConfig`/:class:`SACConfig`.
-        seed: the run seed, 0-9: seeds SB3 (python, numpy, torch) and, through ``helpers.seeds``,
+        seed: the run seed, 0-99: seeds SB3 (python, numpy, torch) and, through ``helpers.seeds``,
             the training env's copies, the evaluation envs and the test envs; the same seed gives
             the same run on the same machine.
         total_timesteps: training budget in env steps. PPO collects whole rollouts, so it
