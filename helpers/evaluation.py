@@ -111,21 +111,26 @@ def run_episode(
     return EpisodeStats(total, length, bool(terminated), bool(truncated))
 
 
-def evaluate(env: gym.Env, policy: Any, episodes: int, seed: int) -> np.ndarray:
+def evaluate(env: gym.Env, policy: Any, episodes: int, seed: int, deterministic: bool = True) -> np.ndarray:
     """The course's test of run ``seed``: returns of ``episodes`` deterministic episodes.
 
-    Episode i from ``reset(seed=helpers.seeds.test(seed, i))``, the test stream of the run seed.
+    Episode i from ``reset(seed=helpers.seeds.test(seed, i))``, the test stream of the run seed. With
+    ``deterministic=False`` the policy samples its actions, as it did in training, from a generator of its own
+    (``numpy.random.default_rng(helpers.seeds.test(seed))``), on the same starts: the stochastic test.
     """
-    return np.array([run_episode(env, policy, seed=s).ret for s in seeds.first("test", seed, episodes)],
-                    dtype=np.float64)
+    rng = None if deterministic else np.random.default_rng(seeds.test(seed))
+    return np.array([run_episode(env, policy, seed=s, deterministic=deterministic, rng=rng).ret
+                     for s in seeds.first("test", seed, episodes)], dtype=np.float64)
 
 
-def course_test(make_env: Callable[[], gym.Env], policy: Any, episodes: int, seed: int) -> np.ndarray:
+def course_test(make_env: Callable[[], gym.Env], policy: Any, episodes: int, seed: int,
+                deterministic: bool = True) -> np.ndarray:
     """``evaluate`` on a fresh env from ``make_env()``, closed afterwards: what a trainer does once its training ends
-    (the course's test of the final policy, ``episodes`` deterministic episodes of run ``seed``)."""
+    (the course's test of the final policy, ``episodes`` deterministic episodes of run ``seed``; with
+    ``deterministic=False``, the stochastic test on the same starts)."""
     env = make_env()
     try:
-        return evaluate(env, policy, episodes, seed)
+        return evaluate(env, policy, episodes, seed, deterministic)
     finally:
         env.close()
 

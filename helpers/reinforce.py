@@ -313,7 +313,11 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     env.close()
 
     make = partial(make_env, config.env_id, config.env_kwargs, config.wrappers)
-    test = course_test(make, policy, config.test_episodes, seed) if config.test_episodes else np.array([])
+    test = sampled = np.array([])
+    if config.test_episodes:  # the course's deterministic test, then the policy that acted in training
+        test = course_test(make, policy, config.test_episodes, seed)
+        sampled = course_test(make, policy, config.test_episodes, seed, deterministic=False)
     extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
     return TrainResult(steps=int(np.sum(log["lengths"])), seconds=train_seconds, returns=log["returns"],
-                       lengths=[int(n) for n in log["lengths"]], test_returns=test.tolist(), extras=extras)
+                       lengths=[int(n) for n in log["lengths"]], test_returns=test.tolist(),
+                       stochastic_test_returns=sampled.tolist(), extras=extras)

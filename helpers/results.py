@@ -87,6 +87,8 @@ class TrainResult:
     """The evaluation curve during training, or None."""
     test_returns: list[float] = field(default_factory=list)
     """Returns of the final deterministic test episodes (empty without a test)."""
+    stochastic_test_returns: list[float] = field(default_factory=list)
+    """Returns of the same test starts with the policy sampling its actions, as in training (empty if not run)."""
     extras: dict[str, Any] = field(default_factory=dict)
     """Trainer-specific records, by name (the trainer's docstring lists them)."""
 
@@ -94,6 +96,11 @@ class TrainResult:
     def test_return(self) -> float:
         """The course's test reward: the mean of ``test_returns`` (NaN without a test)."""
         return float(np.mean(self.test_returns)) if self.test_returns else float("nan")
+
+    @property
+    def stochastic_test_return(self) -> float:
+        """The mean of ``stochastic_test_returns``: the test of the policy that acted in training (NaN if not run)."""
+        return float(np.mean(self.stochastic_test_returns)) if self.stochastic_test_returns else float("nan")
 
     @property
     def solved_step(self) -> int | None:

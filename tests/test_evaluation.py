@@ -103,11 +103,22 @@ def test_rollout_keeps_its_episode_record():
 
 
 # ------------------------------------------------------------------ the test, the evaluation stream
+def test_the_stochastic_test_samples_on_the_same_starts_from_a_generator_of_its_own():
+    env = make_env("ContinuousCartPole-v0")
+    p = policy(1)
+    rng = np.random.default_rng(107_000)  # seeds.test(7): the stochastic test's own generator
+    by_sampling = [by_hand(env, lambda obs: p.sample(obs, rng)[1], 107_000 + i)[0] for i in range(3)]
+    got = evaluate(env, p, 3, seed=7, deterministic=False)
+    assert got.tolist() == by_sampling  # episode i from the test stream, actions drawn in order from that generator
+    assert got.tolist() == evaluate(env, p, 3, seed=7, deterministic=False).tolist()  # reproducible
+    assert got.tolist() != evaluate(env, p, 3, seed=7).tolist()  # not the deterministic mean's test
+
+
 def test_evaluate_is_the_course_test_episode_i_from_the_test_stream():
     env = make_env("ContinuousCartPole-v0")
     p = policy(1)
     got = evaluate(env, p, 3, seed=7)
-    assert got.tolist() == [by_hand(env, p.deterministic, 17_000 + i)[0] for i in range(3)]  # seeds.test(7, i)
+    assert got.tolist() == [by_hand(env, p.deterministic, 107_000 + i)[0] for i in range(3)]  # seeds.test(7, i)
     closed = []
 
     def fresh():

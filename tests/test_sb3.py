@@ -171,7 +171,7 @@ def test_copies_start_from_their_streams():
     """Training copy i of run s starts from seeds.training(s, i), evaluation and test copies from their streams:
     not from SB3's s + i, under which copy 1 of seed 0 was copy 0 of seed 1."""
     ppo = make_model("ppo", get_config("ppo", "default", {"n_envs": 3, **SMALL_PPO}), seed=2)
-    np.testing.assert_array_equal(first_observations(ppo.get_env()), by_hand([2, 12, 22]))
+    np.testing.assert_array_equal(first_observations(ppo.get_env()), by_hand([seeds.training(2, i) for i in range(3)]))
     sac = make_model("sac", get_config("sac", "default"), seed=2)
     np.testing.assert_array_equal(first_observations(sac.get_env()), by_hand([2]))
     for stream in ("evaluation", "test"):
@@ -191,7 +191,7 @@ def test_first_reset_seed_wrapper_seeds_once():
     with pytest.raises(ValueError, match="at least one seed"):
         seeded_copies([])
     with pytest.raises(ValueError, match="seed must be in"):
-        train("sac", seed=10, total_timesteps=10)
+        train("sac", seed=100, total_timesteps=10)
 
 
 def test_test_episodes_shared_between_the_copies():

@@ -281,17 +281,20 @@ def train(
     callback = EvalCallback(evaluator, bool(stop_on_target), extras["max_seconds"])
     test_returns: list[float] = []
     test_lengths: list[int] = []
+    stochastic_test_returns: list[float] = []
     try:
         model.learn(total_timesteps=int(total_timesteps), callback=callback, progress_bar=progress_bar)
-        if n_test_episodes:
-            test_env = make_eval_env(int(seed), min(eval_envs, int(n_test_episodes)), "test")
-            returns, lengths = evaluate_policy(
-                model, test_env, n_eval_episodes=int(n_test_episodes), deterministic=True, return_episode_rewards=True
-            )
-            test_env.close()
-            assert isinstance(returns, list) and isinstance(lengths, list)  # return_episode_rewards=True: per episode
-            test_returns = [float(r) for r in returns]
-            test_lengths = [int(n) for n in lengths]
+        if n_test_episodes:  # the course's deterministic test, then the policy that acted in training
+            for deterministic in (True, False):
+                test_env = make_eval_env(int(seed), min(eval_envs, int(n_test_episodes)), "test")
+                returns, lengths = evaluate_policy(model, test_env, n_eval_episodes=int(n_test_episodes),
+                                                   deterministic=deterministic, return_episode_rewards=True)
+                test_env.close()
+                assert isinstance(returns, list) and isinstance(lengths, list)  # return_episode_rewards: per episode
+                if deterministic:
+                    test_returns, test_lengths = [float(r) for r in returns], [int(n) for n in lengths]
+                else:
+                    stochastic_test_returns = [float(r) for r in returns]
     finally:
         eval_env.close()
         train_env = model.get_env()
@@ -306,4 +309,5 @@ def train(
     )
     return TrainResult(steps=callback.train_steps, seconds=callback.train_seconds, returns=callback.returns,
                        lengths=callback.lengths, evaluations=evaluator.evaluations, test_returns=test_returns,
+                       stochastic_test_returns=stochastic_test_returns,
                        extras=extras)
