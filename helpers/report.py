@@ -4,12 +4,18 @@
     python -m helpers.report --fast     # fast mode (a smoke test of the whole report)
     python -m helpers.report --out DIR  # somewhere else
     python -m helpers.report --only 02_variants 03_bounding   # a subset
+    python -m helpers.report --claims   # which claims of the prose hold on the tables of figures/ (runs nothing)
 
 Every figure and table comes from the studies the notebooks run
 (``helpers.studies``), through the cached multi-seed runner: a second run
 re-plots from the cache in seconds and an interrupted run resumes. Figures are
 written as PNG (README) and SVG (report); tables as ``results.md`` and one CSV
-each, with the command and the wall time of the run.
+each, with the command, the wall time and the platform of the run (CPU, the SIMD
+level torch's and numpy's kernels use, the versions): the same code and seeds
+give other last bits on another CPU, and the cart-pole amplifies them. At the
+end, the claims of the notebooks' prose (``helpers.studies.claims()``) are
+checked on the per-seed tables just written, printed and written to
+``claims.md`` (``helpers.claims``).
 """
 
 from __future__ import annotations
@@ -18,10 +24,15 @@ import argparse
 import csv
 import os
 import platform
+import re
+import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from helpers.claims import Verdict
 
 
 def load_studies() -> tuple[dict, dict]:
@@ -46,7 +57,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fast", action="store_true", help="fast mode (small budgets)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default: figures/)")
     parser.add_argument("--only", nargs="*", default=None, help="names of figures/tables to make")
+    parser.add_argument("--claims", action="store_true",
+                        help="only check the prose's claims on the tables already in the output folder")
     args = parser.parse_args(argv)
+    if args.claims:
+        return print_claims(args.out)
 
     import matplotlib
     import matplotlib.pyplot as plt
@@ -119,6 +134,10 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         f"on {os.cpu_count()} cores ({platform.machine()}, Python {platform.python_version()}): "
         f"{n['computed']} runs computed, {n['cached']} read from the cache.",
         "",
+        f"{PLATFORM_LABEL} {platform_line()}",
+        "",
+        f"Run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, at commit {commit()}.",
+        "",
         *_provenance(out / "results.md"),
         "Mean and standard deviation, median and IQM (the interquartile mean, with its 95% bootstrap interval) are "
         "over seeds (n = number of seeds); test reward is the course's protocol, the mean return of 100 "
@@ -129,7 +148,96 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         (out / "results.md").write_text("\n".join(header + sections))
     print(f"done: {len(timings)} items in {total:.1f} s -> {out} "
           f"({n['computed']} runs computed, {n['cached']} read from the cache)")
+    if not wanted:  # a subset's folder may lack the tables the claims read
+        claims_lines(out, f"on the tables this run wrote ({PLATFORM_LABEL.lower()} {platform_line()})",
+                     markdown_to=out / "claims.md")
     return 0
+
+
+PLATFORM_LABEL = "Platform:"
+"""The line of ``results.md`` that records the platform of the run (``platform_line``)."""
+
+
+def cpu_name() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; elsewhere ``platform.processor()``, or the machine type)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return " ".join(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown CPU"
+
+
+def numpy_simd() -> str:
+    """numpy's SIMD extensions: the baseline it was built for and those found on this CPU for its dispatched loops
+    (``numpy.show_config(mode="dicts")["SIMD Extensions"]``)."""
+    import numpy as np
+
+    simd = np.show_config(mode="dicts").get("SIMD Extensions", {})
+    baseline, found = " ".join(simd.get("baseline", [])), " ".join(simd.get("found", []))
+    return f"baseline {baseline or 'none'}, found {found or 'none'}"
+
+
+def platform_line() -> str:
+    """What decides a run's last bits besides the code and the seeds: the CPU, the SIMD level of torch's kernels
+    (``torch.backends.cpu.get_cpu_capability()``) and of numpy's loops, and the versions of Python, torch, numpy."""
+    import numpy as np
+    import torch
+
+    return (f"{cpu_name()} ({platform.machine()}); torch {torch.__version__}, SIMD "
+            f"{torch.backends.cpu.get_cpu_capability()}; numpy {np.__version__}, SIMD {numpy_simd()}; "
+            f"Python {platform.python_version()}")
+
+
+def recorded_platform(results_md: str) -> str | None:
+    """The platform line a run recorded in its ``results.md`` (None for a run that recorded none)."""
+    match = re.search(rf"^{re.escape(PLATFORM_LABEL)} (.+)$", results_md, re.M)
+    return match[1].strip() if match else None
+
+
+def commit() -> str:
+    """The repository's commit (short), marked when the work tree has changes; "unknown" outside git."""
+    from helpers.config import REPO_ROOT
+
+    def git(*cmd: str) -> str:
+        return subprocess.run(["git", *cmd], cwd=REPO_ROOT, capture_output=True, text=True, timeout=30,
+                              check=True).stdout.strip()
+
+    try:
+        head = git("rev-parse", "--short", "HEAD")
+        return head + (" with uncommitted changes" if git("status", "--porcelain", "--untracked-files=no") else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def claims_lines(folder: Path, header: str, markdown_to: Path | None = None) -> list[Verdict]:
+    """Print every registered claim's verdict on the per-seed tables of ``folder``, one line each (notebook, id,
+    verdict, Holm-adjusted p, n), after ``header``; write them as markdown to ``markdown_to`` if given."""
+    from helpers.claims import check, markdown
+    from helpers.studies import claims
+
+    verdicts = check(claims(), folder)
+    print(f"\nClaims of the prose: {header}")
+    for v in verdicts:
+        print(f"  {v.line()}")
+    if not verdicts:
+        print("  (no claims registered)")
+    if markdown_to is not None:
+        markdown_to.write_text(markdown(verdicts, header))
+    return verdicts
+
+
+def print_claims(out: Path | None) -> int:
+    """``--claims``: print which claims hold on the tables already in ``out`` (figures/), running nothing.
+    Returns 1 if a claim cannot be evaluated on them."""
+    from helpers.config import REPO_ROOT
+
+    folder = out or (REPO_ROOT / "figures")
+    results = folder / "results.md"
+    recorded = recorded_platform(results.read_text()) if results.exists() else None
+    verdicts = claims_lines(folder, f"on the tables of {folder} (run on {recorded or 'a platform it did not record'})")
+    return 1 if any(v.test is None for v in verdicts) else 0
 
 
 def _provenance(path: Path) -> list[str]:

@@ -11,6 +11,7 @@ value; an entry that matches nothing fails the test.
   or from ``helpers.theory``'s closed forms; the number in the passage must equal the expression, as rounded.
 * ``UNTIED[source]``: (what the tables lack, [passages]): results of the full run that no committed table holds;
   each needs a new table column or row, so a full run of ``python -m helpers.report``.
+* ``QUOTED_PLATFORM``: the platform of the run the prose quotes (tables of another platform are not tied).
 """
 
 from __future__ import annotations
@@ -248,6 +249,14 @@ UNTIED: dict[str, list[tuple[str, list[str]]]] = {}
 
 MAX_UNTIED = 3
 """The untied numbers may not grow: a new result goes into a table."""
+
+QUOTED_PLATFORM: str | None = None
+"""The platform of the run whose tables the prose quotes: the ``Platform:`` line of ``figures/results.md`` as
+``python -m helpers.report`` wrote it (CPU, torch's and numpy's SIMD level, the versions), or None for the run that
+recorded no platform. The same code and seeds give other per-seed values on another platform; when figures/ holds
+a run of another platform, tests/test_prose_numbers.py skips the prose (saying so) and
+``python -m helpers.report --claims`` says which claims hold on those tables. After a regeneration whose tables the
+prose is rewritten from, this is set to the new ``Platform:`` line."""
 
 P = dict(a_star=1.0, c=20.0, mu=0.0, sigma=1.0)
 """Notebook 01's one-step problem: r(a) = c - (a - a_star)^2, a ~ N(mu, sigma^2)."""

@@ -23,6 +23,11 @@ README.md is one of:
 
 A number that is none of these fails the test, with its notebook, cell, line and sentence. A listed entry that
 matches nothing fails too, so the lists cannot go stale.
+
+The prose quotes one run, whose platform ``QUOTED_PLATFORM`` of ``tests/prose_numbers.py`` names (the CPU and SIMD
+level decide the last bits of every per-seed value). When ``figures/results.md`` records another platform (an
+instructor regenerated figures/ on another machine), the tests that tie the prose to figures/ are skipped, with the
+reason and ``python -m helpers.report --claims``, which says which of the prose's claims hold on those tables.
 """
 
 from __future__ import annotations
@@ -360,13 +365,42 @@ def classify(source: str, root: Path = REPO_ROOT, figures: Path = FIGURES, claim
     return verdict
 
 
+# --- which run the prose quotes ------------------------------------------------------------------------------------
+
+
+def other_run(figures: Path = FIGURES, quoted: str | None = None) -> str | None:
+    """Why the prose cannot be tied to ``figures``: its run's platform is not ``quoted`` (the run the prose quotes,
+    ``QUOTED_PLATFORM``); None when it is that run."""
+    from helpers.report import recorded_platform
+
+    results = figures / "results.md"
+    if not results.exists():
+        return f"{results} does not exist: no run's tables to tie the prose to"
+    recorded = recorded_platform(results.read_text())
+    if recorded == quoted:
+        return None
+    return (f"figures/ holds a run on {recorded or 'a platform it did not record'}, the prose quotes the run on "
+            f"{quoted or 'a platform it did not record'} (QUOTED_PLATFORM of tests/prose_numbers.py); the same code "
+            "and seeds give other per-seed values on another platform, so the prose's numbers are not checked here. "
+            "Run `python -m helpers.report --claims` to see which of the prose's claims hold on these tables (if the "
+            "prose is rewritten from them, set QUOTED_PLATFORM to their Platform: line)")
+
+
+@pytest.fixture
+def quoted_run() -> None:
+    """Skip (with the reason) a test that ties the prose to figures/ when figures/ holds another platform's run."""
+    reason = other_run(quoted=CLAIMS.QUOTED_PLATFORM)
+    if reason is not None:
+        pytest.skip(reason)
+
+
 # --- the tests -----------------------------------------------------------------------------------------------------
 
 SOURCES = sources()
 
 
 @pytest.mark.parametrize("source", SOURCES)
-def test_every_prose_number_is_a_result_of_the_tables_or_a_listed_given(source: str):
+def test_every_prose_number_is_a_result_of_the_tables_or_a_listed_given(source: str, quoted_run):
     v = classify(source)
     print(f"{source}: {v.count} numbers: {len(v.tied)} tied to the tables, {len(v.derived)} derived from them, "
           f"{len(v.given)} given, {len(v.untied)} untied (results no committed table holds yet)")
@@ -379,7 +413,7 @@ def test_every_prose_number_is_a_result_of_the_tables_or_a_listed_given(source: 
     assert not v.unused, f"entries of tests/prose_numbers.py that match no number of {source}: {v.unused}"
 
 
-def test_untied_results_are_few_and_counted():
+def test_untied_results_are_few_and_counted(quoted_run):
     total = sum(len(classify(s).untied) for s in SOURCES)
     listed = sum(len(snippets) for lst in CLAIMS.UNTIED.values() for _, snippets in lst)
     print(f"{total} untied result numbers in {listed} listed passages")
@@ -425,7 +459,7 @@ def _copy_figures(tmp_path: Path) -> Path:
     return figures
 
 
-def test_a_changed_table_value_fails_the_number_that_quotes_it(tmp_path: Path):
+def test_a_changed_table_value_fails_the_number_that_quotes_it(tmp_path: Path, quoted_run):
     figures = _copy_figures(tmp_path)
     q = list(quotes(_cell("(d) learned V(s) 343 ± 119, and 96-100 at 57.0k ± 2.1k steps")))
     assert ties(q[0], tables("02", figures)) and ties(q[3], tables("05", figures))
@@ -437,7 +471,7 @@ def test_a_changed_table_value_fails_the_number_that_quotes_it(tmp_path: Path):
     assert not ties(q[3], tables("05", figures))
 
 
-def test_a_changed_table_value_fails_the_notebooks_test(tmp_path: Path):
+def test_a_changed_table_value_fails_the_notebooks_test(tmp_path: Path, quoted_run):
     """The whole classification, on the committed prose against a table with one value altered."""
     figures = _copy_figures(tmp_path)
     assert not classify("02", figures=figures).failing
@@ -449,7 +483,7 @@ def test_a_changed_table_value_fails_the_notebooks_test(tmp_path: Path):
     assert any("343" in q.written for q in failing), [str(q) for q in failing]
 
 
-def test_a_new_number_in_the_prose_fails_even_if_its_value_is_listed(tmp_path: Path):
+def test_a_new_number_in_the_prose_fails_even_if_its_value_is_listed(tmp_path: Path, quoted_run):
     root = tmp_path / "repo"
     root.mkdir()
     readme = (REPO_ROOT / "README.md").read_text()
@@ -499,3 +533,18 @@ def test_median_iqr_and_per_seed_cells_tie_number_by_number(tmp_path: Path):
                        ("at 40.2 or 41.4", False), ("a seed at 403", False)):
         numbers = [q for q in quotes(_cell(text, "05")) if q.kind == "plain"]
         assert numbers and all(ties(q, t) == tied for q in numbers), text
+
+
+def test_tables_of_another_platform_skip_the_prose_and_point_at_the_claims(tmp_path: Path):
+    from helpers.report import PLATFORM_LABEL
+
+    assert "does not exist" in other_run(tmp_path)
+    (tmp_path / "results.md").write_text("# Results\n\nGenerated by an earlier run.\n\n## 02_x\n")
+    assert other_run(tmp_path, quoted=None) is None  # the run that recorded no platform is the quoted one
+    assert "python -m helpers.report --claims" in other_run(tmp_path, quoted="CPU A; torch 2.0, SIMD AVX2")
+    (tmp_path / "results.md").write_text(f"# Results\n\n{PLATFORM_LABEL} CPU B; torch 2.0, SIMD AVX512\n\n## 02_x\n")
+    assert other_run(tmp_path, quoted="CPU B; torch 2.0, SIMD AVX512") is None
+    reason = other_run(tmp_path, quoted="CPU A; torch 2.0, SIMD AVX2")
+    assert "CPU B; torch 2.0, SIMD AVX512" in reason and "CPU A; torch 2.0, SIMD AVX2" in reason
+    assert "python -m helpers.report --claims" in reason and "QUOTED_PLATFORM" in reason
+    assert "python -m helpers.report --claims" in other_run(tmp_path, quoted=None)

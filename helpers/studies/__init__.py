@@ -22,7 +22,9 @@ that reading one teaches how to read (and extend) the others:
 6. **Figures**: functions returning a matplotlib figure.
 7. **The report's entries**: ``FIGURES`` and ``TABLES``, plain mappings from a
    name (``NN_...``, the file ``figures/NN_....png`` or ``.csv``) to the
-   function that makes it, at the end of the module.
+   function that makes it, at the end of the module; and ``CLAIMS``, a tuple
+   of ``helpers.claims.Claim``: the comparative claims of the notebook's prose,
+   checked on the per-seed tables (a module without claims may leave it out).
 
 The notebooks call these functions, and ``python -m helpers.report`` calls the
 same ones for every entry of ``registry()`` (no second copy of any experiment).
@@ -35,6 +37,8 @@ from collections.abc import Callable
 from typing import Any
 
 from matplotlib.figure import Figure
+
+from helpers.claims import Claim
 
 MODULES: tuple[str, ...] = ("nb01", "nb02", "nb03", "nb04", "nb05")
 """The study modules, in the notebooks' order."""
@@ -56,3 +60,25 @@ def registry() -> tuple[dict[str, Callable[[], Figure]], dict[str, Callable[[], 
                 raise ValueError(f"helpers.studies.{name}.{kind}: {sorted(twice)} already registered")
             merged.update(entries)
     return figures, tables
+
+
+def claims() -> tuple[Claim, ...]:
+    """Every study's ``CLAIMS`` (none for a module that has no ``CLAIMS``), in the notebooks' order.
+
+    Each must be a ``helpers.claims.Claim`` of its own notebook (``nb02`` holds notebook 02's claims), and an id
+    is used once per notebook.
+    """
+    collected: list[Claim] = []
+    for name in MODULES:
+        module = importlib.import_module(f"{__name__}.{name}")
+        entries = getattr(module, "CLAIMS", ())
+        for claim in entries:
+            if not isinstance(claim, Claim):
+                raise TypeError(f"helpers.studies.{name}.CLAIMS holds {claim!r}, not a helpers.claims.Claim")
+            if claim.notebook != name[2:]:
+                raise ValueError(f"helpers.studies.{name}.CLAIMS: {claim.where} belongs to notebook "
+                                 f"{claim.notebook}, not {name[2:]}")
+            if any(c.notebook == claim.notebook and c.id == claim.id for c in collected):
+                raise ValueError(f"helpers.studies.{name}.CLAIMS: {claim.where} is listed twice")
+            collected.append(claim)
+    return tuple(collected)
