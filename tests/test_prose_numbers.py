@@ -459,28 +459,43 @@ def _copy_figures(tmp_path: Path) -> Path:
     return figures
 
 
-def test_a_changed_table_value_fails_the_number_that_quotes_it(tmp_path: Path, quoted_run):
-    figures = _copy_figures(tmp_path)
+def test_a_changed_table_value_fails_the_number_that_quotes_it(tmp_path: Path):
+    (tmp_path / "02_x.csv").write_text("variant,mean,std\n(d) learned V(s),342.63199999999995,118.65177282938319\n")
+    (tmp_path / "05_x.csv").write_text("method,steps mean,steps std\nactor-critic,57005,2088\n")
     q = list(quotes(_cell("(d) learned V(s) 343 ± 119, and 96-100 at 57.0k ± 2.1k steps")))
-    assert ties(q[0], tables("02", figures)) and ties(q[3], tables("05", figures))
-    path = figures / "02_test_rewards.csv"
+    assert ties(q[0], tables("02", tmp_path)) and ties(q[3], tables("05", tmp_path))
+    path = tmp_path / "02_x.csv"
     path.write_text(path.read_text().replace("342.63199999999995", "352.63199999999995"))
-    assert not ties(q[0], tables("02", figures))
-    for path in figures.glob("05_*.csv"):  # the actor-critic's row is in 05_comparison and in 05_truncation
-        path.write_text(path.read_text().replace(",57005,", ",58005,"))
-    assert not ties(q[3], tables("05", figures))
+    assert not ties(q[0], tables("02", tmp_path))
+    path = tmp_path / "05_x.csv"
+    path.write_text(path.read_text().replace(",57005,", ",58005,"))
+    assert not ties(q[3], tables("05", tmp_path))
+
+
+def _shift(path: Path, value: float, decimals: int) -> None:
+    """Every number of the data rows of ``path`` that ``value`` (written with ``decimals``) ties to, plus 1000."""
+    with path.open(newline="") as f:
+        header, *rows = list(csv.reader(f))
+
+    def shift(m: re.Match) -> str:
+        x = _value(m[0])[0]
+        return str(x + 1000) if rounds_to(x, value, decimals) else m[0]
+
+    with path.open("w", newline="") as f:
+        csv.writer(f).writerows([header] + [[re.sub(_N, shift, cell) for cell in row] for row in rows])
 
 
 def test_a_changed_table_value_fails_the_notebooks_test(tmp_path: Path, quoted_run):
-    """The whole classification, on the committed prose against a table with one value altered."""
+    """The whole classification, on the committed prose against the tables with the value of one quote altered."""
     figures = _copy_figures(tmp_path)
-    assert not classify("02", figures=figures).failing
-    path = figures / "02_test_rewards.csv"
-    path.write_text(path.read_text().replace("342.63199999999995,118.65177282938319",
-                                             "352.63199999999995,128.65177282938319"))
+    verdict = classify("02", figures=figures)
+    assert not verdict.failing
+    quote = next(q for q in verdict.tied if q.kind == "plain" and significant_digits(q.written) >= 3)
+    for path in figures.glob("02_*.csv"):
+        _shift(path, quote.values[0], quote.decimals[0])
     failing = classify("02", figures=figures).failing
     assert failing and all(q.cell.source == "02" for q in failing)
-    assert any("343" in q.written for q in failing), [str(q) for q in failing]
+    assert any((q.cell, q.start) == (quote.cell, quote.start) for q in failing), [str(q) for q in failing]
 
 
 def test_a_new_number_in_the_prose_fails_even_if_its_value_is_listed(tmp_path: Path, quoted_run):
