@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -158,10 +159,17 @@ def test_the_family_of_the_studies_is_collected_and_checked(monkeypatch):
     from helpers import studies
     from helpers.studies import nb02, nb03
 
+    on_a_table = replace(claim("x", notebook="03"), table="02_test_rewards")  # a table nb02 writes
     monkeypatch.delattr(nb02, "CLAIMS", raising=False)  # a module without CLAIMS has none
-    monkeypatch.setattr(nb03, "CLAIMS", (claim("x", notebook="03"),), raising=False)
+    monkeypatch.setattr(nb03, "CLAIMS", (on_a_table,), raising=False)
     assert [c.id for c in studies.claims() if c.notebook in ("02", "03")] == ["x"]
-    monkeypatch.setattr(nb02, "CLAIMS", (claim("x", notebook="03"),), raising=False)
+    monkeypatch.setattr(nb03, "CLAIMS", (on_a_table, replace(on_a_table, table="03_nothing_seeds")))
+    with pytest.raises(ValueError, match="nb03.CLAIMS: claim 03/x reads table '03_nothing_seeds', which no study"):
+        studies.claims()
+    monkeypatch.setattr(nb03, "CLAIMS", (on_a_table, on_a_table))
+    with pytest.raises(ValueError, match="nb03.CLAIMS: claim 03/x is listed twice"):
+        studies.claims()
+    monkeypatch.setattr(nb02, "CLAIMS", (on_a_table,), raising=False)
     with pytest.raises(ValueError, match="nb02.CLAIMS: claim 03/x belongs to notebook 03"):
         studies.claims()
     monkeypatch.setattr(nb02, "CLAIMS", ("b beats a",), raising=False)

@@ -65,9 +65,10 @@ def registry() -> tuple[dict[str, Callable[[], Figure]], dict[str, Callable[[], 
 def claims() -> tuple[Claim, ...]:
     """Every study's ``CLAIMS`` (none for a module that has no ``CLAIMS``), in the notebooks' order.
 
-    Each must be a ``helpers.claims.Claim`` of its own notebook (``nb02`` holds notebook 02's claims), and an id
-    is used once per notebook.
+    Each must be a ``helpers.claims.Claim`` of its own notebook (``nb02`` holds notebook 02's claims) on a table a
+    study writes (``registry()``), and an id is used once per notebook.
     """
+    _, tables = registry()
     collected: list[Claim] = []
     for name in MODULES:
         module = importlib.import_module(f"{__name__}.{name}")
@@ -78,6 +79,9 @@ def claims() -> tuple[Claim, ...]:
             if claim.notebook != name[2:]:
                 raise ValueError(f"helpers.studies.{name}.CLAIMS: {claim.where} belongs to notebook "
                                  f"{claim.notebook}, not {name[2:]}")
+            if claim.table not in tables:
+                raise ValueError(f"helpers.studies.{name}.CLAIMS: {claim.where} reads table {claim.table!r}, which no "
+                                 "study's TABLES writes")
             if any(c.notebook == claim.notebook and c.id == claim.id for c in collected):
                 raise ValueError(f"helpers.studies.{name}.CLAIMS: {claim.where} is listed twice")
             collected.append(claim)
