@@ -137,8 +137,8 @@ WRONG = {
     "cart mass in the denominator": (lambda s, f: hand_step(s, f, mp_denom=1.0), "pole's mass goes in theta_acc's "
                                      "denominator"),
     "no cos^2 in the denominator": (lambda s, f: hand_step(s, f, no_cos2=True), "cos^2(theta) is missing"),
-    "denominator not over the total mass": (lambda s, f: hand_step(s, f, denom_no_total=True), "divide M_POLE "
-                                            "cos^2(theta) by the total mass"),
+    "denominator not over the total mass": (lambda s, f: hand_step(s, f, denom_no_total=True), "M_POLE "
+                                            "cos^2(theta) is not divided by the total mass"),
     "denominator brackets": (lambda s, f: hand_step(s, f, brackets=True), "brackets"),
     "x_acc over the cart mass": (lambda s, f: hand_step(s, f, mt_x=1.0), "not by M_CART"),
     "cart mass in x_acc": (lambda s, f: hand_step(s, f, mp_x=1.0), "x_acc's second term has the pole's mass"),
@@ -157,13 +157,13 @@ WRONG = {
     "tau = 0.01": (lambda s, f: hand_step(s, f, tau=0.01), "0.5 times as long"),
     "no tau": (lambda s, f: np.asarray(s) + (hand_step(s, f) - np.asarray(s)) / 0.02, "missing TAU"),
     "the derivative": (lambda s, f: (hand_step(s, f) - np.asarray(s)) / 0.02, "returned the derivative"),
-    "state order": (lambda s, f: hand_step(s, f)[[0, 2, 1, 3]], "the state's order"),
+    "state order": (lambda s, f: hand_step(s, f)[[0, 2, 1, 3]], "the order of the four numbers"),
     # the return value
-    "in place": (lambda s, f: hand_step(s, f, in_place=True), "changed the state it was given"),
+    "in place": (lambda s, f: hand_step(s, f, in_place=True), "changes the state it was given"),
     "three numbers": (lambda s, f: hand_step(s, f)[:3], "shape (3,)"),
     "a batch of one": (lambda s, f: hand_step(s, f)[None, :], "shape (1, 4)"),
-    "None": (lambda s, f: None, "returned None"),
-    "a string": (lambda s, f: "next", "array of 4 numbers"),
+    "None": (lambda s, f: None, "gives back nothing"),
+    "a string": (lambda s, f: "next", "gives back text"),
     "NaN": (lambda s, f: hand_step(s, f) * np.nan, "NaN"),
     "zeros": (lambda s, f: np.zeros(4), "x' and theta' are wrong"),
     "a tuple it cannot take back": (returns_a_tuple, "as the notebook's replay does"),

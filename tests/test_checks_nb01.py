@@ -57,7 +57,7 @@ WRONG_LOG_PROBS = {
     "missing 0.5 log(2 pi)": (lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s), "0.5*log(2*pi)"),
     "sigma for sigma^2": (
         lambda a, mu, s: -0.5 * (a - mu) ** 2 / s - torch.log(s) - 0.5 * LOG_2PI,
-        "not by sigma",
+        "divided by sigma, the standard deviation",
     ),
     "sigma used as the variance": (
         lambda a, mu, s: -0.5 * (a - mu) ** 2 / s - 0.5 * torch.log(s) - 0.5 * LOG_2PI,
@@ -82,19 +82,19 @@ WRONG_LOG_PROBS = {
     "missing -log sigma": (lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - 0.5 * LOG_2PI, "-log(sigma) term"),
     "log sigma^2": (
         lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s**2) - 0.5 * LOG_2PI,
-        "not -log(sigma**2)",
+        "subtracts log(sigma**2), twice log(sigma)",
     ),
     "no broadcasting (sum over the batch)": (
         lambda a, mu, s: nb01.reference_log_prob(a, mu, s).sum(),
-        "do not sum or average",
+        "no sum, no mean",
     ),
     "log(2 pi) without the 1/2": (
         lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s) - LOG_2PI,
-        "the 1/2 is missing",
+        "its 1/2 is missing",
     ),
     "0.5 log(2 pi sigma)": (
         lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - 0.5 * torch.log(2 * math.pi * s),
-        "square sigma inside the log",
+        "with sigma inside the log as it is",
     ),
     "log(2 pi sigma^2) without the 1/2": (
         lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(2 * math.pi * s**2),
@@ -102,7 +102,7 @@ WRONG_LOG_PROBS = {
     ),
     "distance not squared": (
         lambda a, mu, s: -0.5 * (a - mu) / s**2 - torch.log(s) - 0.5 * LOG_2PI,
-        "square the distance",
+        "a - mu is not squared",
     ),
     "brackets around 2 sigma^2": (
         lambda a, mu, s: -((a - mu) ** 2) / 2 * s**2 - torch.log(s) - 0.5 * LOG_2PI,
@@ -114,7 +114,7 @@ WRONG_LOG_PROBS = {
     ),
     "a + mu": (
         lambda a, mu, s: -0.5 * ((a + mu) / s) ** 2 - torch.log(s) - 0.5 * LOG_2PI,
-        "not (a + mu)**2",
+        "you squared a + mu",
     ),
     "log(pi) for log(2 pi)": (
         lambda a, mu, s: -0.5 * ((a - mu) / s) ** 2 - torch.log(s) - 0.5 * math.log(math.pi),
@@ -122,9 +122,9 @@ WRONG_LOG_PROBS = {
     ),
     "averaged over the batch": (
         lambda a, mu, s: nb01.reference_log_prob(a, mu, s).mean(),
-        "do not sum or average",
+        "no sum, no mean",
     ),
-    "None": (lambda a, mu, s: None, "returned None"),
+    "None": (lambda a, mu, s: None, "gives back nothing"),
     "np.log on sigma": (log_prob_np_log, "use the torch functions"),
     "math.log on sigma": (log_prob_math_log, "math.log"),
     ".item() in a loop": (log_prob_item, "autograd cannot differentiate"),
@@ -158,7 +158,7 @@ def test_log_prob_rejects_wrong_answers_with_the_right_hint(name):
 def test_log_prob_returning_none_is_told_it_returned_nothing():
     """None is no number: the hint must not say "you returned one number"."""
     verdict = evaluate("gaussian_log_prob", lambda a, mu, s: None, nb01.LOG_PROB_CASES)
-    assert "returned nothing" in verdict.levels[0] and "one number" not in verdict.message, verdict.message
+    assert "gives back nothing" in verdict.levels[0] and "one number" not in verdict.message, verdict.message
 
 
 def test_log_prob_reference_matches_torch_on_a_grid():
@@ -179,17 +179,17 @@ def score_by_autograd(a, mu, sigma):
 WRONG_SCORES = {
     "missing 1/sigma^2": (lambda a, mu, s: a - mu, "1/sigma**2 factor is missing"),
     "sign flipped": (lambda a, mu, s: (mu - a) / s**2, "sign flipped"),
-    "divided by sigma": (lambda a, mu, s: (a - mu) / s, "not by sigma"),
+    "divided by sigma": (lambda a, mu, s: (a - mu) / s, "divided by sigma, the standard deviation"),
     "the log-density": (nb01.reference_log_prob, "log-density itself"),
     "the log-sigma score": (lambda a, mu, s: ((a - mu) / s) ** 2 - 1, "d/d(log sigma)"),
     "a stray 1/2": (lambda a, mu, s: 0.5 * (a - mu) / s**2, "cancels the 1/2"),
-    "a string, not numbers": (lambda a, mu, s: "(a - mu) / sigma**2", "array of numbers"),
-    "a numpy array": (lambda a, mu, s: ((a - mu) / s**2).numpy(), "a numpy array: return a torch tensor"),
+    "a string, not numbers": (lambda a, mu, s: "(a - mu) / sigma**2", "gives back text"),
+    "a numpy array": (lambda a, mu, s: ((a - mu) / s**2).numpy(), "it returned a numpy array: the next cell stacks it"),
     "a list": (lambda a, mu, s: ((a - mu) / s**2).tolist(), "return a torch tensor"),
-    "None": (lambda a, mu, s: None, "returned None"),
+    "None": (lambda a, mu, s: None, "gives back nothing"),
     "twice the score": (lambda a, mu, s: 2 * (a - mu) / s**2, "not 2 (a - mu)"),
-    "divided by sigma^3": (lambda a, mu, s: (a - mu) / s**3, "not by sigma**3"),
-    "multiplied by sigma^2": (lambda a, mu, s: (a - mu) * s**2, "do not multiply"),
+    "divided by sigma^3": (lambda a, mu, s: (a - mu) / s**3, "you divided by sigma**3"),
+    "multiplied by sigma^2": (lambda a, mu, s: (a - mu) * s**2, "you multiplied by sigma**2"),
     "kept the square": (lambda a, mu, s: (a - mu) ** 2 / s**2, "you kept the square"),
     "the quadratic term": (lambda a, mu, s: -((a - mu) ** 2) / (2 * s**2), "quadratic term"),
     "summed over the batch": (lambda a, mu, s: ((a - mu) / s**2).sum(), "has shape ()"),
@@ -230,21 +230,21 @@ def baseline_torch_functions(s, r):
 
 WRONG_BASELINES = {
     "E[r]": (lambda s, r: r.mean(), "plain average reward"),
-    "unsquared scores": (lambda s, r: (s * r).sum() / s.sum(), "square the scores"),
-    "no denominator (mean)": (lambda s, r: (s**2 * r).mean(), "normalise by the sum (or mean)"),
-    "no denominator (sum)": (lambda s, r: (s**2 * r).sum(), "normalise by the sum of s**2"),
-    "absolute scores": (lambda s, r: (s.abs() * r).sum() / s.abs().sum(), "not |s|"),
+    "unsquared scores": (lambda s, r: (s * r).sum() / s.sum(), "you used the scores themselves"),
+    "no denominator (mean)": (lambda s, r: (s**2 * r).mean(), "you returned E[s**2 r]"),
+    "no denominator (sum)": (lambda s, r: (s**2 * r).sum(), "you returned sum(s**2 * r)"),
+    "absolute scores": (lambda s, r: (s.abs() * r).sum() / s.abs().sum(), "you used their sizes |s|"),
     "swapped fraction": (lambda s, r: (s**2).sum() / (s**2 * r).sum(), "swapped"),
-    "one per sample": (lambda s, r: s**2 * r / s**2, "not one per sample"),
-    "a Python float": (lambda s, r: float((s**2 * r).sum() / (s**2).sum()), "a Python float: return a 0-d tensor"),
-    "a number by .item()": (lambda s, r: ((s**2 * r).sum() / (s**2).sum()).item(), "without .item()"),
-    "a numpy number": (lambda s, r: np.average(r.numpy(), weights=s.numpy() ** 2), "a numpy number: return a 0-d"),
+    "one per sample": (lambda s, r: s**2 * r / s**2, "the same baseline for every sample"),
+    "a Python float": (lambda s, r: float((s**2 * r).sum() / (s**2).sum()), "it returned a float: the notebook"),
+    "a number by .item()": (lambda s, r: ((s**2 * r).sum() / (s**2).sum()).item(), "no .item()"),
+    "a numpy number": (lambda s, r: np.average(r.numpy(), weights=s.numpy() ** 2), "it returned a float64"),
     "a tensor of shape (1,)": (lambda s, r: (s**2 * r).sum(0, keepdim=True) / (s**2).sum(), "shape (1,)"),
     "a tensor of shape (1, 1)": (lambda s, r: ((s**2 * r).sum() / (s**2).sum()).reshape(1, 1), "shape (1, 1)"),
-    "None": (lambda s, r: None, "returned None"),
-    "(s r)^2": (lambda s, r: ((s * r) ** 2).sum() / (s**2).sum(), "only the score is squared"),
-    "E[s]^2 below": (lambda s, r: (s**2 * r).mean() / s.mean() ** 2, "not E[s]**2"),
-    "mean over sum": (lambda s, r: (s**2 * r).mean() / (s**2).sum(), "both be sums (or both means)"),
+    "None": (lambda s, r: None, "gives back nothing"),
+    "(s r)^2": (lambda s, r: ((s * r) ** 2).sum() / (s**2).sum(), "you squared the product"),
+    "E[s]^2 below": (lambda s, r: (s**2 * r).mean() / s.mean() ** 2, "you used E[s]**2"),
+    "mean over sum": (lambda s, r: (s**2 * r).mean() / (s**2).sum(), "you divided a mean, mean(s**2 * r), by a sum"),
 }
 
 

@@ -106,7 +106,7 @@ TD_WRONG = [
     (lambda r, v, vn, te, tr, g: r + g * vn * te - v, "not by terminated"),
     (lambda r, v, vn, te, tr, g: td(r, vn, v, te, tr, g), "swapped"),
     (td_with_if, "an if, not, and or or"),
-    (lambda *a: td(*a).sum(), "shape"),
+    (lambda *a: td(*a).sum(), "gives back one number"),
     (lambda *a: td(*a)[:, None], "shape"),
 ]
 TD_IDS = ["through-fall", "done-either", "trunc-overrides", "sign", "no-gamma", "gamma-on-reward", "target",
@@ -142,7 +142,7 @@ def test_in_place_change_is_named():
         v *= -1
         return v
 
-    assert "in place" in td_hint(in_place)
+    assert "in-place operation on values" in td_hint(in_place)
 
 
 def test_not_done_yet():
@@ -331,7 +331,7 @@ CB_WRONG = [
     (make_callback(ge=False), "strict (you used >)"),
     (ReferenceStopAtMeanReturn.__init__, "derived from"),
     (make_callback(wait_gt=True), "one episode more than `window`"),
-    (make_callback(sum_over_window=True), "sum(last returns) / window"),
+    (make_callback(sum_over_window=True), "total of the last returns over window"),
     (make_callback(last=-1), "window - 1 returns"),
     (make_callback(last=1), "window + 1 returns"),
     (make_callback(late=True), "one step late"),

@@ -53,6 +53,10 @@ Match = Callable[[np.ndarray, np.ndarray], bool]
 Kind = Literal["array", "tensor", "number", "list"]
 KIND_WORDS: dict[str, str] = {"array": "a numpy array", "tensor": "a torch tensor", "number": "one number",
                               "list": "a list of numbers"}
+ACCEPTS: dict[str, tuple[str, ...]] = {"array": ("array",), "tensor": ("tensor",), "list": ("list",),
+                                      "number": ("number", "array", "tensor")}
+"""What ``kind_of`` may say of an answer of each kind (one number may be a 0-d array or tensor)."""
+TYPE_WORDS: dict[str, str] = {"ndarray": "numpy array", "Tensor": "torch tensor", "NoneType": "None"}
 
 
 @dataclass(frozen=True)
@@ -60,19 +64,23 @@ class Form:
     """What an exercise's answer must be before its values are compared; ``form_hint`` reads it.
 
     ``kind``: ``"array"`` (a numpy array), ``"tensor"`` (a torch tensor; of one element where the reference is
-    one number), ``"number"`` (a Python or numpy number, or a 0-d array or tensor) or ``"list"`` (a list, tuple
-    or 1-d numpy array of plain numbers, not tensors). ``result`` names the answer in words ("the returns-to-go,
+    one number, unless ``one_element`` is False), ``"number"`` (a Python or numpy number, or a 0-d array or tensor)
+    or ``"list"`` (a list, tuple or 1-d numpy array of plain numbers, not tensors); or a tuple of them, each of which
+    the later cells accept (the first is the one the hints ask for).
+    ``result`` names the answer in words ("the returns-to-go,
     one per step"); ``why`` says what the later cells do with it, which is why the kind matters ("the next cells
     compute G - b and G.mean() on it"); ``shape`` says in words how its shape follows from the inputs (the shape
     itself is the reference's); ``formula`` is what to compute, for the fix when no usual slip explains a wrong
     answer. ``dtype``: ``"float"`` (integers would round the answer) or ``"real"`` (integers are fine).
     ``grad``: the input the answer's gradient must reach (a tensor answer), or ``""``. ``unchanged``: the
-    arguments the answer must leave as they were. ``reversed_view``: accept an array with negative strides
-    (``G[::-1]``), which ``torch.as_tensor`` refuses.
+    arguments the answer must leave as they were (``args``: the names of all its arguments, in order, for
+    ``call``). ``revisit``: the idea of the notebook to go back to, in words, for a wrong answer no usual slip
+    explains. ``reversed_view``: accept an array with negative strides (``G[::-1]``), which ``torch.as_tensor``
+    refuses.
     """
 
     name: str
-    kind: Kind
+    kind: Kind | tuple[Kind, ...]
     result: str
     why: str
     shape: str = ""
@@ -81,12 +89,54 @@ class Form:
     grad: str = ""
     unchanged: tuple[str, ...] = ()
     reversed_view: bool = False
+    one_element: bool = True
+    args: tuple[str, ...] = ()
+    revisit: str = ""
 
     def __post_init__(self) -> None:
-        if self.kind not in KIND_WORDS:
-            raise ValueError(f"Form.kind must be one of {', '.join(KIND_WORDS)}, got {self.kind!r}")
+        if not self.kinds or any(kind not in KIND_WORDS for kind in self.kinds):
+            raise ValueError(f"Form.kind must be one of {', '.join(KIND_WORDS)}, or a tuple of them; got {self.kind!r}")
         if self.dtype not in ("float", "real"):
             raise ValueError(f"Form.dtype must be 'float' or 'real', got {self.dtype!r}")
+        if self.args and not set(self.unchanged) <= set(self.args):
+            raise ValueError(f"Form.unchanged names arguments that are not in args: {self.unchanged} of {self.args}")
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The kinds the later cells accept, the one the hints ask for first."""
+        return (self.kind,) if isinstance(self.kind, str) else tuple(self.kind)
+
+    def call(self, fn: Callable[..., T], *args: object) -> tuple[T, tuple[str, ...]]:
+        """``fn`` called on copies of ``args`` (named ``self.args``, in order): its answer, and which of the
+        arguments in ``unchanged`` it changed in place (what ``diagnose`` takes as ``changed``)."""
+        if len(args) != len(self.args):
+            raise ValueError(f"{self.name} takes {len(self.args)} arguments ({', '.join(self.args)}), got {len(args)}")
+        given = [_copy(a) for a in args]
+        got = fn(*given)
+        changed = tuple(name for name, a, g in zip(self.args, args, given, strict=True)
+                        if name in self.unchanged and not _same(a, g))
+        return got, changed
+
+
+def _copy(x: object) -> object:
+    """A copy of an argument that the answer may change without touching the case's own (arrays, tensors, dicts)."""
+    if hasattr(x, "clone") and hasattr(x, "detach"):
+        return x.clone()  # a tensor keeps its graph: the gradient still reaches the case's parameters
+    if isinstance(x, np.ndarray):
+        return x.copy()
+    if isinstance(x, (list, dict)):
+        return type(x)(x)
+    return x
+
+
+def _same(a: object, b: object) -> bool:
+    """True if the case's argument ``a`` and the copy the answer was given, ``b``, still hold the same values."""
+    if isinstance(a, dict):
+        return a == b
+    x, y = as_array(a), as_array(b)
+    if x is None or y is None:
+        return a == b
+    return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True))
 
 
 def kind_of(x: object) -> str:
@@ -105,28 +155,31 @@ def kind_of(x: object) -> str:
 
 
 def _changed_hint(form: Form, arg: str) -> Hint:
-    return Hint(f"{form.name} changes the {arg} it was given, so the caller's {arg} are no longer what they were",
-                f"an in-place operation on {arg}: {arg} -= ..., {arg} /= ..., or {arg}[t] += ... writes into them",
-                f"compute the result into a new array or tensor: w = {arg} - m, never {arg} -= m "
-                f"(or start from {arg}.copy())")
+    return Hint(f"{form.name} changes the {arg} it was given, so the caller's {arg} is no longer as it was",
+                f"an in-place operation on {arg}: {arg} -= ..., {arg} /= ..., {arg}[t] += ..., a pop or a del "
+                "writes into the caller's own",
+                f"compute the result as a new value and leave {arg} as it was: w = {arg} - m, never {arg} -= m "
+                f"(or start from a copy of {arg})")
 
 
 def _kind_hint(form: Form, got: object, kind: str) -> Hint:
     """The hint for an answer of another kind than ``form.kind`` (text, a tensor for an array, a list...)."""
-    want, typename = KIND_WORDS[form.kind], type(got).__name__
+    first = form.kinds[0]
+    want = " or ".join(KIND_WORDS[k] for k in form.kinds)
+    typename = TYPE_WORDS.get(type(got).__name__, type(got).__name__)
     fix = {"array": "build it with numpy and return it: np.array(values, dtype=float), or np.zeros(n) filled in",
            "tensor": "return the torch tensor itself: no .item(), .numpy() or float() on it",
            "number": "return one number: float(...) of the result",
-           "list": "return the list itself, one float per entry (list(...) of them)"}[form.kind]
+           "list": "return the list itself, one float per entry (list(...) of them)"}[first]
     if kind == "text":
         return Hint(f"{form.name} gives back text, not numbers", f"it returned the {typename} {str(got)[:30]!r}", fix)
-    if form.kind == "tensor" and form.grad and kind in ("number", "array"):
+    if first == "tensor" and form.grad and kind in ("number", "array"):
         return Hint(f"{form.name} gives back a plain number, so no gradient can flow back through it",
-                    f"the value returned is a {typename}, not a tensor: {form.why}", fix)
+                    f"it returned a {typename}, not a tensor: {form.why}", fix)
     said = {"tensor": "a torch tensor", "array": "a numpy array", "number": "a plain number",
             "list": f"a Python {typename}"}.get(kind, f"a {typename}")
     return Hint(f"{form.name} gives back {said}, but the later cells need {want}",
-                f"the value returned is {said}: {form.why}", fix)
+                f"it returned a {typename}: {form.why}", fix)
 
 
 def _shape_hint(form: Form, shape: tuple[int, ...], want: tuple[int, ...]) -> Hint:
@@ -149,7 +202,8 @@ def _array_hint(form: Form, got: object, kind: str, shape: tuple[int, ...] | Non
         return Hint(f"{form.name} gives back an array of something other than numbers",
                     f"its entries have dtype {dtype}", "build it from the numbers themselves, as floats")
     arr = np.asarray(as_array(got))
-    one_number = shape == () and kind == "tensor" and arr.size == 1  # a tensor of shape (1,) backward()s as well
+    # a tensor of shape (1,) backward()s as well as one of shape (); a form of one number wants the number itself
+    one_number = shape == () and kind == "tensor" and arr.size == 1 and form.one_element and "tensor" in form.kinds
     if shape is not None and arr.shape != shape and not one_number:
         return _shape_hint(form, arr.shape, shape)
     if form.dtype == "float" and dtype.kind in "iu":
@@ -191,21 +245,22 @@ def form_hint(form: Form, got: object, shape: tuple[int, ...] | None, changed: I
     for arg in changed:
         return _changed_hint(form, arg)
     if got is None:
-        return Hint(f"{form.name} gives back nothing: it ends without returning {form.result}",
+        return Hint(f"{form.name} gives back nothing: it returned nothing, where it should return {form.result}",
                     "the end of the function: no return statement, or a return before the result is computed",
                     f"end {form.name} with return followed by the result")
     kind = kind_of(got)
-    if form.kind == "list" and isinstance(got, np.ndarray) and got.ndim == 1:
+    if isinstance(got, np.ndarray) and got.ndim == 1 and "list" in form.kinds and "array" not in form.kinds:
         kind = "list"
-    accepted = {"number": ("number", "array", "tensor"), "list": ("list",)}.get(form.kind, (form.kind,))
-    if kind not in accepted:
+    if kind not in {k for want in form.kinds for k in ACCEPTS[want]}:
         if isinstance(got, (numbers.Real, np.number)) and kind == "number" and shape:
             return Hint(f"{form.name} gives back one number, but it should give {form.result}",
                         f"it returned {float(got):.6g}; expected shape {shape}",
                         f"return {form.shape or 'the whole array'}: an array of shape {shape}")
         return _kind_hint(form, got, kind)
-    if isinstance(got, (list, tuple, np.ndarray)) and form.kind == "list":
-        return _list_hint(form, list(got))
+    if isinstance(got, (list, tuple, np.ndarray)) and kind == "list":
+        said = _list_hint(form, list(got))
+        size = np.shape(got) if said is None else ()
+        return said or (None if shape is None or size == shape else _shape_hint(form, size, shape))
     if kind == "number":
         return None if shape in (None, ()) else _shape_hint(form, (), shape)
     return _array_hint(form, got, kind, shape)
@@ -275,8 +330,9 @@ def diagnose(
 
 def _generic(form: Form, where: str, what: str) -> Hint:
     """A wrong answer that no usual slip explains, in three steps: what it is, where it differs, what to compute."""
-    return Hint(f"{form.name} gives {what} that are not {form.result}, and none of the usual slips explains them",
-                where, f"compute {form.formula or form.result}, and check it by hand on a short input")
+    revisit = f": {form.revisit}" if form.revisit else ""
+    return Hint(f"{form.name} gives {what} that are not {form.result}, and none of the usual slips explains them"
+                f"{revisit}", where, f"compute {form.formula or form.result}, and check it by hand on a short input")
 
 
 def diagnose_behaviour(

@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from helpers.checks import Case, Hint
-from helpers.checks.diagnose import diagnose
+from helpers.checks import Case, Hint, as_array
+from helpers.checks.diagnose import Form, diagnose, form_hint
 from helpers.envs import ContinuousCartPoleEnv
 
 TAU = ContinuousCartPoleEnv.tau
@@ -180,7 +180,8 @@ SLIPS: list[tuple[dict[str, Any], Hint]] = [
                                 _THETA_ACC)),
     ({"denom": "no_total"}, Hint("the denominator of the pole's angular acceleration takes the pole's whole mass: it "
                                  "takes the pole's share of the total mass",
-                                 "theta_acc's denominator: divide M_POLE cos^2(theta) by the total mass", _THETA_ACC)),
+                                 "theta_acc's denominator: M_POLE cos^2(theta) is not divided by the total mass",
+                                 _THETA_ACC)),
     ({"denom": "plus"}, Hint("the denominator of the pole's angular acceleration adds the pole's share where it takes "
                              "it away", f"theta_acc's denominator is L (4/3 MINUS M_POLE cos^2(theta) / {_MASSES})",
                              _THETA_ACC)),
@@ -217,6 +218,16 @@ SLIPS: list[tuple[dict[str, Any], Hint]] = [
 ]
 
 
+EULER_FORM = Form(
+    "euler_step", ("array", "list", "tensor"), result="the next state, four numbers",
+    why="the notebook replays an episode, each next state going back into euler_step as the state",
+    shape="the next state is four numbers in one flat array, in the order of the observation", args=("state", "force"),
+    unchanged=("state",), formula=f"{_TEMP}; {_THETA_ACC}; {_X_ACC}; then x' = x + TAU x_dot, "
+    "x_dot' = x_dot + TAU x_acc, theta' = theta + TAU theta_dot, theta_dot' = theta_dot + TAU theta_acc")
+"""What euler_step must return (any flat container of four numbers: the replay indexes it and feeds it back), and
+that it leaves the state it was given as it was."""
+
+
 def _close(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.allclose(a, b, atol=ATOL, rtol=RTOL))
 
@@ -230,51 +241,25 @@ def _filled(hint: Hint, **values: float) -> Hint:
     return Hint(*(level.format(**values) for level in hint.levels))
 
 
-def _as_hint(hint: str | Hint | None) -> Hint | None:
-    """A one-line hint (``compare``'s generic words) as a hint in three steps; a ``Hint`` or None as it is."""
-    if hint is None or isinstance(hint, Hint):
-        return hint
-    return Hint("the next state euler_step returns is not the env's", hint,
-                "compare each line with the equations of motion and the explicit-Euler step, term by term")
-
-
-def _as_state(got_raw: object) -> tuple[np.ndarray | None, Hint | None]:
-    """The answer as a float64 array of shape (4,), or a hint about its type or shape."""
-    if got_raw is None:
-        return None, Hint("euler_step returned nothing: a function hands back only what it returns",
-                          "euler_step returned None: the return statement is missing (or returns nothing)",
-                          "end with return np.array([x', x_dot', theta', theta_dot']), the next state as 4 numbers")
-    try:
-        got = np.asarray(got_raw, dtype=np.float64)
-    except (TypeError, ValueError):
-        return None, Hint("euler_step returns something that is not numbers: the next state is four numbers",
-                          f"euler_step returned a {type(got_raw).__name__}, not an array of 4 numbers",
-                          "return np.array([x', x_dot', theta', theta_dot'])")
-    if got.shape != (4,):
-        return None, Hint("euler_step returns the wrong number of values, or an extra dimension: the state is four "
-                          "numbers in a flat array",
-                          f"euler_step returned shape {got.shape}, expected (4,)",
-                          "return one flat array, [x, x_dot, theta, theta_dot] after one step")
-    return got, None
-
-
 def _check_step(fn: Callable[..., object], state: list[float], force: float, where: str,
-                also: tuple[float, ...] = ()) -> Hint | None:
+                also: tuple[float, ...] = ()) -> str | Hint | None:
     """None if ``fn(state, force)`` is the env's next state, else the most specific hint.
 
     A slip of ``SLIPS`` is named only if it also explains the answers from ``state`` under the forces ``also``.
     """
     s = np.array(state, dtype=np.float64)
-    got, hint = _as_state(fn(s.copy(), force))
-    if hint:
-        return hint
-    assert got is not None
+    raw, changed = EULER_FORM.call(fn, s, force)
     want = reference_euler_step(s, force)
-    nonfinite = Hint("euler_step returned a value that is not a finite number",
-                     f"euler_step returned NaN or infinity {where}: got {_fmt(got)}",
-                     "look for a division by zero or a value never set; every term is finite for a finite state")
-    return _as_hint(diagnose(got, want, _step_slips(fn, s, force, got, want, also), "euler_step", atol=ATOL,
-                             rtol=RTOL, nonfinite=nonfinite, otherwise=lambda arr: _wrong_part(arr, want, where)))
+    got = np.asarray(as_array(raw) if form_hint(EULER_FORM, raw, (4,), changed) is None else want)
+
+    def nonfinite(arr: np.ndarray) -> Hint:
+        return Hint("euler_step returned a value that is not a finite number",
+                    f"euler_step returned NaN or infinity {where}: got {_fmt(arr)}",
+                    "look for a division by zero or a value never set; every term is finite for a finite state")
+
+    return diagnose(raw, want, _step_slips(fn, s, force, got, want, also), "euler_step", atol=ATOL, rtol=RTOL,
+                    form=EULER_FORM, changed=changed, nonfinite=nonfinite,
+                    otherwise=lambda arr: _wrong_part(arr, want, where))
 
 
 def _step_slips(fn: Callable[..., object], s: np.ndarray, force: float, got: np.ndarray, want: np.ndarray,
@@ -283,13 +268,18 @@ def _step_slips(fn: Callable[..., object], s: np.ndarray, force: float, got: np.
 
     Run when first needed, after the answer is found wrong (``fn`` is then called under the forces ``also``).
     """
-    others = [(f, _as_state(fn(s.copy(), f))[0]) for f in also]
+    others = [(f, _state_or_none(fn(s.copy(), f))) for f in also]
     yield from _whole_step_slips(s, got, want)
     yield from _position_slips(s, got, want)
     clipped = float(np.clip(force, -1.0, 1.0))
     for slip, hint in SLIPS:
         if all(g is not None and _close(g, _slipped_step(s, f, **slip)) for f, g in others):
             yield _filled(hint, force=force, clipped=clipped), _slipped_step(s, force, **slip)
+
+
+def _state_or_none(raw: object) -> np.ndarray | None:
+    """``raw`` as a float array if it has ``EULER_FORM``, else None (it then explains no slip)."""
+    return None if form_hint(EULER_FORM, raw, (4,)) else as_array(raw)
 
 
 def _whole_step_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Iterator[tuple[Hint, np.ndarray]]:
@@ -302,7 +292,7 @@ def _whole_step_slips(s: np.ndarray, got: np.ndarray, want: np.ndarray) -> Itera
                "the step is missing TAU: every change is TAU times its rate",
                "x' = x + TAU x_dot, x_dot' = x_dot + TAU x_acc, and so on"), s + deriv
     yield Hint("the four numbers come back in another order than the observation's (section 1's table)",
-               "the state's order is [x, x_dot, theta, theta_dot], not [x, theta, x_dot, theta_dot]",
+               "the order of the four numbers returned: yours are x, theta, x_dot, theta_dot",
                "return np.array([x', x_dot', theta', theta_dot'])"), want[[0, 2, 1, 3]]
     step, d = got - s, want - s
     if np.any(d[[0, 2]] != 0) and np.any(d[[1, 3]] != 0):  # positions and velocities both move
@@ -346,35 +336,28 @@ def _wrong_part(got: np.ndarray, want: np.ndarray, where: str) -> Hint:
     )
 
 
-def case_rest_stays_at_rest(fn: Callable[..., object]) -> Hint | None:
+def case_rest_stays_at_rest(fn: Callable[..., object]) -> str | Hint | None:
     """Upright, still, no force: nothing moves."""
     return _check_step(fn, [0.0, 0.0, 0.0, 0.0], 0.0, "at rest with F = 0 (nothing should move)")
 
 
-def case_input_not_changed(fn: Callable[..., object]) -> Hint | None:
-    """The state passed in must not be modified in place."""
-    s = np.array([0.1, 0.5, 0.02, -0.3])
-    before = s.copy()
-    fn(s, 0.3)
-    if not np.array_equal(s, before):
-        return Hint("euler_step changed the state it was given: the caller still needs it as it was",
-                    f"the array passed in was modified in place: it was {_fmt(before)}, afterwards {_fmt(s)}",
-                    "compute a new array and leave state as it was: return np.array([...]) instead of writing "
-                    "into state[...]")
-    return None
+def case_input_not_changed(fn: Callable[..., object]) -> str | Hint | None:
+    """The state passed in must not be modified in place (``EULER_FORM.unchanged``); the values come later."""
+    _, changed = EULER_FORM.call(fn, np.array([0.1, 0.5, 0.02, -0.3]), 0.3)
+    return form_hint(EULER_FORM, None, None, changed) if changed else None
 
 
-def case_positions_use_old_velocities(fn: Callable[..., object]) -> Hint | None:
+def case_positions_use_old_velocities(fn: Callable[..., object]) -> str | Hint | None:
     """Pole upright but turning, cart moving: the positions move by tau times the velocities."""
     return _check_step(fn, [0.1, 0.5, 0.0, -0.3], 0.3, "from s = [0.1, 0.5, 0.0, -0.3] with F = 0.3 N")
 
 
-def case_force_on_upright_pole(fn: Callable[..., object]) -> Hint | None:
+def case_force_on_upright_pole(fn: Callable[..., object]) -> str | Hint | None:
     """Pole upright and still: only F acts (sin 0 = 0, cos 0 = 1)."""
     return _check_step(fn, [0.0, 0.0, 0.0, 0.0], 0.5, "with the pole upright and still, F = 0.5 N (only F acts)")
 
 
-def case_force_is_clipped(fn: Callable[..., object]) -> Hint | None:
+def case_force_is_clipped(fn: Callable[..., object]) -> str | Hint | None:
     forces = (20.0, -3.0, -0.4)
     for force in forces:
         hint = _check_step(fn, [0.0, 0.2, 0.0, 0.0], force, f"with a requested force of {force:g} N",
@@ -384,18 +367,18 @@ def case_force_is_clipped(fn: Callable[..., object]) -> Hint | None:
     return None
 
 
-def case_gravity_on_tilted_pole(fn: Callable[..., object]) -> Hint | None:
+def case_gravity_on_tilted_pole(fn: Callable[..., object]) -> str | Hint | None:
     """No force, pole tilted and still: only gravity acts."""
     return _check_step(fn, [0.0, 0.0, 0.1, 0.0], 0.0,
                        "with the pole tilted to 0.1 rad and no force (only gravity acts)")
 
 
-def case_turning_pole(fn: Callable[..., object]) -> Hint | None:
+def case_turning_pole(fn: Callable[..., object]) -> str | Hint | None:
     """A fast-turning, tilted pole: the m_p l theta_dot^2 sin(theta) term matters."""
     return _check_step(fn, [0.2, -0.4, -0.15, 2.0], 0.0, "with the pole turning (theta_dot = 2 rad/s)")
 
 
-def case_random_states(fn: Callable[..., object]) -> Hint | None:
+def case_random_states(fn: Callable[..., object]) -> str | Hint | None:
     rng = np.random.default_rng(2023)
     for _ in range(5):
         state = [float(v) for v in rng.uniform([-2, -2, -0.2, -2], [2, 2, 0.2, 2])]
@@ -406,7 +389,7 @@ def case_random_states(fn: Callable[..., object]) -> Hint | None:
     return None
 
 
-def case_steps_in_a_row(fn: Callable[..., object]) -> Hint | None:
+def case_steps_in_a_row(fn: Callable[..., object]) -> str | Hint | None:
     """The notebook replays an episode: each result goes back into euler_step as the next state."""
     want = np.array([0.0, 0.1, 0.05, -0.2])
     raw: object = want.copy()
@@ -424,11 +407,11 @@ def case_steps_in_a_row(fn: Callable[..., object]) -> Hint | None:
                         f"given its own result of the step before (a {type(raw).__name__}), euler_step raised "
                         f"{type(exc).__name__}: {exc}",
                         "return a numpy array of shape (4,), and accept one as the state")
-        got, hint = _as_state(raw)
+        hint = form_hint(EULER_FORM, raw, (4,))
         if hint:
             return Hint(hint.symptom, f"{hint.where} (when given its own result of the step before, as the "
                         "notebook's replay does)", hint.fix)
-        assert got is not None
+        got = np.asarray(as_array(raw))
         if not _close(got, want):
             return Hint("one step is right, several steps in a row are not: each result must carry over, as it is, "
                         "as the next state",

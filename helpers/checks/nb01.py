@@ -26,14 +26,14 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import torch
 from torch.func import grad, vmap
 
 from helpers.checks import Case, Hint, compare
-from helpers.checks import as_array as _array
-from helpers.checks.diagnose import diagnose
+from helpers.checks.diagnose import Form, diagnose
 
 HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 NUMPY_ON_GRAD = Hint(
@@ -47,13 +47,6 @@ MATH_ON_TENSOR = Hint(
     "math.log (or another math function) applied to sigma, a tensor",
     "use torch.log for sigma (math.log is fine for the constant 2*pi)",
 )
-LOG_PROB_NOTHING = Hint(
-    "gaussian_log_prob returned nothing: a function hands back only what it returns",
-    "gaussian_log_prob returned None: the return statement is missing (or returns nothing)",
-    "end with return followed by the log-density, a tensor of the broadcast shape of a, mu and sigma",
-)
-
-
 def _as_hint(hint: str | Hint | None, symptom: str, fix: str) -> Hint | None:
     """A one-line hint (``compare``'s generic words) as the ``where`` of a hint in three steps."""
     if hint is None or isinstance(hint, Hint):
@@ -90,7 +83,7 @@ def _kind(x: object) -> str:
         type(x).__name__, f"a {type(x).__name__}")
 
 
-def _call(fn: Callable[..., object], *args: object) -> tuple[object, Hint | None]:
+def _call(fn: Callable[..., Any], *args: object) -> tuple[Any, Hint | None]:
     """``(fn(*args), None)``, or ``(None, hint)`` when numpy or math was used on a tensor."""
     try:
         with warnings.catch_warnings():  # torch's "Consider using tensor.detach() first" would cut the gradient
@@ -116,6 +109,12 @@ def _inputs(seed: int, shape_a: tuple[int, ...], shape_p: tuple[int, ...]) -> tu
 
 # ------------------------------------------------------------ 1. log-density
 _LOG_N = "log N = -(a - mu)**2 / (2 sigma**2) - log(sigma) - 0.5*log(2*pi)"
+LOG_PROB_FORM = Form(
+    "gaussian_log_prob", "tensor", result="the log-densities of the actions",
+    why="the notebook differentiates it one sample at a time with torch.func (vmap of grad), which follows tensors",
+    shape="one log-density per action, broadcast over a, mu and sigma: no sum, no mean", args=("a", "mu", "sigma"),
+    unchanged=("a", "mu", "sigma"), formula=_LOG_N,
+    revisit="compare each term with the density you took the log of")
 _QUAD = "the quadratic term"
 _NORM = "the normaliser (the terms without a)"
 
@@ -136,7 +135,7 @@ def _log_prob_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> l
               "the result is N(a; mu, sigma), not its logarithm", f"return the log-density, {_LOG_N}"),
          torch.exp(ref)),
         (Hint("the spread is used as the variance in the quadratic term: sigma is the standard deviation",
-              f"{_QUAD}: divide the squared distance by sigma**2 (the variance), not by sigma",
+              f"{_QUAD}: the squared distance is divided by sigma, the standard deviation",
               "-(a - mu)**2 / (2 sigma**2)"), ref + quad - quad * sigma),
         (Hint("the spread is used as the variance throughout: sigma is the standard deviation, its square the "
               "variance", "sigma is the standard deviation, but you used it as the variance: (a - mu)**2 / sigma "
@@ -147,21 +146,22 @@ def _log_prob_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> l
               "everywhere, by the logarithm of its spread", f"{_NORM}: the -log(sigma) term of the normaliser is "
               "missing", _LOG_N), ref + log_s),
         (Hint("the normaliser counts the spread twice: the density divides by the standard deviation once",
-              f"{_NORM}: the normaliser is -log(sigma) (= -0.5*log(sigma**2)), not -log(sigma**2)", _LOG_N),
+              f"{_NORM}: yours subtracts log(sigma**2), twice log(sigma)", _LOG_N),
          ref - log_s),
         (Hint("a wider Gaussian comes out higher: the spread divides the density, it does not multiply it",
               f"{_NORM}: the -log(sigma) term has the wrong sign", _LOG_N), ref + 2 * log_s),
         (Hint("the constant term is twice what it should be: the square root in the density becomes a half in "
-              "its log", f"{_NORM}: the constant is 0.5*log(2*pi) = 0.919, not log(2*pi) = 1.838: the 1/2 is "
+              "its log", f"{_NORM}: your constant is log(2*pi) = 1.838, twice 0.919: its 1/2 is "
               "missing", _LOG_N), ref - HALF_LOG_2PI),
         (Hint("the normaliser takes the square root of the spread, not of the variance",
-              f"{_NORM}: the normaliser is -0.5*log(2*pi*sigma**2): square sigma inside the log (you used "
-              "0.5*log(2*pi*sigma))", _LOG_N), ref + 0.5 * log_s),
+              f"{_NORM}: you used 0.5*log(2*pi*sigma), with sigma inside the log as it "
+              "is", _LOG_N), ref + 0.5 * log_s),
         (Hint("the normaliser is twice what it should be: the square root in the density becomes a half in its "
               "log", f"{_NORM}: the normaliser is -0.5*log(2*pi*sigma**2): its 1/2 is missing", _LOG_N),
          ref - log_s - HALF_LOG_2PI),
         (Hint("the log-density is not symmetric about the mean: the distance to the mean enters squared",
-              f"{_QUAD}: square the distance", "-(a - mu)**2 / (2 sigma**2), not -(a - mu) / (2 sigma**2)"),
+              f"{_QUAD}: the distance a - mu is not squared",
+              "-(a - mu)**2 / (2 sigma**2), not -(a - mu) / (2 sigma**2)"),
          ref + quad - 0.5 * (a - mu) / sigma**2),
         (Hint("a wider Gaussian falls off faster in your answer: the variance divides the squared distance",
               f"{_QUAD}: brackets: (a - mu)**2 / 2 * sigma**2 MULTIPLIES by sigma**2",
@@ -170,32 +170,23 @@ def _log_prob_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> l
               f"{_QUAD}: you divided by sigma**4", "((a - mu) / sigma)**2 / 2, not ((a - mu) / sigma**2)**2 / 2"),
          ref + quad - quad / sigma**2),
         (Hint("the log-density is largest away from the mean: the quadratic term measures the distance from the "
-              "mean", f"{_QUAD}: it is (a - mu)**2, not (a + mu)**2", "-(a - mu)**2 / (2 sigma**2)"),
+              "mean", f"{_QUAD}: you squared a + mu, the sum of the action and the mean",
+              "-(a - mu)**2 / (2 sigma**2)"),
          ref + quad - 0.5 * ((a + mu) / sigma) ** 2),
     ]
     return [(hint, v.detach().numpy()) for hint, v in slips]
 
 
 def _log_prob_against_normal(seed: int, shape_a: tuple[int, ...], shape_p: tuple[int, ...], what: str) -> Case:
-    def case(fn: Callable[..., torch.Tensor]) -> Hint | None:
+    def case(fn: Callable[..., torch.Tensor]) -> str | Hint | None:
         a, mu, sigma = _inputs(seed, shape_a, shape_p)
         want = torch.distributions.Normal(mu, sigma).log_prob(a).numpy()
-        got, hint = _call(fn, a.clone(), mu.clone(), sigma.clone())
+        called, hint = _call(LOG_PROB_FORM.call, fn, a, mu, sigma)
         if hint:
             return hint
-        if got is None:
-            return LOG_PROB_NOTHING
-        arr = _array(got)
-        if arr is not None and arr.shape == () and want.shape != ():
-            return Hint("gaussian_log_prob returned one number for a batch of actions: the notebook needs one "
-                        "log-density per action", f"{what}: you returned one number (a sum or a mean?), expected "
-                        f"shape {want.shape}", "do not sum or average: return the log-density of every element, "
-                        "broadcast over a, mu and sigma")
-        return _as_hint(
-            diagnose(got, want, _log_prob_slips(a, mu, sigma), what,
-                     otherwise=lambda arr: _constant_offset(arr - want, what)),
-            "the log-density differs from the Gaussian's: compare each term with the density you took the log of",
-            _LOG_N)
+        got, changed = called
+        return diagnose(got, want, _log_prob_slips(a, mu, sigma), what, form=LOG_PROB_FORM, changed=changed,
+                        otherwise=lambda arr: _constant_offset(arr - want, what))
 
     return case
 
@@ -278,6 +269,12 @@ LOG_PROB_CASES: list[Case] = [
 
 # --------------------------------------------------------------- 2. the score
 _SCORE = "the score is (a - mu) / sigma**2"
+SCORE_FORM = Form(
+    "gaussian_score_mu", "tensor", result="the scores of the mean, one per action",
+    why="the next cell stacks it with autograd's scores, which are tensors (torch.stack): return a torch tensor",
+    shape="one score per action, broadcast over a, mu and sigma", args=("a", "mu", "sigma"),
+    unchanged=("a", "mu", "sigma"), formula=f"differentiate exercise 1's formula by mu: {_SCORE}",
+    revisit="differentiate the log-density with respect to the mean")
 
 
 def _score_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> list[tuple[Hint, np.ndarray]]:
@@ -287,10 +284,10 @@ def _score_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> list
               "variance", "the 1/sigma**2 factor is missing", f"d/dmu log N: {_SCORE}"), d),
         (Hint("the score points away from the sampled action: raising the mean towards an action makes that "
               "action more likely", "sign flipped: the score points from mu towards a", _SCORE), -d / sigma**2),
-        (Hint("the spread is used as the variance: sigma is the standard deviation", "divide by sigma**2 (the "
-              "variance), not by sigma", _SCORE), d / sigma),
+        (Hint("the spread is used as the variance: sigma is the standard deviation", "you divided by sigma, the "
+              "standard deviation", _SCORE), d / sigma),
         (Hint("the score points away from the sampled action, and the spread is used as the variance",
-              "divide by sigma**2, not by sigma, and the sign is flipped", _SCORE), -d / sigma),
+              "you divided by sigma, the standard deviation, and the sign is flipped", _SCORE), -d / sigma),
         (Hint("this is the log-density itself: the score is its rate of change as the mean moves",
               "that is the log-density itself; the score is its derivative with respect to mu", _SCORE),
          reference_log_prob(a, mu, sigma)),
@@ -302,10 +299,10 @@ def _score_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> list
         (Hint("the score is twice what it should be: the factor that differentiating a square brings cancels the "
               "one half of the log-density", "the 2 of d/dmu (a - mu)**2 cancels the 1/2 of the log-density: not "
               "2 (a - mu) / sigma**2", _SCORE), 2 * d / sigma**2),
-        (Hint("the score shrinks too fast with the spread: only the variance divides", "divide by sigma**2, not "
-              "by sigma**3", _SCORE), d / sigma**3),
+        (Hint("the score shrinks too fast with the spread: only the variance divides", "you divided by "
+              "sigma**3", _SCORE), d / sigma**3),
         (Hint("the score grows with the spread: a narrower Gaussian reacts more strongly to a move of its mean",
-              "divide by sigma**2, do not multiply", _SCORE), d * sigma**2),
+              "you multiplied by sigma**2", _SCORE), d * sigma**2),
         (Hint("the score does not change sign at the mean: the derivative of a square is linear in the distance",
               "the score is linear in a: you kept the square", _SCORE), d**2 / sigma**2),
         (Hint("this is the quadratic term of the log-density, not yet differentiated",
@@ -316,23 +313,11 @@ def _score_slips(a: torch.Tensor, mu: torch.Tensor, sigma: torch.Tensor) -> list
 
 
 def _score_case(seed: int, shape_a: tuple[int, ...], shape_p: tuple[int, ...], what: str) -> Case:
-    def case(fn: Callable[..., torch.Tensor]) -> Hint | None:
+    def case(fn: Callable[..., torch.Tensor]) -> str | Hint | None:
         a, mu, sigma = _inputs(seed, shape_a, shape_p)
-        want = reference_score_mu(a, mu, sigma).numpy()
-        got = fn(a.clone(), mu.clone(), sigma.clone())
-        if got is None:
-            return Hint("gaussian_score_mu returned nothing: a function hands back only what it returns",
-                        "gaussian_score_mu returned None: the return statement is missing",
-                        "end with return followed by the score, a tensor")
-        if not isinstance(got, torch.Tensor) and _array(got) is not None:
-            return Hint("gaussian_score_mu returns numbers that are not a tensor: the next cell stacks them with "
-                        "autograd's scores, which are tensors",
-                        f"gaussian_score_mu returned {_kind(got)}: return a torch tensor",
-                        "torch operations on a, mu and sigma, no .numpy() or .tolist(); the notebook torch.stack-s "
-                        "it with autograd's score")
-        return _as_hint(diagnose(got, want, _score_slips(a, mu, sigma), what),
-                        "the score differs from the derivative of the log-density with respect to the mean",
-                        f"differentiate exercise 1's formula by mu: {_SCORE}")
+        got, changed = SCORE_FORM.call(fn, a, mu, sigma)
+        return diagnose(got, reference_score_mu(a, mu, sigma).numpy(), _score_slips(a, mu, sigma), what,
+                        form=SCORE_FORM, changed=changed)
 
     return case
 
@@ -346,6 +331,12 @@ SCORE_CASES: list[Case] = [
 
 # ----------------------------------------------------- 3. the optimal baseline
 _B_STAR = "b* = sum(s**2 * r) / sum(s**2)"
+BASELINE_FORM = Form(
+    "optimal_baseline", "tensor", result="the baseline b*, one number", one_element=False,
+    why="the notebook torch.stack-s the baselines of the two parameters, each a 0-d tensor, and prints each one",
+    shape="one number, the same baseline for every sample (a 0-d tensor: no keepdim)", args=("scores", "rewards"),
+    unchanged=("scores", "rewards"), formula=_B_STAR,
+    revisit="set the derivative of the variance with respect to the baseline to zero")
 
 
 def _baseline_inputs(seed: int, n: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -360,69 +351,43 @@ def _baseline_slips(s: torch.Tensor, r: torch.Tensor) -> list[tuple[Hint, np.nda
     w = s**2
     slips = [
         (Hint("that is the plain average reward: the minimiser of the variance weighs each reward by how large its "
-              "score is", "you returned E[r]; b* weights each reward by its squared score", _B_STAR), r.mean()),
+              "score is", "you returned E[r], the plain mean of the rewards", _B_STAR), r.mean()),
         (Hint("the weights are the scores themselves, which can be negative: the variance depends on the squared "
-              "score", "square the scores: not sum(s * r) / sum(s)", _B_STAR), (s * r).sum() / s.sum()),
+              "score", "the weights: you used the scores themselves, sum(s * r) / sum(s)", _B_STAR),
+         (s * r).sum() / s.sum()),
         (Hint("the weighted rewards are not divided by the total weight: a weighted average divides by the sum "
-              "of its weights", "normalise by the sum (or mean) of s**2: you returned E[s**2 r]",
+              "of its weights", "the denominator is missing: you returned E[s**2 r]",
               "b* = E[s**2 r] / E[s**2]"), (w * r).mean()),
         (Hint("the weighted rewards are not divided by the total weight: a weighted average divides by the sum "
-              "of its weights", "normalise by the sum of s**2: you returned sum(s**2 * r)", _B_STAR),
+              "of its weights", "the denominator is missing: you returned sum(s**2 * r)", _B_STAR),
          (w * r).sum()),
         (Hint("the weights are the sizes of the scores: setting the derivative of the variance to zero gives "
-              "their squares", "the weights are the squared scores s**2, not |s|", _B_STAR),
+              "their squares", "the weights: you used their sizes |s|", _B_STAR),
          (s.abs() * r).sum() / s.abs().sum()),
         (Hint("numerator and denominator are swapped: the baseline is an average of rewards, a number of the "
               "rewards' size", "numerator and denominator are swapped", _B_STAR), w.sum() / (w * r).sum()),
         (Hint("the rewards are squared too: the variance is quadratic in the baseline, and its minimiser is "
-              "linear in the rewards", "the weights are s**2: not sum(s**2 * r**2) / sum(s**2 * r)", _B_STAR),
+              "linear in the rewards", "you squared the rewards too: sum(s**2 * r**2) / sum(s**2 * r)", _B_STAR),
          (w * r * r).sum() / (w * r).sum()),
         (Hint("the rewards are squared with the scores: only the scores are squared in the minimiser",
-              "only the score is squared: not sum((s * r)**2) / sum(s**2)", _B_STAR),
+              "you squared the product: sum((s * r)**2) / sum(s**2)", _B_STAR),
          ((s * r) ** 2).sum() / w.sum()),
         (Hint("the denominator is the square of the mean score, not the mean of the squared scores",
-              "the denominator is E[s**2], the mean of the squares, not E[s]**2", "b* = E[s**2 r] / E[s**2]"),
+              "the denominator: you used E[s]**2, the square of the mean score", "b* = E[s**2 r] / E[s**2]"),
          (w * r).mean() / s.mean() ** 2),
         (Hint("the answer is many times too small: numerator and denominator are averaged differently",
-              "numerator and denominator must both be sums (or both means): mean(s**2 * r) / sum(s**2) is n "
+              "you divided a mean, mean(s**2 * r), by a sum, sum(s**2): the result is n "
               "times too small", _B_STAR), (w * r).mean() / w.sum()),
     ]
     return [(hint, v.detach().numpy()) for hint, v in slips]
 
 
-def _baseline_form(got: object, n: int) -> Hint | None:
-    """A hint if ``got`` is not a 0-d tensor (the notebook torch.stack-s two of them and prints each)."""
-    arr = _array(got)
-    if arr is not None and arr.shape == (n,):
-        return Hint("optimal_baseline returned one value per sample: a constant baseline is one number, the same "
-                    "for every sample", f"optimal_baseline returned shape ({n},)",
-                    "return one number (a 0-d tensor), the same baseline for every sample, not one per sample")
-    if arr is not None and not isinstance(got, torch.Tensor):
-        return Hint("optimal_baseline returns a number that is not a tensor: the notebook stacks the two "
-                    "components' baselines with torch", f"optimal_baseline returned {_kind(got)}: return a 0-d "
-                    "tensor", "for example (w * rewards).sum() / w.sum() without .item() or float(); the notebook "
-                    "torch.stack-s the baselines of the two parameters")
-    if arr is not None and arr.shape != ():
-        return Hint("optimal_baseline returns a tensor with extra dimensions: the baseline is a single number",
-                    f"optimal_baseline returned a tensor of shape {tuple(arr.shape)}",
-                    "return a 0-d tensor, shape () (no keepdim, no [None]); the notebook torch.stack-s two of them "
-                    "and prints each as a number")
-    return None
-
-
 def _baseline_case(seed: int, n: int) -> Case:
-    def case(fn: Callable[..., torch.Tensor]) -> Hint | None:
+    def case(fn: Callable[..., torch.Tensor]) -> str | Hint | None:
         s, r = _baseline_inputs(seed, n)
-        want = reference_optimal_baseline(s, r).numpy()
-        got = fn(s.clone(), r.clone())
-        if got is None:
-            return Hint("optimal_baseline returned nothing: a function hands back only what it returns",
-                        "optimal_baseline returned None: the return statement is missing",
-                        "end with return followed by b*, a 0-d tensor")
-        return _baseline_form(got, n) or _as_hint(
-            diagnose(got, want, _baseline_slips(s, r), f"b* for {n} samples"),
-            "the baseline is not the minimiser of the variance: set the derivative of the variance with respect to "
-            "the baseline to zero", _B_STAR)
+        got, changed = BASELINE_FORM.call(fn, s, r)
+        return diagnose(got, reference_optimal_baseline(s, r).numpy(), _baseline_slips(s, r), f"b* for {n} samples",
+                        form=BASELINE_FORM, changed=changed)
 
     return case
 

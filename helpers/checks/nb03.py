@@ -39,7 +39,7 @@ import torch.nn.functional as F
 from helpers.bounds import penalised_reward as reference_penalised_reward
 from helpers.checks import Case, Hint
 from helpers.checks import as_array as _array
-from helpers.checks.diagnose import diagnose, first_slip
+from helpers.checks.diagnose import Form, diagnose, first_slip, form_hint
 from helpers.distributions import squashed_log_prob as reference_squashed_log_prob
 
 __all__ = [
@@ -57,6 +57,12 @@ STABLE = ("use the stable form log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u)
           "log_prob_u - math.log(bound) - 2.0 * (math.log(2.0) - u - F.softplus(-2.0 * u))")
 JACOBIAN = "log pi(a) = log N(u) - log|da/du| with da/du = B (1 - tanh(u)^2): subtract log B + log(1 - tanh(u)^2)"
 CHANGE_OF_VARIABLES = "revisit the change of variables at the start of section 2"
+SQUASH_FORM = Form(
+    "squashed_log_prob", "tensor", result="the log-probabilities of the squashed actions",
+    why="the later cells call .exp() and .tolist() on it, and the policy learns through its gradient",
+    shape="one log-probability per sample, like u: nothing sums them", grad="log_prob_u",
+    args=("u", "log_prob_u", "bound"), unchanged=("u",), formula=JACOBIAN + "; " + STABLE, revisit=CHANGE_OF_VARIABLES)
+"""What squashed_log_prob must return: a tensor like u that keeps the gradient of log_prob_u."""
 
 
 def _squash_inputs(values: list[float], dtype: torch.dtype, mu: float = 0.3, sigma: float = 2.0):
@@ -108,7 +114,7 @@ def _squash_slips(u: torch.Tensor, lp: torch.Tensor, bound: float, at: str) -> l
         of_action = np.log(1.0 - (bound * np.tanh(u64.numpy())) ** 2)
     slips += [
         (Hint("the derivative of the squash is not the one of the hyperbolic tangent: revisit how it differentiates",
-              f"{at}: your Jacobian term is the log of one minus tanh(u), not of one minus its square",
+              f"{at}: your Jacobian term takes the log of one minus tanh(u), unsquared",
               "d tanh(u)/du = 1 - tanh(u)^2 (squared): " + STABLE),
          lp64.numpy() - one_minus - logb),
         (Hint("the correction of a log-density is the logarithm of the Jacobian, and yours is the Jacobian itself",
@@ -172,35 +178,19 @@ def _unstable_forms(u: torch.Tensor, dtype: torch.dtype, bound: float, said: str
         ]
 
 
-def _call_squash(fn: Callable[..., Any], u: torch.Tensor, lp: torch.Tensor, bound: float) -> tuple[Any, Hint | None]:
-    """``(fn(u, lp, bound), None)``, or ``(None, hint)`` when torch.log was given the plain float ``bound``."""
+def _call_squash(fn: Callable[..., Any], u: torch.Tensor, lp: torch.Tensor,
+                 bound: float) -> tuple[Any, tuple[str, ...], Hint | None]:
+    """``SQUASH_FORM.call`` of ``fn``, or a hint when torch.log was given the plain float ``bound``."""
     try:
         with np.errstate(all="ignore"):
-            return fn(u.clone(), lp, bound), None
+            return (*SQUASH_FORM.call(fn, u, lp, bound), None)
     except TypeError as exc:
         if "must be Tensor, not float" in str(exc):
-            return None, Hint("the bound is a plain number, and the logarithm you took of it accepts tensors only",
-                              f"the log B term raised TypeError: {exc}",
-                              "take its log with math.log(bound) (torch.log takes tensors), or write the "
-                              "correction with tensors only")
+            return None, (), Hint("the bound is a plain number, and the logarithm you took of it accepts tensors only",
+                                  f"the log B term raised TypeError: {exc}",
+                                  "take its log with math.log(bound) (torch.log takes tensors), or write the "
+                                  "correction with tensors only")
         raise
-
-
-def _squash_form_hint(got: object, arr: np.ndarray | None, u: torch.Tensor) -> Hint | None:
-    """The hint if the answer is not a tensor of numbers of u's shape, else None."""
-    if got is None:
-        return Hint("squashed_log_prob returns nothing: did you forget to return the result?",
-                    "the function's last line returns None", "return log pi(a), a tensor like u")
-    if arr is None:
-        return Hint("squashed_log_prob returns something other than numbers", f"got {type(got).__name__}",
-                    "return log_prob_u minus the correction: a tensor like u")
-    if arr.shape != tuple(u.shape):
-        where = f"squashed_log_prob returned shape {arr.shape} for u of shape {tuple(u.shape)}"
-        if arr.shape == ():
-            where += " (do not sum or average over u)"
-        return Hint("squashed_log_prob returns the wrong number of values: it works on each sample on its own",
-                    where, "work elementwise: every term is a tensor like u, and nothing sums them")
-    return None
 
 
 def _squash_breakdown(arr: np.ndarray, want: np.ndarray, values: list[float], dtype: torch.dtype, bound: float,
@@ -247,60 +237,54 @@ def _lost_gradient(where: str) -> Hint:
 
 
 def _check_squash(fn: Callable[..., Any], values: list[float], bound: float, dtype: torch.dtype,
-                  where: str) -> Hint | None:
+                  where: str) -> str | Hint | None:
     u, _, lp = _squash_inputs(values, dtype)
-    got, hint = _call_squash(fn, u, lp, bound)
+    got, changed, hint = _call_squash(fn, u, lp, bound)
+    hint = hint or form_hint(SQUASH_FORM, got, tuple(u.shape), changed)
     if hint:
         return hint
-    arr = _array(got)
-    hint = _squash_form_hint(got, arr, u)
-    if hint:
-        return hint
-    assert arr is not None  # the form hint above speaks for an answer that is not numbers
+    arr = np.asarray(_array(got))
     want = reference_squashed_log_prob(u.double(), lp.detach().double(), bound).numpy()
     rtol = 1e-5 if dtype == torch.float64 else 1e-4
     at = _at(values, arr, want, f"log pi(a) {where}")
-    found = diagnose(arr, want, _squash_slips(u, lp, bound, at), f"log pi(a) {where}", atol=1e-5, rtol=rtol,
-                     match=_where_finite(want),
-                     nonfinite=lambda a: _squash_breakdown(a, want, values, dtype, bound, where),
-                     otherwise=lambda a: _only_small_u(a, want, values, rtol, at))
-    if found is None and not (isinstance(got, torch.Tensor) and got.requires_grad):
-        return _lost_gradient(f"{where}: your answer does not require grad")
-    return found if found is None or isinstance(found, Hint) else _only_small_u(arr, want, values, rtol, at)
+    return diagnose(got, want, _squash_slips(u, lp, bound, at), f"log pi(a) {where}", atol=1e-5, rtol=rtol,
+                    match=_where_finite(want), form=SQUASH_FORM,
+                    nonfinite=lambda a: _squash_breakdown(a, want, values, dtype, bound, where),
+                    otherwise=lambda a: _only_small_u(a, want, values, rtol, at))
 
 
-def case_squash_unit_bound(fn: Callable[..., Any]) -> Hint | None:
+def case_squash_unit_bound(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_squash(fn, [-3.0, -0.5, 0.0, 0.7, 2.0], 1.0, torch.float64, "with B = 1 N")
 
 
-def case_squash_other_bound(fn: Callable[..., Any]) -> Hint | None:
+def case_squash_other_bound(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_squash(fn, [-2.0, -0.1, 0.4, 1.5, 3.0], 2.5, torch.float64, "with B = 2.5 N")
 
 
-def case_squash_small_bound(fn: Callable[..., Any]) -> Hint | None:
+def case_squash_small_bound(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_squash(fn, [-1.0, 0.2, 1.2], 0.5, torch.float64, "with B = 0.5 N")
 
 
-def case_squash_large_u_float64(fn: Callable[..., Any]) -> Hint | None:
+def case_squash_large_u_float64(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_squash(fn, [-25.0, -4.0, 0.0, 12.0, 25.0], 1.0, torch.float64, "in float64")
 
 
-def case_squash_large_u_float32(fn: Callable[..., Any]) -> Hint | None:
+def case_squash_large_u_float32(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_squash(fn, [-12.0, -1.0, 0.5, 10.0, 15.0], 2.0, torch.float32, "in float32")
 
 
-def case_squash_far_out_float32(fn: Callable[..., Any]) -> Hint | None:
+def case_squash_far_out_float32(fn: Callable[..., Any]) -> str | Hint | None:
     """Beyond |u| = 22 the literal identity overflows float32; beyond 44, log(1 + exp(-2u)) does."""
     return _check_squash(fn, [-50.0, -30.0, -23.0, 0.3, 23.0, 30.0, 50.0], 1.5, torch.float32,
                          "in float32, far out")
 
 
-def case_squash_far_out_float64(fn: Callable[..., Any]) -> Hint | None:
+def case_squash_far_out_float64(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_squash(fn, [-400.0, -200.0, -25.0, 0.0, 12.0, 200.0, 400.0], 1.0, torch.float64,
                          "in float64, far out")
 
 
-def case_squash_keeps_gradient(fn: Callable[..., Any]) -> Hint | None:
+def case_squash_keeps_gradient(fn: Callable[..., Any]) -> str | Hint | None:
     """The gradient to mu must be the Gaussian's: the correction does not depend on mu."""
     u, mu_t, lp = _squash_inputs([-1.0, 0.5, 2.0], torch.float64)
     got = fn(u, lp, 1.5)
@@ -330,6 +314,13 @@ SQUASH_CASES: list[Case] = [
 
 # ------------------------------------------------------ 2. the penalised reward
 RIGHT = "return reward - coef * info['force'] ** 2"
+PENALTY_FORM = Form(
+    "penalised_reward", "number", result="the penalised reward of this step", dtype="real",
+    why="the notebook prints it with :7.3f, which refuses an array",
+    shape="one number, the penalised reward of this one step (return one number, not an array of one)",
+    args=("reward", "info", "coef"), unchanged=("info",), formula=RIGHT, revisit="go back to eq. (3.3)")
+"""What penalised_reward must return (one number: a float, a numpy number, a 0-d array or tensor), leaving info as
+it was."""
 
 
 def _info(force: float, requested: float) -> dict[str, Any]:
@@ -375,94 +366,64 @@ def _penalty_slips(reward: float, info: dict[str, Any], coef: float, at: str) ->
     return slips
 
 
-def _call_penalty(fn: Callable[..., Any], reward: float, info: dict[str, Any], coef: float) -> tuple[Any, Hint | None]:
-    """``(fn(reward, info, coef), None)``, or ``(None, hint)`` for a key info lacks or a ``^`` for a power."""
+def _call_penalty(fn: Callable[..., Any], reward: float, info: dict[str, Any],
+                  coef: float) -> tuple[Any, tuple[str, ...], Hint | None]:
+    """``PENALTY_FORM.call`` of ``fn``, or a hint for a key info lacks or a ``^`` for a power."""
     try:
-        return fn(reward, info, coef), None
+        return (*PENALTY_FORM.call(fn, reward, info, coef), None)
     except KeyError as exc:
-        return None, Hint("the step's information has no entry of that name",
-                          f"info has no key {exc}: its keys are 'force' (the force applied, in N), 'requested_force' "
-                          "and 'clipped'", "the applied force is info['force']")
+        return None, (), Hint("the step's information has no entry of that name",
+                              f"info has no key {exc}: its keys are 'force' (the force applied, in N), "
+                              "'requested_force' and 'clipped'", "the applied force is info['force']")
     except TypeError as exc:
         if "^" in str(exc):
-            return None, Hint("the operator you used to square the force is not a power in Python",
-                              f"{exc}: ^ is bitwise XOR in Python, not a power", "square with ** 2: " + RIGHT)
+            return None, (), Hint("the operator you used to square the force is not a power in Python",
+                                  f"{exc}: ^ is bitwise XOR in Python, not a power", "square with ** 2: " + RIGHT)
         raise
 
 
-def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requested: float, coef: float) -> Hint | None:
+def _check_penalty(fn: Callable[..., Any], reward: float, force: float, requested: float,
+                   coef: float) -> str | Hint | None:
     info = _info(force, requested)
-    before = dict(info)
-    got, hint = _call_penalty(fn, reward, info, coef)
+    got, changed, hint = _call_penalty(fn, reward, info, coef)
+    hint = hint or form_hint(PENALTY_FORM, got, (), changed)
     if hint:
         return hint
-    where = f"with reward {reward:g}, applied force {force:g} N (requested {requested:g} N), c = {coef:g}"
-    if info != before:
-        return Hint("penalised_reward changes the step's information it was given: it should only read it",
-                    f"{where}: info is {info} after the call, {before} before (a pop, a del or an assignment)",
-                    "read info['force'] without changing info")
-    form = _one_number(got)
-    if form:
-        return form
     want = reference_penalised_reward(reward, info, coef)
-    value = _array(got)
-    assert value is not None  # _one_number above speaks for an answer that is not one number
-    at = f"{where}: got {float(value):.6g}, expected {want:.6g}"
+    where = f"with reward {reward:g}, applied force {force:g} N (requested {requested:g} N), c = {coef:g}"
+    at = f"{where}: got {float(np.asarray(_array(got))):.6g}, expected {want:.6g}"
     generic = Hint("your penalised reward is not the one of eq. (3.3) for this step", at, RIGHT)
-    found = diagnose(got, want, _penalty_slips(reward, info, coef, at), "the penalised reward", atol=1e-6, rtol=1e-6,
-                     match=_isclose, nonfinite=generic, otherwise=lambda a: generic)  # float32 passes, every slip
-    return found if found is None or isinstance(found, Hint) else generic  # is far larger
+    return diagnose(got, want, _penalty_slips(reward, info, coef, at), "the penalised reward", atol=1e-6, rtol=1e-6,
+                    match=_isclose, form=PENALTY_FORM, nonfinite=generic, otherwise=lambda a: generic)
 
 
 def _isclose(a: np.ndarray, b: np.ndarray) -> bool:
-    """Two numbers equal to 1e-6, relative or absolute."""
+    """Two numbers equal to 1e-6, relative or absolute (float32 passes, every slip is far larger)."""
     return math.isclose(float(a), float(b), rel_tol=1e-6, abs_tol=1e-6)
 
 
-def _one_number(got: object) -> Hint | None:
-    """None if ``got`` is one real number (a float, an int, a numpy number, a 0-d array or tensor)."""
-    fix = "return one number: " + RIGHT + ", with plain numbers (or float(...) of the result)"
-    if got is None:
-        return Hint("penalised_reward returns nothing: did you forget to return the result?",
-                    "the function's last line returns None", fix)
-    if isinstance(got, bool | np.bool_):
-        return Hint("penalised_reward returns a truth value, not a reward", "it returned a bool (a comparison?)", fix)
-    if isinstance(got, int | float | np.integer | np.floating):
-        return None
-    arr = None if isinstance(got, str | bytes) else _array(got)
-    if arr is None:
-        return Hint("penalised_reward returns something other than a number",
-                    f"penalised_reward should return one number, got {type(got).__name__}", fix)
-    if isinstance(got, np.ndarray | torch.Tensor) and arr.shape == ():
-        return None
-    kind = {"ndarray": "an array", "Tensor": "a tensor"}.get(type(got).__name__, f"a {type(got).__name__}")
-    return Hint("penalised_reward returns a container where the notebook needs one number",
-                f"penalised_reward returned {kind} of shape {arr.shape}; the notebook prints it with :7.3f, which "
-                "refuses an array", fix)
-
-
-def case_penalty_no_force(fn: Callable[..., Any]) -> Hint | None:
+def case_penalty_no_force(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_penalty(fn, 1.0, 0.0, 0.0, 0.1)
 
 
-def case_penalty_positive_force(fn: Callable[..., Any]) -> Hint | None:
+def case_penalty_positive_force(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_penalty(fn, 1.0, 3.0, 3.0, 0.05)
 
 
-def case_penalty_negative_force(fn: Callable[..., Any]) -> Hint | None:
+def case_penalty_negative_force(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_penalty(fn, 1.0, -2.5, -2.5, 0.1)  # every slip below gives a different number here
 
 
-def case_penalty_other_reward(fn: Callable[..., Any]) -> Hint | None:
+def case_penalty_other_reward(fn: Callable[..., Any]) -> str | Hint | None:
     """A reward that is not 1, and 1 - c F^2 not 0: the reward taken as 1 and r (1 - c F^2) differ here."""
     return _check_penalty(fn, 2.0, -1.5, -1.5, 0.2)
 
 
-def case_penalty_clipped_request(fn: Callable[..., Any]) -> Hint | None:
+def case_penalty_clipped_request(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_penalty(fn, 1.0, 1.0, 4.5, 0.2)
 
 
-def case_penalty_clipped_negative(fn: Callable[..., Any]) -> Hint | None:
+def case_penalty_clipped_negative(fn: Callable[..., Any]) -> str | Hint | None:
     return _check_penalty(fn, 0.5, -10.0, -37.0, 0.01)
 
 

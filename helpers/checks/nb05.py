@@ -50,7 +50,7 @@ from stable_baselines3.common.logger import Logger
 
 from helpers.actor_critic import td_advantage as reference_td_advantage
 from helpers.checks import Case, Hint
-from helpers.checks.diagnose import diagnose, diagnose_behaviour
+from helpers.checks.diagnose import Form, diagnose, diagnose_behaviour
 
 __all__ = [
     "CALLBACK_CASES",
@@ -134,68 +134,49 @@ def _slips(r: np.ndarray, v: np.ndarray, vn: np.ndarray, term: np.ndarray, trunc
     ]
 
 
-_TD_FIX = "delta = rewards + gamma * next_values * (1.0 - terminated) - values, elementwise, as a float array"
-
-
-def _td_form_hint(text: str | Hint | None) -> Hint | None:
-    """``diagnose``'s one-line verdicts on the form or a difference no slip explains, as hints in three steps."""
-    if text is None or isinstance(text, Hint):
-        return text
-    if "shape" in text:
-        return Hint("the answer does not hold one advantage per transition of the batch", text,
-                    "compute elementwise over the batch and return an array of shape (N,): no sum, no extra axis, "
-                    "no element dropped")
-    if "NaN or infinity" in text:
-        return Hint("the answer holds numbers that are not finite, though every input is finite", text, _TD_FIX)
-    if "should be an array of numbers" in text or " is None" in text:
-        return Hint("td_advantage does not give back numbers the update can use", text,
-                    "return the array delta (floats), shape (N,)")
-    return Hint("the advantage differs from the one-step TD error on some transitions, in a way none of the usual "
-                "slips explains: go back over the key equations and which flag stops the bootstrap", text, _TD_FIX)
+TD_FORM = Form(
+    "td_advantage", ("array", "tensor", "list"), result="the TD advantages, one per transition",
+    why="the update multiplies them with the log-probabilities of the batch, one per transition",
+    shape="one advantage per transition of the batch, no sum and no extra axis",
+    args=("rewards", "values", "next_values", "terminated", "truncated", "gamma"),
+    unchanged=("rewards", "values", "next_values", "terminated", "truncated"),
+    formula="delta = rewards + gamma * next_values * (1.0 - terminated) - values, elementwise, as a float array")
+"""What td_advantage must return (any container of one float per transition: the update makes a tensor of it),
+and that it leaves the batch as it was."""
 
 
 _Batch = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 """One batch of transitions: rewards, values, next values, terminated, truncated, shape (N,) each."""
 
 
-def _call_td(fn: Callable[..., Any], args: list[np.ndarray], gamma: float) -> tuple[Any, Hint | None]:
-    """``(fn(*args, gamma), None)``, or ``(None, hint)`` when the boolean flags were used as one value or in ``-``."""
+def _call_td(fn: Callable[..., Any], args: _Batch, gamma: float) -> tuple[Any, tuple[str, ...], Hint | None]:
+    """``TD_FORM.call`` of ``fn`` (its answer and the inputs it changed), or a hint when the boolean flags were used
+    as one value or in ``-``."""
     try:
-        return fn(*args, gamma), None
+        return (*TD_FORM.call(fn, *args, gamma), None)
     except TypeError as exc:
         if "boolean subtract" in str(exc):
-            return None, Hint("the flags are yes-or-no values, and the arithmetic on them fails as written",
-                              f"1 - terminated on a boolean array raises TypeError ({exc})",
-                              "use 1.0 - terminated.astype(float) (or np.where(terminated, 0.0, ...))")
+            return None, (), Hint("the flags are yes-or-no values, and the arithmetic on them fails as written",
+                                  f"1 - terminated on a boolean array raises TypeError ({exc})",
+                                  "use 1.0 - terminated.astype(float) (or np.where(terminated, 0.0, ...))")
         raise
     except ValueError as exc:
         if "truth value of an array" in str(exc):
-            return None, Hint("the flags hold one value per transition, but the answer treats them as one yes-or-no "
-                              "for the whole batch",
-                              "an if, not, and or or on the terminated or truncated array: they need one value",
-                              "work elementwise, e.g. 1.0 - terminated.astype(float) or np.where(terminated, ...)")
+            return None, (), Hint("the flags hold one value per transition, but the answer treats them as one "
+                                  "yes-or-no for the whole batch",
+                                  "an if, not, and or or on the terminated or truncated array: they need one value",
+                                  "work elementwise, e.g. 1.0 - terminated.astype(float) or np.where(terminated, ...)")
         raise
 
 
 def _check_td(fn: Callable[..., Any], r: Sequence[float] | np.ndarray, v: Sequence[float] | np.ndarray,
               vn: Sequence[float] | np.ndarray, term: Sequence[bool] | np.ndarray, trunc: Sequence[bool] | np.ndarray,
-              gamma: float, where: str) -> Hint | None:
+              gamma: float, where: str) -> str | Hint | None:
     args: _Batch = (np.array(r, dtype=np.float64), np.array(v, dtype=np.float64), np.array(vn, dtype=np.float64),
                     np.array(term, dtype=bool), np.array(trunc, dtype=bool))
-    copies = [a.copy() for a in args]
-    got, hint = _call_td(fn, copies, gamma)
-    if hint:
-        return hint
-    if got is None:
-        return Hint("td_advantage gives back nothing, though the update needs the advantages",
-                    "the end of the function: it has no return statement (or returns None)",
-                    "return the array delta of shape (N,)")
-    if any(not np.array_equal(a, c) for a, c in zip(args, copies, strict=True)):
-        return Hint("td_advantage changes the batch it was given, and the update reads those arrays again after it",
-                    "one of the inputs was changed in place (an augmented assignment such as -= or *= on it)",
-                    "compute a new array (delta = rewards + ...) and leave the inputs as given")
-    return _td_form_hint(diagnose(got, reference_td_advantage(*args, gamma), _td_slips(fn, args, gamma),
-                                  f"delta {where}"))
+    got, changed, hint = _call_td(fn, args, gamma)
+    return hint or diagnose(got, reference_td_advantage(*args, gamma), _td_slips(fn, args, gamma), f"delta {where}",
+                            form=TD_FORM, changed=changed)
 
 
 def _td_slips(fn: Callable[..., Any], args: _Batch, gamma: float) -> Iterator[tuple[Hint, np.ndarray]]:
@@ -229,38 +210,38 @@ def _td_output(fn: Callable[..., Any], probe: tuple[Any, ...]) -> np.ndarray | N
     return arr if arr.shape == probe[0].shape else None
 
 
-def case_no_flags(fn: Callable[..., Any]) -> Hint | None:
+def case_no_flags(fn: Callable[..., Any]) -> str | Hint | None:
     """Inside one episode: delta_t = r_t + gamma V(s_{t+1}) - V(s_t)."""
     return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [10.0, 12.0, 15.0, 9.0], [12.0, 15.0, 9.0, 11.0],
                      [False] * 4, [False] * 4, 0.9, "inside one episode (no flags set)")
 
 
-def case_rewards_and_values_vary(fn: Callable[..., Any]) -> Hint | None:
+def case_rewards_and_values_vary(fn: Callable[..., Any]) -> str | Hint | None:
     rng = np.random.default_rng(5)
     r, v, vn = rng.normal(size=6), rng.normal(size=6) * 3, rng.normal(size=6) * 3
     return _check_td(fn, r, v, vn, [False] * 6, [False] * 6, 0.97, "with varied rewards and values")
 
 
-def case_fall(fn: Callable[..., Any]) -> Hint | None:
+def case_fall(fn: Callable[..., Any]) -> str | Hint | None:
     """A fall at t = 2: no bootstrap there."""
     return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [20.0, 18.0, 5.0, 30.0], [18.0, 5.0, 40.0, 31.0],
                      [False, False, True, False], [False] * 4, 0.99, "with a fall at t = 2")
 
 
-def case_time_limit(fn: Callable[..., Any]) -> Hint | None:
+def case_time_limit(fn: Callable[..., Any]) -> str | Hint | None:
     """The 500-step limit cuts the episode at t = 1: the target still bootstraps."""
     return _check_td(fn, [1.0, 1.0, 1.0], [99.0, 98.0, 97.0], [98.5, 99.5, 96.0],
                      [False, False, False], [False, True, False], 0.99, "with the time limit at t = 1")
 
 
-def case_fall_on_last_step(fn: Callable[..., Any]) -> Hint | None:
+def case_fall_on_last_step(fn: Callable[..., Any]) -> str | Hint | None:
     """A fall, both flags on one step (a fall on step 500) and a plain time limit in one batch."""
     return _check_td(fn, [1.0, 1.0, 1.0, 1.0], [50.0, 60.0, 70.0, 80.0], [55.0, 65.0, 75.0, 85.0],
                      [True, True, False, False], [False, True, False, True], 0.95,
                      "with a fall at t = 0, a fall on the last allowed step (t = 1) and a time limit at t = 3")
 
 
-def case_gamma_one_and_zero(fn: Callable[..., Any]) -> Hint | None:
+def case_gamma_one_and_zero(fn: Callable[..., Any]) -> str | Hint | None:
     for gamma in (1.0, 0.0):
         hint = _check_td(fn, [0.5, 2.0], [1.0, 3.0], [4.0, 6.0], [False, True], [False, False], gamma,
                          f"with gamma = {gamma:g}")
@@ -269,7 +250,7 @@ def case_gamma_one_and_zero(fn: Callable[..., Any]) -> Hint | None:
     return None
 
 
-def case_long_random_batch(fn: Callable[..., Any]) -> Hint | None:
+def case_long_random_batch(fn: Callable[..., Any]) -> str | Hint | None:
     rng = np.random.default_rng(2024)
     n = 64
     term = rng.random(n) < 0.1
@@ -632,7 +613,8 @@ _STOP_SLIPS: list[tuple[type[BaseCallback], Hint]] = [
     (_stop_variant(divide_by_window=True),
      Hint("before the window is full, the callback divides the few returns it has by the window size and stops on "
           "that number, which is not yet a mean over the window",
-          "it stopped before `window` episodes had finished: sum(last returns) / window is not yet a mean of "
+          "it stopped before `window` episodes had finished: its total of the last returns over window is not yet "
+          "a mean of "
           "`window` returns",
           "wait until len(self.returns) >= self.window, then take np.mean(self.returns[-self.window:])")),
     (_stop_variant(full_window=">"),
