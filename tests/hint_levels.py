@@ -72,8 +72,8 @@ def three_levels(verdict: object) -> bool:
 
 FIX_VERBS = ("use|write|return|divide|multiply|subtract|add|square|compute|take|pick|put|replace|normalise|drop|keep|"
              "reduce|call|append|store|index|sum|centre|loop|move|set")
-INSTRUCTION = re.compile(rf"(?:^|[:;(]\s*|\band\s+|\bthen\s+)(?:{FIX_VERBS})\b[^;:)]*", re.IGNORECASE)
-"""A clause that starts with what to do: the fix, said in the second step."""
+INSTRUCTION = re.compile(rf"(?:^|[:;(]\s*|\band\s+|\bthen\s+)(?:{FIX_VERBS})\b(?!\()[^;:)]*", re.IGNORECASE)
+"""A clause that starts with what to do (a verb, not a function such as sum(...)): the fix, said in the second step."""
 RIGHT_FORM = re.compile(r"\b(?:is|are|goes|uses|has)\s+([^;:]*?),\s*not\b")
 """"X is <the right expression>, not <the wrong one>": the fix, if the right expression is code or a formula."""
 CODE_MARK = re.compile(r"\*\*|[=*/^()\[\]]|\b(?:np|torch|math|F)\.")

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import importlib
+import warnings
+
 import numpy as np
 import pytest
 import torch
+from hint_levels import fix_in_where
 
-from helpers.checks import Hint
+from helpers.checks import EXERCISES, Hint, as_array, evaluate, lookup, nb00
 from helpers.checks.diagnose import Form, diagnose, diagnose_behaviour, first_slip, form_hint
 
 WANT = np.array([1.0, 2.0, 3.0])
@@ -132,3 +136,85 @@ def test_a_form_refuses_what_it_cannot_be():
         Form("g", "matrix", result="r", why="w")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="dtype"):
         Form("g", "array", result="r", why="w", dtype="int")  # type: ignore[arg-type]
+
+
+# ------------------------------------------------------------ every check's second step
+def _walk(x: object, seen: dict, depth: int = 0) -> None:
+    """Put every ``Hint`` in ``x`` (a module's globals, its tables of slips) into ``seen``."""
+    if isinstance(x, Hint):
+        seen[x.levels] = None
+    elif depth < 4 and isinstance(x, (list, tuple)):
+        for y in x:
+            _walk(y, seen, depth + 1)
+    elif depth < 4 and isinstance(x, dict):
+        for y in x.values():
+            _walk(y, seen, depth + 1)
+
+
+def _wrong_answers(reference):
+    """Answers of every usual kind of wrong: wrong numbers, nothing, text, an extra axis."""
+    def scaled(*args):
+        return 1.5 * as_array(reference(*args)) + 0.1
+
+    yield scaled
+    yield lambda *args: None
+    yield lambda *args: "text"
+    yield lambda *args: as_array(reference(*args))[None]
+
+
+def hints_of_every_check(monkeypatch) -> list[tuple[str, ...]]:
+    """The steps of every hint the checks hold: their modules' tables, and every hint built while each check judges
+    wrong answers of each kind (a slip's hint is built with the case's numbers; the training loop's and the
+    callback's are in their modules' tables)."""
+    seen: dict[tuple[str, ...], None] = {}
+    original = Hint.__post_init__
+
+    def record(self):
+        original(self)
+        seen[self.levels] = None
+
+    monkeypatch.setattr(Hint, "__post_init__", record)
+    for module in sorted({m for m, _, _ in EXERCISES.values()} | {"loop_slips", "diagnose"}):
+        _walk(vars(importlib.import_module(f"helpers.checks.{module}")), seen)
+    for name in EXERCISES:
+        if name in ("reinforce", "StopAtMeanReturn"):
+            continue
+        reference, cases = lookup(name)
+        for wrong in _wrong_answers(reference):
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                evaluate(name, wrong, cases)
+    return list(seen)
+
+
+def early_fixes(hints: list[tuple[str, ...]]) -> list[str]:
+    return [f"{levels[1]!r}: {found}" for levels in hints if (found := fix_in_where(levels[1]))]
+
+
+def test_no_check_gives_the_fix_in_the_second_step(monkeypatch):
+    """Step 2 says where the mistake is (with the case's values); the code of the fix waits for step 3."""
+    hints = hints_of_every_check(monkeypatch)
+    assert len(hints) > 200  # the collection sees the checks' hints
+    assert early_fixes(hints) == []
+
+
+def test_a_planted_second_step_that_gives_the_fix_is_found(monkeypatch):
+    planted = Hint("the score does not grow as the Gaussian narrows", "divide by sigma**2, not by sigma",
+                   "the score is (a - mu) / sigma**2")
+    monkeypatch.setattr(nb00, "SLIPS", [({"clip": "none"}, planted), *nb00.SLIPS[1:]])
+    assert any("divide by sigma**2" in found for found in early_fixes(hints_of_every_check(monkeypatch)))
+
+
+@pytest.mark.parametrize("where, flagged", [
+    ("divide by sigma**2, not by sigma", True),
+    ("the quadratic term: square the distance", True),
+    ("the quadratic term: it is (a - mu)**2, not (a + mu)**2", True),
+    ("the weights: use torch.log(sigma)", True),
+    ("the quadratic term: you squared a + mu", False),
+    ("at index 0 got 7, expected 1", False),
+    ("np.log10 is the base-10 log, in the log of the sum of exponentials", False),
+    ("you used values[t + 1] as V(s_{t+1})", False),
+    ("the end of the function: no return statement", False),
+])
+def test_fix_in_where_tells_a_fix_from_a_place(where, flagged):
+    assert bool(fix_in_where(where)) is flagged, fix_in_where(where)

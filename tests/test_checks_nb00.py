@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from hint_levels import code_in, three_levels
+from hint_levels import code_in, fix_in_where, three_levels
 
 from helpers.checks import ExerciseFailed, evaluate, exercise
 from helpers.checks.nb00 import EULER_STEP_CASES, SLIPS, _slipped_step, reference_euler_step
@@ -186,6 +186,7 @@ def test_every_wrong_answer_gets_a_hint_in_three_steps_whose_first_holds_no_code
         verdict = evaluate("euler_step", WRONG[name][0], EULER_STEP_CASES)
     assert not verdict.passed and three_levels(verdict), verdict.levels
     assert code_in(verdict.levels[0], allowed={"euler_step"}) == [], verdict.levels[0]
+    assert fix_in_where(verdict.levels[1]) == [], verdict.levels[1]
 
 
 def test_every_slip_hint_is_distinct_and_reachable():

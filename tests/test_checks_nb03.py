@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
-from hint_levels import code_free
+from hint_levels import code_free, fix_in_where
 
 import helpers.checks as checks
 from helpers.checks import evaluate
@@ -46,6 +46,7 @@ def hint(fn, cases, name="fn") -> str:
         assert all(level.strip() for level in verdict.levels)
         assert code_free(verdict.levels[0]), f"the first step holds code or a formula: {verdict.levels[0]}"
         assert verdict.levels[0] not in verdict.levels[1:], "two steps say the same"
+        assert fix_in_where(verdict.levels[1]) == [], f"the second step gives the fix: {verdict.levels[1]}"
     return verdict.message
 
 

@@ -7,7 +7,7 @@ from collections import deque
 import numpy as np
 import pytest
 import torch
-from hint_levels import code_free
+from hint_levels import code_free, fix_in_where
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -40,6 +40,7 @@ def three_levels(verdict: Verdict) -> tuple[str, str, str]:
     assert len(verdict.levels) == 3, f"a one-line hint, not three steps: {verdict.message}"
     symptom, where, fix = verdict.levels
     assert code_free(symptom), f"the first step holds code: {symptom}"
+    assert fix_in_where(where) == [], f"the second step gives the fix: {where}"
     assert len({symptom, where, fix}) == 3, verdict.levels
     return symptom, where, fix
 

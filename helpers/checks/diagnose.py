@@ -75,7 +75,8 @@ class Form:
     ``grad``: the input the answer's gradient must reach (a tensor answer), or ``""``. ``unchanged``: the
     arguments the answer must leave as they were (``args``: the names of all its arguments, in order, for
     ``call``). ``revisit``: the idea of the notebook to go back to, in words, for a wrong answer no usual slip
-    explains. ``reversed_view``: accept an array with negative strides (``G[::-1]``), which ``torch.as_tensor``
+    explains. ``kind_fix``: the fix for an answer of another kind, in the exercise's own words (default: one per
+    kind). ``reversed_view``: accept an array with negative strides (``G[::-1]``), which ``torch.as_tensor``
     refuses.
     """
 
@@ -92,6 +93,7 @@ class Form:
     one_element: bool = True
     args: tuple[str, ...] = ()
     revisit: str = ""
+    kind_fix: str = ""
 
     def __post_init__(self) -> None:
         if not self.kinds or any(kind not in KIND_WORDS for kind in self.kinds):
@@ -171,6 +173,7 @@ def _kind_hint(form: Form, got: object, kind: str) -> Hint:
            "tensor": "return the torch tensor itself: no .item(), .numpy() or float() on it",
            "number": "return one number: float(...) of the result",
            "list": "return the list itself, one float per entry (list(...) of them)"}[first]
+    fix = form.kind_fix or fix
     if kind == "text":
         return Hint(f"{form.name} gives back text, not numbers", f"it returned the {typename} {str(got)[:30]!r}", fix)
     if first == "tensor" and form.grad and kind in ("number", "array"):

@@ -271,7 +271,8 @@ LOG_PROB_CASES: list[Case] = [
 _SCORE = "the score is (a - mu) / sigma**2"
 SCORE_FORM = Form(
     "gaussian_score_mu", "tensor", result="the scores of the mean, one per action",
-    why="the next cell stacks it with autograd's scores, which are tensors (torch.stack): return a torch tensor",
+    why="the next cell stacks it with autograd's scores, which are tensors (torch.stack)",
+    kind_fix="return a torch tensor: torch operations on a, mu and sigma, no .numpy() or .tolist()",
     shape="one score per action, broadcast over a, mu and sigma", args=("a", "mu", "sigma"),
     unchanged=("a", "mu", "sigma"), formula=f"differentiate exercise 1's formula by mu: {_SCORE}",
     revisit="differentiate the log-density with respect to the mean")
