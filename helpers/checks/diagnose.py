@@ -16,10 +16,12 @@ which is ``None`` when ``got`` is right and otherwise one line, found in this or
 3. the difference: ``compare``'s "at index i got x, expected y", or the case's
    own ``otherwise`` hint.
 
-An exercise's ``Form`` (what the answer must be: an array, a tensor or one
-number; of floats; of the reference's shape; leaving its inputs as they were)
-turns step 1 into hints in three steps (``form_hint``), with the reasons the
-later cells give; a check passes it as ``diagnose(..., form=FORM)``.
+An exercise's ``Form`` (what the answer must be: an array, a tensor, one number
+or a list, or any of several; of floats; of the reference's shape; leaving its
+inputs as they were) is the one declarative spec of step 1: ``form_hint`` turns
+it into hints in three steps, with the reasons the later cells give, and
+``Form.call`` runs the answer on copies of its inputs and names those it changed;
+a check passes both as ``diagnose(..., form=FORM, changed=changed)``.
 
 ``diagnose_behaviour`` does steps 2 and 3 for what is compared with ``==`` rather
 than as numbers (when a callback stopped training). Where a slip must also explain
