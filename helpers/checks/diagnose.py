@@ -162,8 +162,8 @@ def _changed_hint(form: Form, arg: str) -> Hint:
     return Hint(f"{form.name} changes the {arg} it was given, so the caller's {arg} is no longer as it was",
                 f"an in-place operation on {arg}: {arg} -= ..., {arg} /= ..., {arg}[t] += ..., a pop or a del "
                 "writes into the caller's own",
-                f"compute the result as a new value and leave {arg} as it was: w = {arg} - m, never {arg} -= m "
-                f"(or start from a copy of {arg})")
+                f"compute the result into new variables and leave {arg} as it was: never {arg} -= ..., "
+                f"{arg}[i] = ... or {arg}.pop(...) (or start from a copy of {arg})")
 
 
 def _kind_hint(form: Form, got: object, kind: str) -> Hint:
@@ -190,7 +190,7 @@ def _kind_hint(form: Form, got: object, kind: str) -> Hint:
 def _shape_hint(form: Form, shape: tuple[int, ...], want: tuple[int, ...]) -> Hint:
     words = form.shape or f"the shape of {form.result}"
     if not want:
-        fix = f"reduce it to one number: {words}"
+        fix = f"reduce it to one number: {words}; return one number, not an array of them"
     elif len(shape) > len(want):
         fix = f"drop the extra axis ([:, 0] or .squeeze()): {words}, shape {want}"
     else:

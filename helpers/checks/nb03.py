@@ -317,7 +317,7 @@ RIGHT = "return reward - coef * info['force'] ** 2"
 PENALTY_FORM = Form(
     "penalised_reward", "number", result="the penalised reward of this step", dtype="real",
     why="the notebook prints it with :7.3f, which refuses an array",
-    shape="one number, the penalised reward of this one step (return one number, not an array of one)",
+    shape="one number, the penalised reward of this one step",
     args=("reward", "info", "coef"), unchanged=("info",), formula=RIGHT, revisit="go back to eq. (3.3)")
 """What penalised_reward must return (one number: a float, a numpy number, a 0-d array or tensor), leaving info as
 it was."""
