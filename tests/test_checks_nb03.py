@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
-from hint_levels import code_free
+from hint_levels import code_free, fix_in_where
 
 import helpers.checks as checks
 from helpers.checks import evaluate
@@ -46,6 +46,7 @@ def hint(fn, cases, name="fn") -> str:
         assert all(level.strip() for level in verdict.levels)
         assert code_free(verdict.levels[0]), f"the first step holds code or a formula: {verdict.levels[0]}"
         assert verdict.levels[0] not in verdict.levels[1:], "two steps say the same"
+        assert fix_in_where(verdict.levels[1]) == [], f"the second step gives the fix: {verdict.levels[1]}"
     return verdict.message
 
 
@@ -98,10 +99,10 @@ def test_squash_accepts_right_answers(fn):
         (lambda u, lp, b: lp - torch.log1p(-torch.tanh(u) ** 2) - math.log(b), "rounds to exactly 1"),
         (lambda u, lp, b: lp - torch.log(b * (1 - torch.tanh(u) ** 2) + 1e-6), "epsilon"),
         (lambda u, lp, b: lp - torch.log(b * (1 - torch.tanh(u) ** 2)).clamp(min=-20.0), "epsilon"),
-        (lambda u, lp, b: (lp - math.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u))).sum(), "elementwise"),
-        (lambda u, lp, b: torch.as_tensor(stable(u, lp, b).detach().numpy()), "the gradient to its parameters is lost"),
-        (lambda u, lp, b: stable(u, lp.detach(), b), "the gradient to its parameters is lost"),
-        (lambda u, lp, b: None, "returns None"),
+        (lambda u, lp, b: (lp - math.log(b) - 2.0 * (LOG2 - u - F.softplus(-2.0 * u))).sum(), "nothing sums them"),
+        (lambda u, lp, b: torch.as_tensor(stable(u, lp, b).detach().numpy()), "no gradient flows back"),
+        (lambda u, lp, b: stable(u, lp.detach(), b), "no gradient flows back"),
+        (lambda u, lp, b: None, "gives back nothing"),
         (lambda u, lp, b: lp - math.log(b) - torch.log(4 * torch.exp(-2 * u) / (1 + torch.exp(-2 * u)) ** 2),
          "as it stands: for u < -22 the square"),
         (lambda u, lp, b: lp - math.log(b) - torch.log(4 * torch.exp(2 * u) / (1 + torch.exp(2 * u)) ** 2),
@@ -187,13 +188,13 @@ def test_penalty_accepts_right_answers(fn):
         (lambda r, i, c: -c * i["force"] ** 2, "penalty alone"),
         (lambda r, i, c: c * i["force"] ** 2, "the survival reward is missing"),
         (lambda r, i, c: r, "the penalty is missing"),
-        (lambda r, i, c: i.pop("force") and r, "changes the step's information"),
+        (lambda r, i, c: i.pop("force") and r, "changes the info it was given"),
         (lambda r, i, c: [r - c * i["force"] ** 2] * 2, "one number"),
-        (lambda r, i, c: None, "returns None"),
-        (lambda r, i, c: np.array([r - c * i["force"] ** 2]), "returned an array of shape (1,)"),
-        (lambda r, i, c: [r - c * i["force"] ** 2], "returned a list of shape (1,)"),
-        (lambda r, i, c: torch.tensor([r - c * i["force"] ** 2]), "a tensor of shape (1,)"),
-        (lambda r, i, c: r - c * np.atleast_1d(i["force"]) ** 2, "an array of shape (1,)"),
+        (lambda r, i, c: None, "gives back nothing"),
+        (lambda r, i, c: np.array([r - c * i["force"] ** 2]), "has shape (1,), expected ()"),
+        (lambda r, i, c: [r - c * i["force"] ** 2], "gives back a Python list"),
+        (lambda r, i, c: torch.tensor([r - c * i["force"] ** 2]), "has shape (1,), expected ()"),
+        (lambda r, i, c: r - c * np.atleast_1d(i["force"]) ** 2, "has shape (1,), expected ()"),
         (lambda r, i, c: c * i["force"] ** 2 - r, "swapped signs"),
         (lambda r, i, c: r * (1 - c * i["force"] ** 2), "scales the reward"),
         (lambda r, i, c: 1 - c * i["force"] ** 2, "right only when the survival reward is one"),
@@ -204,7 +205,7 @@ def test_penalty_accepts_right_answers(fn):
         (lambda r, i, c: r - c * i["action"] ** 2, "no key 'action'"),
         (lambda r, i, c: r - c * i["force"] ^ 2, "bitwise XOR"),
         (lambda r, i, c: r - c * i["force"] ** 2 > 0, "returned a bool"),
-        (lambda r, i, c: f"{r - c * i['force'] ** 2:.3f}", "one number, got str"),
+        (lambda r, i, c: f"{r - c * i['force'] ** 2:.3f}", "gives back text"),
     ],
     ids=["added", "abs", "requested", "linear", "coef-squared", "alone", "alone-plus", "no-penalty", "mutates",
          "list", "none", "one-element-array", "one-element-list", "one-element-tensor", "atleast_1d", "flipped",
