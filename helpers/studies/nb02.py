@@ -1,32 +1,36 @@
-"""Notebook 02's studies: REINFORCE on the continuous CartPole, four baselines, several seeds.
+"""Notebook 02's studies: REINFORCE on the continuous CartPole, four baselines, many seeds.
 
 Every run is ``helpers.reinforce.train`` with the course template's settings
 (``ReinforceConfig()``: 4-64-1 ReLU, N(0, 1) weights, sigma^2 = 5, Adam 5e-3,
-gamma = 0.98, the mean loss, the 100-episode deterministic test); only what
-each study names changes. Budgets come from ``helpers.config.budget`` (full:
-10 seeds x 1000 episodes, fast: 2 seeds x 80 episodes, 20 test episodes).
+gamma = 0.98, the mean loss, the 100-episode deterministic test, and the same test
+with the policy sampling its actions); only what each study names changes. The
+budgets come from ``helpers.config.budget`` (``default_budget``).
 
 * ``variants``: the course's Task 1, (a) no baseline, (b) b = 20, (c) normalised
-  returns, plus (d) a learned V(s);
-* ``lr_sweep``: each variant at three learning rates (is (b) > (c) a matter of
-  step size?), with the gradient norms each run recorded;
+  returns, plus (d) a learned V(s), and the ``untrained`` policy, on run seeds 0-29;
+* ``lr_sweep``: each variant at four learning rates, on seeds 0-4, with the gradient
+  norms each run recorded (is (b) > (c) a matter of step size?);
 * ``centre_and_scale``: normalisation taken apart, w = (G - centre) / scale with
-  centre in {0, b = 20, the episode's mean} and scale in {1, the episode's std};
-* ``baseline_sweep``: the constant baseline b from 0 to 40;
-* ``own_baseline``: a baseline the student chooses, against (b) on seeds of its own (``OWN_SEEDS``).
+  centre in {0, b = 20, the episode's mean} and scale in {1, the episode's std}, on seeds 0-29;
+* ``baseline_sweep``: the constant baseline b from 0 to 40 on seeds 0-4, and ``b_choice``: the b that the
+  sweep's rule picks (``b_pick``) against the course's b = 20 on fresh seeds 30-39;
+* ``own_baseline``: a baseline the student chooses, against (b) on seeds no other study uses (``OWN_SEEDS``).
 
-The tables carry every seed's test reward (columns ``seed 0``, ``seed 1``, ...), so that each statistic of the
-notebook can be recomputed from them, and ``02_seed_pairs`` holds the paired comparisons of sections 5 and 6.3.
+Every arm is a row of one table, ``ARMS`` (key, label, short label, group, config changes); a group names its
+seeds and episodes (``GROUPS``), and the studies' keys, orders and labels come from that table. Each summary table
+``figures/<name>.csv`` has its per-seed companion ``figures/<name>_seeds.csv`` (one row per arm and seed:
+``arm``, ``seed``, ``test reward``, ``stochastic test reward``, ...), so that every statistic can be recomputed, and
+``02_seed_pairs`` holds the paired comparisons of sections 5, 6.3 and 6.4, with Holm's correction over them.
 
 Every study goes through the cached runner under one cache name, so a run
-shared by two studies (the main runs are the lr = 5e-3 column of the sweep and
-two cells of the centre/scale grid) is trained once.
+shared by two studies (the main runs are the lr = 5e-3 column of the sweep, two b of
+the b sweep and three cells of the centre/scale grid) is trained once.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Any, TypeVar
 
@@ -42,7 +46,7 @@ from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, episode_weights, train
 from helpers.results import TrainResult
 from helpers.returns import discounted_returns
-from helpers.stats import paired, superiority
+from helpers.stats import paired, superiority  # noqa: F401  (superiority: Mann-Whitney, for disjoint seeds; the notebook names it)
 
 K = TypeVar("K", bound=Hashable)
 Runs = list[TrainResult]
@@ -50,19 +54,14 @@ Runs = list[TrainResult]
 
 CACHE_NAME = "nb02"
 
-VARIANTS: dict[str, str] = {
-    "none": "(a) no baseline",
-    "constant": "(b) constant b = 20",
-    "normalised": "(c) normalised returns",
-    "value": "(d) learned V(s)",
-}
-"""The baselines of the course's Task 1, plus the learned state value; labels as in the figures."""
-
-LRS: tuple[float, ...] = (1e-3, 5e-3, 2e-2)
-"""Adam learning rates of the sweep (the template's 5e-3 in the middle)."""
+LRS: tuple[float, ...] = (3e-4, 1e-3, 5e-3, 2e-2)
+"""Adam learning rates of the sweep (the template's 5e-3 among them; 3e-4 so that a best rate of 1e-3 is inside)."""
 
 BASELINE_VALUES: tuple[float, ...] = (0.0, 10.0, 20.0, 30.0, 40.0)
 """The constant baselines of the b sweep (b = 0 is the no-baseline run: the same weights)."""
+
+COURSE_B = 20.0
+"""The course's constant baseline, (b)."""
 
 CENTRES: tuple[str, ...] = ("0 (none)", "b = 20", "episode mean")
 CENTRE_SCALE: dict[tuple[str, bool], str] = {
@@ -95,10 +94,10 @@ GRID_PAIRS: tuple[tuple[tuple[str, bool], tuple[str, bool]], ...] = (
 )
 """The comparisons of single cells of the centre/scale grid in section 6.3: (first cell, second cell)."""
 
-OWN_SEEDS: tuple[int, ...] = (5, 6, 7, 8, 9)
-"""Seeds of the student's own experiment: the ones neither sweep of section 6 used (run seeds are 0-9,
-``helpers.seeds``), so that a b chosen from the b sweep is tested on seeds the sweep did not see. Section 5's main
-runs did use them: (b) here is b = 20 on the same seeds (in the full mode, the very same runs)."""
+OWN_SEEDS: tuple[int, ...] = (40, 41, 42, 43, 44)
+"""Seeds of the student's own experiment: run seeds no other study of the notebook uses (run seeds go 0-99,
+``helpers.seeds``; the main runs use 0-29, the check of the b sweep's pick 30-39), so that a b chosen from the
+sweeps is tested on seeds none of them saw."""
 
 WORKED_EXAMPLE: dict[str, Any] = {"baseline": "constant", "baseline_value": 30.0}
 """The solved notebook's choice for the student's own experiment: b = 30, the other end of the range where the b
@@ -107,7 +106,11 @@ sweep peaked."""
 OWN_CHOICE_KEYS: frozenset[str] = frozenset({"baseline", "baseline_value", "value_lr"})
 """What the student's own experiment may change in the template's config."""
 
+CEILING = 500.0
+"""The test reward of a policy that balances every test episode to the end (the 500-step cut)."""
 
+
+# ------------------------------------------------------------------ budget
 @dataclass(frozen=True)
 class Budget:
     """How much every study of the notebook trains."""
@@ -115,32 +118,169 @@ class Budget:
     episodes: int
     """Training episodes per run."""
     seeds: tuple[int, ...]
-    """Seeds of the main runs (the four variants) and of the centre/scale grid."""
+    """Seeds of the main runs (the four variants and the untrained policy) and of the centre/scale grid."""
     test_episodes: int
-    """Deterministic test episodes after training (the course: 100)."""
+    """Test episodes after training, deterministic and stochastic each (the course: 100)."""
     lr_seeds: tuple[int, ...] = (0, 1)
     """Seeds of the learning-rate sweep (the first main seeds: its lr = 5e-3 column is the main runs)."""
     b_seeds: tuple[int, ...] = (0, 1)
     """Seeds of the sweep over the constant b (the first main seeds: b = 0 and b = 20 are the main runs)."""
+    pick_seeds: tuple[int, ...] = (30, 31)
+    """Fresh seeds on which the b sweep's pick (``b_pick``) is judged against b = 20: no other study uses them."""
     own_episodes: int = 300
-    """Training episodes per run of the student's own experiment (``own_baseline``)."""
+    """Training episodes per run of the student's own experiment (``own_baseline``, on ``OWN_SEEDS``)."""
 
 
 def default_budget() -> Budget:
-    """Full: 10 seeds x 1000 episodes, the course's 100 test episodes; the lr sweep on the first 3 seeds, the b
-    sweep on the first 5; the student's own experiment 1000 episodes. Fast: 2 seeds x 80 episodes, 20 test
-    episodes; the student's own experiment 300 episodes (enough to learn a little, in a few minutes)."""
+    """Full: 1000 training episodes per run and the course's 100 test episodes; the variants, the untrained policy
+    and the centre/scale grid on seeds 0-29, the lr sweep and the b sweep on seeds 0-4, the b sweep's pick against
+    b = 20 on seeds 30-39, the student's own experiment 1000 episodes on ``OWN_SEEDS`` (40-44). Fast: 80 training
+    episodes and 20 test episodes, seeds 0-1 (the pick on 30-31); the student's own experiment 300 episodes on
+    ``OWN_SEEDS`` (enough to learn a little, in a few minutes)."""
     return budget(
-        fast=Budget(80, (0, 1), 20, lr_seeds=(0, 1), b_seeds=(0, 1), own_episodes=300),
-        full=Budget(1000, tuple(range(10)), 100, lr_seeds=(0, 1, 2), b_seeds=tuple(range(5)), own_episodes=1000),
+        fast=Budget(80, (0, 1), 20, lr_seeds=(0, 1), b_seeds=(0, 1), pick_seeds=(30, 31), own_episodes=300),
+        full=Budget(1000, tuple(range(30)), 100, lr_seeds=tuple(range(5)), b_seeds=tuple(range(5)),
+                    pick_seeds=tuple(range(30, 40)), own_episodes=1000),
     )
 
 
+# ------------------------------------------------------------------ the arms
+@dataclass(frozen=True)
+class Group:
+    """A study's arms: which seeds of the ``Budget`` they train on, and for how many episodes."""
+
+    seeds: str
+    """The ``Budget`` field of its seeds (``OWN_SEEDS`` for "own")."""
+    episodes: str | int
+    """The ``Budget`` field of its training episodes, or a number of episodes."""
+
+    def seeds_of(self, b: Budget) -> tuple[int, ...]:
+        return OWN_SEEDS if self.seeds == "own" else tuple(getattr(b, self.seeds))
+
+    def episodes_of(self, b: Budget) -> int:
+        return self.episodes if isinstance(self.episodes, int) else int(getattr(b, self.episodes))
+
+
+GROUPS: dict[str, Group] = {
+    "untrained": Group("seeds", 1),
+    "variants": Group("seeds", "episodes"),
+    "lr": Group("lr_seeds", "episodes"),
+    "grid": Group("seeds", "episodes"),
+    "b": Group("b_seeds", "episodes"),
+    "b fresh": Group("pick_seeds", "episodes"),
+    "own": Group("own", "own_episodes"),
+}
+"""The studies' groups of arms: "untrained" is the policy after one update, the level to beat; "b fresh" the b
+sweep's arms on fresh seeds (only the pick and b = 20 are trained); "own" the student's experiment's fixed arms."""
+
+
+@dataclass(frozen=True)
+class Arm:
+    """One arm, named once: its key in its study's results, its labels, its group and its config."""
+
+    key: Hashable
+    """The key of its study's results (a variant's name, a (centre, scaled) cell, a (variant, lr) cell, a b)."""
+    label: str
+    """Its name in figures and tables (the column ``arm`` of the per-seed tables)."""
+    short: str
+    """A short name, for a figure's axis."""
+    group: str
+    """A key of ``GROUPS``."""
+    changes: Mapping[str, Any] = field(default_factory=dict)
+    """The template's config with these changes (``baseline`` first; the budget sets the episodes)."""
+
+
+VARIANT_ARMS: tuple[Arm, ...] = (
+    Arm("none", "(a) no baseline", "(a) no\nbaseline", "variants", {"baseline": "none"}),
+    Arm("constant", "(b) constant b = 20", "(b) constant\nb = 20", "variants", {"baseline": "constant"}),
+    Arm("normalised", "(c) normalised returns", "(c) normalised\nreturns", "variants", {"baseline": "normalised"}),
+    Arm("value", "(d) learned V(s)", "(d) learned\nV(s)", "variants", {"baseline": "value"}),
+)
+"""The baselines of the course's Task 1, plus the learned state value."""
+
+UNTRAINED_LABEL = "untrained (1 update)"
+
+
+def _cell_label(cell: tuple[str, bool]) -> str:
+    return f"centre {cell[0]}{', / std G' if cell[1] else ''}"
+
+
+def _lr_label(variant_label: str, lr: float) -> str:
+    return f"{variant_label}, lr {lr:g}"
+
+
+def _b_changes(bv: float) -> dict[str, Any]:
+    """b = 0 is the no-baseline run (the same weights G_t), so that the cache trains it once."""
+    return {"baseline": "none"} if bv == 0 else {"baseline": "constant", "baseline_value": float(bv)}
+
+
+def _b_label(bv: float) -> str:
+    return "b = 0 (no baseline)" if bv == 0 else f"b = {bv:g}"
+
+
+ARMS: tuple[Arm, ...] = (
+    Arm("untrained", UNTRAINED_LABEL, "untrained", "untrained", {"baseline": "none"}),
+    *VARIANT_ARMS,
+    *(Arm((v.key, lr), _lr_label(v.label, lr), f"{v.key}, {lr:g}", "lr", {**v.changes, "lr": lr})
+      for v in VARIANT_ARMS for lr in LRS),
+    *(Arm(cell, _cell_label(cell), name, "grid", {"baseline": name}) for cell, name in CENTRE_SCALE.items()),
+    *(Arm(bv, _b_label(bv), f"{bv:g}", "b", _b_changes(bv)) for bv in BASELINE_VALUES),
+    *(Arm(bv, _b_label(bv), f"{bv:g}", "b fresh", _b_changes(bv)) for bv in BASELINE_VALUES),
+    Arm("reference", "(b) constant b = 20", "(b)", "own", {"baseline": "constant"}),
+    Arm("worked example", f"worked example: b = {WORKED_EXAMPLE['baseline_value']:g}", "b = 30", "own",
+        WORKED_EXAMPLE),
+)
+"""Every arm of the notebook's studies, in the order of its tables and figures (module docstring)."""
+
+
+def check_arms(arms: Sequence[Arm]) -> None:
+    """A clear error for a key or a label given twice in one group, a group ``GROUPS`` lacks, or no baseline."""
+    for g in {a.group for a in arms}:
+        for what in ("key", "label"):
+            names = [getattr(a, what) for a in arms if a.group == g]
+            twice = sorted({str(n) for n in names if names.count(n) > 1})
+            if twice:
+                raise ValueError(f"two arms of group {g!r} have the same {what}: {twice}")
+    unknown = sorted({a.group for a in arms} - set(GROUPS))
+    if unknown:
+        raise ValueError(f"arms in groups GROUPS does not have: {unknown}; GROUPS: {list(GROUPS)}")
+    bare = [str(a.key) for a in arms if "baseline" not in a.changes]
+    if bare:
+        raise ValueError(f"arms without a baseline in their changes: {bare}")
+
+
+check_arms(ARMS)
+
+
+def arms(group: str) -> list[Arm]:
+    """The arms of ``group``, in the order of ``ARMS``."""
+    if group not in GROUPS:
+        raise KeyError(f"no group {group!r}; the groups: {list(GROUPS)}")
+    return [a for a in ARMS if a.group == group]
+
+
+def labels(group: str) -> dict[Any, str]:
+    """{key: label} of the arms of ``group``."""
+    return {a.key: a.label for a in arms(group)}
+
+
+VARIANTS: dict[str, str] = {str(a.key): a.label for a in VARIANT_ARMS}
+"""The variants' keys and labels, as in the figures and tables."""
+
+
+# ------------------------------------------------------------------ runs
 def config(baseline: str = "none", b: Budget | None = None, **changes: Any) -> ReinforceConfig:
     """The course template's config with ``baseline``, the budget's episodes and any ``changes``."""
     b = b or default_budget()
     settings = {"episodes": b.episodes, "test_episodes": b.test_episodes, **changes}
     return replace(ReinforceConfig(), baseline=baseline, **settings)
+
+
+def arm_config(arm: Arm, b: Budget | None = None) -> ReinforceConfig:
+    """The config of ``arm`` at the budget: its changes, its group's episodes."""
+    b = b or default_budget()
+    changes = {k: v for k, v in arm.changes.items() if k != "baseline"}
+    return config(arm.changes["baseline"], b, **{**changes, "episodes": GROUPS[arm.group].episodes_of(b)})
 
 
 def run_grid(configs: Mapping[K, ReinforceConfig], seeds: Sequence[int], progress: bool = True) -> dict[K, Runs]:
@@ -151,43 +291,65 @@ def run_grid(configs: Mapping[K, ReinforceConfig], seeds: Sequence[int], progres
     return dict(zip(keys, results, strict=True))
 
 
-# ------------------------------------------------------------------ the studies
+def run_arms(group: str, b: Budget | None = None, keys: Sequence[Hashable] | None = None) -> dict[Any, Runs]:
+    """Every arm of ``group`` (or those of ``keys``) on its group's seeds: {key: runs}, in the order of ``ARMS``."""
+    b = b or default_budget()
+    chosen = [a for a in arms(group) if keys is None or a.key in keys]
+    missing = [k for k in (keys or []) if k not in {a.key for a in chosen}]
+    if missing:
+        raise KeyError(f"group {group!r} has no arm {missing}; its keys: {[a.key for a in arms(group)]}")
+    return run_grid({a.key: arm_config(a, b) for a in chosen}, GROUPS[group].seeds_of(b))
+
+
 def variants(b: Budget | None = None) -> dict[str, Runs]:
     """The course's Task 1 and the value baseline: {variant: runs over the seeds}."""
-    b = b or default_budget()
-    return run_grid({v: config(v, b) for v in VARIANTS}, b.seeds)
+    return run_arms("variants", b)
 
 
 def untrained(b: Budget | None = None) -> Runs:
     """The reference point: the course's test of the template's policy after a single update, on every seed."""
-    b = b or default_budget()
-    return run_grid({"untrained": config("none", b, episodes=1)}, b.seeds)["untrained"]
+    return run_arms("untrained", b)["untrained"]
 
 
 def lr_sweep(b: Budget | None = None, lrs: Sequence[float] = LRS) -> dict[str, dict[float, Runs]]:
     """Each variant at each learning rate: {variant: {lr: runs}} (the template's lr is the main run)."""
-    b = b or default_budget()
-    grid = run_grid({(v, lr): config(v, b, lr=lr) for v in VARIANTS for lr in lrs}, b.lr_seeds)
+    grid = run_arms("lr", b, [(v, lr) for v in VARIANTS for lr in lrs])
     return {v: {lr: grid[(v, lr)] for lr in lrs} for v in VARIANTS}
 
 
 def centre_and_scale(b: Budget | None = None) -> dict[tuple[str, bool], Runs]:
     """w = (G - centre) / scale for the three centres, unscaled and divided by the episode's std."""
-    b = b or default_budget()
-    return run_grid({key: config(name, b) for key, name in CENTRE_SCALE.items()}, b.seeds)
+    return run_arms("grid", b)
 
 
 def baseline_sweep(b: Budget | None = None, values: Sequence[float] = BASELINE_VALUES) -> dict[float, Runs]:
     """The constant baseline at each b: {b: runs} (b = 0 reuses the no-baseline runs, the same weights)."""
+    return run_arms("b", b, [float(v) for v in values])
+
+
+def b_pick(sweep: Mapping[float, Runs]) -> float:
+    """The rule that picks the b to judge on fresh seeds: of the sweep's b other than the course's b = 20, the one
+    with the highest median test reward over the sweep's seeds (a tie: the one nearer 20, then the smaller). The
+    pick is then judged against b = 20 on seeds the sweep did not see (``b_choice``), so that choosing and judging
+    do not share seeds."""
+    others = [bv for bv in sweep if bv != COURSE_B]
+    if not others:
+        raise ValueError(f"the sweep needs a b other than the course's {COURSE_B:g}, got {sorted(sweep)}")
+    return float(max(others, key=lambda bv: (float(np.median(test_rewards(sweep[bv]))), -abs(bv - COURSE_B), -bv)))
+
+
+def b_choice(b: Budget | None = None) -> dict[float, Runs]:
+    """b = 20 and the b sweep's pick (``b_pick``) on the budget's fresh ``pick_seeds``: {b: runs}, b = 20 first."""
     b = b or default_budget()
-    cfgs = {v: config("none", b) if v == 0 else config("constant", b, baseline_value=float(v)) for v in values}
-    return run_grid(cfgs, b.b_seeds)
+    pick = b_pick(baseline_sweep(b))
+    return run_arms("b fresh", b, [COURSE_B, pick])
 
 
 def own_reference(b: Budget | None = None, seeds: Sequence[int] = OWN_SEEDS) -> Runs:
     """(b), b = 20, on the seeds of the student's own experiment, trained for the budget's ``own_episodes``."""
     b = b or default_budget()
-    return run_grid({"(b)": config("constant", b, episodes=b.own_episodes)}, seeds)["(b)"]
+    (ref,) = [a for a in arms("own") if a.key == "reference"]
+    return run_grid({"(b)": arm_config(ref, b)}, seeds)["(b)"]
 
 
 def own_baseline(choice: Mapping[str, Any], b: Budget | None = None, seeds: Sequence[int] = OWN_SEEDS) -> Runs:
@@ -202,8 +364,7 @@ def own_baseline(choice: Mapping[str, Any], b: Budget | None = None, seeds: Sequ
         raise ValueError('your choice needs a "baseline", e.g. {"baseline": "constant", "baseline_value": 30.0}')
     if not isinstance(choice.get("baseline_value", 0.0), (int, float)):
         raise ValueError(f"baseline_value must be a number, got {choice['baseline_value']!r}")
-    changes = {k: v for k, v in choice.items() if k != "baseline"}
-    mine = config(choice["baseline"], b, **{**changes, "episodes": b.own_episodes})
+    mine = arm_config(Arm("yours", "your baseline", "yours", "own", dict(choice)), b)
     return run_grid({"yours": mine}, seeds)["yours"]
 
 
@@ -213,25 +374,54 @@ def test_rewards(runs: Runs) -> np.ndarray:
     return np.array([r.test_return for r in runs], dtype=np.float64)
 
 
+def stochastic_test_rewards(runs: Runs) -> np.ndarray:
+    """The same test with the policy sampling its actions (the policy that acted in training), of each seed."""
+    return np.array([r.stochastic_test_return for r in runs], dtype=np.float64)
+
+
+IQM_SEEDS = 10
+"""The fewest seeds for which a summary reports the IQM (below, it trims one seed or none: the median says more)."""
+
+
 def summarise(runs: Runs) -> dict[str, float | int]:
-    """The test reward over the seeds: mean, sample std, n, min and max (the course reads mean ± std), then
-    the median and the IQM with its 95% bootstrap interval (``helpers.stats.summarise``), robust to the seeds
-    that do not learn."""
+    """The test reward over the seeds: n, mean, sample std, min and max (the course reads mean ± std); the median
+    with its distribution-free order-statistic interval and that interval's exact coverage (``stats.median_ci``);
+    the seeds at the 500 ceiling with the Clopper-Pearson interval of their share (``stats.share_ci``); from
+    ``IQM_SEEDS`` seeds on, the IQM and how many seeds it averages; and the stochastic test's median."""
     t = test_rewards(runs)
     m, s = mean_and_spread(t)
-    robust = stats.summarise(t)
-    return {"mean": m, "std": s, "n": len(t), "min": float(t.min()), "max": float(t.max()),
-            "median": robust["median"], "iqm": robust["iqm"], "iqm_ci95_low": robust["iqm_lo"],
-            "iqm_ci95_high": robust["iqm_hi"]}
+    lo, hi, coverage = stats.median_ci(t)
+    top = int(np.sum(t >= CEILING))
+    share_lo, share_hi = stats.share_ci(top, len(t))
+    row: dict[str, float | int] = {
+        "n": len(t), "mean": m, "std": s, "min": float(t.min()), "max": float(t.max()), "median": float(np.median(t)),
+        "median CI low": lo, "median CI high": hi, "median CI coverage": coverage, "seeds at 500": top,
+        "share at 500 CI low": share_lo, "share at 500 CI high": share_hi}
+    if len(t) >= IQM_SEEDS:
+        row["iqm"] = stats.iqm(t)
+        row["iqm seeds"] = len(t) - 2 * int(0.25 * len(t))  # trim_mean(0.25) drops int(n / 4) at each end
+    row["stochastic median"] = float(np.median(stochastic_test_rewards(runs)))
+    return row
 
 
-def per_seed(runs: Runs, seeds: Sequence[int]) -> dict[str, float]:
-    """Every seed's test reward, one column per seed (``seed 0``, ``seed 1``, ...): the tables carry them, so that
-    every statistic of the notebook can be recomputed from the committed results."""
-    t = test_rewards(runs)
-    if len(t) != len(seeds):
-        raise ValueError(f"{len(t)} runs for {len(seeds)} seeds: give the seeds the runs were trained on, in order")
-    return {f"seed {s}": float(v) for s, v in zip(seeds, t, strict=True)}
+def seed_rows(by_arm: Mapping[str, Runs], seeds: Sequence[int],
+              extra: Callable[[TrainResult], dict[str, float]] | None = None) -> list[dict[str, Any]]:
+    """A per-seed table in long form: one row per arm and seed, ``arm`` (its label), ``seed`` (the run seed),
+    ``test reward``, ``stochastic test reward``, then ``extra(result)``'s columns."""
+    rows = []
+    for label, runs in by_arm.items():
+        if len(runs) != len(seeds):
+            raise ValueError(f"{label}: {len(runs)} runs for {len(seeds)} seeds: give the seeds the runs were "
+                             "trained on, in order")
+        for s, r in zip(seeds, runs, strict=True):
+            rows.append({"arm": label, "seed": int(s), "test reward": float(r.test_return),
+                         "stochastic test reward": float(r.stochastic_test_return), **(extra(r) if extra else {})})
+    return rows
+
+
+def grad_norm(r: TrainResult) -> dict[str, float]:
+    """The run's median policy-gradient norm over its episodes (``train``'s ``grad_norms``)."""
+    return {"median grad norm": float(np.median(r.extras["grad_norms"]))}
 
 
 HALVES = ("mean, first half of the seeds", "mean, second half of the seeds")
@@ -250,51 +440,71 @@ def halves(runs: Runs) -> dict[str, float]:
 
 def paired_comparison(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> dict[str, float | int]:
     """Two arms trained on the same seeds (seed i of ``x`` and of ``y`` share the initial weights, the action
-    noise and the test starts): the number of seeds where ``x`` is ahead, the ties, and the exact two-sided
-    sign-flip p-value of the mean per-seed difference ``x_i - y_i`` (``helpers.stats.paired``)."""
+    noise and the test starts): the number of seeds where ``x`` is ahead, the ties, the median of ``x_i - y_i``,
+    and the exact two-sided sign-flip p-value of the mean per-seed difference (``helpers.stats.paired``)."""
     x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
     if x.ndim != 1 or x.shape != y.shape or len(x) == 0:
         raise ValueError(f"a paired comparison needs two 1-d arrays of the same seeds, got shapes {x.shape}, {y.shape}")
     res = paired(y, x)  # x - y seed by seed
-    return {"seeds": res.n, "first ahead": res.ahead, "ties": res.ties, "p": res.p}
+    return {"seeds": res.n, "first ahead": res.ahead, "ties": res.ties, "median difference": res.median_difference,
+            "p": res.p}
 
 
 PAIRED_DESIGN = "paired: the same seeds"
 """The design of every comparison of ``seed_pair_rows``: both arms trained on each seed."""
 
+FAMILY = "notebook 02's paired comparisons (02_seed_pairs)"
+"""The family over which ``seed_pair_rows`` corrects its p-values (Holm): every row of ``02_seed_pairs``."""
 
-def comparison_row(section: str, first: str, second: str, x: np.ndarray, y: np.ndarray) -> dict[str, Any]:
-    """One comparison of two arms on the same seeds: the paired test, and the share of seed pairs (all n x n
-    pairs of seeds, as if the seeds were disjoint) with its exact Mann-Whitney p-value (``superiority``)."""
+
+def comparison_row(section: str, first: str, second: str, x: np.ndarray, y: np.ndarray,
+                   seeds: Sequence[int] | None = None) -> dict[str, Any]:
+    """One comparison of two arms on the same seeds: the seeds where the first is ahead, the ties, the median
+    difference and the exact paired sign-flip p-value (``paired_comparison``)."""
     pair = paired_comparison(x, y)
-    share, p_mw = superiority(x, y)
-    return {"comparison": f"{first} vs {second}", "section": section, "design": PAIRED_DESIGN,
-            "n seeds": pair["seeds"], "seeds where the first is ahead": pair["first ahead"],
-            "tied seeds": pair["ties"], "sign-flip p (exact, paired)": pair["p"],
-            "share of seed pairs the first wins": share, "Mann-Whitney p (exact, as if unpaired)": p_mw}
+    row = {"comparison": f"{first} vs {second}", "section": section, "design": PAIRED_DESIGN,
+           "n seeds": pair["seeds"], "seeds where the first is ahead": pair["first ahead"],
+           "tied seeds": pair["ties"], "median difference": pair["median difference"],
+           "sign-flip p (exact, paired)": pair["p"]}
+    if seeds is not None:
+        row["seeds"] = f"{min(seeds)}-{max(seeds)}"
+    return row
 
 
-def _cell_label(cell: tuple[str, bool]) -> str:
-    return f"centre {cell[0]}{', / std G' if cell[1] else ''}"
+def with_holm(rows: list[dict[str, Any]], family: str = FAMILY) -> list[dict[str, Any]]:
+    """The rows with Holm's adjusted p-value over all of them (``stats.holm``) and the family's name."""
+    adjusted = stats.holm([r["sign-flip p (exact, paired)"] for r in rows])
+    return [{**r, "Holm p (over the family)": p, "family": f"{family}, {len(rows)} tests"}
+            for r, p in zip(rows, adjusted, strict=True)]
 
 
 PAIR_COLUMNS: dict[str, str] = {
     "comparison": "comparison", "n seeds": "n seeds", "seeds where the first is ahead": "first ahead (seeds)",
-    "tied seeds": "tied", "sign-flip p (exact, paired)": "paired p (sign-flip, exact)",
-    "share of seed pairs the first wins": "share of seed pairs", "Mann-Whitney p (exact, as if unpaired)":
-    "p as if unpaired (Mann-Whitney)"}
+    "tied seeds": "tied", "median difference": "median difference",
+    "sign-flip p (exact, paired)": "paired p (sign-flip, exact)", "Holm p (over the family)": "Holm p"}
 """The columns of ``02_seed_pairs`` the notebook shows, with shorter names."""
 
-SUMMARY_COLUMNS: list[str] = ["variant", "mean", "std", "n", "median", "iqm", "iqm_ci95_low", "iqm_ci95_high"]
+SUMMARY_COLUMNS: list[str] = ["variant", "n", "median", "median CI low", "median CI high", "median CI coverage",
+                              "seeds at 500", "mean", "std", "iqm", "iqm seeds", "stochastic median"]
 """The columns of ``02_test_rewards`` that summarise the seeds (the notebook shows the course's reports beside them)."""
 
+SHOWN: dict[str, list[str]] = {
+    "02_test_rewards": SUMMARY_COLUMNS + list(COURSE_REPORTS),
+    "02_lr_sweep": ["variant", "lr", "n", "median", "median CI low", "median CI high", "median CI coverage",
+                    "mean", "min", "max", "median grad norm", "best lr of the variant (median)"],
+    "02_centre_scale": ["centre", "divided by std G", "baseline", "n", "median", "median CI low", "median CI high",
+                        "median CI coverage", "seeds at 500", "mean", "std", "iqm"],
+}
+"""The columns of each committed table the notebook shows, in order."""
 
-def seed_columns(name: str) -> list[str]:
-    """The per-seed columns (``seed 0``, ``seed 1``, ...) of the committed table ``figures/<name>.csv``."""
-    columns = [c for c in plotting.read_full_run(name)[0] if c.startswith("seed ")]
-    if not columns:
-        raise KeyError(f"figures/{name}.csv has no per-seed column: `python -m helpers.report` writes them")
-    return columns
+
+def shown_columns(name: str) -> list[str]:
+    """The columns of ``SHOWN[name]`` that the committed ``figures/<name>.csv`` has, in ``SHOWN``'s order (a table
+    written before a column was added shows the columns it has)."""
+    if name not in SHOWN:
+        raise KeyError(f"no shown columns for {name!r}; SHOWN has {list(SHOWN)}")
+    have = plotting.read_full_run(name)[0]
+    return [c for c in SHOWN[name] if c in have]
 
 
 def variant_pair_rows(results: Mapping[str, Runs]) -> list[dict[str, Any]]:
@@ -319,35 +529,49 @@ def grid_pair_rows(grid: Mapping[tuple[str, bool], Runs]) -> list[dict[str, Any]
     return rows
 
 
+def b_choice_row(choice: Mapping[float, Runs], seeds: Sequence[int]) -> dict[str, Any]:
+    """Section 6.4's check: the b sweep's pick against b = 20 on fresh seeds, paired (``comparison_row``)."""
+    pick = next(bv for bv in choice if bv != COURSE_B)
+    return comparison_row("6.4", f"{_b_label(pick)} (the b sweep's pick)", _b_label(COURSE_B),
+                          test_rewards(choice[pick]), test_rewards(choice[COURSE_B]), seeds=seeds)
+
+
 def seed_pair_rows(results: Mapping[str, Runs] | None = None,
-                   grid: Mapping[tuple[str, bool], Runs] | None = None) -> list[dict[str, Any]]:
-    """The notebook's nine comparisons: the four of section 5 and the five of section 6.3, each paired."""
-    results = results if results is not None else variants()
-    grid = grid if grid is not None else centre_and_scale()
-    return variant_pair_rows(results) + grid_pair_rows(grid)
+                   grid: Mapping[tuple[str, bool], Runs] | None = None,
+                   choice: Mapping[float, Runs] | None = None, b: Budget | None = None) -> list[dict[str, Any]]:
+    """The notebook's family of comparisons, each paired: the four of section 5, the five of section 6.3 and the b
+    sweep's pick against b = 20 on fresh seeds (section 6.4), with Holm's correction over the ten (``with_holm``)."""
+    b = b or default_budget()
+    results = results if results is not None else variants(b)
+    grid = grid if grid is not None else centre_and_scale(b)
+    choice = choice if choice is not None else b_choice(b)
+    main = [{**r, "seeds": f"{min(b.seeds)}-{max(b.seeds)}"} for r in variant_pair_rows(results) + grid_pair_rows(grid)]
+    return with_holm(main + [b_choice_row(choice, b.pick_seeds)])
 
 
-def own_baseline_rows(yours: Runs, reference: Runs, seeds: Sequence[int] = OWN_SEEDS,
-                      label: str = "your baseline") -> list[dict[str, Any]]:
-    """The student's own experiment as a table: each arm's test reward per seed, its mean, median and std, and
-    for ``yours`` the paired comparison with (b) on the same seeds (``paired_comparison``)."""
+def own_baseline_rows(yours: Runs, reference: Runs, label: str = "your baseline") -> list[dict[str, Any]]:
+    """The student's own experiment as a table: each arm's test reward over the seeds (``summarise``), and for
+    ``yours`` the paired comparison with (b) on the same seeds (``paired_comparison``); the seeds' own values are
+    ``own_seed_rows``'s."""
     c = paired_comparison(test_rewards(yours), test_rewards(reference))
     rows: list[dict[str, Any]] = []
     for runs, arm in ((yours, label), (reference, "(b) constant b = 20")):
-        t = test_rewards(runs)
-        rows.append({"arm": arm, **per_seed(runs, seeds), "mean": float(t.mean()), "median": float(np.median(t)),
-                     "std": float(t.std(ddof=1)) if len(t) > 1 else float("nan"),
-                     "seeds ahead of (b)": c["first ahead"] if runs is yours else "-",
-                     "tied seeds": c["ties"] if runs is yours else "-",
-                     "paired p (sign-flip, exact)": c["p"] if runs is yours else "-"})
+        mine = runs is yours
+        rows.append({"arm": arm, **summarise(runs), "seeds ahead of (b)": c["first ahead"] if mine else "-",
+                     "tied seeds": c["ties"] if mine else "-",
+                     "median difference to (b)": c["median difference"] if mine else "-",
+                     "paired p (sign-flip, exact)": c["p"] if mine else "-"})
     return rows
 
 
-UNTRAINED_LABEL = "untrained (1 update)"
+def own_seed_rows(yours: Runs, reference: Runs, seeds: Sequence[int] = OWN_SEEDS,
+                  label: str = "your baseline") -> list[dict[str, Any]]:
+    """The student's own experiment seed by seed (``seed_rows``): each arm's test rewards on each seed."""
+    return seed_rows({label: yours, "(b) constant b = 20": reference}, seeds)
 
 
 def test_rewards_rows(results: Mapping[str, Runs] | None = None, before: Runs | None = None) -> list[dict[str, Any]]:
-    """One row per variant: our test reward over seeds, beside the course's single-run reports.
+    """One row per variant: our test reward over seeds (``summarise``), beside the course's single-run reports.
 
     The first row is the policy before training (``untrained``), the level to beat.
     """
@@ -363,47 +587,73 @@ def test_rewards_rows(results: Mapping[str, Runs] | None = None, before: Runs | 
 
 
 def lr_arm(variant: str, lr: float) -> str:
-    """The name of one (variant, learning rate) cell of the sweep (``variant`` as in ``VARIANTS``)."""
-    return f"{VARIANTS[variant]}, lr {lr:g}"
+    """The label of one (variant, learning rate) cell of the sweep (``variant`` as in ``VARIANTS``)."""
+    return _lr_label(VARIANTS[variant], lr)
+
+
+def best_lrs(sweep: Mapping[str, Mapping[float, Runs]]) -> dict[str, tuple[float, bool]]:
+    """Each variant's best learning rate by the median test reward over the seeds (a tie: the smaller rate), and
+    whether the sweep brackets it (a rate on either side of it was tried): {variant: (rate, inside)}."""
+    out = {}
+    for v, by_lr in sweep.items():
+        lrs = sorted(by_lr)
+        best = max(lrs, key=lambda lr: (float(np.median(test_rewards(by_lr[lr]))), -lr))
+        out[v] = (best, lrs[0] < best < lrs[-1])
+    return out
 
 
 def lr_sweep_rows(sweep: Mapping[str, Mapping[float, Runs]] | None = None) -> list[dict[str, Any]]:
-    """One row per (variant, lr): test reward over seeds and the median policy-gradient norm."""
+    """One row per (variant, lr): test reward over seeds, the median over seeds of each run's median
+    policy-gradient norm, the variant's best rate by the median and whether the sweep brackets it (``best_lrs``)."""
     sweep = sweep if sweep is not None else lr_sweep()
+    best = best_lrs(sweep)
     rows = []
     for v, by_lr in sweep.items():
         for lr, runs in by_lr.items():
-            gn = float(np.median([np.median(r.extras["grad_norms"]) for r in runs]))
-            rows.append({"variant": VARIANTS[v], "lr": f"{lr:g}", **summarise(runs), "median grad norm": gn})
+            gn = float(np.median([grad_norm(r)["median grad norm"] for r in runs]))
+            rows.append({"variant": VARIANTS[v], "lr": f"{lr:g}", "arm": lr_arm(v, lr), **summarise(runs),
+                         "median grad norm": gn, "best lr of the variant (median)": f"{best[v][0]:g}",
+                         "best lr inside the grid": "yes" if best[v][1] else "no"})
     return rows
 
 
 def lr_sweep_fast_vs_full(sweep: Mapping[str, Mapping[float, Runs]]) -> list[Markdown]:
     """One note per learning rate: does this run order the variants at that rate as the committed full run does?
 
-    ``plotting.order_note`` on the sweep's mean test rewards at each rate (``fast_vs_full`` keys rows by one column,
-    and the committed ``02_lr_sweep`` keys a cell by two (``variant`` and ``lr``), so each rate's rows are matched
-    through ``arm`` (``lr_arm``), the column the table writer adds; on a table without it, through the two)."""
-    rows = {r.get("arm") or f"{r['variant']}, lr {float(r['lr']):g}": r for r in plotting.read_full_run("02_lr_sweep")}
+    ``plotting.order_note`` on the sweep's median test rewards at each rate (``fast_vs_full`` keys rows by one
+    column, and the committed ``02_lr_sweep`` keys a cell by two (``variant`` and ``lr``), so each rate's rows are
+    matched through ``arm`` (``lr_arm``); on a table without it, through the two)."""
+    rows = {r.get("arm") or _lr_label(r["variant"], float(r["lr"])): r for r in plotting.read_full_run("02_lr_sweep")}
     lrs = sorted({lr for by_lr in sweep.values() for lr in by_lr})
     notes = []
     for lr in lrs:
         missing = [lr_arm(v, lr) for v in sweep if lr_arm(v, lr) not in rows]
         if missing:
             raise KeyError(f"figures/02_lr_sweep.csv has no row for {', '.join(missing)}")
-        fast = {VARIANTS[v]: float(test_rewards(by_lr[lr]).mean()) for v, by_lr in sweep.items()}
-        full_means = {VARIANTS[v]: float(rows[lr_arm(v, lr)]["mean"]) for v in sweep}
-        notes.append(plotting.order_note(fast, full_means, "02_lr_sweep", "mean", f"variants at lr = {lr:g}"))
+        fast = {VARIANTS[v]: float(np.median(test_rewards(by_lr[lr]))) for v, by_lr in sweep.items()}
+        full = {VARIANTS[v]: float(rows[lr_arm(v, lr)]["median"]) for v in sweep}
+        notes.append(plotting.order_note(fast, full, "02_lr_sweep", "median", f"variants at lr = {lr:g}"))
     return notes
 
 
 def centre_scale_rows(grid: Mapping[tuple[str, bool], Runs] | None = None) -> list[dict[str, Any]]:
     """One row per cell of the centre/scale grid."""
     grid = grid if grid is not None else centre_and_scale()
-    return [
-        {"centre": c, "divided by std G": "yes" if s else "no", "baseline": CENTRE_SCALE[(c, s)], **summarise(runs)}
-        for (c, s), runs in grid.items()
-    ]
+    return [{"centre": c, "divided by std G": "yes" if s else "no", "baseline": CENTRE_SCALE[(c, s)],
+             "arm": _cell_label((c, s)), **summarise(runs)} for (c, s), runs in grid.items()]
+
+
+def baseline_sweep_rows(sweep: Mapping[float, Runs] | None = None) -> list[dict[str, Any]]:
+    """One row per b of the sweep: test reward over the seeds, and which b the rule picks (``b_pick``)."""
+    sweep = sweep if sweep is not None else baseline_sweep()
+    pick = b_pick(sweep)
+    return [{"b": bv, "arm": _b_label(bv), **summarise(runs), "picked for the fresh seeds": "yes" if bv == pick else
+             "no"} for bv, runs in sweep.items()]
+
+
+def b_choice_rows(choice: Mapping[float, Runs]) -> list[dict[str, Any]]:
+    """b = 20 and the b sweep's pick on the fresh seeds: test reward over the seeds of each."""
+    return [{"b": bv, "arm": _b_label(bv), **summarise(runs)} for bv, runs in choice.items()]
 
 
 # ------------------------------------------------- the weights real episodes get
@@ -469,9 +719,10 @@ def test_axis_label(runs: Runs) -> str:
     return f"test reward ({episodes} deterministic episode{'' if episodes == 1 else 's'})"
 
 
-def _mean_std_title(runs: Runs) -> str:
+def _median_title(runs: Runs) -> str:
     s = summarise(runs)
-    return f"test reward {s['mean']:.1f} ± {s['std']:.1f} (mean ± std over {s['n']} seeds)"
+    return (f"test reward median {s['median']:.1f} [{s['median CI low']:.0f}, {s['median CI high']:.0f}] "
+            f"({s['median CI coverage']:.1%} interval, {s['n']} seeds); mean ± std {s['mean']:.1f} ± {s['std']:.1f}")
 
 
 def variant_figure(variant: str, results: Mapping[str, Runs] | None = None) -> Figure:
@@ -488,7 +739,7 @@ def variant_figure(variant: str, results: Mapping[str, Runs] | None = None) -> F
     ax.set(xlabel="training episode", ylabel="training return (100-episode running mean)", ylim=(0, 510))
     ax.legend(fontsize=8)
     course = COURSE_REPORTS["course report (1000 ep)"].get(variant)
-    ax.set_title(f"{VARIANTS[variant]}: {_mean_std_title(runs)}"
+    ax.set_title(f"{VARIANTS[variant]}: {_median_title(runs)}"
                  + (f"\ncourse report, one run: {course}" if course else ""), fontsize=10)
     fig.tight_layout()
     return fig
@@ -514,13 +765,25 @@ def fig_value_baseline() -> Figure:
     return variant_figure("value")
 
 
+MEDIAN_BARS = "bars: median and its order-statistic interval"
+"""How the strips' error bars read (``_strip``): the median over the seeds and ``stats.median_ci``'s interval."""
+
+
+def _median_bar(values: np.ndarray) -> tuple[float, list[list[float]]]:
+    """The median of ``values`` and its ``stats.median_ci`` interval as matplotlib's asymmetric ``yerr``."""
+    med = float(np.median(values))
+    lo, hi, _ = stats.median_ci(values)
+    return med, [[med - lo], [hi - med]]
+
+
 def _strip(ax: Axes, x: float, values: np.ndarray, i: int, label: str | None, width: float = 0.12) -> None:
-    """Each seed as a dot (spread sideways) and the mean +- std as an error bar at ``x``."""
+    """Each seed as a dot (spread sideways) and the median with its order-statistic interval as an error bar at
+    ``x`` (``MEDIAN_BARS``)."""
     s = plotting.style(i)
     jitter = np.linspace(-width, width, len(values)) if len(values) > 1 else np.zeros(1)
     ax.scatter(x + jitter, values, s=14, color=s["color"], marker=s["marker"], alpha=0.55, lw=0)
-    m, sd = mean_and_spread(values)
-    ax.errorbar([x], [m], yerr=[sd], color=s["color"], marker=s["marker"], ms=8, capsize=5, lw=2,
+    med, err = _median_bar(values)
+    ax.errorbar([x], [med], yerr=err, color=s["color"], marker=s["marker"], ms=8, capsize=5, lw=2,
                 mfc="white", label=label)
 
 
@@ -543,11 +806,13 @@ def fig_variants() -> Figure:
                 ys.append(float(numbers[v].lstrip("~")))
         ax2.scatter(xs, ys, marker=report_markers[j], s=45, color="0.25", lw=1.2, label=report)
     u = summarise(untrained())
-    ax2.axhspan(u["mean"] - u["std"], u["mean"] + u["std"], color="0.6", alpha=0.25, lw=0)
-    ax2.axhline(u["mean"], color="0.4", ls=":", lw=1.5, label=f"{UNTRAINED_LABEL}, mean ± std")
-    ax2.set_xticks(range(len(VARIANTS)), [lbl.replace(" ", "\n", 1) for lbl in VARIANTS.values()], fontsize=8)
+    ax2.axhspan(u["median CI low"], u["median CI high"], color="0.6", alpha=0.25, lw=0)
+    ax2.axhline(u["median"], color="0.4", ls=":", lw=1.5, label=f"{UNTRAINED_LABEL}, median and its interval")
+    ax2.set_xticks(range(len(VARIANT_ARMS)), [a.short for a in VARIANT_ARMS], fontsize=8)
+    coverage = summarise(next(iter(results.values())))["median CI coverage"]
     ax2.set(xlabel="variant", ylabel=test_axis_label(results["none"]), ylim=plotting.RETURN_YLIM,
-            title="test reward: our seeds (dots, mean ± std) and the course's single runs (grey)")
+            title=f"test reward: our seeds (dots; {MEDIAN_BARS}, {coverage:.1%}) and the course's single runs "
+                  "(grey)")
     ax2.title.set_fontsize(9)
     ax2.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
@@ -557,19 +822,20 @@ def fig_variants() -> Figure:
 def _lr_axis(ax: Axes, sweep: Mapping[str, Mapping[float, Runs]]) -> None:
     for i, (v, by_lr) in enumerate(sweep.items()):
         lrs = np.array(sorted(by_lr))
-        means = np.array([mean_and_spread(test_rewards(by_lr[lr]))[0] for lr in lrs])
-        stds = np.array([mean_and_spread(test_rewards(by_lr[lr]))[1] for lr in lrs])
+        bars = [_median_bar(test_rewards(by_lr[lr])) for lr in lrs]
+        medians = np.array([m for m, _ in bars])
+        err = np.array([[e[0][0] for _, e in bars], [e[1][0] for _, e in bars]])
         s = plotting.style(i)
         offset = 1.0 + 0.06 * (i - 1.5)  # side by side on the log axis
         for lr in lrs:
             t = test_rewards(by_lr[lr])
             ax.scatter(np.full(len(t), lr * offset), t, s=10, color=s["color"], marker=s["marker"], alpha=0.45, lw=0)
-        ax.errorbar(lrs * offset, means, yerr=stds, color=s["color"], ls=s["linestyle"], marker=s["marker"],
+        ax.errorbar(lrs * offset, medians, yerr=err, color=s["color"], ls=s["linestyle"], marker=s["marker"],
                     capsize=4, lw=1.6, ms=6, mfc="white", label=f"{VARIANTS[v]} (n={len(by_lr[lrs[0]])})")
     ax.set_xscale("log")
     first = next(iter(next(iter(sweep.values())).values()))
     ax.set(xlabel="Adam learning rate", ylabel=test_axis_label(first), ylim=plotting.RETURN_YLIM,
-           title="test reward against the learning rate")
+           title=f"test reward against the learning rate (dots: seeds; {MEDIAN_BARS})")
     ax.set_xticks(list(LRS), [f"{lr:g}" for lr in LRS])
     ax.legend(fontsize=7)
 
@@ -606,7 +872,7 @@ def fig_centre_scale() -> Figure:
     n = len(next(iter(grid.values())))
     ax.set(xlabel="centre of the weights (what is subtracted from G_t)",
            ylabel=test_axis_label(next(iter(grid.values()))), ylim=plotting.RETURN_YLIM,
-           title=f"same update scale, different centre (dots: seeds, n={n}; bars: mean ± std)")
+           title=f"same update scale, different centre (dots: seeds, n={n}; {MEDIAN_BARS})")
     ax.title.set_fontsize(10)
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
@@ -621,16 +887,17 @@ def fig_baseline_sweep() -> Figure:
     bs = np.array(sorted(sweep))
     for k, bv in enumerate(bs):
         _strip(ax, bv, test_rewards(sweep[bv]), 1, "constant b" if k == 0 else None, width=1.2)
-    means = [mean_and_spread(test_rewards(sweep[bv]))[0] for bv in bs]
-    ax.plot(bs, means, color=plotting.style(1)["color"], ls="--", lw=1)
+    medians = [float(np.median(test_rewards(sweep[bv]))) for bv in bs]
+    ax.plot(bs, medians, color=plotting.style(1)["color"], ls="--", lw=1)
     G = np.concatenate([episode_weights_of_lengths(r.lengths, "none") for r in main["constant"]])
     ax.axvline(G.mean(), color="0.3", ls=":", lw=1.5, label=f"mean G_t the b = 20 runs saw ({G.mean():.0f})")
     v = summarise(main["value"])
     s3 = plotting.style(3)
-    ax.axhspan(v["mean"] - v["std"], v["mean"] + v["std"], color=s3["color"], alpha=0.12, lw=0)
-    ax.axhline(v["mean"], color=s3["color"], ls=s3["linestyle"], label=f"{VARIANTS['value']} (mean ± std)")
+    ax.axhspan(v["median CI low"], v["median CI high"], color=s3["color"], alpha=0.12, lw=0)
+    ax.axhline(v["median"], color=s3["color"], ls=s3["linestyle"],
+               label=f"{VARIANTS['value']} (median and its interval, {v['n']} seeds)")
     ax.set(xlabel="constant baseline b (b = 0: no baseline)", ylabel=test_axis_label(sweep[bs[0]]),
-           ylim=plotting.RETURN_YLIM, title=f"choosing b (n={len(sweep[bs[0]])} seeds per b)")
+           ylim=plotting.RETURN_YLIM, title=f"choosing b (n={len(sweep[bs[0]])} seeds per b; {MEDIAN_BARS})")
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     return fig
@@ -675,42 +942,88 @@ def fig_normalised_returns() -> Figure:
 
 # ---------------------------------------------------------------------- tables
 def table_test_rewards() -> list[dict[str, Any]]:
-    """Our test reward per variant (mean, std, n, min, max over seeds) and the course's single-run reports, then
-    every seed's value and the means of the two halves of the seeds."""
+    """Our test reward per variant and of the untrained policy over the seeds (``summarise``), the course's
+    single-run reports, and the means of the two halves of the seeds."""
     b = default_budget()
     results = {"untrained": untrained(b), **variants(b)}
     rows = test_rewards_rows({v: results[v] for v in VARIANTS}, results["untrained"])
-    return [{**row, **per_seed(runs, b.seeds), **halves(runs)}
-            for row, runs in zip(rows, results.values(), strict=True)]
+    return [{**row, **halves(runs)} for row, runs in zip(rows, results.values(), strict=True)]
+
+
+def table_test_rewards_seeds() -> list[dict[str, Any]]:
+    """``02_test_rewards`` seed by seed: the untrained policy's and every variant's test rewards."""
+    b = default_budget()
+    by_arm = {UNTRAINED_LABEL: untrained(b), **{VARIANTS[v]: runs for v, runs in variants(b).items()}}
+    return seed_rows(by_arm, b.seeds)
 
 
 def table_lr_sweep() -> list[dict[str, Any]]:
-    """Test reward per variant and learning rate, with the median gradient norm, then the cell's name and every
-    seed's value."""
+    """Test reward per variant and learning rate over the sweep's seeds, with the median gradient norm and each
+    variant's best rate (``lr_sweep_rows``)."""
+    return lr_sweep_rows(lr_sweep())
+
+
+def table_lr_sweep_seeds() -> list[dict[str, Any]]:
+    """``02_lr_sweep`` seed by seed, with each run's median gradient norm."""
     b = default_budget()
     sweep = lr_sweep(b)
-    cells = [(v, lr) for v, by_lr in sweep.items() for lr in by_lr]
-    return [{**row, "arm": lr_arm(v, lr), **per_seed(sweep[v][lr], b.lr_seeds)}
-            for row, (v, lr) in zip(lr_sweep_rows(sweep), cells, strict=True)]
+    return seed_rows({lr_arm(v, lr): runs for v, by_lr in sweep.items() for lr, runs in by_lr.items()}, b.lr_seeds,
+                     extra=grad_norm)
 
 
 def table_centre_scale() -> list[dict[str, Any]]:
-    """Test reward of each (centre, scale) cell, then every seed's value."""
+    """Test reward of each (centre, scale) cell over the seeds."""
+    return centre_scale_rows(centre_and_scale())
+
+
+def table_centre_scale_seeds() -> list[dict[str, Any]]:
+    """``02_centre_scale`` seed by seed."""
     b = default_budget()
-    grid = centre_and_scale(b)
-    return [{**row, **per_seed(runs, b.seeds)} for row, runs in zip(centre_scale_rows(grid), grid.values(),
-                                                                    strict=True)]
+    return seed_rows({_cell_label(cell): runs for cell, runs in centre_and_scale(b).items()}, b.seeds)
+
+
+def table_baseline_sweep() -> list[dict[str, Any]]:
+    """Test reward of each constant b of the sweep over its seeds, and the b the rule picks (``b_pick``)."""
+    return baseline_sweep_rows(baseline_sweep())
+
+
+def table_baseline_sweep_seeds() -> list[dict[str, Any]]:
+    """``02_baseline_sweep`` seed by seed."""
+    b = default_budget()
+    return seed_rows({_b_label(bv): runs for bv, runs in baseline_sweep(b).items()}, b.b_seeds)
+
+
+def table_b_choice() -> list[dict[str, Any]]:
+    """b = 20 and the b sweep's pick on the fresh seeds (``b_choice``; the paired test is in ``02_seed_pairs``)."""
+    return b_choice_rows(b_choice())
+
+
+def table_b_choice_seeds() -> list[dict[str, Any]]:
+    """``02_b_choice`` seed by seed."""
+    b = default_budget()
+    return seed_rows({_b_label(bv): runs for bv, runs in b_choice(b).items()}, b.pick_seeds)
+
+
+def _worked_example() -> tuple[Runs, Runs, str]:
+    b = default_budget()
+    (example,) = [a for a in arms("own") if a.key == "worked example"]
+    return own_baseline(WORKED_EXAMPLE, b), own_reference(b), example.label
 
 
 def table_own_baseline() -> list[dict[str, Any]]:
     """The worked example of the student's own experiment (``WORKED_EXAMPLE``, b = 30) against (b) on its seeds."""
-    b = default_budget()
-    label = f"worked example: b = {WORKED_EXAMPLE['baseline_value']:g}"
-    return own_baseline_rows(own_baseline(WORKED_EXAMPLE, b), own_reference(b), label=label)
+    yours, reference, label = _worked_example()
+    return own_baseline_rows(yours, reference, label=label)
+
+
+def table_own_baseline_seeds() -> list[dict[str, Any]]:
+    """``02_own_baseline`` seed by seed."""
+    yours, reference, label = _worked_example()
+    return own_seed_rows(yours, reference, label=label)
 
 
 def table_seed_pairs() -> list[dict[str, Any]]:
-    """The nine comparisons of sections 5 and 6.3, each paired on the same seeds (``seed_pair_rows``)."""
+    """The notebook's ten paired comparisons with Holm's correction over them (``seed_pair_rows``)."""
     return seed_pair_rows()
 
 
@@ -728,9 +1041,17 @@ FIGURES: dict[str, Callable[[], Figure]] = {
 """The report's figures of this notebook: name -> function drawing it."""
 TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "02_test_rewards": table_test_rewards,
+    "02_test_rewards_seeds": table_test_rewards_seeds,
     "02_lr_sweep": table_lr_sweep,
+    "02_lr_sweep_seeds": table_lr_sweep_seeds,
     "02_centre_scale": table_centre_scale,
+    "02_centre_scale_seeds": table_centre_scale_seeds,
+    "02_baseline_sweep": table_baseline_sweep,
+    "02_baseline_sweep_seeds": table_baseline_sweep_seeds,
+    "02_b_choice": table_b_choice,
+    "02_b_choice_seeds": table_b_choice_seeds,
     "02_seed_pairs": table_seed_pairs,
     "02_own_baseline": table_own_baseline,
+    "02_own_baseline_seeds": table_own_baseline_seeds,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
