@@ -14,29 +14,45 @@ import pytest  # noqa: E402
 from helpers import plotting, stats  # noqa: E402
 from helpers.reinforce import ReinforceConfig  # noqa: E402
 from helpers.results import TrainResult  # noqa: E402
-from helpers.studies import nb02  # noqa: E402
+from helpers.studies import nb02, registry  # noqa: E402
 from helpers.studies import nb02 as study  # noqa: E402
 
 FIGURE_NAMES = ["02_no_baseline", "02_constant_baseline", "02_normalised", "02_value_baseline", "02_variants",
                 "02_lr_sweep", "02_normalised_returns", "02_centre_scale", "02_baseline_sweep"]
-TABLE_NAMES = ["02_test_rewards", "02_lr_sweep", "02_centre_scale"]
-"""The tables that summarise runs over seeds (``02_seed_pairs`` and ``02_own_baseline`` compare arms)."""
-TINY = study.Budget(episodes=6, seeds=(0, 1), test_episodes=2, lr_seeds=(0,), b_seeds=(0, 1), own_episodes=3)
+SUMMARY_TABLES = ["02_test_rewards", "02_lr_sweep", "02_centre_scale", "02_baseline_sweep", "02_b_choice",
+                  "02_own_baseline"]
+"""The tables that summarise runs over seeds, each with its per-seed companion ``<name>_seeds``."""
+KEY_COLUMN = {"02_test_rewards": "variant"}
+"""The column that names a summary row's arm, where it is not ``arm``."""
+TINY = study.Budget(episodes=6, seeds=(0, 1), test_episodes=2, lr_seeds=(0,), b_seeds=(0, 1), pick_seeds=(30, 31),
+                    own_episodes=3)
 
 
 def test_everything_is_registered():
     assert set(FIGURE_NAMES) <= set(nb02.FIGURES)
-    assert {*TABLE_NAMES, "02_seed_pairs", "02_own_baseline"} <= set(nb02.TABLES)
+    assert {*SUMMARY_TABLES, *(f"{n}_seeds" for n in SUMMARY_TABLES), "02_seed_pairs"} <= set(nb02.TABLES)
+    _, tables = registry()
+    assert {name: tables[name] for name in nb02.TABLES} == nb02.TABLES
 
 
 def test_budgets_of_the_two_modes(monkeypatch):
     monkeypatch.setenv("PG_MODE", "full")
     full = study.default_budget()
-    assert (full.episodes, len(full.seeds), full.test_episodes) == (1000, 10, 100)
+    assert (full.episodes, full.seeds, full.test_episodes) == (1000, tuple(range(30)), 100)
+    assert len(full.lr_seeds) >= 5 and len(full.b_seeds) >= 5 and len(full.pick_seeds) >= 10
     assert set(full.lr_seeds) <= set(full.seeds) and set(full.b_seeds) <= set(full.seeds)  # shared runs
+    for b in (full, TINY):  # the pick and the student's experiment on seeds no other study uses
+        assert not set(b.pick_seeds) & (set(b.seeds) | set(b.lr_seeds) | set(b.b_seeds) | set(study.OWN_SEEDS))
+        assert not set(study.OWN_SEEDS) & (set(b.seeds) | set(b.lr_seeds) | set(b.b_seeds))
+    assert max(full.pick_seeds + study.OWN_SEEDS) <= 99  # run seeds go 0-99 (helpers.seeds)
     monkeypatch.setenv("PG_MODE", "fast")
     fast = study.default_budget()
     assert fast.episodes < 100 and len(fast.seeds) >= 2
+    assert not set(fast.pick_seeds) & (set(fast.seeds) | set(study.OWN_SEEDS))
+
+
+def test_the_lr_sweep_has_a_rate_on_both_sides_of_1e3_and_the_template_rate():
+    assert min(study.LRS) < 1e-3 < 5e-3 < max(study.LRS) and 5e-3 in study.LRS
 
 
 def test_configs_are_the_course_template_and_shared_between_studies():
@@ -44,60 +60,110 @@ def test_configs_are_the_course_template_and_shared_between_studies():
     main = study.config("constant", b)
     assert replace(main, episodes=1000, test_episodes=100) == replace(ReinforceConfig(), baseline="constant")
     # the lr sweep's middle column, the b sweep's b = 20 and b = 0, and three grid cells ARE the main runs
-    assert study.config("constant", b, lr=5e-3).to_dict() == main.to_dict()
-    assert study.config("constant", b, baseline_value=20.0).to_dict() == main.to_dict()
-    assert {study.CENTRE_SCALE[("0 (none)", False)], study.CENTRE_SCALE[("b = 20", False)],
-            study.CENTRE_SCALE[("episode mean", True)]} == {"none", "constant", "normalised"}
-    assert 5e-3 in study.LRS and 0.0 in study.BASELINE_VALUES and 20.0 in study.BASELINE_VALUES
+    by = {(a.group, a.key): study.arm_config(a, b).to_dict() for a in study.ARMS}
+    assert by[("lr", ("constant", 5e-3))] == main.to_dict() == by[("variants", "constant")] == by[("b", 20.0)]
+    assert by[("b", 0.0)] == by[("variants", "none")] == by[("grid", ("0 (none)", False))]
+    assert by[("grid", ("episode mean", True))] == by[("variants", "normalised")]
+    assert by[("b fresh", 30.0)] == by[("b", 30.0)]  # the same config, on other seeds
+    assert by[("untrained", "untrained")]["episodes"] == 1
+    assert by[("own", "worked example")]["baseline_value"] == 30.0
+    assert by[("own", "reference")]["episodes"] == b.own_episodes
+
+
+def test_the_arms_table_names_each_arm_once_and_says_what_is_wrong():
+    assert list(study.VARIANTS) == [a.key for a in study.arms("variants")]
+    assert all(a.short for a in study.ARMS)
+    twice = (study.Arm("x", "same", "x", "variants", {"baseline": "none"}),
+             study.Arm("y", "same", "y", "variants", {"baseline": "none"}))
+    with pytest.raises(ValueError, match="same label"):
+        study.check_arms(twice)
+    with pytest.raises(ValueError, match="GROUPS"):
+        study.check_arms((study.Arm("x", "x", "x", "nowhere", {"baseline": "none"}),))
+    with pytest.raises(ValueError, match="without a baseline"):
+        study.check_arms((study.Arm("x", "x", "x", "variants", {}),))
+    with pytest.raises(KeyError, match="no group"):
+        study.arms("nowhere")
+    with pytest.raises(KeyError, match="no arm"):
+        study.run_arms("b", TINY, [25.0])
 
 
 def fake_runs(test_returns):
     return [TrainResult(steps=40, seconds=1.0, returns=[1.0, 2.0], lengths=[10, 30], test_returns=[t],
-                        extras={"grad_norms": [1.0, 3.0]}) for t in test_returns]
+                        stochastic_test_returns=[t / 2], extras={"grad_norms": [1.0, 3.0]}) for t in test_returns]
 
 
 def test_summaries_and_the_course_columns():
     s = study.summarise(fake_runs([10.0, 20.0, 30.0]))
-    assert {k: s[k] for k in ("mean", "std", "n", "min", "max")} == {"mean": 20.0, "std": 10.0, "n": 3, "min": 10.0,
-                                                                    "max": 30.0}
-    # one seed far out: the mean moves, the median and the IQM (the middle two of four) do not
-    s = study.summarise(fake_runs([10.0, 20.0, 30.0, 100.0]))
-    assert s["mean"] == 40.0 and s["median"] == 25.0 and s["iqm"] == 25.0
-    assert (s["iqm_ci95_low"], s["iqm_ci95_high"]) == stats.bootstrap_ci([10.0, 20.0, 30.0, 100.0])
-    assert 10.0 <= s["iqm_ci95_low"] < 25.0 < s["iqm_ci95_high"] <= 100.0
+    assert {k: s[k] for k in ("mean", "std", "n", "min", "max", "median")} == {
+        "mean": 20.0, "std": 10.0, "n": 3, "min": 10.0, "max": 30.0, "median": 20.0}
+    # three seeds: the widest interval [min, max], which covers the median 75 % of the time; no IQM
+    assert (s["median CI low"], s["median CI high"], s["median CI coverage"]) == (10.0, 30.0, 0.75)
+    assert "iqm" not in s and s["stochastic median"] == 10.0
+    s = study.summarise(fake_runs([500.0, 500.0, 20.0, 499.0]))
+    assert s["seeds at 500"] == 2 and (s["share at 500 CI low"], s["share at 500 CI high"]) == stats.share_ci(2, 4)
+    # ten seeds, one far out: the IQM averages the middle 6 and does not move with it
+    ten = [float(v) for v in range(10)]
+    s, far = study.summarise(fake_runs(ten)), study.summarise(fake_runs(ten[:-1] + [1000.0]))
+    assert s["iqm seeds"] == 6 and s["iqm"] == pytest.approx(4.5) == far["iqm"] and far["mean"] > 90
+    assert (s["median CI low"], s["median CI high"], s["median CI coverage"]) == stats.median_ci(ten)
     results = {v: fake_runs([1.0, 3.0]) for v in study.VARIANTS}
     rows = study.test_rewards_rows(results, before=fake_runs([0.0, 2.0]))
     assert [r["variant"] for r in rows] == [study.UNTRAINED_LABEL, *study.VARIANTS.values()]
     assert rows[2]["course report (1000 ep)"] == "205.95" and rows[4]["course report (1000 ep)"] == "-"
     assert rows[0]["course report (1000 ep)"] == "-" and rows[0]["mean"] == 1.0
     assert all(r["n"] == 2 and r["mean"] == 2.0 for r in rows[1:])
-    sweep = {v: {lr: fake_runs([5.0]) for lr in study.LRS} for v in study.VARIANTS}
-    lr_rows = study.lr_sweep_rows(sweep)
-    assert len(lr_rows) == 12 and lr_rows[0]["median grad norm"] == 2.0
+    assert set(study.SUMMARY_COLUMNS) - {"iqm", "iqm seeds"} <= rows[0].keys()
 
 
-def test_per_seed_columns_and_the_two_halves():
+def test_the_lr_rows_name_each_variants_best_rate_and_whether_it_is_bracketed():
+    medians = {"none": (1, 5, 3, 2), "constant": (1, 2, 3, 4), "normalised": (9, 5, 3, 2), "value": (1, 5, 5, 2)}
+    sweep = {v: {lr: fake_runs([m, m]) for lr, m in zip(study.LRS, ms, strict=True)} for v, ms in medians.items()}
+    best = study.best_lrs(sweep)
+    assert best == {"none": (1e-3, True), "constant": (2e-2, False), "normalised": (3e-4, False),
+                    "value": (1e-3, True)}  # a tie: the smaller rate
+    rows = study.lr_sweep_rows(sweep)
+    assert len(rows) == 16 and rows[0]["median grad norm"] == 2.0 and rows[0]["arm"] == study.lr_arm("none", 3e-4)
+    assert {r["best lr inside the grid"] for r in rows if r["variant"] == study.VARIANTS["constant"]} == {"no"}
+
+
+def test_the_b_pick_is_the_best_other_b_by_the_median():
+    sweep = {0.0: fake_runs([5, 5]), 10.0: fake_runs([9, 1]), 20.0: fake_runs([50, 50]), 30.0: fake_runs([20, 30]),
+             40.0: fake_runs([25, 25])}
+    assert study.b_pick(sweep) == 30.0  # b = 20 itself is never the pick: it is what the pick is judged against
+    sweep[10.0] = fake_runs([25, 25])
+    assert study.b_pick(sweep) == 10.0  # 10, 30 and 40 tie at 25: 10 and 30 are nearer 20, and 10 is the smaller
+    sweep[10.0] = fake_runs([24, 24])
+    assert study.b_pick(sweep) == 30.0
+    rows = study.baseline_sweep_rows(sweep)
+    assert [r["picked for the fresh seeds"] for r in rows] == ["no", "no", "no", "yes", "no"]
+    with pytest.raises(ValueError, match="other than"):
+        study.b_pick({20.0: fake_runs([1.0])})
+
+
+def test_seed_rows_are_long_and_the_two_halves():
     runs = fake_runs([10.0, 20.0, 30.0, 100.0, 50.0])
-    assert study.per_seed(runs, (3, 4, 5, 6, 7)) == {"seed 3": 10.0, "seed 4": 20.0, "seed 5": 30.0, "seed 6": 100.0,
-                                                     "seed 7": 50.0}
+    rows = study.seed_rows({"x": runs, "y": fake_runs([1.0] * 5)}, (3, 4, 5, 6, 7), extra=study.grad_norm)
+    assert [(r["arm"], r["seed"]) for r in rows[:2]] == [("x", 3), ("x", 4)] and len(rows) == 10
+    assert rows[3] == {"arm": "x", "seed": 6, "test reward": 100.0, "stochastic test reward": 50.0,
+                       "median grad norm": 2.0}
     with pytest.raises(ValueError, match="seeds"):
-        study.per_seed(runs, (0, 1))
+        study.seed_rows({"x": runs}, (0, 1))
     # five seeds: the first half is the first two (as section 5's cell splits them), the second the other three
     assert study.halves(runs) == {study.HALVES[0]: 15.0, study.HALVES[1]: 60.0}
     with pytest.raises(ValueError, match="2 seeds"):
         study.halves(fake_runs([1.0]))
 
 
-def test_paired_comparison_is_the_exact_signed_rank_test():
+def test_paired_comparison_is_the_exact_sign_flip_test():
     # five seeds all ahead: the most extreme of the 2^5 sign patterns, on both sides
     c = study.paired_comparison([2, 3, 4, 5, 6], [1, 1, 1, 1, 1])
-    assert (c["seeds"], c["first ahead"], c["ties"]) == (5, 5, 0) and c["p"] == pytest.approx(2 / 32)
+    assert (c["seeds"], c["first ahead"], c["ties"], c["median difference"]) == (5, 5, 0, 3.0)
+    assert c["p"] == pytest.approx(2 / 32)
     # the same seeds the other way round: the same p, nobody ahead
     c = study.paired_comparison([1, 1, 1, 1, 1], [2, 3, 4, 5, 6])
     assert c["first ahead"] == 0 and c["p"] == pytest.approx(2 / 32)
-    # differences +1, -2, +3, +4 (and a tie, dropped): W- = 2, so 2 P(W <= 2) = 2 * 3/16 over four seeds
     c = study.paired_comparison([2, 0, 4, 5, 7], [1, 2, 1, 1, 7])
-    assert (c["first ahead"], c["ties"]) == (3, 1) and c["p"] == pytest.approx(2 * 3 / 16)
+    assert (c["first ahead"], c["ties"]) == (3, 1) and c["p"] == stats.sign_flip_p([1, -2, 3, 4, 0])
     assert study.paired_comparison([1.0, 2.0], [1.0, 2.0])["p"] == 1.0  # every seed tied
     # paired, not unpaired: one arm ahead on every seed by a little, with a large spread between the seeds
     x = np.array([10.0, 200.0, 30.0, 400.0, 50.0, 160.0])
@@ -107,21 +173,28 @@ def test_paired_comparison_is_the_exact_signed_rank_test():
         study.paired_comparison([1.0, 2.0], [1.0])
 
 
-def test_comparison_rows_carry_both_designs():
+def test_comparison_rows_are_paired_and_holm_corrected_over_the_family():
     results = {v: fake_runs(t) for v, t in zip(study.VARIANTS, ([1, 2, 3], [4, 5, 6], [2, 6, 1], [9, 8, 7]),
                                                  strict=True)}
     rows = study.variant_pair_rows(results)
     assert [r["comparison"] for r in rows] == [f"{study.VARIANTS[x]} vs {study.VARIANTS[y]}" for x, y in study.PAIRS]
     first = rows[0]  # (b) [4, 5, 6] against (c) [2, 6, 1]
     assert first["seeds where the first is ahead"] == 2 and first["n seeds"] == 3
-    assert first["design"] == study.PAIRED_DESIGN
-    assert first["share of seed pairs the first wins"] == study.superiority([4, 5, 6], [2, 6, 1])[0]
-    assert set(study.PAIR_COLUMNS) <= first.keys()
+    assert first["design"] == study.PAIRED_DESIGN and "Mann-Whitney" not in " ".join(first)
     grid = {key: fake_runs([float(i), float(i + 1)]) for i, key in enumerate(study.CENTRE_SCALE)}
     rows = study.grid_pair_rows(grid)
     assert len(rows) == len(study.GRID_PAIRS) + 2
     pooled = rows[-1]  # unscaled (cells 0, 2, 4) against / std G (1, 3, 5): behind on both seeds
     assert pooled["seeds where the first is ahead"] == 0 and pooled["tied seeds"] == 0
+    choice = {20.0: fake_runs([1.0, 2.0]), 30.0: fake_runs([3.0, 1.0])}
+    row = study.b_choice_row(choice, (30, 31))
+    assert row["comparison"] == "b = 30 (the b sweep's pick) vs b = 20" and row["seeds"] == "30-31"
+    corrected = study.with_holm(rows)
+    assert [r["Holm p (over the family)"] for r in corrected] == stats.holm([r["sign-flip p (exact, paired)"]
+                                                                           for r in rows])
+    assert all(r["Holm p (over the family)"] >= r["sign-flip p (exact, paired)"] for r in corrected)
+    assert corrected[0]["family"].endswith(f"{len(rows)} tests")
+    assert set(study.PAIR_COLUMNS) <= corrected[0].keys()
 
 
 def test_own_baseline_takes_a_choice_and_says_what_is_wrong():
@@ -133,15 +206,18 @@ def test_own_baseline_takes_a_choice_and_says_what_is_wrong():
         study.own_baseline({"baseline": "constant", "baseline_value": "30"})
     with pytest.raises(ValueError, match="baseline must be one of"):
         study.own_baseline({"baseline": "median"})
-    assert not set(study.OWN_SEEDS) & (set(study.default_budget().lr_seeds) | set(study.default_budget().b_seeds))
 
 
 def test_own_baseline_rows_compare_on_the_same_seeds():
-    rows = study.own_baseline_rows(fake_runs([30.0, 10.0, 50.0]), fake_runs([20.0, 20.0, 20.0]), seeds=(5, 6, 7))
+    yours, reference = fake_runs([30.0, 10.0, 50.0]), fake_runs([20.0, 20.0, 20.0])
+    rows = study.own_baseline_rows(yours, reference)
     assert [r["arm"] for r in rows] == ["your baseline", "(b) constant b = 20"]
-    assert rows[0]["seed 6"] == 10.0 and rows[0]["mean"] == 30.0 and rows[0]["seeds ahead of (b)"] == 2
+    assert rows[0]["median"] == 30.0 and rows[0]["mean"] == 30.0 and rows[0]["seeds ahead of (b)"] == 2
     assert rows[0]["paired p (sign-flip, exact)"] == study.paired_comparison([30, 10, 50], [20, 20, 20])["p"]
     assert rows[1]["seeds ahead of (b)"] == "-"
+    seeds = study.own_seed_rows(yours, reference, seeds=(5, 6, 7))
+    assert [(r["arm"], r["seed"], r["test reward"]) for r in seeds[:2]] == [("your baseline", 5, 30.0),
+                                                                          ("your baseline", 6, 10.0)]
 
 
 def test_the_test_axis_names_the_episodes_the_runs_were_tested_on():
@@ -153,13 +229,15 @@ def test_the_test_axis_names_the_episodes_the_runs_were_tested_on():
 
 
 def test_notes_and_columns_read_the_committed_tables(monkeypatch):
-    means = (1.0, 4.0, 3.0, 2.0)  # (a), (b), (c), (d) in the committed table, at both rates
-    full = [{"variant": study.VARIANTS[v], "lr": f"{lr:g}", "mean": str(m), "seed 0": "1", "seed 2": "2"}
-            for lr in (5e-3, 2e-2) for v, m in zip(study.VARIANTS, means, strict=True)]
+    medians = (1.0, 4.0, 3.0, 2.0)  # (a), (b), (c), (d) in the committed table, at both rates
+    full = [{"variant": study.VARIANTS[v], "lr": f"{lr:g}", "median": str(m), "mean": "0", "n": "5"}
+            for lr in (5e-3, 2e-2) for v, m in zip(study.VARIANTS, medians, strict=True)]
     monkeypatch.setattr(plotting, "read_full_run", lambda name: full)
-    assert study.seed_columns("02_lr_sweep") == ["seed 0", "seed 2"]
-    same = {v: {5e-3: fake_runs([m])} for v, m in zip(study.VARIANTS, means, strict=True)}
-    (note,) = study.lr_sweep_fast_vs_full(same)
+    assert study.shown_columns("02_lr_sweep") == ["variant", "lr", "n", "median", "mean"]  # SHOWN's order
+    with pytest.raises(KeyError, match="no shown columns"):
+        study.shown_columns("02_nothing")
+    same = {v: {5e-3: fake_runs([m, 10 * m, -5 * m])} for v, m in zip(study.VARIANTS, medians, strict=True)}
+    (note,) = study.lr_sweep_fast_vs_full(same)  # the medians order them as the full run, the means do not
     assert "as the committed full run does" in note.data
     swapped = {v: {5e-3: fake_runs([m]), 2e-2: fake_runs([m])}
                for v, m in zip(study.VARIANTS, (1.0, 3.0, 4.0, 2.0), strict=True)}
@@ -173,9 +251,6 @@ def test_notes_and_columns_read_the_committed_tables(monkeypatch):
     assert "as the committed full run does" in study.lr_sweep_fast_vs_full(same)[0].data
     with pytest.raises(KeyError, match="no row"):
         study.lr_sweep_fast_vs_full({v: {1e-3: fake_runs([1.0])} for v in study.VARIANTS})
-    monkeypatch.setattr(plotting, "read_full_run", lambda name: [{"arm": "x", "mean": "1"}])
-    with pytest.raises(KeyError, match="per-seed"):
-        study.seed_columns("02_lr_sweep")
 
 
 def test_superiority_is_the_stats_modules():
@@ -239,6 +314,11 @@ def test_studies_run_on_a_tiny_budget(tiny_cache):
     reference = study.own_reference()
     assert len(reference) == len(study.OWN_SEEDS) and all(len(r.returns) == 3 for r in reference)
     assert study.own_baseline({"baseline": "constant", "baseline_value": 20.0}) == reference  # the same runs
+    choice = study.b_choice()
+    pick = study.b_pick(bs)
+    assert list(choice) == [20.0, pick] and pick != 20.0
+    assert all(len(runs) == len(TINY.pick_seeds) for runs in choice.values())
+    assert choice[20.0] != bs[20.0]  # the same config on fresh seeds: other runs
 
 
 @pytest.mark.parametrize("name", FIGURE_NAMES)
@@ -253,24 +333,39 @@ def test_every_figure_draws_with_labelled_axes(tiny_cache, name):
         plt.close(fig)
 
 
-@pytest.mark.parametrize("name", TABLE_NAMES)
-def test_every_table_has_mean_spread_n_and_every_seed(tiny_cache, name):
-    rows = nb02.TABLES[name]()
-    assert rows and all({"mean", "std", "n"} <= r.keys() for r in rows)
-    for r in rows:  # the per-seed columns are the seeds' values: their mean is the row's mean
-        seeds = [v for k, v in r.items() if k.startswith("seed ")]
-        assert len(seeds) == r["n"] and np.mean(seeds) == pytest.approx(r["mean"])
+@pytest.mark.parametrize("name", SUMMARY_TABLES)
+def test_every_summary_table_is_its_per_seed_tables_summary(tiny_cache, name):
+    rows, seeds = nb02.TABLES[name](), nb02.TABLES[f"{name}_seeds"]()
+    key = KEY_COLUMN.get(name, "arm")
+    assert [r[key] for r in rows] == list(dict.fromkeys(r["arm"] for r in seeds))  # the same arms, in order
+    for r in rows:
+        mine = [s for s in seeds if s["arm"] == r[key]]
+        t = np.array([s["test reward"] for s in mine])
+        assert all(isinstance(s["seed"], int) for s in mine) and len({s["seed"] for s in mine}) == len(mine) == r["n"]
+        assert (r["median"], r["mean"], r["min"], r["max"]) == pytest.approx((np.median(t), t.mean(), t.min(),
+                                                                              t.max()))
+        assert (r["median CI low"], r["median CI high"], r["median CI coverage"]) == stats.median_ci(t)
+        assert r["seeds at 500"] == int(np.sum(t >= 500))
+        assert r["stochastic median"] == pytest.approx(np.median([s["stochastic test reward"] for s in mine]))
+        assert ("iqm" in r) == (r["n"] >= study.IQM_SEEDS)
         if name == "02_test_rewards":
-            half = len(seeds) // 2
-            assert r[study.HALVES[0]] == pytest.approx(np.mean(seeds[:half]))
-            assert r[study.HALVES[1]] == pytest.approx(np.mean(seeds[half:]))
+            half = len(t) // 2
+            assert (r[study.HALVES[0]], r[study.HALVES[1]]) == pytest.approx((t[:half].mean(), t[half:].mean()))
+        if name == "02_lr_sweep":
+            norms = [s["median grad norm"] for s in mine]
+            assert r["median grad norm"] == pytest.approx(np.median(norms))
+    expected_seeds = {"02_lr_sweep": TINY.lr_seeds, "02_baseline_sweep": TINY.b_seeds,
+                      "02_b_choice": TINY.pick_seeds, "02_own_baseline": study.OWN_SEEDS}.get(name, TINY.seeds)
+    assert {s["seed"] for s in seeds} == set(expected_seeds)
 
 
-def test_the_comparison_tables(tiny_cache):
+def test_the_comparison_table(tiny_cache):
     rows = nb02.TABLES["02_seed_pairs"]()
-    assert len(rows) == len(study.PAIRS) + len(study.GRID_PAIRS) + 2  # the notebook's nine comparisons
+    assert len(rows) == len(study.PAIRS) + len(study.GRID_PAIRS) + 2 + 1  # sections 5, 6.3 and 6.4
     assert len({r["comparison"] for r in rows}) == len(rows)  # a key for the prose and the notes
     assert all(r["n seeds"] == len(TINY.seeds) for r in rows)
+    assert rows[-1]["seeds"] == f"{min(TINY.pick_seeds)}-{max(TINY.pick_seeds)}"
+    adjusted = stats.holm([r["sign-flip p (exact, paired)"] for r in rows])
+    assert [r["Holm p (over the family)"] for r in rows] == adjusted
     own = nb02.TABLES["02_own_baseline"]()
     assert [r["arm"] for r in own] == ["worked example: b = 30", "(b) constant b = 20"]
-    assert all(f"seed {s}" in own[0] for s in study.OWN_SEEDS)
