@@ -249,8 +249,11 @@ def test_notes_and_columns_read_the_committed_tables(monkeypatch):
     by_arm = [{**r, "arm": study.lr_arm(v, lr), "variant": "?"} for r, (lr, v) in zip(full, cells, strict=True)]
     monkeypatch.setattr(plotting, "read_full_run", lambda name: by_arm)
     assert "as the committed full run does" in study.lr_sweep_fast_vs_full(same)[0].data
+    (absent,) = study.lr_sweep_fast_vs_full({v: {1e-3: fake_runs([1.0])} for v in study.VARIANTS})
+    assert "no run at lr = 0.001" in absent.data  # a rate the committed run did not try
+    monkeypatch.setattr(plotting, "read_full_run", lambda name: by_arm[1:])  # one variant's row is missing
     with pytest.raises(KeyError, match="no row"):
-        study.lr_sweep_fast_vs_full({v: {1e-3: fake_runs([1.0])} for v in study.VARIANTS})
+        study.lr_sweep_fast_vs_full(same)
 
 
 def test_superiority_is_the_stats_modules():

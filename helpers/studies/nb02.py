@@ -578,7 +578,7 @@ def test_rewards_rows(results: Mapping[str, Runs] | None = None, before: Runs | 
     results = dict(results if results is not None else variants())
     results = {"untrained": before if before is not None else untrained(), **results}
     rows = []
-    for v, label in {"untrained": UNTRAINED_LABEL, **VARIANTS}.items():
+    for v, label in {**labels("untrained"), **labels("variants")}.items():
         row: dict[str, Any] = {"variant": label, **summarise(results[v])}
         for report, numbers in COURSE_REPORTS.items():
             row[report] = numbers.get(v, "-")
@@ -622,12 +622,17 @@ def lr_sweep_fast_vs_full(sweep: Mapping[str, Mapping[float, Runs]]) -> list[Mar
 
     ``plotting.order_note`` on the sweep's median test rewards at each rate (``fast_vs_full`` keys rows by one
     column, and the committed ``02_lr_sweep`` keys a cell by two (``variant`` and ``lr``), so each rate's rows are
-    matched through ``arm`` (``lr_arm``); on a table without it, through the two)."""
+    matched through ``arm`` (``lr_arm``); on a table without it, through the two). A rate the committed table has
+    no row of gets a note that says so; a rate it has some variants of, a KeyError."""
     rows = {r.get("arm") or _lr_label(r["variant"], float(r["lr"])): r for r in plotting.read_full_run("02_lr_sweep")}
     lrs = sorted({lr for by_lr in sweep.values() for lr in by_lr})
     notes = []
     for lr in lrs:
         missing = [lr_arm(v, lr) for v in sweep if lr_arm(v, lr) not in rows]
+        if len(missing) == len(sweep):  # a rate the committed run did not try: say so, compare nothing
+            notes.append(Markdown(f"The committed full run (`figures/02_lr_sweep.csv`) has no run at lr = {lr:g}: "
+                                  "nothing to compare this run's order of the variants with."))
+            continue
         if missing:
             raise KeyError(f"figures/02_lr_sweep.csv has no row for {', '.join(missing)}")
         fast = {VARIANTS[v]: float(np.median(test_rewards(by_lr[lr]))) for v, by_lr in sweep.items()}
@@ -722,7 +727,7 @@ def test_axis_label(runs: Runs) -> str:
 def _median_title(runs: Runs) -> str:
     s = summarise(runs)
     return (f"test reward median {s['median']:.1f} [{s['median CI low']:.0f}, {s['median CI high']:.0f}] "
-            f"({s['median CI coverage']:.1%} interval, {s['n']} seeds); mean ± std {s['mean']:.1f} ± {s['std']:.1f}")
+            f"({s['median CI coverage']:.1%} interval, {s['n']} seeds)\nmean ± std {s['mean']:.1f} ± {s['std']:.1f}")
 
 
 def variant_figure(variant: str, results: Mapping[str, Runs] | None = None) -> Figure:
@@ -740,7 +745,7 @@ def variant_figure(variant: str, results: Mapping[str, Runs] | None = None) -> F
     ax.legend(fontsize=8)
     course = COURSE_REPORTS["course report (1000 ep)"].get(variant)
     ax.set_title(f"{VARIANTS[variant]}: {_median_title(runs)}"
-                 + (f"\ncourse report, one run: {course}" if course else ""), fontsize=10)
+                 + (f"; course report, one run: {course}" if course else ""), fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -811,8 +816,8 @@ def fig_variants() -> Figure:
     ax2.set_xticks(range(len(VARIANT_ARMS)), [a.short for a in VARIANT_ARMS], fontsize=8)
     coverage = summarise(next(iter(results.values())))["median CI coverage"]
     ax2.set(xlabel="variant", ylabel=test_axis_label(results["none"]), ylim=plotting.RETURN_YLIM,
-            title=f"test reward: our seeds (dots; {MEDIAN_BARS}, {coverage:.1%}) and the course's single runs "
-                  "(grey)")
+            title=f"test reward: our seeds (dots) and the course's single runs (grey)\n{MEDIAN_BARS} "
+                  f"({coverage:.1%} coverage)")
     ax2.title.set_fontsize(9)
     ax2.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
