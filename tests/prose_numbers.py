@@ -91,9 +91,11 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          ["falls below 0.05 is far above 5 %", "near 0.05 as a hint", "below 0.05 / 9, about 0.006"]),
         ("closed form: G_t < 20 once fewer than 25 steps remain, (1 - 0.98^k)/0.02 < 20 for k < 25.3",
          ["last 25 steps", "about 25 steps", "shorter than 25 steps"]),
-        (BUDGET + "; section 7's own experiment (OWN_SEEDS, own_episodes; run seeds are 0-9, helpers/seeds.py)",
-         ["on the first 5 seeds, section 6.3", "seeds 5-9, each trained for 300 episodes in the fast mode (1000 in",
-          "Run seeds stop at 9", "with its 5 seeds too few to separate", "seeds 5-9 are fresh for the sweeps"]),
+        (BUDGET + "; section 7's own experiment (OWN_SEEDS, own_episodes; run seeds are 0-99, helpers/seeds.py; "
+         "the main runs' seeds 0-29 and the b pick's 30-39, helpers/studies/nb02.py default_budget)",
+         ["on the first 5 seeds, section 6.3", "seeds 40-44, each trained for 300 episodes in the fast mode (1000 in",
+          "Run seeds go from 0 to 99", "(the main runs use seeds 0-29, the check of section 6.4's pick seeds 30-39)",
+          "with its 5 seeds too few to separate", "seeds 40-44 are fresh"]),
         ("the IQM's definition (helpers.stats.iqm, trim_mean(x, 0.25)): of 10 values it drops 2 at each end, and the "
          "confidence level of its bootstrap interval", ["it averages the middle 6), with its 95 %"]),
         ("the 5 % level of a test", ["far above the 5 % level", "significant at the 5 % level", "reach the 5 % level"]),
