@@ -47,13 +47,15 @@ POWER = 0.8
 ALPHA = 0.05
 """The level of each test."""
 
-CANDIDATES: tuple[int, ...] = (5, 10, 15, 20, 25, 30, 40, 50, 60, 80, 100)
-"""The numbers of seeds the power estimate tries (``helpers.stats.seeds_needed``'s default)."""
+CANDIDATES: tuple[int, ...] = (5, 15, 20, 25, 30, 40, 50, 60, 80, 100)
+"""The numbers of seeds the power estimate tries: ``helpers.stats.seeds_needed``'s default less 10, since from 6 to
+10 seeds ``paired_power`` runs the exact test on each of its draws (about 10 ms a draw: half a minute for the table on
+a busy machine); at 5 the paired test cannot reach 0.05 at all, so its power there costs nothing."""
 
-SHOWN: tuple[int, ...] = (5, 10, 20, 30, 50)
+SHOWN: tuple[int, ...] = (5, 15, 20, 30, 50)
 """The numbers of seeds whose power ``power_rows`` shows (each one of ``CANDIDATES``)."""
 
-SMALLEST_P_NS: tuple[int, ...] = (3, 5, 6, 8, 10, 20, 30)
+SMALLEST_P_NS: tuple[int, ...] = (3, 4, 5, 6, 7, 8, 10, 20, 30)
 """The numbers of seeds of ``smallest_p_rows``."""
 
 
@@ -190,12 +192,10 @@ def smallest_unpaired_p(n_first: int, n_second: int) -> float:
     return min(1.0, 2.0 / math.comb(n_first + n_second, n_first))
 
 
-def smallest_p_rows(ns: Sequence[int] = SMALLEST_P_NS, alpha: float = ALPHA, m: int = 4) -> list[dict[str, Any]]:
-    """For n seeds per arm: the smallest p-value the paired test can give, whether it can reach ``alpha`` and
-    ``alpha / m`` (Holm's first step over m comparisons), and the smallest p of the unpaired test on the same runs."""
+def smallest_p_rows(ns: Sequence[int] = SMALLEST_P_NS) -> list[dict[str, Any]]:
+    """For n seeds per arm: the smallest p-value the paired test can give on them, and the smallest the unpaired
+    test can give on the same runs taken as two disjoint samples of n."""
     return [{"seeds per arm": n, "smallest paired p": smallest_paired_p(n),
-             f"paired can reach {alpha:g}": "yes" if smallest_paired_p(n) < alpha else "no",
-             f"paired can reach {alpha:g} / {m}": "yes" if smallest_paired_p(n) < alpha / m else "no",
              "smallest unpaired p": smallest_unpaired_p(n, n)} for n in ns]
 
 
