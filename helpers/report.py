@@ -90,7 +90,7 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
 
     from helpers.config import REPO_ROOT
     from helpers.experiments import counts
-    from helpers.plotting import markdown_table, save
+    from helpers.plotting import save
 
     out = args.out or (REPO_ROOT / "figures")
     out.mkdir(parents=True, exist_ok=True)
@@ -119,7 +119,7 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         rows = make()
         write_csv(out / f"{name}.csv", rows)
-        sections.append(f"## {name}\n\n{markdown_table(rows, floatfmt='.2f') if rows else '(no rows)'}\n")
+        sections.append(f"## {name}\n\n{_section(name, rows)}\n")
         timings.append((name, time.perf_counter() - t0))
         print(f"table {name}: {timings[-1][1]:.1f} s", flush=True)
     total = time.perf_counter() - t_start
@@ -139,9 +139,12 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         f"Run: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, at commit {commit()}.",
         "",
         *_provenance(out / "results.md"),
-        "Mean and standard deviation, median and IQM (the interquartile mean, with its 95% bootstrap interval) are "
-        "over seeds (n = number of seeds); test reward is the course's protocol, the mean return of 100 "
-        "deterministic episodes.",
+        "Every statistic is over run seeds (n = number of seeds). Medians come with the distribution-free "
+        "order-statistic interval and its exact coverage; counts (seeds at 500) with Clopper-Pearson intervals; an "
+        "IQM only from 10 seeds up, with the number of seeds it averages; no bootstrap. Test reward is the course's "
+        "protocol, the mean return of 100 deterministic episodes; the stochastic test reward is the same starts "
+        "with the policy sampling its actions, as in training. Every seed's values are in the tables whose names "
+        "end in `_seeds` (CSV only).",
         "",
     ]
     if sections and not wanted:  # a subset (--only) leaves the whole report's results.md alone
@@ -238,6 +241,22 @@ def print_claims(out: Path | None) -> int:
     recorded = recorded_platform(results.read_text()) if results.exists() else None
     verdicts = claims_lines(folder, f"on the tables of {folder} (run on {recorded or 'a platform it did not record'})")
     return 1 if any(v.test is None for v in verdicts) else 0
+
+
+SEEDS_SUFFIX = "_seeds"
+"""Tables of every seed's values (long format: arm, seed, metrics) end in this; results.md points at their CSV."""
+
+
+def _section(name: str, rows: list[dict[str, Any]]) -> str:
+    """A table's section of results.md: the table itself, or, for a per-seed table, where its rows are."""
+    from helpers.plotting import markdown_table
+
+    if not rows:
+        return "(no rows)"
+    if name.endswith(SEEDS_SUFFIX):
+        arms = len({r.get("arm") for r in rows})
+        return f"Every seed's values, {len(rows)} rows ({arms} arms): `{name}.csv`."
+    return markdown_table(rows, floatfmt=".2f")
 
 
 def _provenance(path: Path) -> list[str]:

@@ -138,3 +138,14 @@ def test_main_leaves_the_callers_mode_backend_and_style_as_they_were(tmp_path: P
     mode, backend, changed = json.loads(proc.stdout.strip().splitlines()[-1])
     assert (mode, backend.lower(), changed) == ("full", "svg", [])
     assert (tmp_path / "04_temperature.png").exists()
+
+
+def test_results_md_shows_a_summary_table_and_points_at_a_per_seed_table():
+    from helpers.report import _section
+
+    rows = [{"arm": "a", "seed": 0, "test reward": 1.0}, {"arm": "a", "seed": 1, "test reward": 3.0},
+            {"arm": "b", "seed": 0, "test reward": 2.0}]
+    assert _section("02_x_seeds", rows) == "Every seed's values, 3 rows (2 arms): `02_x_seeds.csv`."
+    summary = _section("02_x", rows)
+    assert "| arm |" in summary and "3.00" in summary  # a summary table is shown in full
+    assert _section("02_x", []) == "(no rows)"
