@@ -7,6 +7,7 @@ Both are Gymnasium wrappers around ``ContinuousCartPole-v0`` (which reports
     ("action_penalty", {"coef": 0.01})                   r' = r - c F^2            (eq. 3.3)
     ("action_penalty", {"coef": 0.05, "kind": "power"})  r' = r - c |F x_dot|      (eq. 3.4)
     ("force_curriculum", {"start": 1.0, "end": 10.0, "episodes": 500})
+    ("request_log", {"sink": peaks})                     the largest request of each episode, into peaks
 
 The penalty uses the APPLIED force: a request beyond the bound costs the
 actuator nothing more than the bound. ``x_dot`` in eq. 3.4 is the cart's
@@ -134,6 +135,35 @@ class ForceCurriculum(gym.Wrapper):
         obs, reward, terminated, truncated, info = self.env.step(np.clip(arr, -b, b))
         info = {**info, "requested_force": requested, "clipped": info["force"] != requested,
                 "bound": b, "episode": self.episode}
+        return obs, reward, terminated, truncated, info
+
+
+class RequestLog(gym.Wrapper):
+    """Keeps the largest requested |F| of every episode: ``peaks[k]`` is episode k's (N), one entry per ``reset()``.
+
+    Put it outermost (last in a config's ``wrappers``), so that it sees the request before any other wrapper clips
+    it; it reads ``info["requested_force"]`` where the env reports it, else the action itself. ``sink``, a list,
+    receives the peaks (so that a trainer that builds and closes its own env can still hand them back); by
+    default the wrapper keeps a list of its own. Nothing of the episode changes.
+    """
+
+    def __init__(self, env: gym.Env, sink: list[float] | None = None) -> None:
+        super().__init__(env)
+        if sink is not None and not isinstance(sink, list):
+            raise TypeError(f"sink must be a list (the peaks are appended to it), got {type(sink).__name__}")
+        self.peaks: list[float] = [] if sink is None else sink
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self.peaks.append(0.0)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        if not self.peaks:
+            raise RuntimeError("call reset() before step()")
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        requested = info.get("requested_force", np.asarray(action, dtype=np.float64).reshape(-1)[0])
+        self.peaks[-1] = max(self.peaks[-1], abs(float(requested)))
         return obs, reward, terminated, truncated, info
 
 

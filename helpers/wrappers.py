@@ -7,11 +7,12 @@ from typing import Any
 
 import gymnasium as gym
 
-from helpers.bounds import ActionPenalty, ForceCurriculum
+from helpers.bounds import ActionPenalty, ForceCurriculum, RequestLog
 
 WRAPPERS: dict[str, Callable[..., gym.Wrapper]] = {
     "action_penalty": ActionPenalty,
     "force_curriculum": ForceCurriculum,
+    "request_log": RequestLog,
 }
 """Wrapper classes by name: the names a config's ``wrappers`` may use."""
 

@@ -12,9 +12,11 @@ import pytest
 import torch
 from torch import distributions as D
 
+from helpers import plotting
 from helpers.bounds import (
     ActionPenalty,
     ForceCurriculum,
+    RequestLog,
     curriculum_bound,
     episode_forces,
     evaluate_forces,
@@ -33,7 +35,6 @@ from helpers.envs import make
 from helpers.policies import GaussianPolicy
 from helpers.registry import make_policy
 from helpers.reinforce import ReinforceConfig, train
-from helpers.stats import summarise
 from helpers.studies import nb03
 from helpers.wrappers import make_env
 
@@ -287,10 +288,30 @@ def test_curriculum_rejects_bad_arguments():
         ForceCurriculum(make(), episodes=0)
 
 
+def test_request_log_keeps_each_episodes_largest_request_before_any_clipping():
+    peaks: list[float] = []
+    inner = ForceCurriculum(make(force_bound=10.0), start=1.0, end=10.0, episodes=100)
+    env = RequestLog(inner, sink=peaks)
+    for requests in ([0.5, -4.0, 2.0], [0.25]):
+        env.reset(seed=len(peaks))
+        for f in requests:
+            _, _, _, _, info = env.step(np.array([f]))
+        assert info["force"] == pytest.approx(np.clip(requests[-1], -inner.bound, inner.bound))
+    assert peaks == [4.0, 0.25] and env.peaks is peaks  # the request, not the 1 N the curriculum applied
+    own = make_env("ContinuousCartPole-v0", {}, [("request_log", {})])
+    own.reset(seed=0)
+    own.step(np.array([-3.0]))
+    assert own.peaks == [3.0]
+    with pytest.raises(RuntimeError, match="reset"):
+        RequestLog(make()).step(np.array([0.0]))
+    with pytest.raises(TypeError, match="sink must be a list"):
+        RequestLog(make(), sink=(1.0,))
+
+
 def test_a_config_names_the_wrappers():
     env = _env(10.0, [("force_curriculum", {"episodes": 5}), ("action_penalty", {"coef": 0.01})])
     assert isinstance(env, ActionPenalty) and isinstance(env.env, ForceCurriculum)
-    known = r"known: \['action_penalty', 'force_curriculum'\]"
+    known = r"known: \['action_penalty', 'force_curriculum', 'request_log'\]"
     with pytest.raises(ValueError, match=r"unknown wrapper 'force_penalty'; " + known):
         _env(wrappers=[("force_penalty", {"coef": 0.01})])
 
@@ -381,7 +402,10 @@ def test_methods_share_seeds_and_differ_only_in_the_bounding():
     for key, s in specs.items():  # the learned V(s), or the course's constant b = 20 on a clipped Gaussian
         r = s.reinforce
         assert r.baseline == "value" or (r.baseline, r.baseline_value, r.policy) == ("constant", 20.0, "gaussian"), key
-    assert {s.reinforce.episodes for s in specs.values()} == {10}
+    floors = {a.key for a in nb03.ARMS if a.label.endswith(nb03.UNTRAINED)}
+    assert floors == {"untrained_1N", "untrained_10N"}
+    assert {s.reinforce.episodes for k, s in specs.items() if k not in floors} == {10}
+    assert {specs[k].reinforce.episodes for k in floors} == {1}
     assert len({str(s.to_dict()) for s in specs.values()}) == len(specs)
 
 
@@ -457,8 +481,9 @@ def test_the_course_arm_is_the_course_algorithm_and_the_only_one_called_so():
 
 
 def test_fast_vs_full_notes_rank_each_bound_and_name_an_arm_the_full_run_lacks():
+    committed = {r["method"] for r in plotting.read_full_run("03_bounding")}
     rows = [{"method": a.label, "group": a.group, "test reward": float(i), "test reward median": float(-i)}
-            for i, a in enumerate(nb03.ARMS)]
+            for i, a in enumerate(nb03.ARMS) if a.label in committed]
     rows.append({"method": "Gaussian, clipped at 1 N, new", "group": "1 N", "test reward": 1.0,
                  "test reward median": 1.0})
     notes = [n.data for n in nb03.fast_vs_full_notes(rows)]
@@ -476,24 +501,6 @@ def tiny_runs():
     other = replace(spec, reinforce=replace(spec.reinforce, env_kwargs={"force_bound": 10.0}))
     return {"clip_1N": [nb03.run_bounds(spec, s) for s in range(5)],
             "clip_10N": [nb03.run_bounds(other, s) for s in range(3)]}
-
-
-def test_bounding_rows_report_median_iqm_interval_and_every_seed(tiny_runs):
-    rows = {r["method"]: r for r in nb03.summary_rows(tiny_runs)}
-    labels = nb03.method_labels()
-    for name, runs in tiny_runs.items():
-        row, test = rows[labels[name]], [r.test_return for r in runs]
-        want = summarise(test)
-        assert row["test reward median"] == pytest.approx(want["median"])
-        assert row["test reward IQM"] == pytest.approx(want["iqm"])
-        assert (row["IQM 95% CI low"], row["IQM 95% CI high"]) == pytest.approx((want["iqm_lo"], want["iqm_hi"]))
-        assert row["IQM 95% CI low"] <= row["test reward IQM"] <= row["IQM 95% CI high"]
-        assert [float(v) for v in row["test reward per seed"].split(" / ")] == pytest.approx(
-            [round(t) for t in test], abs=0.5)
-        assert row["test reward"] == pytest.approx(np.mean(test))  # the mean and std stay beside them
-        assert row["test reward std"] == pytest.approx(np.std(test, ddof=1))
-        assert row["n seeds"] == len(runs)
-        assert row["sigma at the end of training (N)"] == pytest.approx(math.sqrt(5.0))  # fixed sigma
 
 
 def test_run_bounds_records_the_final_sigma_learned_or_not():
@@ -533,7 +540,7 @@ def test_force_energy_figure_marks_each_method_median(tiny_runs):
 # ------------------------------------------------------------ the student's own penalty experiment
 def test_own_experiment_pairs_the_chosen_penalty_with_the_reference_on_fresh_seeds():
     b = nb03.own_budget()
-    assert not set(b.seeds) & set(nb03.seeds()) and not set(b.seeds) & {0, 1, 2, 3, 4}
+    assert not set(b.seeds) & (set(nb03.seeds()) | set(nb03.seeds_1N())) and not set(b.seeds) & set(range(20))
     ref, mine = nb03.own_spec(None, b=b), nb03.own_spec(0.03, "power", b=b)
     assert ref.reinforce.wrappers == () and mine.reinforce.wrappers == (("action_penalty", {"coef": 0.03,
                                                                                              "kind": "power"}),)

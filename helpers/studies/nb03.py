@@ -14,11 +14,26 @@ arm written once: the order of the tables, bars and panels, the groups of the
 learning curves and the fast-versus-full notes all come from it. To add an arm,
 add a row.
 
+Two untrained arms (one update, then the test) give each bound its own floor: a trained arm is compared with the
+untrained policy of its own env, never with another env's.
+
+The arms under the 1 N bound run on more seeds (``Budget.seeds_1N``) than the others (``Budget.seeds``): their seeds
+spread over the whole range of test rewards, and the notebook ranks them. The arms of one bound share their run
+seeds, so they compare seed by seed (paired).
+
 The test is the course's (100 deterministic episodes; tanh: B tanh(mu), Beta:
 its mean) on the env WITHOUT training wrappers, so the test reward is the number
 of steps survived (the unpenalised return) and the curriculum is tested at its
 final 10 N. Each test episode also reports the mean |F| and the mechanical work
-sum |F x_dot| tau (``helpers.bounds.evaluate_forces``).
+sum |F x_dot| tau (``helpers.bounds.evaluate_forces``). Beside it, the stochastic
+test: the same starts with the policy sampling its actions, as it did in training.
+Every training step's request is seen by ``helpers.bounds.RequestLog``, so the
+largest request of training is a maximum over all of its steps.
+
+Two tables: ``03_bounding_seeds``, one row per arm and run seed (``seed_rows``),
+and ``03_bounding``, one row per arm (``summary_rows``): the median test reward
+with its order-statistic interval and that interval's exact coverage, the seeds
+at the 500 ceiling with their Clopper-Pearson interval, and the forces.
 
 Every ``record_every`` updates a sampled episode of the current policy is kept
 (requested force, applied force, the policy's mean in each visited state), the
@@ -45,11 +60,13 @@ from helpers import seeds as seed_streams
 from helpers.bounds import PENALTY_KINDS, episode_forces, evaluate_forces
 from helpers.config import budget
 from helpers.distributions import scaled_beta_density, squashed_density
+from helpers.envs import MAX_EPISODE_STEPS
+from helpers.evaluation import evaluate
 from helpers.experiments import mean_and_spread, run
 from helpers.policies import GaussianPolicy
 from helpers.reinforce import ReinforceConfig, train
 from helpers.results import TrainResult
-from helpers.stats import sign_flip_p, summary_columns
+from helpers.stats import median_ci, share_ci, sign_flip_p
 from helpers.wrappers import make_env
 
 SIGMA2 = 5.0
@@ -64,6 +81,8 @@ POWER_COEF = 0.1
 """c of r - c |F x_dot| (per W)."""
 COURSE_B = 20.0
 """b of the course's constant baseline (notebook 02), the one arm without the learned V(s)."""
+TAU = 0.02
+"""The env's time step (s): the work of a step is |F x_dot| tau."""
 
 
 # ------------------------------------------------------------------ the arms
@@ -81,6 +100,8 @@ GROUPS: dict[str, Group] = {
     "1 N": Group("hard bound of 1 N: clip, squash or Beta", "1 N"),
     "10 N": Group("10 N or no bound: penalties and a curriculum", "10 N"),
     "penalty sweep": Group(None, "10 N"),
+    "untrained 1 N": Group(None, "1 N"),
+    "untrained 10 N": Group(None, "10 N"),
 }
 """The groups of ``ARMS``, in the order of the learning curves' rows; the key is the table's column "group"."""
 
@@ -130,6 +151,10 @@ def penalty_label(coef: float, kind: str = "force2") -> str:
     return f"Gaussian, 10 N, r - {coef:g} {term}"
 
 
+UNTRAINED = "untrained (1 update)"
+"""The end of the untrained arms' labels: one update, so that the policy is the one training starts from."""
+
+
 def _curriculum(episodes: int) -> ReinforceConfig:
     """The bound widened from 1 N to 10 N over the first half of training (tested at 10 N)."""
     widen = {"start": 1.0, "end": 10.0, "episodes": max(episodes // 2, 1)}
@@ -167,6 +192,10 @@ ARMS: tuple[Arm, ...] = (
     Arm("no_limit", "Gaussian, no limit", "10 N", lambda n: with_value(n, env_kwargs={"force_bound": None})),
     # larger c of r - c F^2 (PENALTY_SWEEP)
     *(Arm(f"penalty_10N_c{c:g}", penalty_label(c), "penalty sweep", _penalised(c)) for c in PENALTY_SWEEP),
+    # each bound's floor: the Gaussian after one update (whatever the budget), tested in its own env
+    Arm("untrained_1N", f"Gaussian, clipped at 1 N, {UNTRAINED}", "untrained 1 N", lambda n: with_value(1)),
+    Arm("untrained_10N", f"Gaussian, clipped at 10 N, {UNTRAINED}", "untrained 10 N",
+        lambda n: with_value(1, env_kwargs=TEN_N)),
 )
 """Every arm of notebook 03, in the order of its table, bars and panels (module docstring)."""
 
@@ -200,7 +229,9 @@ class Budget:
     """What the mode changes in this notebook's runs."""
 
     seeds: tuple[int, ...]
-    """Training seeds of every method."""
+    """Run seeds of the arms not under the 1 N bound (10 N, no bound, the penalty sweep, the 10 N floor)."""
+    seeds_1N: tuple[int, ...]
+    """Run seeds of the arms under the 1 N bound (their floor included): more, because the notebook ranks them."""
     episodes: int
     """Training episodes per run."""
     test_episodes: int
@@ -212,7 +243,8 @@ class Budget:
 def default_budget() -> Budget:
     """This mode's budget: fast and full side by side."""
     return Budget(
-        seeds=budget(fast=(0, 1), full=(0, 1, 2, 3, 4)),
+        seeds=budget(fast=(0, 1), full=tuple(range(5))),
+        seeds_1N=budget(fast=(0, 1), full=tuple(range(20))),
         episodes=budget(fast=30, full=1000),
         test_episodes=budget(fast=5, full=100),
         density_samples=budget(fast=20_000, full=400_000),
@@ -224,7 +256,19 @@ def episodes() -> int:
 
 
 def seeds() -> list[int]:
+    """The run seeds of the arms not under the 1 N bound."""
     return list(default_budget().seeds)
+
+
+def seeds_1N() -> list[int]:  # noqa: N802 (the bound's name)
+    """The run seeds of the arms under the 1 N bound."""
+    return list(default_budget().seeds_1N)
+
+
+def arm_seeds(key: str, b: Budget | None = None) -> list[int]:
+    """The run seeds of arm ``key``: ``Budget.seeds_1N`` under the 1 N bound, ``Budget.seeds`` otherwise."""
+    b = b or default_budget()
+    return list(b.seeds_1N if GROUPS[arm(key).group].bound == "1 N" else b.seeds)
 
 
 @dataclass(frozen=True)
@@ -239,6 +283,8 @@ class BoundsRun:
     """Deterministic test episodes (the course: 100)."""
     record_every: int = 0
     """Keep a sampled episode of the current policy after update 1 and every ``record_every`` updates (0: none)."""
+    stochastic_test: bool = True
+    """Also test the policy that acted in training (sampling its actions) on the same starts."""
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -250,15 +296,19 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
     """Train ``spec.reinforce`` from ``seed``; add snapshots and the force-aware test.
 
     ``train``'s result with ``test_returns`` (steps survived, the unpenalised
-    return) and, added to its ``extras``: ``snapshots`` (list of dicts with
-    ``episode``, ``requested``, ``applied``, ``mean_action``), and per test
-    episode ``test_mean_abs_force`` and ``test_max_abs_force`` (N) and
+    return), ``stochastic_test_returns`` (the same starts, the policy sampling;
+    empty if ``spec.stochastic_test`` is False) and, added to its ``extras``:
+    ``seed``; ``snapshots`` (list of dicts with ``episode``, ``requested``,
+    ``applied``, ``mean_action``); ``training_largest_request``, the largest
+    requested |F| of every training episode (N, ``helpers.bounds.RequestLog``);
+    per test episode ``test_mean_abs_force`` and ``test_max_abs_force`` (N) and
     ``test_work`` (J); and ``final_sigma``, the Gaussian's sigma (before the
     squash for tanh) at the end of training (None for the Beta).
     """
     cfg = spec.reinforce
     test_kwargs = cfg.env_kwargs if spec.test_env_kwargs is None else spec.test_env_kwargs
     probe_env = make_env(cfg.env_id, test_kwargs, ())
+    peaks: list[float] = []  # filled by the training env's outermost wrapper, one entry per episode
     snapshots: list[dict[str, Any]] = []
     trained: list[Any] = []
     n_updates = [0]
@@ -275,14 +325,20 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
             snapshots.append({"episode": k, **{key: np.round(ep[key], 4).tolist()
                                                for key in ("requested", "applied", "mean_action")}})
 
-    result = train(replace(cfg, test_episodes=0), seed, on_update=on_update)
-    test = evaluate_forces(trained[0], probe_env, spec.test_episodes, seed)
-    probe_env.close()
+    logged = (*cfg.wrappers, ("request_log", {"sink": peaks}))  # outermost: it sees every request unclipped
+    result = train(replace(cfg, test_episodes=0, wrappers=logged), seed, on_update=on_update)
+    if len(peaks) != len(result.lengths):
+        raise RuntimeError(f"the request log saw {len(peaks)} training episodes, the trainer ran {len(result.lengths)}")
     policy = trained[0]
+    test = evaluate_forces(policy, probe_env, spec.test_episodes, seed)
+    sampled = evaluate(probe_env, policy, spec.test_episodes, seed, deterministic=False) if spec.stochastic_test else []
+    probe_env.close()
     sigma = float(policy.log_sigma.detach().exp()) if isinstance(policy, GaussianPolicy) else None
-    extras = {**result.extras, "snapshots": snapshots, "test_mean_abs_force": test["mean_abs_force"],
-              "test_max_abs_force": test["max_abs_force"], "test_work": test["work"], "final_sigma": sigma}
-    return replace(result, test_returns=[float(n) for n in test["lengths"]], extras=extras)
+    extras = {**result.extras, "seed": int(seed), "snapshots": snapshots, "training_largest_request": peaks,
+              "test_mean_abs_force": test["mean_abs_force"], "test_max_abs_force": test["max_abs_force"],
+              "test_work": test["work"], "final_sigma": sigma}
+    return replace(result, test_returns=[float(n) for n in test["lengths"]],
+                   stochastic_test_returns=[float(x) for x in sampled], extras=extras)
 
 
 def specs(n_episodes: int | None = None) -> dict[str, BoundsRun]:
@@ -294,15 +350,22 @@ def specs(n_episodes: int | None = None) -> dict[str, BoundsRun]:
 
 
 def study(only: list[str] | None = None, n_episodes: int | None = None) -> dict[str, list[TrainResult]]:
-    """Run (or load from the cache) every arm (or those of ``only``) on every seed: ``{key: [result per seed]}``.
+    """Run (or load from the cache) every arm (or those of ``only``) on its seeds (``arm_seeds``):
+    ``{key: [result per seed]}``, each result's ``extras["seed"]`` its run seed.
 
     The results are in the order of ``ARMS``, whatever the order of ``only``.
     """
     for key in only or ():
         arm(key)
     runs = {k: s for k, s in specs(n_episodes).items() if only is None or k in only}
-    grid = run(run_bounds, list(runs.values()), seeds(), name=CACHE_NAME, parse=TrainResult.from_dict)
-    return dict(zip(runs, grid, strict=True))
+    by_seeds: dict[tuple[int, ...], list[str]] = {}
+    for key in runs:
+        by_seeds.setdefault(tuple(arm_seeds(key)), []).append(key)
+    out: dict[str, list[TrainResult]] = {}
+    for run_seeds, keys in by_seeds.items():
+        grid = run(run_bounds, [runs[k] for k in keys], list(run_seeds), name=CACHE_NAME, parse=TrainResult.from_dict)
+        out.update(zip(keys, grid, strict=True))
+    return {k: out[k] for k in runs}
 
 
 def method_labels() -> dict[str, str]:
@@ -358,42 +421,121 @@ def saturation_over_training(results: list[TrainResult], sigma: float = math.sqr
     return {"episode": eps, "outside_mass": mass, "invisible_score": noise}
 
 
-def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
-    """One row per method: test reward, mean |F|, work and power of the final policy (mean, std, n).
+def seed_metrics(r: TrainResult) -> dict[str, float]:
+    """What one run of the study measured (a row of ``03_bounding_seeds`` without its arm and seed).
 
-    The test reward also as median, IQM with its 95 % bootstrap interval and every seed
-    (``helpers.stats.summary_columns``): the seeds of a method often split into some that learn and some that
-    do not, which mean +- std hides.
+    ``test reward``: the course's test (steps survived, the mean of the deterministic episodes);
+    ``stochastic test reward``: the same starts, the policy sampling; the final policy's forces in the
+    deterministic test: ``mean abs(F) in test (N)`` (a mean over the episodes of each episode's mean),
+    ``work per test episode (J)``, ``mean power in test (W)`` (all the work over all the test time) and
+    ``largest test force (N)``; of training: ``training steps``, ``clipped share of training steps`` (the steps
+    the env clipped over all the training steps, not a mean of per-episode shares), ``largest request in training
+    (N)`` (over every training step) and ``sigma at the end of training (N)`` (NaN for the Beta, which has none).
     """
-    labels = {a.key: (a.label, a.group) for a in ARMS}
-    tau = 0.02
+    x = r.extras
+    lengths = np.asarray(r.lengths, dtype=np.float64)
+    clipped = np.round(np.asarray(x["clip_fraction"], dtype=np.float64) * lengths)  # steps clipped, per episode
+    return {
+        "test reward": r.test_return,
+        "stochastic test reward": r.stochastic_test_return,
+        "mean abs(F) in test (N)": float(np.mean(x["test_mean_abs_force"])),
+        "work per test episode (J)": float(np.mean(x["test_work"])),
+        "mean power in test (W)": float(np.sum(x["test_work"]) / (np.sum(r.test_returns) * TAU)),
+        "largest test force (N)": float(np.max(x["test_max_abs_force"])),
+        "training steps": int(lengths.sum()),
+        "clipped share of training steps": float(clipped.sum() / lengths.sum()),
+        "largest request in training (N)": float(np.max(x["training_largest_request"])),
+        "sigma at the end of training (N)": math.nan if x["final_sigma"] is None else float(x["final_sigma"]),
+    }
+
+
+def seed_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
+    """The long table ``03_bounding_seeds``: one row per arm and run seed, ``arm`` (the label, as in
+    ``03_bounding``'s ``method``), ``seed``, then ``seed_metrics``; the arms in the order of ``results``."""
+    labels = method_labels()
+    return [{"arm": labels.get(key, key), "seed": int(r.extras["seed"]), **seed_metrics(r)}
+            for key, runs in results.items() for r in runs]
+
+
+def _spread(values: list[float]) -> tuple[float, float, float]:
+    """Median, smallest and largest of the finite values (NaN, NaN, NaN when there are none: the Beta's sigma)."""
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return math.nan, math.nan, math.nan
+    return float(np.median(v)), float(v.min()), float(v.max())
+
+
+def summary_rows(results: dict[str, list[TrainResult]]) -> list[dict[str, Any]]:
+    """The table ``03_bounding``: one row per arm, from its seeds' ``seed_metrics`` (every seed: ``seed_rows``).
+
+    The test reward as the median with the distribution-free order-statistic interval and its exact coverage
+    (``helpers.stats.median_ci``: [min, max] at 5 seeds covers 93.75 %), the seeds at the 500 ceiling with a
+    Clopper-Pearson interval of their share (``helpers.stats.share_ci``), and the mean and standard deviation;
+    the stochastic test's median and mean; the forces of the test as mean and standard deviation over the seeds;
+    the clipped share of all training steps (every seed's steps pooled), the largest request in training and
+    sigma at the end as median, smallest and largest over the seeds. No bootstrap: at 5 seeds it does not cover.
+    """
+    groups = {a.key: a.group for a in ARMS}
+    labels = method_labels()
     rows = []
     for name, runs in results.items():
-        test = [r.test_return for r in runs]
-        force = [float(np.mean(r.extras["test_mean_abs_force"])) for r in runs]
-        work = [float(np.mean(r.extras["test_work"])) for r in runs]
-        power = [float(np.sum(r.extras["test_work"]) / (np.sum(r.test_returns) * tau)) for r in runs]
-        clip = [float(np.mean(r.extras["clip_fraction"])) for r in runs]
-        peak_req = [max(float(np.max(np.abs(sn["requested"]))) for sn in r.extras["snapshots"])
-                    if r.extras["snapshots"] else math.nan for r in runs]
-        peak_test = [float(np.max(r.extras["test_max_abs_force"])) for r in runs]
-        sigma = [math.nan if r.extras["final_sigma"] is None else r.extras["final_sigma"] for r in runs]
-        (tm, ts), (fm, fs), (wm, ws), (pm, ps) = (mean_and_spread(v) for v in (test, force, work, power))
+        m = [seed_metrics(r) for r in runs]
+
+        def col(metric: str, m: list[dict[str, float]] = m) -> list[float]:
+            return [x[metric] for x in m]
+
+        test = col("test reward")
+        n, at_max = len(test), int(np.sum(np.asarray(test) >= MAX_EPISODE_STEPS))
+        lo, hi, coverage = median_ci(test)
+        share_lo, share_hi = share_ci(at_max, n)
+        (tm, ts), (fm, fs), (wm, ws), (pm, ps) = (mean_and_spread(col(k)) for k in (
+            "test reward", "mean abs(F) in test (N)", "work per test episode (J)", "mean power in test (W)"))
+        clipped = sum(c * t for c, t in zip(col("clipped share of training steps"), col("training steps"), strict=True))
+        req, req_lo, req_hi = _spread(col("largest request in training (N)"))
+        sig, sig_lo, sig_hi = _spread(col("sigma at the end of training (N)"))
         rows.append({
-            "method": labels.get(name, (name, ""))[0],
-            "group": labels.get(name, (name, ""))[1],
+            "method": labels.get(name, name), "group": groups.get(name, ""), "n seeds": n,
+            "test reward median": float(np.median(test)), "median CI low": lo, "median CI high": hi,
+            "median CI coverage": coverage,
+            f"seeds at {MAX_EPISODE_STEPS}": at_max, f"share at {MAX_EPISODE_STEPS} CI low": share_lo,
+            f"share at {MAX_EPISODE_STEPS} CI high": share_hi,
             "test reward": tm, "test reward std": ts,
-            **summary_columns(test),
+            "stochastic test reward median": float(np.median(col("stochastic test reward"))),
+            "stochastic test reward": float(np.mean(col("stochastic test reward"))),
             "mean abs(F) (N)": fm, "mean abs(F) std": fs,
             "work per episode (J)": wm, "work std": ws,
             "mean power (W)": pm, "power std": ps,
-            "clipped steps in training": float(np.mean(clip)),
-            "largest request in training (N)": float(np.mean(peak_req)),  # mean over seeds of each max
-            "largest test force (N)": float(np.mean(peak_test)),
-            "sigma at the end of training (N)": float(np.mean(sigma)),  # the Gaussian's; NaN for the Beta
-            "n seeds": len(runs),
+            "clipped share of training steps": clipped / sum(col("training steps")),
+            "largest request in training, median (N)": req, "largest request in training, smallest (N)": req_lo,
+            "largest request in training, largest (N)": req_hi,
+            "largest test force (N)": float(np.max(col("largest test force (N)"))),
+            "sigma at the end, median (N)": sig, "sigma at the end, smallest (N)": sig_lo,
+            "sigma at the end, largest (N)": sig_hi,
         })
     return rows
+
+
+def pivot_seeds(rows: list[dict[str, Any]], metric: str) -> list[dict[str, Any]]:
+    """``seed_rows``' (or the committed ``03_bounding_seeds``') ``metric`` as one row per arm and one column per run
+    seed (``seed 0``, ``seed 1``, ...; empty where the arm did not run that seed), to read seed by seed."""
+    if rows and metric not in rows[0]:
+        raise KeyError(f"the per-seed rows have no column {metric!r}; they have {list(rows[0])}")
+    seeds_seen = sorted({int(r["seed"]) for r in rows})
+    table: dict[str, dict[str, Any]] = {}
+    for r in rows:
+        table.setdefault(r["arm"], {"arm": r["arm"], **{f"seed {s}": "" for s in seeds_seen}})
+        value = r[metric]
+        table[r["arm"]][f"seed {int(r['seed'])}"] = float(value) if value not in ("", None) else ""
+    return list(table.values())
+
+
+def full_run_seeds(metric: str = "test reward", floatfmt: str = ".0f") -> Markdown:
+    """The committed full run's ``03_bounding_seeds``: ``metric`` arm by run seed (``pivot_seeds``), labelled."""
+    rows = pivot_seeds(plotting.read_full_run("03_bounding_seeds"), metric)
+    caption = (f"**The committed full run** (`figures/03_bounding_seeds.csv`, made by `python -m helpers.report`): "
+               f"{metric}, arm by run seed:\n\n")
+    return Markdown(caption + plotting.markdown_table(rows, floatfmt))
 
 
 def fast_vs_full_notes(rows: list[dict[str, Any]]) -> list[Markdown]:
@@ -491,16 +633,16 @@ def plot_learning_curves(results: dict[str, list[TrainResult]],
             ax.set(ylim=plotting.RETURN_YLIM, xlim=(1, n))
             ax.tick_params(labelsize=8)
             if j == 0:
-                ax.set_ylabel(f"{textwrap.fill(title, 28)}\n\nsteps survived", fontsize=8.5)
+                ax.set_ylabel(f"{textwrap.fill(title, 28)}\n({len(results[name])} seeds)\n\nsteps survived",
+                              fontsize=8.5)
         for ax in axs[len(row):]:
             fig.delaxes(ax)
     for c in range(n_cols):  # the lowest panel of each column carries the x axis
         lowest = axes[max(i for i, row in enumerate(rows) if c < len(row)), c]
         lowest.set_xlabel("training episode", fontsize=8.5)
         lowest.xaxis.set_tick_params(labelbottom=True)
-    n_seeds = len(next(iter(results.values())))
-    fig.suptitle(f"Steps survived per episode ({window}-episode running mean): each of the {n_seeds} seeds thin, "
-                 "the median bold, the band from the 25th to the 75th percentile", fontsize=9.5)
+    fig.suptitle(f"Steps survived per episode ({window}-episode running mean): each seed thin (the seeds of a row "
+                 "beside its title), the median bold, the band from the 25th to the 75th percentile", fontsize=9.5)
     fig.tight_layout()
     return fig
 
@@ -595,7 +737,8 @@ class OwnBudget:
     """The budget of the student's own penalty experiment (``own_experiment``)."""
 
     seeds: tuple[int, ...]
-    """Run seeds no comparison of the study uses (it runs seeds 0-4), so the experiment is a fresh sample."""
+    """Run seeds no arm of the study uses (it runs seeds 0-19 at 1 N, 0-4 otherwise), so the experiment is a fresh
+    sample."""
     episodes: int
     """Training episodes per run."""
     test_episodes: int
@@ -604,7 +747,7 @@ class OwnBudget:
 
 def own_budget() -> OwnBudget:
     """This mode's budget of the own experiment: two arms on a few fresh seeds, trained within a minute in fast mode."""
-    return budget(fast=OwnBudget((5, 6, 7), 300, 10), full=OwnBudget((5, 6, 7, 8, 9), 1000, 100))
+    return budget(fast=OwnBudget((20, 21, 22), 300, 10), full=OwnBudget((20, 21, 22, 23, 24), 1000, 100))
 
 
 OWN_REFERENCE = f"{arm('clip_10N').label} (no penalty)"
@@ -682,6 +825,10 @@ def table_bounding() -> list[dict[str, Any]]:
     return summary_rows(study())
 
 
+def table_bounding_seeds() -> list[dict[str, Any]]:
+    return seed_rows(study())
+
+
 FIGURES: dict[str, Callable[[], Figure]] = {
     "03_requested_vs_applied": figure_requested_vs_applied,
     "03_bounding_methods": figure_bounding_methods,
@@ -691,5 +838,6 @@ FIGURES: dict[str, Callable[[], Figure]] = {
 """The report's figures of this notebook: name -> function drawing it."""
 TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "03_bounding": table_bounding,
+    "03_bounding_seeds": table_bounding_seeds,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
