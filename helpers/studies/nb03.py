@@ -260,7 +260,7 @@ def seeds() -> list[int]:
     return list(default_budget().seeds)
 
 
-def seeds_1N() -> list[int]:  # noqa: N802 (the bound's name)
+def seeds_1N() -> list[int]:
     """The run seeds of the arms under the 1 N bound."""
     return list(default_budget().seeds_1N)
 
@@ -331,7 +331,9 @@ def run_bounds(spec: BoundsRun, seed: int) -> TrainResult:
         raise RuntimeError(f"the request log saw {len(peaks)} training episodes, the trainer ran {len(result.lengths)}")
     policy = trained[0]
     test = evaluate_forces(policy, probe_env, spec.test_episodes, seed)
-    sampled = evaluate(probe_env, policy, spec.test_episodes, seed, deterministic=False) if spec.stochastic_test else []
+    sampled: list[float] = []
+    if spec.stochastic_test:  # the same starts, the policy sampling as in training (its own generator)
+        sampled = evaluate(probe_env, policy, spec.test_episodes, seed, deterministic=False).tolist()
     probe_env.close()
     sigma = float(policy.log_sigma.detach().exp()) if isinstance(policy, GaussianPolicy) else None
     extras = {**result.extras, "seed": int(seed), "snapshots": snapshots, "training_largest_request": peaks,
