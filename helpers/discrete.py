@@ -17,15 +17,18 @@ Epsilon-greedy behaviour over the same preferences::
 
 is piecewise constant in theta: its gradient is zero wherever the argmax does
 not change (almost everywhere), so ``-w log b`` gives no learning signal.
-``EpsilonGreedyPolicy`` therefore acts with ``b`` but trains the softmax ``pi``
-with per-step importance weights ``rho_t = pi(a_t|s_t) / b(a_t|s_t)``
-(``correction="importance"``, held constant in the gradient), or with
-``rho_t = 1`` (``correction="none"``, which ignores the mismatch and is biased:
-``E_b[grad log pi] != 0``). The per-step weight corrects the choice of a_t only,
-not the later actions of the return nor the distribution of states (the usual
-off-policy policy-gradient approximation, Degris, White & Sutton 2012); the
-full correction, the product of all ratios of the episode, is unbiased but its
-variance explodes over hundreds of steps (notebook 04 measures it).
+``EpsilonGreedyPolicy`` therefore acts with ``b`` but trains the softmax ``pi``.
+Its ``importance_weights`` are the per-step ratios ``rho_t = pi(a_t|s_t) /
+b(a_t|s_t)``, and ``importance_weighted_loss`` is REINFORCE's loss with them,
+-(1/T) sum_t rho_t w_t log pi(A_t|S_t), rho held constant in the gradient
+(notebook 04's trainer, ``helpers.studies.nb04.train_off_policy``). Without
+them (``helpers.reinforce.train`` as it is) the update ignores the mismatch and
+is biased: ``E_b[grad log pi] != 0``. The per-step weight corrects the choice of
+a_t only, not the later actions of the return nor the distribution of states
+(the usual off-policy policy-gradient approximation, Degris, White & Sutton
+2012); the full correction, the product of all ratios of the episode, is
+unbiased but its variance explodes over hundreds of steps (notebook 04
+measures it).
 
 Shapes, one episode of T steps: ``obs (T, n)``, ``z (T, 2)`` = (action index,
 b(a|s) at sampling time; the softmax stores pi(a|s)), ``log_prob (T,)``.
@@ -40,8 +43,6 @@ import torch
 from torch import nn
 
 from helpers.policies import NumpyMLP, Policy, mlp
-
-CORRECTIONS = ("importance", "none")
 
 
 # ------------------------------------------------------------ numpy reference maths
@@ -157,10 +158,10 @@ class SoftmaxPolicy(Policy):
 
 
 class EpsilonGreedyPolicy(SoftmaxPolicy):
-    """Acts epsilon-greedily on h; trains the softmax with ``correction`` (module docstring).
+    """Acts epsilon-greedily on h and trains the softmax over the same h (module docstring).
 
-    ``z`` stores (a, b(a|s)); ``importance_weights`` gives rho_t = pi(a_t|s_t) /
-    b(a_t|s_t) (or ones), which the trainer multiplies into the weights w_t.
+    ``z`` stores (a, b(a|s)); ``importance_weights`` gives rho_t = pi(a_t|s_t) / b(a_t|s_t), which
+    ``importance_weighted_loss`` multiplies into the weights w_t.
     """
 
     def __init__(
@@ -171,15 +172,11 @@ class EpsilonGreedyPolicy(SoftmaxPolicy):
         temperature: float = 1.0,
         init: str = "default",
         epsilon: float = 0.1,
-        correction: str = "importance",
     ) -> None:
         if not 0.0 < epsilon <= 1.0:
             raise ValueError(f"epsilon must be in (0, 1] (eps = 0 never explores and rho is undefined), got {epsilon}")
-        if correction not in CORRECTIONS:
-            raise ValueError(f"correction must be one of {CORRECTIONS}, got {correction!r}")
         super().__init__(n_obs, n_actions, hidden, temperature, init)
         self.epsilon = float(epsilon)
-        self.correction = correction
 
     def sample(self, obs: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, int]:
         h = self.preferences(obs)
@@ -189,11 +186,15 @@ class EpsilonGreedyPolicy(SoftmaxPolicy):
         return np.array([a, b]), a
 
     def importance_weights(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-        """rho_t = pi(a_t|s_t) / b(a_t|s_t), shape ``(T,)``, no gradient (ones if correction='none')."""
-        if self.correction == "none":
-            return torch.ones(len(z))
+        """rho_t = pi(a_t|s_t) / b(a_t|s_t), shape ``(T,)``, no gradient."""
         with torch.no_grad():
             return self.log_prob(obs, z).exp() / z[:, 1]
+
+    def greedy_steps(self, z: torch.Tensor) -> torch.Tensor:
+        """Which steps took the greedy action, shape ``(T,)`` (bool): those whose b(a_t|s_t) is the greedy action's
+        1 - eps + eps/|A| rather than eps/|A| (an exploratory draw that picks the greedy action counts as greedy;
+        at eps = 1 no step is greedy)."""
+        return z[:, 1] > self.epsilon / self.n_actions + (1.0 - self.epsilon) / 2
 
     def behaviour_entropy(self) -> float:
         """H(b(.|s)) without ties: -(1-eps+eps/|A|) log(...) - (|A|-1) eps/|A| log(eps/|A|)."""
@@ -202,14 +203,37 @@ class EpsilonGreedyPolicy(SoftmaxPolicy):
         return -(top * math.log(top) + (n - 1) * rest * math.log(rest))
 
     def diagnostics(self, obs: torch.Tensor, z: torch.Tensor) -> dict[str, float]:
-        """Entropy of the acting distribution b, of the softmax pi it trains, and the mean rho."""
+        """Per episode: the entropy of the acting distribution b and of the softmax pi it trains; of the per-step
+        weights rho_t, their mean, their effective share of the episode's steps ``rho_ess_share`` =
+        (sum rho)^2 / (T sum rho^2) (1: every step counts alike; 1/T: one step carries the update) and the share of
+        their sum on the exploratory steps, ``exploratory_rho_share`` (``greedy_steps``)."""
+        rho = self.importance_weights(obs, z).double()
+        explore = ~self.greedy_steps(z)
         with torch.no_grad():
-            rho = self.log_prob(obs, z).exp() / z[:, 1]
             return {
                 "entropy": self.behaviour_entropy(),
                 "softmax_entropy": float(self.entropy(obs).mean()),
                 "mean_rho": float(rho.mean()),
+                "rho_ess_share": float(rho.sum() ** 2 / (len(rho) * (rho**2).sum())),
+                "exploratory_rho_share": float(rho[explore].sum() / rho.sum()),
             }
+
+
+def importance_weighted_loss(log_probs: torch.Tensor, weights: torch.Tensor | np.ndarray,
+                             rho: torch.Tensor | np.ndarray) -> torch.Tensor:
+    """REINFORCE's loss on another policy's actions, -(1/T) sum_t rho_t w_t log pi(A_t|S_t), a 0-d tensor.
+
+    ``log_probs (T,)`` = log pi(A_t|S_t) carries the gradient; ``weights (T,)``, the w_t of
+    ``helpers.reinforce.episode_weights``, and ``rho (T,)``, the importance weights pi(A_t|S_t) / b(A_t|S_t) of
+    the behaviour b that chose the actions (``EpsilonGreedyPolicy.importance_weights``), are constants. With rho = 1
+    it is ``helpers.reinforce.reinforce_loss``: the update that ignores the mismatch.
+    """
+    w = torch.as_tensor(weights, dtype=log_probs.dtype).detach()
+    r = torch.as_tensor(rho, dtype=log_probs.dtype).detach()
+    if log_probs.ndim != 1 or w.shape != log_probs.shape or r.shape != log_probs.shape:
+        raise ValueError(f"log_probs {tuple(log_probs.shape)}, weights {tuple(w.shape)} and rho {tuple(r.shape)} "
+                         "must all have shape (T,)")
+    return -(log_probs * (w * r)).mean()
 
 
 def egreedy_log_prob(h: torch.Tensor, actions: torch.Tensor, epsilon: float) -> torch.Tensor:

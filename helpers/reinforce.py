@@ -29,12 +29,17 @@ one Adam step (eq. 3), then ``record_episode`` keeps what the figures need.
 The episode is collected with the policy's numpy copy (no autograd graph per
 step) and the log-probabilities of all T steps are computed in one batch:
 ``obs (T, n)``, ``z (T, d)``, ``log_prob (T,)``, ``w (T,)``.
+
+The update is on-policy: the actions are pi_theta's own. (Notebook 04's
+epsilon-greedy behaviour, which acts with another distribution than the one it
+trains, has its importance-weighted update in ``helpers.studies.nb04``.)
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from functools import partial
 from typing import Any
@@ -146,7 +151,6 @@ def reinforce_loss(
     baseline: str,
     b: float = 20.0,
     values: torch.Tensor | np.ndarray | None = None,
-    rho: torch.Tensor | np.ndarray | None = None,
 ) -> torch.Tensor:
     """REINFORCE's loss for one episode, -(1/T) sum_t w_t log pi(A_t|S_t), a 0-d tensor (the course's mean).
 
@@ -154,10 +158,7 @@ def reinforce_loss(
     G_t; w_t = ``episode_weights(G, baseline, b, values)`` is a constant: the
     values ``V(S_t) (T,)`` of the 'value' baseline are detached, so this loss
     moves only the policy (the critic has its own loss, (G_t - V(S_t))^2).
-    ``rho (T,)``, if given, are the importance weights pi(A_t|S_t) / b(A_t|S_t)
-    of a policy that acted with another behaviour b (``Policy.importance_weights``),
-    held constant too: w_t <- rho_t w_t. The reference of notebook 02's exercise,
-    and the loss of ``train``.
+    The reference of notebook 02's exercise, and the loss of ``train``.
     """
     def plain(x: torch.Tensor | np.ndarray) -> np.ndarray:
         return np.asarray(x.detach().cpu().numpy() if isinstance(x, torch.Tensor) else x, dtype=np.float64)
@@ -167,11 +168,6 @@ def reinforce_loss(
         raise ValueError(f"log_probs {tuple(log_probs.shape)} and returns {G.shape} must both have shape (T,)")
     w = torch.as_tensor(episode_weights(G, baseline, b, None if values is None else plain(values)),
                         dtype=log_probs.dtype)
-    if rho is not None:  # off-policy behaviour (e.g. epsilon-greedy): w_t <- rho_t w_t
-        rho = torch.as_tensor(rho, dtype=log_probs.dtype).detach()
-        if rho.shape != G.shape:
-            raise ValueError(f"rho {tuple(rho.shape)} must have the shape of the returns {G.shape}, (T,)")
-        w = w * rho
     return -(log_probs * w).mean()
 
 
@@ -218,11 +214,10 @@ def grad_norm(module: nn.Module) -> float:
 
 
 def record_episode(log: dict[str, list[float]], rewards: list[float], infos: list[dict[str, Any]], norm: float,
-           diagnostics: dict[str, float]) -> dict[str, float]:
+                   diagnostics: dict[str, float]) -> None:
     """Append one episode to ``train``'s ``log``: its return, length and gradient norm, the requested and applied
-    forces of the continuous env (its ``info``), the policy's ``diagnostics``; the summary ``on_episode`` gets."""
-    ret = float(np.sum(rewards))
-    log["returns"].append(ret)
+    forces of the continuous env (its ``info``), and the policy's ``diagnostics``."""
+    log["returns"].append(float(np.sum(rewards)))
     log["lengths"].append(len(rewards))
     log["grad_norms"].append(norm)
     forced = [info for info in infos if "force" in info]
@@ -234,11 +229,28 @@ def record_episode(log: dict[str, list[float]], rewards: list[float], infos: lis
         log["clip_fraction"].append(float(np.mean(req != app)))
     for key, val in diagnostics.items():
         log.setdefault(key, []).append(val)
-    return {"return": ret, "length": len(rewards), "grad_norm": norm}
+
+
+class Stopwatch:
+    """Training seconds: a clock that runs from its creation and stops while ``paused()`` (an ``on_update`` hook's
+    evaluation is no training)."""
+
+    def __init__(self) -> None:
+        self._t0, self._paused = time.perf_counter(), 0.0
+
+    @contextmanager
+    def paused(self) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self._paused += time.perf_counter() - t0
+
+    def seconds(self) -> float:
+        return time.perf_counter() - self._t0 - self._paused
 
 
 def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
-          on_episode: Callable[[int, dict[str, float]], None] | None = None,
           on_update: Callable[[int, Policy], None] | None = None) -> TrainResult:
     """Train REINFORCE with ``config`` from ``seed``; a ``helpers.results.TrainResult``.
 
@@ -248,21 +260,20 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     policy gradient before the step), ``mean_abs_requested_force`` /
     ``mean_abs_applied_force`` and ``clip_fraction`` (continuous env only, else
     empty), and whatever the policy's ``diagnostics(obs, z)`` reports (e.g.
-    ``entropy``). A policy whose ``importance_weights(obs, z)`` are not None
-    (off-policy behaviour) has them multiplied into w_t. After training:
-    ``test_returns`` (``test_episodes`` deterministic episodes), ``steps``,
-    ``seconds`` (training); no ``evaluations``. Same seed, same machine: the
-    same numbers. ``seed`` (0-99) seeds torch, numpy and the action space; the
-    env's seeds come from ``helpers.seeds`` (training: the seed itself; test:
-    ``helpers.seeds.test(seed, i)``).
+    ``entropy``). After training: ``test_returns`` (``test_episodes``
+    deterministic episodes) and ``stochastic_test_returns`` (the same starts,
+    actions sampled), ``steps``, ``seconds`` (training); no ``evaluations``.
+    Same seed, same machine: the same numbers. ``seed`` (0-99) seeds torch,
+    numpy and the action space; the env's seeds come from ``helpers.seeds``
+    (training: the seed itself; test: ``helpers.seeds.test(seed, i)``).
     With ``config.total_steps`` set, the loop ends after the
     episode during which the env-step count reaches it (``steps`` is then
     ``total_steps`` plus the rest of that episode).
 
     ``on_update(steps, policy)``, if given, is called after every update with
     the env steps taken so far and the updated policy (e.g. to evaluate it
-    during training); the time spent in it is left out of ``seconds``
-    and it must not draw from the training's random streams.
+    during training); the clock is paused meanwhile (its time is not in
+    ``seconds``), and it must not draw from the training's random streams.
     """
     torch.set_num_threads(1)
     torch.manual_seed(seed)
@@ -279,8 +290,7 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
         value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
 
     log: dict[str, list[float]] = {key: [] for key in RECORDS}
-    t0 = time.perf_counter()
-    hook_seconds, steps = 0.0, 0
+    clock, steps = Stopwatch(), 0
     for episode in tqdm(range(config.episodes), disable=not progress, desc=f"REINFORCE {config.baseline}"):
         obs, _ = env.reset(seed=seeds.training(seed)) if episode == 0 else env.reset()
         states, zs, rewards, infos = collect_episode(env, policy, obs, rng)  # one episode with the current policy
@@ -290,26 +300,23 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
         values = None
         if value is not None and value_opt is not None:  # (d): one step of the critic; V_w(S_t) from before it
             values = value_step(value, value_opt, states_t, G)  # (T,)
-        loss = reinforce_loss(policy.log_prob(states_t, zs_t), G, config.baseline,
-                              config.baseline_value, values, policy.importance_weights(states_t, zs_t))  # eq. (2)
+        loss = reinforce_loss(policy.log_prob(states_t, zs_t), G, config.baseline, config.baseline_value,
+                              values)  # eq. (2)
         diagnostics = policy.diagnostics(states_t, zs_t)  # of the policy that acted, before its step
         opt.zero_grad()
         loss.backward()
         norm = grad_norm(policy)  # of the gradient of eq. (2), before the step
         opt.step()  # eq. (3), with Adam
         policy.sync()  # the numpy copy the policy acts with
-        summary = record_episode(log, rewards, infos, norm, diagnostics)
+        record_episode(log, rewards, infos, norm, diagnostics)
 
-        if on_episode is not None:
-            on_episode(episode, summary)
         steps += len(rewards)
         if on_update is not None:
-            h0 = time.perf_counter()
-            on_update(steps, policy)
-            hook_seconds += time.perf_counter() - h0
+            with clock.paused():
+                on_update(steps, policy)
         if config.finished(episode + 1, steps):
             break  # the last episode, or the env-step budget reached at the end of this one
-    train_seconds = time.perf_counter() - t0 - hook_seconds
+    train_seconds = clock.seconds()
     env.close()
 
     make = partial(make_env, config.env_id, config.env_kwargs, config.wrappers)

@@ -106,8 +106,55 @@ def test_egreedy_behaviour_frequencies_and_weights():
     score = np.eye(2) - pi
     np.testing.assert_allclose((b[:, None] * (pi / b)[:, None] * score).sum(0), 0.0, atol=1e-12)
     assert np.abs((b[:, None] * score).sum(0)).max() > 0.1  # without them: biased towards the greedy action
-    nocorr = EpsilonGreedyPolicy(epsilon=0.2, correction="none")
-    torch.testing.assert_close(nocorr.importance_weights(obs, z), torch.ones(50))
+    greedy = p.greedy_steps(z)
+    np.testing.assert_array_equal(greedy.numpy(), z[:, 0].numpy() == 0)  # action 0 is the greedy one here
+    d = p.diagnostics(obs, z)
+    r = rho.double().numpy()
+    assert d["rho_ess_share"] == pytest.approx(r.sum() ** 2 / (50 * (r**2).sum()))
+    assert d["exploratory_rho_share"] == pytest.approx(r[~greedy.numpy()].sum() / r.sum())
+    assert d["mean_rho"] == pytest.approx(r.mean(), rel=1e-6)
+
+
+def test_rho_diagnostics_at_their_limits():
+    """Equal weights use every step (ESS share 1); one rare exploratory step carries the update (share near 1/T, its
+    weight up to pi / (eps/|A|)); at eps = 1 every step is exploratory."""
+    obs = torch.zeros(4, 4)
+    p = EpsilonGreedyPolicy(epsilon=0.2)
+    same = torch.tensor([[0.0, 0.9]] * 4)  # four greedy steps in one state: b = 1 - eps + eps/2
+    d = p.diagnostics(obs, same)
+    assert d["rho_ess_share"] == pytest.approx(1.0) and d["exploratory_rho_share"] == 0.0
+    rare = EpsilonGreedyPolicy(epsilon=0.01)
+    z = torch.tensor([[0.0, 0.995], [0.0, 0.995], [0.0, 0.995], [1.0, 0.005]])  # one exploratory step of four
+    d = rare.diagnostics(obs, z)
+    assert d["rho_ess_share"] < 0.3 and d["exploratory_rho_share"] > 0.95
+    uniform = EpsilonGreedyPolicy(epsilon=1.0)
+    z = torch.tensor([[0.0, 0.5], [1.0, 0.5], [0.0, 0.5]])
+    assert not uniform.greedy_steps(z).any() and uniform.diagnostics(obs[:3], z)["exploratory_rho_share"] == 1.0
+
+
+def test_importance_weighted_loss_is_the_formula_and_reinforce_loss_at_rho_one():
+    """-(1/T) sum_t rho_t w_t log pi_t; the weights and rho are constants; rho = 1 gives reinforce_loss."""
+    from helpers.reinforce import episode_weights, reinforce_loss
+    from helpers.returns import discounted_returns
+
+    torch.manual_seed(3)
+    G = discounted_returns(np.ones(30), 0.98)
+    w = episode_weights(G, "normalised")
+    rho = torch.rand(30) * 4
+    lp = torch.randn(30, requires_grad=True)
+    got = D.importance_weighted_loss(lp, w, rho)
+    (grad,) = torch.autograd.grad(got, lp)
+    w32 = torch.as_tensor(w, dtype=torch.float32)
+    torch.testing.assert_close(got, -(lp * w32 * rho).mean())
+    torch.testing.assert_close(grad, -(w32 * rho) / 30)
+    torch.testing.assert_close(D.importance_weighted_loss(lp, w, torch.ones(30)), reinforce_loss(lp, G, "normalised"))
+    rho_grad = rho.clone().requires_grad_()
+    D.importance_weighted_loss(torch.randn(30, requires_grad=True), w, rho_grad).backward()
+    assert rho_grad.grad is None
+    with pytest.raises(ValueError, match="shape"):
+        D.importance_weighted_loss(lp, w, torch.ones(29))
+    with pytest.raises(ValueError, match="shape"):
+        D.importance_weighted_loss(lp, w[:29], rho)
 
 
 def test_egreedy_log_prob_has_no_gradient():
@@ -124,8 +171,6 @@ def test_bad_policy_arguments():
         SoftmaxPolicy(n_actions=1)
     with pytest.raises(ValueError, match="epsilon"):
         EpsilonGreedyPolicy(epsilon=0.0)
-    with pytest.raises(ValueError, match="correction"):
-        EpsilonGreedyPolicy(correction="clip")
     with pytest.raises(ValueError, match="epsilon"):
         D.egreedy_probs(np.zeros(2), 1.5)
 
@@ -138,7 +183,7 @@ def test_train_on_cartpole_v1_records_entropy():
     assert r.extras["mean_abs_requested_force"] == []  # CartPole-v1 reports no force
     eg = train(ReinforceConfig(env_id="CartPole-v1", policy="egreedy", policy_kwargs={"epsilon": 0.2},
                                baseline="normalised", episodes=4, test_episodes=1), seed=0)
-    assert {"entropy", "softmax_entropy", "mean_rho"} <= eg.extras.keys()
+    assert {"entropy", "softmax_entropy", "mean_rho", "rho_ess_share", "exploratory_rho_share"} <= eg.extras.keys()
     assert eg.extras["entropy"][0] == pytest.approx(D.bernoulli_entropy(0.9))
 
 
@@ -166,9 +211,11 @@ def test_effective_sample_size_and_episode_weights():
     assert log_w.shape == lengths.shape == (5,) and np.all(lengths >= 1) and np.all(np.isfinite(log_w))
 
 
-def test_short_labels_of_the_methods():
+def test_short_labels_of_the_arms():
     from helpers.studies import nb04
 
     assert nb04.short_label("softmax, T = 1") == "softmax\nT = 1"
     assert nb04.short_label("eps-greedy, eps = 0.2, rho-weighted") == "eps = 0.2\nrho-weighted"
-    assert set(nb04.comparison_labels()) <= set(nb04.methods())
+    assert nb04.short_label("eps-greedy, eps = 0.2, uncorrected") == "eps = 0.2\nuncorrected"
+    with pytest.raises(KeyError, match="no arm"):
+        nb04.short_label("softmax, T = 2")

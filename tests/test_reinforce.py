@@ -125,31 +125,46 @@ def test_policy_defaults_are_on_policy_and_record_nothing():
     eg = EpsilonGreedyPolicy(epsilon=0.5)
     z = torch.tensor([[0.0, 0.75], [1.0, 0.25], [1.0, 0.75]])
     rho = eg.importance_weights(obs, z)
-    assert rho.shape == (3,) and torch.equal(rho, eg.log_prob(obs, z).exp() / z[:, 1])
-    assert eg.diagnostics(obs, z).keys() == {"entropy", "softmax_entropy", "mean_rho"}
+    assert rho.shape == (3,)
+    torch.testing.assert_close(rho, eg.log_prob(obs, z).exp() / z[:, 1])
+    assert eg.diagnostics(obs, z).keys() == {"entropy", "softmax_entropy", "mean_rho", "rho_ess_share",
+                                             "exploratory_rho_share"}
 
 
-def test_reinforce_loss_with_rho_is_the_inline_formula_bit_for_bit():
-    """w_t <- rho_t w_t in float32, as train computed it inline before: -(log_prob * (w * rho)).mean()."""
+def test_reinforce_loss_is_the_formula_of_each_baseline():
+    """-(1/T) sum_t w_t log pi_t with w_t = episode_weights(G, baseline, b, V), a constant: value and gradient."""
     torch.manual_seed(6)
     G = discounted_returns(np.ones(40), 0.98)
     v = torch.randn(40) + 20
-    rho = torch.rand(40) * 3
     for baseline in ("none", "constant", "normalised", "value", "centred", "scaled", "constant_scaled"):
         values = v.numpy().astype(np.float64) if baseline == "value" else None
         w = torch.as_tensor(episode_weights(G, baseline, 7.0, values), dtype=torch.float32)
-        for r in (None, rho, torch.ones(40)):
-            lp = torch.randn(40, requires_grad=True)
-            want = -(lp * (w if r is None else w * r)).mean()
-            (want_grad,) = torch.autograd.grad(want, lp)
-            got = reinforce_loss(lp, G, baseline, 7.0, v, r)
-            (got_grad,) = torch.autograd.grad(got, lp)
-            assert got.item() == want.item() and torch.equal(got_grad, want_grad), (baseline, r is None)
-    rho_grad = rho.clone().requires_grad_()
-    reinforce_loss(torch.randn(40, requires_grad=True), G, "none", rho=rho_grad).backward()
-    assert rho_grad.grad is None  # rho is a constant of the loss, as w is
-    with pytest.raises(ValueError, match="rho"):
-        reinforce_loss(torch.zeros(40), G, "none", rho=torch.ones(39))
+        lp = torch.randn(40, requires_grad=True)
+        got = reinforce_loss(lp, G, baseline, 7.0, v)
+        (got_grad,) = torch.autograd.grad(got, lp)
+        torch.testing.assert_close(got, -(lp * w).mean())
+        torch.testing.assert_close(got_grad, -w / 40)
+    v_grad = v.clone().requires_grad_()
+    reinforce_loss(torch.randn(40, requires_grad=True), G, "value", values=v_grad).backward()
+    assert v_grad.grad is None  # the critic's values are a constant of the policy's loss
+    with pytest.raises(ValueError, match="shape"):
+        reinforce_loss(torch.zeros(39), G, "none")
+
+
+def test_stopwatch_leaves_out_the_time_spent_paused(monkeypatch):
+    """train's clock: what runs inside ``paused()`` (an on_update hook) is not training time (a fake clock)."""
+    now = [100.0]
+    monkeypatch.setattr(R.time, "perf_counter", lambda: now[0])
+    clock = R.Stopwatch()
+    now[0] += 2.0
+    with clock.paused():
+        now[0] += 5.0
+    now[0] += 1.0
+    assert clock.seconds() == pytest.approx(3.0)
+    with pytest.raises(RuntimeError), clock.paused():  # a hook that fails is still left out
+        now[0] += 4.0
+        raise RuntimeError
+    assert clock.seconds() == pytest.approx(3.0)
 
 
 def _box(config: ReinforceConfig, seed: int, episodes: int) -> tuple[list[float], list[float]]:
@@ -182,8 +197,7 @@ def _box(config: ReinforceConfig, seed: int, episodes: int) -> tuple[list[float]
             value_opt.zero_grad()
             value_loss.backward()
             value_opt.step()
-        rho = policy.importance_weights(states_t, zs_t)
-        loss = reinforce_loss(policy.log_prob(states_t, zs_t), G, config.baseline, config.baseline_value, values, rho)
+        loss = reinforce_loss(policy.log_prob(states_t, zs_t), G, config.baseline, config.baseline_value, values)
         opt.zero_grad()
         loss.backward()
         norms.append(float(torch.sqrt(sum((p.grad**2).sum() for p in policy.parameters()))))  # the plain formula
@@ -196,10 +210,11 @@ def _box(config: ReinforceConfig, seed: int, episodes: int) -> tuple[list[float]
 @pytest.mark.parametrize("config", [
     ReinforceConfig(baseline="value", wrappers=(("action_penalty", {"coef": 0.05, "kind": "power"}),)),
     ReinforceConfig(baseline="normalised", env_id="CartPole-v1", policy="egreedy", policy_kwargs={"epsilon": 0.3}),
-], ids=["gaussian-value-penalty", "egreedy-importance"])
-def test_train_is_the_box_with_reinforce_loss_bit_for_bit(config):
-    """train's returns are those of the plain loop through reinforce_loss (rho included), its gradient norms the
-    plain formula's (to float32 rounding: the norm's additions may come in another order)."""
+], ids=["gaussian-value-penalty", "egreedy-behaviour"])
+def test_train_is_the_box_with_reinforce_loss(config):
+    """train's returns are those of the plain loop through reinforce_loss (an epsilon-greedy behaviour gets the
+    plain, uncorrected update), its gradient norms the plain formula's (to float32 rounding: the norm's additions
+    may come in another order)."""
     r = train(replace(config, episodes=5, test_episodes=0), seed=2)
     returns, norms = _box(config, seed=2, episodes=5)
     assert r.returns == returns

@@ -1,28 +1,32 @@
 """Notebook 04's experiments: softmax over action preferences on CartPole-v1, against epsilon-greedy.
 
-Every run is ``helpers.reinforce.train`` (the same REINFORCE as notebook 02)
-with a discrete policy from ``helpers.discrete``:
+The REINFORCE of notebook 02 with a discrete policy from ``helpers.discrete``:
 
-* the softmax policy at three fixed temperatures T (0.1, 1, 10);
-* epsilon-greedy behaviour over the same preferences, eps in (0.05, 0.2), training
-  the softmax with per-step importance weights rho = pi / b, and eps = 0.2
-  without them (the biased update that ignores the mismatch);
-* the student's own experiment (``own_experiment``): one temperature or epsilon
-  of their choice against the softmax at T = 1 on seeds the study does not use,
-  compared seed by seed (``sign_flip_p``).
+* the softmax policy at three fixed temperatures T (0.1, 1, 10), trained by ``helpers.reinforce.train``;
+* epsilon-greedy behaviour over the same preferences, eps in (0.05, 0.2), training the softmax with per-step
+  importance weights rho = pi / b (``train_off_policy``: train's loop with the loss
+  ``helpers.discrete.importance_weighted_loss``), and eps = 0.2 without them (the biased update that ignores the
+  mismatch: ``helpers.reinforce.train`` itself);
+* the student's own experiment (``own_experiment``): one temperature or epsilon of their choice against the softmax
+  at T = 1 on seeds the study does not use, compared seed by seed (``helpers.stats.paired``).
 
-The course's settings otherwise (Adam, lr 5e-3, gamma 0.98, one update per
-episode, 100 deterministic test episodes with the argmax action); weights w_t
-are the normalised returns (the course's variant (c)); PyTorch's default
-initialisation, so that pi starts near uniform. Budgets: fast 40 episodes x 2
-seeds, full 500 episodes x 5 seeds.
+The arms are the rows of one table, ``ARMS`` (label, short label, groups, job): the orders of the tables, the
+curves of each figure and the tick labels come from it. Every arm trains on the same seeds (a paired design: one
+seed gives every arm the same initial weights, the same first training start and the same test starts).
+
+The course's settings otherwise (Adam, lr 5e-3, gamma 0.98, one update per episode, 100 deterministic test episodes
+with the argmax action); weights w_t are the normalised returns (the course's variant (c)); PyTorch's default
+initialisation, so that pi starts near uniform. Budgets (``FAST``, ``FULL``): fast 40 episodes x 2 seeds, full
+500 episodes x 10 seeds.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import matplotlib.pyplot as plt
@@ -33,55 +37,67 @@ from matplotlib.figure import Figure
 from helpers import discrete as D
 from helpers import seeds as seed_streams
 from helpers.config import budget
-from helpers.evaluation import run_episode
+from helpers.evaluation import course_test, run_episode
 from helpers.experiments import mean_and_spread, run
 from helpers.plotting import RETURN_YLIM, learning_curves, style
-from helpers.reinforce import ReinforceConfig, train
+from helpers.registry import make_policy
+from helpers.reinforce import (
+    RECORDS,
+    ReinforceConfig,
+    collect_episode,
+    episode_weights,
+    grad_norm,
+    record_episode,
+    train,
+)
 from helpers.results import TrainResult
-from helpers.stats import effective_sample_size, sign_flip_p, summary_columns
+from helpers.returns import discounted_returns
+from helpers.stats import effective_sample_size, median_ci, paired, share_ci
 from helpers.wrappers import make_env
 
 ENV_ID = "CartPole-v1"
-TEMPERATURES = (0.1, 1.0, 10.0)
-EPSILONS = (0.05, 0.2)
-EPS_UNCORRECTED = 0.2
-CACHE_NAME = "04_discrete"
-SOFTMAX_T1 = "softmax, T = 1"
+CACHE_NAME = "nb04"
 LN2 = float(np.log(2.0))
-FULL_RUN_SEEDS = (0, 1, 2, 3, 4)
-"""The seeds of the committed full run (``default_budget`` in full mode): the first-episode entropies are shown for
-these in both modes."""
 AT_500 = 499.5
 """A test reward at or above this counts as the ceiling of CartPole-v1 (500)."""
+CORRECTIONS = ("importance", "none")
+"""How an epsilon-greedy arm's update treats the mismatch between b and pi: rho-weighted, or not at all."""
 
 
-def train_discrete(config: ReinforceConfig, seed: int) -> TrainResult:
-    """``helpers.reinforce.train``; importable from a worker process with the discrete policies registered."""
-    return train(config, seed)
-
-
+# ------------------------------------------------------------------ budget
 @dataclass(frozen=True)
 class Budget:
     """What the mode changes in this notebook's runs."""
 
     seeds: tuple[int, ...]
-    """Training seeds of every method."""
+    """Training seeds of every arm (the same for all: paired)."""
     episodes: int
     """Training episodes per run."""
     test_episodes: int
-    """Deterministic test episodes after training."""
+    """Deterministic test episodes after training (and as many with sampled actions)."""
     window: int
-    """Running-mean window of the curves, in episodes."""
+    """Running-mean window of the curves, and the "last episodes" of the tables, in episodes."""
+    probe_episodes: int
+    """Episodes of each trained epsilon-greedy policy over which the whole-episode importance weights are measured."""
+    own_seeds: tuple[int, ...]
+    """Seeds of the student's own experiment: after the full run's, so that no comparison of the study used them."""
+    own_episodes: int
+    """Training episodes of each arm of the student's own experiment."""
+
+
+FULL = Budget(seeds=tuple(range(10)), episodes=500, test_episodes=100, window=50, probe_episodes=50,
+              own_seeds=tuple(range(10, 15)), own_episodes=500)
+"""The committed full run's budget."""
+FAST = Budget(seeds=(0, 1), episodes=40, test_episodes=10, window=10, probe_episodes=20,
+              own_seeds=tuple(range(10, 13)), own_episodes=150)
+"""Fast mode's: a smoke test."""
+FULL_RUN_SEEDS = FULL.seeds
+"""The seeds of the committed full run: the first-episode entropies are shown for these in both modes."""
 
 
 def default_budget() -> Budget:
-    """This mode's budget: fast and full side by side."""
-    return Budget(
-        seeds=tuple(range(budget(fast=2, full=5))),
-        episodes=budget(fast=40, full=500),
-        test_episodes=budget(fast=10, full=100),
-        window=budget(fast=10, full=50),
-    )
+    """This mode's budget (``FAST`` or ``FULL``)."""
+    return budget(fast=FAST, full=FULL)
 
 
 def seeds() -> list[int]:
@@ -93,51 +109,244 @@ def window() -> int:
     return default_budget().window
 
 
-def config(policy: str = "softmax", **policy_kwargs: Any) -> ReinforceConfig:
-    """The notebook's REINFORCE settings with a discrete ``policy`` (module docstring)."""
+def own_seeds() -> list[int]:
+    """Seeds of the student's experiment (fast 10-12, full 10-14): none of the study's."""
+    return list(default_budget().own_seeds)
+
+
+# ------------------------------------------------------------------ runs
+def config(policy: str = "softmax", b: Budget | None = None, **policy_kwargs: Any) -> ReinforceConfig:
+    """The notebook's REINFORCE settings with a discrete ``policy`` (module docstring), at ``b``'s budget."""
+    b = b or default_budget()
     kwargs = {"hidden": 64, "init": "default", "temperature": 1.0, **policy_kwargs}
-    b = default_budget()
-    return ReinforceConfig(
-        env_id=ENV_ID,
-        policy=policy,
-        policy_kwargs=kwargs,
-        baseline="normalised",
-        episodes=b.episodes,
-        test_episodes=b.test_episodes,
-    )
+    return ReinforceConfig(env_id=ENV_ID, policy=policy, policy_kwargs=kwargs, baseline="normalised",
+                           episodes=b.episodes, test_episodes=b.test_episodes)
 
 
-def methods() -> dict[str, ReinforceConfig]:
-    """Every configuration of the notebook, by label."""
-    out = {f"softmax, T = {t:g}": config(temperature=t) for t in TEMPERATURES}
-    for eps in EPSILONS:
-        out[f"eps-greedy, eps = {eps:g}, rho-weighted"] = config("egreedy", epsilon=eps, correction="importance")
-    out[f"eps-greedy, eps = {EPS_UNCORRECTED:g}, uncorrected"] = config(
-        "egreedy", epsilon=EPS_UNCORRECTED, correction="none")
-    return out
+@dataclass(frozen=True)
+class Job:
+    """One run of the study as plain data (its cache key): a REINFORCE config and, for an epsilon-greedy behaviour,
+    how its update treats the mismatch (``correction``) and how many episodes probe its whole-episode weights."""
+
+    config: ReinforceConfig
+    correction: str | None = None
+    """None: the softmax, on-policy (``helpers.reinforce.train``); else one of ``CORRECTIONS``."""
+    probe_episodes: int = 0
+    """Episodes of the trained epsilon-greedy policy for ``extras["whole_episode_ess"]`` (0: none)."""
+
+    def __post_init__(self) -> None:
+        egreedy = self.config.policy == "egreedy"
+        if self.correction is not None and self.correction not in CORRECTIONS:
+            raise ValueError(f"correction must be None or one of {CORRECTIONS}, got {self.correction!r}")
+        if egreedy != (self.correction is not None):
+            raise ValueError("an epsilon-greedy config needs a correction, and only it: "
+                             f"policy {self.config.policy!r}, correction {self.correction!r}")
+        if self.probe_episodes < 0 or (self.probe_episodes and not egreedy):
+            raise ValueError(f"probe_episodes must be >= 0, and 0 for the softmax, got {self.probe_episodes}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"reinforce": self.config.to_dict(), "correction": self.correction,
+                "probe_episodes": self.probe_episodes}
 
 
-def study(progress: bool = True) -> dict[str, list[TrainResult]]:
-    """Run (or load from the cache) every method on every seed: ``{label: [result per seed]}``."""
-    ms = methods()
-    grid = run(train_discrete, list(ms.values()), seeds(), name=CACHE_NAME, progress=progress,
-               parse=TrainResult.from_dict)
-    return dict(zip(ms, grid, strict=True))
+def softmax_job(temperature: float, b: Budget | None = None) -> Job:
+    return Job(config(temperature=temperature, b=b))
+
+
+def egreedy_job(epsilon: float, correction: str, b: Budget | None = None) -> Job:
+    b = b or default_budget()
+    return Job(config("egreedy", b, epsilon=epsilon), correction, b.probe_episodes)
+
+
+def train_off_policy(config: ReinforceConfig, seed: int, correction: str = "importance"
+                     ) -> tuple[TrainResult, D.EpsilonGreedyPolicy]:
+    """REINFORCE for a policy that acts with epsilon-greedy b and trains the softmax pi: ``helpers.reinforce.train``'s
+    loop (its pieces, seeds and records) with one line changed, the loss, -(1/T) sum_t rho_t w_t log pi(A_t|S_t)
+    (``helpers.discrete.importance_weighted_loss``), rho_t = pi(A_t|S_t) / b(A_t|S_t) for ``correction=
+    "importance"`` and 1 for ``"none"`` (then it is ``train`` itself). The result, and the trained policy."""
+    if correction not in CORRECTIONS:
+        raise ValueError(f"correction must be one of {CORRECTIONS}, got {correction!r}")
+    if config.baseline == "value":
+        raise ValueError("train_off_policy has no critic: choose a baseline other than 'value'")
+    torch.set_num_threads(1)
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    env = make_env(config.env_id, config.env_kwargs, config.wrappers)
+    env.action_space.seed(seed)
+    policy = make_policy(config.policy, n_obs=int(np.prod(env.observation_space.shape or ())), **config.policy_kwargs)
+    if not isinstance(policy, D.EpsilonGreedyPolicy):
+        raise ValueError(f"train_off_policy trains an epsilon-greedy behaviour ('egreedy'), got {config.policy!r}")
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    log: dict[str, list[float]] = {key: [] for key in RECORDS}
+    t0, steps = time.perf_counter(), 0
+    for episode in range(config.episodes):
+        obs, _ = env.reset(seed=seed_streams.training(seed)) if episode == 0 else env.reset()
+        states, zs, rewards, infos = collect_episode(env, policy, obs, rng)  # actions from b
+        G = discounted_returns(rewards, config.gamma)
+        states_t = torch.as_tensor(np.asarray(states), dtype=torch.float32)  # (T, 4)
+        zs_t = torch.as_tensor(np.asarray(zs), dtype=torch.float32)  # (T, 2): a_t, b(a_t|s_t)
+        w = episode_weights(G, config.baseline, config.baseline_value)
+        rho = policy.importance_weights(states_t, zs_t) if correction == "importance" else torch.ones(len(G))
+        loss = D.importance_weighted_loss(policy.log_prob(states_t, zs_t), w, rho)  # the one line that differs
+        diagnostics = policy.diagnostics(states_t, zs_t)
+        opt.zero_grad()
+        loss.backward()
+        norm = grad_norm(policy)
+        opt.step()
+        policy.sync()
+        record_episode(log, rewards, infos, norm, diagnostics)
+        steps += len(rewards)
+        if config.finished(episode + 1, steps):
+            break
+    seconds = time.perf_counter() - t0
+    env.close()
+    make = partial(make_env, config.env_id, config.env_kwargs, config.wrappers)
+    test = sampled = np.array([])
+    if config.test_episodes:  # the argmax of h, then b itself (the policy that acted in training)
+        test = course_test(make, policy, config.test_episodes, seed)
+        sampled = course_test(make, policy, config.test_episodes, seed, deterministic=False)
+    extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
+    result = TrainResult(steps=steps, seconds=seconds, returns=log["returns"], lengths=[int(n) for n in log["lengths"]],
+                         test_returns=test.tolist(), stochastic_test_returns=sampled.tolist(), extras=extras)
+    return result, policy
+
+
+def run_job(job: Job, seed: int) -> TrainResult:
+    """One arm on one seed (the cached runner's job): the softmax by ``helpers.reinforce.train``, epsilon-greedy by
+    ``train_off_policy``, whose trained policy then plays ``job.probe_episodes`` episodes for the effective sample
+    size of their whole-episode importance weights (``extras["whole_episode_ess"]``, ``episode_log_ratios``)."""
+    if job.correction is None:
+        return train(job.config, seed)
+    result, policy = train_off_policy(job.config, seed, job.correction)
+    if not job.probe_episodes:
+        return result
+    log_w, _ = episode_log_ratios(policy, job.probe_episodes, seed)
+    extras = {**result.extras, "whole_episode_ess": effective_sample_size(log_w), "probe_episodes": len(log_w)}
+    return dataclasses.replace(result, extras=extras)
+
+
+# ------------------------------------------------------------------ the arms
+GROUPS: dict[str, str] = {
+    "temperatures": "the softmax at three fixed temperatures (section 6, figure 04_entropy)",
+    "behaviour": "the softmax at T = 1 against epsilon-greedy behaviour (section 8, figure 04_softmax_vs_egreedy)",
+}
+"""The groups of ``ARMS``: which arms each figure and comparison shows."""
+
+
+@dataclass(frozen=True)
+class Arm:
+    """One arm of the study, named once: the orders, groups and labels of its figures and tables are derived."""
+
+    label: str
+    """The name in figures and tables (column "method" of ``04_discrete``, "arm" of ``04_discrete_seeds``)."""
+    short: str
+    """Two short lines for a tick label."""
+    groups: tuple[str, ...]
+    """Keys of ``GROUPS``."""
+    job: Callable[[Budget], Job]
+    """The arm's run at a budget."""
+
+
+def softmax_label(temperature: float) -> str:
+    return f"softmax, T = {temperature:g}"
+
+
+def _correction_words(correction: str) -> str:
+    return "rho-weighted" if correction == "importance" else "uncorrected"
+
+
+def egreedy_label(epsilon: float, correction: str) -> str:
+    return f"eps-greedy, eps = {epsilon:g}, {_correction_words(correction)}"
+
+
+def softmax_arm(temperature: float, groups: tuple[str, ...]) -> Arm:
+    """The softmax at a fixed ``temperature``."""
+    def job(b: Budget) -> Job:
+        return softmax_job(temperature, b)
+
+    return Arm(softmax_label(temperature), f"softmax\nT = {temperature:g}", groups, job)
+
+
+def egreedy_arm(epsilon: float, correction: str) -> Arm:
+    """Epsilon-greedy behaviour at ``epsilon``, its update rho-weighted or uncorrected."""
+    def job(b: Budget) -> Job:
+        return egreedy_job(epsilon, correction, b)
+
+    return Arm(egreedy_label(epsilon, correction), f"eps = {epsilon:g}\n{_correction_words(correction)}",
+               ("behaviour",), job)
+
+
+ARMS: tuple[Arm, ...] = (
+    softmax_arm(0.1, ("temperatures",)),
+    softmax_arm(1.0, ("temperatures", "behaviour")),
+    softmax_arm(10.0, ("temperatures",)),
+    egreedy_arm(0.05, "importance"),
+    egreedy_arm(0.2, "importance"),
+    egreedy_arm(0.2, "none"),
+)
+"""Every arm of notebook 04, in the order of its tables and of each figure's curves."""
+SOFTMAX_T1 = softmax_label(1.0)
+"""The reference arm: the softmax at T = 1 (the student's experiment is paired with it too)."""
+
+
+def check_arms(arms: tuple[Arm, ...]) -> None:
+    """A clear error for a label or a short label given twice, a group ``GROUPS`` does not have, or no reference."""
+    for field in ("label", "short"):
+        names = [getattr(a, field) for a in arms]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"two arms have the same {field}: {twice}")
+    unknown = [f"{a.label}: {g!r}" for a in arms for g in a.groups if g not in GROUPS]
+    if unknown:
+        raise ValueError(f"arms in a group GROUPS does not have ({', '.join(unknown)}); GROUPS: {list(GROUPS)}")
+    if SOFTMAX_T1 not in [a.label for a in arms]:
+        raise ValueError(f"the arms must include the reference {SOFTMAX_T1!r}")
+
+
+check_arms(ARMS)
+
+
+def labels(group: str | None = None) -> list[str]:
+    """The labels of ``group``'s arms (every arm's for None), in the order of ``ARMS``."""
+    if group is not None and group not in GROUPS:
+        raise KeyError(f"notebook 04's study has no group {group!r}; its groups: {list(GROUPS)}")
+    return [a.label for a in ARMS if group is None or group in a.groups]
 
 
 def temperature_labels() -> list[str]:
-    return [f"softmax, T = {t:g}" for t in TEMPERATURES]
+    return labels("temperatures")
 
 
 def comparison_labels() -> list[str]:
-    return [SOFTMAX_T1] + [k for k in methods() if k.startswith("eps-greedy")]
+    return labels("behaviour")
 
 
 def short_label(label: str) -> str:
-    """Two short lines for a tick: 'softmax\nT = 1', 'eps = 0.2\nrho-weighted'..."""
-    if label.startswith("softmax"):
-        return "softmax\n" + label.split(", ", 1)[1]
-    return label.split(", ", 1)[1].replace(", ", "\n")
+    """The tick label of the arm ``label``: 'softmax\nT = 1', 'eps = 0.2\nrho-weighted'..."""
+    for a in ARMS:
+        if a.label == label:
+            return a.short
+    raise KeyError(f"notebook 04's study has no arm {label!r}; its arms: {labels()}")
+
+
+def jobs(b: Budget | None = None) -> dict[str, Job]:
+    """Every arm's job at ``b`` (this mode's budget by default), by label, in the order of ``ARMS``."""
+    b = b or default_budget()
+    return {a.label: a.job(b) for a in ARMS}
+
+
+TEMPERATURES: tuple[float, ...] = tuple(float(jobs(FULL)[k].config.policy_kwargs["temperature"])
+                                        for k in temperature_labels())
+"""The temperatures of the group "temperatures" (0.1, 1, 10)."""
+
+
+def study(progress: bool = True, b: Budget | None = None) -> dict[str, list[TrainResult]]:
+    """Run (or load from the cache) every arm on every seed: ``{label: [result per seed]}``, in ``ARMS``'s order."""
+    b = b or default_budget()
+    js = jobs(b)
+    grid = run(run_job, list(js.values()), list(b.seeds), name=CACHE_NAME, progress=progress,
+               parse=TrainResult.from_dict)
+    return dict(zip(js, grid, strict=True))
 
 
 def trained_entropy(result: TrainResult) -> list[float]:
@@ -160,7 +369,8 @@ def first_episode_entropies(temperatures: Sequence[float] = TEMPERATURES,
     """The softmax's mean entropy over the states of each seed's FIRST training episode, before any update (nats).
 
     One episode of ``train`` per temperature and seed (the same initial weights and the same first episode as the
-    study's runs of that seed, whatever the budget): where training starts, computed in a fraction of a second.
+    study's runs of that seed, whatever the budget): where training starts, computed in a fraction of a second per
+    seed (the committed ``04_discrete_seeds`` holds the same numbers, column "entropy of pi, first episode (nats)").
     """
     out: dict[float, list[float]] = {}
     for t in temperatures:
@@ -170,23 +380,17 @@ def first_episode_entropies(temperatures: Sequence[float] = TEMPERATURES,
 
 
 # ------------------------------------------------------------------ the student's own experiment
-def own_seeds() -> list[int]:
-    """Seeds of the student's experiment: after the study's (fast 5-7, full 5-9), so that no comparison of the
-    notebook used them."""
-    return list(range(5, 5 + budget(fast=3, full=5)))
-
-
-def own_config(temperature: float | None = None, epsilon: float | None = None) -> ReinforceConfig:
-    """The arm the student chooses: the softmax at ``temperature``, or epsilon-greedy with rho at ``epsilon``."""
+def own_job(temperature: float | None = None, epsilon: float | None = None, b: Budget | None = None) -> Job:
+    """The arm the student chooses, at the own experiment's budget: the softmax at ``temperature``, or epsilon-greedy
+    with rho at ``epsilon``."""
     if (temperature is None) == (epsilon is None):
         raise ValueError("choose either a temperature or an epsilon (one of the two, not both)")
     if temperature is not None and not temperature > 0:
         raise ValueError(f"the temperature must be > 0, got {temperature!r}")
     if epsilon is not None and not 0 < epsilon <= 1:
         raise ValueError(f"epsilon must be in (0, 1], got {epsilon!r}")
-    cfg = config(temperature=temperature) if temperature is not None else config(
-        "egreedy", epsilon=epsilon, correction="importance")
-    return dataclasses.replace(cfg, episodes=budget(fast=150, full=500))
+    own = dataclasses.replace(b or default_budget(), episodes=(b or default_budget()).own_episodes, probe_episodes=0)
+    return softmax_job(temperature, own) if temperature is not None else egreedy_job(epsilon, "importance", own)
 
 
 @dataclass(frozen=True)
@@ -194,7 +398,7 @@ class OwnResult:
     """The student's arm against the softmax at T = 1, paired by seed: every seed's test reward of both."""
 
     label: str
-    """The chosen arm, "softmax, T = ..." or "eps-greedy, eps = ..., rho"."""
+    """The chosen arm, "softmax, T = ..." or "eps-greedy, eps = ..., rho-weighted"."""
     seeds: tuple[int, ...]
     mine: tuple[float, ...]
     """Test reward of the chosen arm, per seed."""
@@ -212,12 +416,11 @@ class OwnResult:
 
     def summary(self) -> str:
         """Seeds ahead, behind and tied; seeds at 500 per arm; the exact sign-flip p and the smallest one possible."""
-        d, n = self.differences, len(self.seeds)
-        ahead, behind = sum(x > 0 for x in d), sum(x < 0 for x in d)
-        return (f"{n} paired seeds: {self.label} ahead on {ahead}, behind on {behind}, tied on {n - ahead - behind}; "
+        p, n = paired(self.reference, self.mine), len(self.seeds)
+        return (f"{n} paired seeds: {self.label} ahead on {p.ahead}, behind on {p.behind}, tied on {p.ties}; "
                 f"at 500: {sum(a >= AT_500 for a in self.mine)} of {n} against "
                 f"{sum(b >= AT_500 for b in self.reference)} of {n} for {SOFTMAX_T1}.\n"
-                f"Exact two-sided sign-flip test of the mean difference: p = {sign_flip_p(d):.3f} "
+                f"Exact two-sided sign-flip test of the mean difference: p = {p.p:.3f} "
                 f"(with {n} seeds it cannot be below 2 / 2^{n} = {2 / 2 ** n:.4f}).")
 
 
@@ -225,11 +428,11 @@ def own_experiment(temperature: float | None = None, epsilon: float | None = Non
                    progress: bool = False) -> OwnResult:
     """The chosen arm and the softmax at T = 1, trained and tested alike on ``own_seeds()`` (cached with the study's
     runs, under other seeds)."""
-    mine = own_config(temperature, epsilon)
-    reference = dataclasses.replace(config(temperature=1.0), episodes=mine.episodes)
-    label = f"softmax, T = {temperature:g}" if temperature is not None else f"eps-greedy, eps = {epsilon:g}, rho"
+    mine = own_job(temperature, epsilon)
+    reference = own_job(temperature=1.0)
+    label = softmax_label(temperature) if temperature is not None else egreedy_label(float(epsilon), "importance")
     seeds = own_seeds()
-    ours, ref = run(train_discrete, [mine, reference], seeds, name=CACHE_NAME, progress=progress,
+    ours, ref = run(run_job, [mine, reference], seeds, name=CACHE_NAME, progress=progress,
                     parse=TrainResult.from_dict)
     return OwnResult(label, tuple(seeds), tuple(r.test_return for r in ours), tuple(r.test_return for r in ref))
 
@@ -317,15 +520,9 @@ def egreedy_gradient_figure(epsilon: float = 0.2, seed: int = 0, span: float = 3
 
 
 # ------------------------------------------------------------------ full importance weights
-def trained_policy(cfg: ReinforceConfig, seed: int = 0) -> D.SoftmaxPolicy:
-    """The policy at the end of ``train(cfg, seed)`` (caught through train's ``on_update`` hook)."""
-    caught: dict[str, D.SoftmaxPolicy] = {}
-
-    def keep(_steps: int, policy: Any) -> None:
-        caught["policy"] = policy
-
-    train(dataclasses.replace(cfg, test_episodes=0), seed, on_update=keep)
-    return caught["policy"]
+def trained_policy(cfg: ReinforceConfig, seed: int = 0, correction: str = "importance") -> D.EpsilonGreedyPolicy:
+    """The epsilon-greedy policy at the end of ``train_off_policy(cfg, seed, correction)`` (not tested)."""
+    return train_off_policy(dataclasses.replace(cfg, test_episodes=0), seed, correction)[1]
 
 
 def episode_log_ratios(
@@ -421,7 +618,7 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
     axes[0].set_title("(a) training return (behaviour policy)")
     learning_curves(axes[1], _curves(results, labels, trained_entropy), window(), centre="median",
                     ylabel=f"entropy of softmax pi (nats, {window()}-episode mean)")
-    for i, eps in enumerate(EPSILONS):
+    for i, eps in enumerate(epsilons()):
         axes[1].axhline(D.EpsilonGreedyPolicy(epsilon=eps).behaviour_entropy(), color="gray",
                         ls=["--", ":"][i % 2], lw=1, label=f"acting entropy of eps-greedy, eps = {eps:g}")
     axes[1].set_ylim(bottom=0)
@@ -444,29 +641,91 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
     return fig
 
 
-def table_discrete(results: dict[str, list[TrainResult]] | None = None) -> list[dict[str, Any]]:
-    """Test reward (argmax action) per method: mean, std over seeds, n; the median, the IQM with its 95% bootstrap
-    interval and every seed (``helpers.stats.summary_columns``: a seed reaches 500 or stays low, and a mean ± std hides
-    that); the late entropy and return."""
+def epsilons() -> list[float]:
+    """The epsilons of the epsilon-greedy arms, in the order of ``ARMS``, each once."""
+    eps = [float(j.config.policy_kwargs["epsilon"]) for j in jobs(FULL).values() if j.correction is not None]
+    return list(dict.fromkeys(eps))
+
+
+def _late(values: Sequence[float], last: int) -> float:
+    return float(np.mean(values[-last:]))
+
+
+def seed_row(label: str, seed: int, result: TrainResult, last: int) -> dict[str, Any]:
+    """One seed of one arm: its test rewards (argmax of h, and the policy that acted), 1 if the argmax reached 500,
+    the training return and the entropy of pi over the last ``last`` episodes, the entropy of the first episode
+    (before any update); for epsilon-greedy, how its per-step weights rho spread over the last ``last`` episodes
+    (``helpers.discrete.EpsilonGreedyPolicy.diagnostics``) and the effective sample size of the whole-episode
+    weights of the trained policy (``run_job``)."""
+    x = result.extras
+    row: dict[str, Any] = {
+        "arm": label,
+        "seed": int(seed),
+        "test reward": result.test_return,
+        "stochastic test reward": result.stochastic_test_return,
+        "at 500": int(result.test_return >= AT_500),
+        f"training return, last {last} ep.": _late(result.returns, last),
+        f"entropy of pi, last {last} ep. (nats)": _late(trained_entropy(result), last),
+        "entropy of pi, first episode (nats)": float(trained_entropy(result)[0]),
+    }
+    if "rho_ess_share" in x:
+        row[f"ESS share of rho, last {last} ep."] = _late(x["rho_ess_share"], last)
+        row[f"exploratory share of rho, last {last} ep."] = _late(x["exploratory_rho_share"], last)
+    if "whole_episode_ess" in x:
+        row["whole-episode ESS"] = float(x["whole_episode_ess"])
+        row["probe episodes"] = int(x["probe_episodes"])
+    return row
+
+
+def seed_rows(results: dict[str, list[TrainResult]] | None = None,
+              seeds: Sequence[int] | None = None) -> list[dict[str, Any]]:
+    """``04_discrete_seeds``: one row per arm and seed (``seed_row``), in the order of ``ARMS`` then of the seeds."""
     results = results or study()
-    rows = []
-    last = window()
-    for k, rs in results.items():
-        m, s = mean_and_spread([r.test_return for r in rs])
-        late_ret = mean_and_spread([float(np.mean(r.returns[-last:])) for r in rs])[0]
-        late_ent = mean_and_spread([float(np.mean(trained_entropy(r)[-last:])) for r in rs])[0]
-        rows.append({
-            "method": k,
-            "test reward mean": m,
-            "test reward std": s,
-            "n seeds": len(rs),
-            **summary_columns([r.test_return for r in rs]),
-            f"training return, last {last} ep.": late_ret,
-            f"entropy of pi, last {last} ep. (nats)": late_ent,
-            "seeds at 500": sum(r.test_return >= AT_500 for r in rs),
-            "train s per seed": mean_and_spread([r.seconds for r in rs])[0],
-        })
-    return rows
+    seeds = list(default_budget().seeds if seeds is None else seeds)
+    return [seed_row(k, s, r, window()) for k, rs in results.items() for s, r in zip(seeds, rs, strict=True)]
+
+
+def summary_row(label: str, results: Sequence[TrainResult], last: int) -> dict[str, Any]:
+    """One arm over its seeds: the median test reward with its order-statistic interval and that interval's exact
+    coverage (``helpers.stats.median_ci``), the seeds at 500 with their Clopper-Pearson interval
+    (``helpers.stats.share_ci``), the mean and std over seeds (the course's report), the median stochastic test
+    reward, the late training return and entropy (means over seeds), the median whole-episode ESS (epsilon-greedy)."""
+    tests = [r.test_return for r in results]
+    low, high, coverage = median_ci(tests)
+    at_500 = sum(t >= AT_500 for t in tests)
+    share_low, share_high = share_ci(at_500, len(tests))
+    m, sd = mean_and_spread(tests)
+    row: dict[str, Any] = {
+        "method": label,
+        "n seeds": len(tests),
+        "test reward median": float(np.median(tests)),
+        "median CI low": low,
+        "median CI high": high,
+        "median CI coverage": coverage,
+        "seeds at 500": at_500,
+        "share at 500 CI low": share_low,
+        "share at 500 CI high": share_high,
+        "test reward mean": m,
+        "test reward std": sd,
+        "stochastic test reward median": float(np.median([r.stochastic_test_return for r in results])),
+        f"training return, last {last} ep.": mean_and_spread([_late(r.returns, last) for r in results])[0],
+        f"entropy of pi, last {last} ep. (nats)": mean_and_spread([_late(trained_entropy(r), last)
+                                                                   for r in results])[0],
+    }
+    if all("whole_episode_ess" in r.extras for r in results):
+        row["whole-episode ESS median"] = float(np.median([r.extras["whole_episode_ess"] for r in results]))
+    row["train s per seed"] = mean_and_spread([r.seconds for r in results])[0]
+    return row
+
+
+def table_discrete(results: dict[str, list[TrainResult]] | None = None) -> list[dict[str, Any]]:
+    """``04_discrete``: one row per arm (``summary_row``); every seed's values are in ``04_discrete_seeds``."""
+    results = results or study()
+    return [summary_row(k, rs, window()) for k, rs in results.items()]
+
+
+def table_discrete_seeds() -> list[dict[str, Any]]:
+    return seed_rows()
 
 
 FIGURES: dict[str, Callable[[], Figure]] = {
@@ -478,5 +737,6 @@ FIGURES: dict[str, Callable[[], Figure]] = {
 """The report's figures of this notebook: name -> function drawing it."""
 TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "04_discrete": table_discrete,
+    "04_discrete_seeds": table_discrete_seeds,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
