@@ -192,3 +192,31 @@ def test_own_job_is_the_chosen_arm_at_the_own_budget():
 def test_own_seeds_are_not_the_studys():
     for b in (nb04.FAST, nb04.FULL):
         assert not set(b.own_seeds) & set(nb04.FULL_RUN_SEEDS) and not set(b.own_seeds) & set(b.seeds)
+
+
+# ------------------------------------------------------------------ figures
+def _fake_study(n_seeds: int = 3, episodes: int = 60) -> dict[str, list[TrainResult]]:
+    rng = np.random.default_rng(0)
+    out = {}
+    for a in nb04.ARMS:
+        egreedy = a.label.startswith("eps-greedy")
+        out[a.label] = [_result(float(rng.uniform(9, 500)), 100.0, list(rng.uniform(10, 500, episodes)),
+                                list(rng.uniform(0, 0.69, episodes)), egreedy) for _ in range(n_seeds)]
+    return out
+
+
+@pytest.mark.parametrize("draw", [nb04.figure_entropy, nb04.figure_softmax_vs_egreedy])
+def test_the_legends_sit_below_the_panels_not_over_the_curves(draw):
+    import matplotlib.pyplot as plt
+
+    fig = draw(_fake_study())
+    try:
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        assert all(ax.get_legend() is None for ax in fig.axes)
+        (legend,) = fig.legends
+        box = legend.get_window_extent(renderer)
+        for ax in fig.axes:
+            assert not box.overlaps(ax.get_window_extent(renderer)), ax.get_title()
+    finally:
+        plt.close(fig)

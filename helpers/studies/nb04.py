@@ -590,20 +590,25 @@ def _returns(result: TrainResult) -> list[float]:
 
 
 def figure_entropy(results: dict[str, list[TrainResult]] | None = None) -> Figure:
-    """Entropy of pi over the visited states, and the return, over training at T = 0.1, 1, 10."""
+    """Entropy of pi over the visited states, and the return, over training at T = 0.1, 1, 10 (one legend below the
+    panels: the curves and their bands fill both)."""
     results = results or study()
     labels = temperature_labels()
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
     learning_curves(axes[0], _curves(results, labels, trained_entropy), window(), centre="median",
-                    ylabel=f"entropy of pi over visited states (nats, {window()}-episode mean)")
+                    ylabel=f"entropy of pi, visited states\n(nats, {window()}-episode mean)")
     axes[0].axhline(LN2, color="gray", ls=":", label="log 2 (uniform)")
     axes[0].set_ylim(bottom=0)
-    axes[0].legend(fontsize=8)
     axes[0].set_title("(a) from exploration to exploitation")
     learning_curves(axes[1], _curves(results, labels, _returns), window(), centre="median",
                     ylabel=f"return ({window()}-episode running mean)")
     axes[1].set_title("(b) return, CartPole-v1 (max 500)")
-    fig.tight_layout()
+    handles, names = axes[0].get_legend_handles_labels()
+    for ax in axes:
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+    fig.legend(handles, names, loc="lower center", bbox_to_anchor=(0.5, 0.0), ncol=4, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     return fig
 
 
@@ -631,11 +636,12 @@ def figure_softmax_vs_egreedy(results: dict[str, list[TrainResult]] | None = Non
         tests = [r.test_return for r in results[k]]
         jitter = np.linspace(-0.15, 0.15, len(tests)) if len(tests) > 1 else [0.0]
         ax.plot(i + np.asarray(jitter), tests, ls="none", marker=s["marker"], color=s["color"], alpha=0.7)
-        m, sd = mean_and_spread(tests)
-        ax.errorbar(i + 0.3, m, yerr=sd, color=s["color"], marker="_", ms=14, capsize=4, lw=1.5)
+        med, (low, high, _) = float(np.median(tests)), median_ci(tests)
+        ax.errorbar(i + 0.3, med, yerr=[[med - low], [high - med]], color=s["color"], marker="_", ms=14, capsize=4,
+                    lw=1.5)
     ax.set_xticks(range(len(labels)), [short_label(k) for k in labels], fontsize=8)
     ax.set(ylabel="test reward (mean of deterministic episodes)", ylim=RETURN_YLIM,
-           title="(c) test: argmax h, each seed + mean +- std")
+           title="(c) test: argmax h, each seed;\nmedian and its order-statistic interval")
     fig.legend(handles, names, loc="lower left", bbox_to_anchor=(0.04, 0.0), ncol=3, fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.13, 1, 1))
     return fig
