@@ -127,7 +127,7 @@ def floor_env_forward(steps: int, seed: int) -> list[int]:
 
 PIECES = ("collect_episode", "discounted_returns", "value_step", "reinforce_loss", "grad_norm", "record_episode")
 """The functions of ``helpers.reinforce`` that ``train``'s loop calls by name, clocked by ``clocked``."""
-POLICY_METHODS = ("log_prob", "importance_weights", "diagnostics", "sync")
+POLICY_METHODS = ("log_prob", "diagnostics", "sync")
 """The policy's methods ``train`` calls once per episode (``sample``, once per step, runs inside collect_episode)."""
 
 
