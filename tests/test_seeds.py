@@ -161,19 +161,20 @@ def test_reinforce_resets_from_the_training_and_test_streams(spied):
     from helpers.reinforce import ReinforceConfig, train
 
     train(ReinforceConfig(episodes=3, test_episodes=4), seed=6)
-    training, test = spied
+    training, test, stochastic_test = spied
     assert seeded(training) == [6] and len(training) == 3  # seeded once, then the stream runs on
     assert test == [106_000, 106_001, 106_002, 106_003]
+    assert stochastic_test == test  # the policy that acted in training, on the same starts
 
 
 def test_actor_critic_resets_from_the_three_streams(spied):
     from helpers.actor_critic import ActorCriticConfig, train
 
     train(ActorCriticConfig(total_steps=200, n_steps=32, eval_every=100, eval_episodes=2, test_episodes=2), seed=3)
-    training, evaluation, test = spied
+    training, evaluation, test, stochastic_test = spied
     assert seeded(training) == [3]
     assert seeded(evaluation) == [203_000] and len(evaluation) > 2  # several evaluations, seeded at the first only
-    assert test == [103_000, 103_001]
+    assert test == stochastic_test == [103_000, 103_001]
 
 
 def test_reinforce_evaluations_of_notebook_05_and_the_probes_of_notebook_04(spied):
@@ -182,8 +183,8 @@ def test_reinforce_evaluations_of_notebook_05_and_the_probes_of_notebook_04(spie
     from helpers.studies import nb04, nb05
 
     nb05.train_reinforce(nb05.ReinforceEval(ReinforceConfig(episodes=2, test_episodes=1), eval_episodes=2), seed=1)
-    evaluation, training, test = spied
-    assert seeded(evaluation) == [201_000] and seeded(training) == [1] and test == [101_000]
+    evaluation, training, test, stochastic_test = spied
+    assert seeded(evaluation) == [201_000] and seeded(training) == [1] and test == stochastic_test == [101_000]
     spied.clear()
     nb04.episode_log_ratios(discrete.EpsilonGreedyPolicy(epsilon=0.1), episodes=3, seed=2)
     assert spied == [[302_000, 302_001, 302_002]]
