@@ -20,23 +20,26 @@ for a batch of N transitions: ``obs, next_obs (N, 4)``, ``z (N, 1)``,
 ``rewards, terminated (N,)``, ``values, next_values, delta (N,)``.
 
 During training the deterministic policy (action = the Gaussian's mean) is
-evaluated every ``eval_every`` env steps on a separate env (``helpers.evaluation.Evaluator``),
-with a clock that stops while it evaluates, so curves over env steps and over
-wall seconds compare with those of ``helpers.sb3``.
+evaluated every ``eval_every`` env steps (``helpers.evaluation.Evaluator``), with a clock
+that stops while it evaluates, on the same evaluation episodes as ``helpers.sb3``'s
+(:class:`EvalCopies`: one copy of the env per episode, seeded as SB3's evaluation copies
+are), so curves over env steps and over wall seconds compare with those of PPO and SAC.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from functools import partial
 from typing import Any, NamedTuple
 
+import gymnasium as gym
 import numpy as np
 import torch
 from tqdm.auto import tqdm
 
 from helpers import seeds
-from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator, course_test
+from helpers.evaluation import SOLVED_RETURN, Evaluator, course_test, run_episode
 from helpers.policies import Policy, ValueBaseline
 from helpers.registry import make_policy
 from helpers.results import TrainResult
@@ -181,6 +184,35 @@ class Collector:
                      np.asarray(term), np.asarray(trunc))
 
 
+# ------------------------------------------------------------------------ evaluation
+class EvalCopies:
+    """The evaluation episodes of ``helpers.sb3.train``, for a policy that is no SB3 model.
+
+    SB3's ``evaluate_policy`` with n episodes on n copies of the env (``helpers.sb3.make_eval_env``) runs one
+    episode on each copy per evaluation: copy i is reset at the evaluation's start (from
+    ``helpers.seeds.evaluation(seed, i)`` the first time, then its random stream runs on), plays its episode, and
+    is reset once more by the VecEnv when the episode ends. This class does the same, copy by copy, so that
+    evaluation k of every method of notebook 05 starts its n episodes from the same n states.
+    """
+
+    def __init__(self, make: Callable[[], gym.Env], episodes: int, seed: int) -> None:
+        self.envs = [make() for _ in range(episodes)]
+        self.seeds = seeds.first("evaluation", seed, episodes)
+        self._seeded = False
+
+    def __call__(self, policy: Any) -> np.ndarray:
+        out = np.empty(len(self.envs))
+        for i, env in enumerate(self.envs):
+            out[i] = run_episode(env, policy, seed=None if self._seeded else self.seeds[i]).ret
+            env.reset()  # the VecEnv's automatic reset after an episode: the next evaluation starts after it
+        self._seeded = True
+        return out
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
 # ------------------------------------------------------------------------ the update
 def losses(
     policy: Policy, critic: ValueBaseline, batch: Batch, gamma: float, bootstrap_truncation: bool = True
@@ -222,11 +254,11 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     episode ``episode_end_steps`` and ``episode_end_seconds``; per update
     ``critic_losses``, ``values`` (mean V_w(s) over the batch, after the
     update) and ``sigmas`` (the policy's standard deviation); ``stop_reason``
-    ("budget" or "target").
+    ("budget" or "target"); ``seed``.
 
     ``seed`` (0-99) seeds torch and numpy; the env's seeds come from ``helpers.seeds``:
-    training from ``training(seed)``, the evaluation env from ``evaluation(seed)`` (seeded
-    once, then its stream runs on), test episode i from ``test(seed, i)``.
+    training from ``training(seed)``, evaluation copy i from ``evaluation(seed, i)`` (seeded
+    once, then its stream runs on: :class:`EvalCopies`), test episode i from ``test(seed, i)``.
     """
     torch.set_num_threads(1)
     torch.manual_seed(seed)
@@ -237,9 +269,9 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     critic = ValueBaseline(n_obs, config.critic_hidden)
     actor_opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
     critic_opt = torch.optim.Adam(critic.parameters(), lr=config.critic_lr)
-    eval_env = make_env(config.env_id, config.env_kwargs, config.wrappers)
-    evaluator = Evaluator(EvalEpisodes(eval_env, config.eval_episodes, seed=seeds.evaluation(seed)), config.eval_every,
-                          target=config.target)
+    make = partial(make_env, config.env_id, config.env_kwargs, config.wrappers)
+    eval_episodes = EvalCopies(make, config.eval_episodes, seed)
+    evaluator = Evaluator(eval_episodes, config.eval_every, target=config.target)
     collector = Collector(env, seeds.training(seed))
     log: dict[str, list[float]] = {k: [] for k in (
         "returns", "lengths", "episode_end_steps", "episode_end_seconds", "critic_losses", "values", "sigmas")}
@@ -280,10 +312,9 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     bar.close()
     train_seconds = evaluator.seconds()
     evaluator.finish(steps, policy)  # the curve ends where training ended
-    eval_env.close()
+    eval_episodes.close()
     env.close()
 
-    make = partial(make_env, config.env_id, config.env_kwargs, config.wrappers)
     test = sampled = np.array([])
     if config.test_episodes:  # the course's deterministic test, then the policy that acted in training
         test = course_test(make, policy, config.test_episodes, seed)
@@ -291,5 +322,5 @@ def train(config: ActorCriticConfig, seed: int = 0, progress: bool = False) -> T
     extras = {k: v for k, v in log.items() if k not in ("returns", "lengths")}
     return TrainResult(steps=steps, seconds=train_seconds, returns=log["returns"],
                        lengths=[int(n) for n in log["lengths"]], evaluations=evaluator.evaluations,
-                       test_returns=test.tolist(),
-                       stochastic_test_returns=sampled.tolist(), extras={**extras, "stop_reason": stop_reason})
+                       test_returns=test.tolist(), stochastic_test_returns=sampled.tolist(),
+                       extras={**extras, "stop_reason": stop_reason, "seed": int(seed)})

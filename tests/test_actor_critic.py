@@ -205,3 +205,30 @@ def test_reinforce_on_update_hook_sees_steps_and_policy_and_changes_nothing():
     assert with_hook.returns == plain.returns and with_hook.test_returns == plain.test_returns
     assert [s for s, _ in seen] == list(np.cumsum(plain.lengths))
     assert not np.allclose(seen[0][1], seen[-1][1])  # the policy the hook sees is the one being trained
+
+
+def test_evaluation_copies_start_where_sb3s_evaluation_starts():
+    """Evaluation k of the actor-critic (and REINFORCE) plays its episodes from the same start states as SB3's
+    evaluate_policy on helpers.sb3's evaluation copies: the same policy gets the same returns, evaluation after
+    evaluation."""
+    from helpers.actor_critic import EvalCopies
+    from helpers.envs import make
+    from helpers.sb3.training import evaluation_episodes, make_eval_env
+
+    def controller(obs):  # a poor linear controller: episodes of different lengths, decided by the start state
+        return np.clip(np.array([0.5 * obs[2] + 0.1 * obs[3]], dtype=np.float32), -1.0, 1.0)
+
+    class AsModel:  # the same controller as an SB3 model, for evaluate_policy's batched calls
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.stack([controller(o) for o in obs]), None
+
+    ours = EvalCopies(make, 4, seed=7)
+    sb3_env = make_eval_env(7, 4)
+    theirs = evaluation_episodes(sb3_env, 4)
+    got = [ours(controller) for _ in range(3)]
+    want = [theirs(AsModel()) for _ in range(3)]
+    ours.close()
+    sb3_env.close()
+    assert len({tuple(g) for g in got}) > 1  # the evaluations differ from one another: the streams run on
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_allclose(np.sort(g), np.sort(w))

@@ -19,20 +19,26 @@ from helpers.results import Evaluations, TrainResult  # noqa: E402
 from helpers.studies import nb05  # noqa: E402
 
 
-def fake_run(steps, means, seconds=None, test=500.0, total=None):
+def fake_run(steps, means, seconds=None, test=500.0, total=None, seed=0, stochastic=None):
     """A result with the fields the summaries read."""
     seconds = seconds if seconds is not None else [s / 1000 for s in steps]
-    solved = next((i for i, m in enumerate(means) if m >= 475), None)
-    ev = Evaluations(list(steps), list(seconds), list(means), [0.0] * len(means),
-                     solved_step=None if solved is None else steps[solved],
-                     solved_seconds=None if solved is None else seconds[solved])
-    return TrainResult(steps=total or steps[-1], seconds=seconds[-1], evaluations=ev, test_returns=[test] * 4)
+    ev = Evaluations(list(steps), list(seconds), list(means), [0.0] * len(means))
+    return TrainResult(steps=total or steps[-1], seconds=seconds[-1], evaluations=ev, test_returns=[test] * 4,
+                       stochastic_test_returns=[test if stochastic is None else stochastic] * 4,
+                       extras={"seed": seed})
+
+
+def solved_run(at, total=100, seed=0, test=500.0):
+    """Evaluations every 10 steps, three in a row >= 475 from ``at`` (solved at at + 20), or never (``at`` None)."""
+    steps = list(range(0, total + 1, 10))
+    means = [480.0 if at is not None and s >= at else 100.0 for s in steps]
+    return fake_run(steps, means, total=total, seed=seed, test=test)
 
 
 def test_report_registry_has_the_figures_and_tables():
     for name in ("05_ppo_sac_steps", "05_ppo_sac_seconds", "05_actor_critic_vs_reinforce", "05_time_to_solve"):
         assert name in nb05.FIGURES
-    for name in ("05_comparison", "05_settings"):
+    for name in ("05_comparison", "05_settings", "05_comparison_seeds", "05_truncation_seeds", "05_tests"):
         assert name in nb05.TABLES
 
 
@@ -61,11 +67,11 @@ def test_sb3_job_key_holds_the_resolved_settings():
 
 
 def test_stayed_solved_and_value_at():
-    r = fake_run([0, 10, 20, 30, 40], [10, 480, 300, 490, 500])
-    assert nb05.stayed_solved(r) == pytest.approx(3 / 4)
+    r = fake_run([0, 10, 20, 30, 40, 50, 60], [10, 480, 480, 490, 300, 500, 500])
+    assert nb05.stayed_solved(r) == pytest.approx(3 / 4)  # from the third pass in a row (step 30) on
     assert math.isnan(nb05.stayed_solved(fake_run([0, 10], [10, 20])))
     np.testing.assert_allclose(nb05.value_at([r], 5), [245.0])
-    assert math.isnan(nb05.value_at([r], 41)[0])
+    assert math.isnan(nb05.value_at([r], 61)[0])
 
 
 def test_catch_up_step():
@@ -78,17 +84,18 @@ def test_catch_up_step():
 
 def test_comparison_rows_on_known_runs():
     results = {
-        "sac_default": [fake_run([0, 10, 20], [0, 480, 490], test=490.0), fake_run([0, 10, 20], [0, 100, 200],
-                                                                                  test=200.0)],
-        "ac": [fake_run([0, 10, 20], [0, 480, 500])],
+        "sac_default": [solved_run(10, test=490.0), solved_run(None, test=200.0, seed=1)],
+        "ac": [solved_run(0)],
     }
     rows = nb05.comparison_rows(results)
-    assert [r["method"] for r in rows] == [nb05.METHODS["ac"], nb05.METHODS["sac_default"]]  # METHODS order
+    assert [r["method"] for r in rows] == [nb05.METHODS["ac"], nb05.METHODS["sac_default"]]  # ARMS order
     sac = rows[1]
-    assert sac["seeds_solved"] == "1/2" and sac["steps_to_475_mean_solved_only"] == 10
+    assert sac["seeds_solved"] == "1/2" and sac["seeds_at_500"] == "0/2"
+    assert (sac["seeds_solved_ci_low"], sac["seeds_solved_ci_high"]) == tuple(round(v, 2) for v in stats.share_ci(1, 2))
     assert sac["test_mean"] == 345.0 and sac["test_min"] == 200.0
     assert sac["evals_still_solved"] == "100%"
-    assert rows[0]["steps_to_475_std_solved_only"] == 0
+    assert rows[0]["seeds_at_500"] == "1/1"
+    assert not any("iqm" in c or "per_seed" in c for c in sac)  # no bootstrap, no slash-joined seeds
 
 
 def test_claims_evidence_names_the_numbers():
@@ -102,7 +109,7 @@ def test_claims_evidence_names_the_numbers():
 
 
 def test_figures_draw_on_known_runs():
-    runs = [fake_run([0, 10, 20], [0, 480, 490]), fake_run([0, 10, 20], [0, 300, 400])]
+    runs = [solved_run(10), solved_run(None, seed=1)]
     results = {"ppo_default": runs, "sac_default": runs}
     for x in ("steps", "seconds"):
         fig = nb05.curves_figure(results, ["ppo_default", "sac_default"], x, "t", course=True)
@@ -121,7 +128,7 @@ def test_reinforce_ac_differs_from_the_actor_critic_only_in_the_documented_ways(
     assert rf.policy_kwargs == {"hidden": 64, "sigma2": 1.0, "init": "default", "learn_sigma": True}
     assert (rf.gamma, rf.lr, rf.value_lr) == (ac.gamma, ac.lr, ac.critic_lr) == (0.99, 1e-3, 5e-3)
     assert (rf.env_id, rf.env_kwargs, rf.wrappers) == (ac.env_id, ac.env_kwargs, ac.wrappers)
-    assert rf.total_steps == ac.total_steps == b.ac_steps
+    assert rf.total_steps == ac.total_steps == b.steps["ac"]
     assert rf.episodes >= rf.total_steps  # the episode cap never binds before the env-step budget
     assert rf.test_episodes == ac.test_episodes
     # the baseline's network is the critic's: ValueBaseline's default hidden size is critic_hidden
@@ -130,7 +137,7 @@ def test_reinforce_ac_differs_from_the_actor_critic_only_in_the_documented_ways(
     template = ReinforceConfig()
     for name in ("gamma", "lr", "policy_kwargs", "baseline"):
         assert getattr(rf, name) != getattr(template, name), name
-    assert nb05.ReinforceEval(rf, b.eval_every).to_dict()["reinforce"]["total_steps"] == b.ac_steps
+    assert nb05.ReinforceEval(rf, b.eval_every).to_dict()["reinforce"]["total_steps"] == b.steps["ac"]
 
 
 def test_reinforce_evaluation_ends_with_the_episode_that_reaches_total_steps():
@@ -155,31 +162,27 @@ def test_sb3_seeds_were_never_used_for_tuning(monkeypatch, mode):
 
 
 def test_comparison_columns_are_helpers_stats_and_not_the_survivors_mean():
-    # two seeds solve fast (10 and 20 steps), three never do within 1000 steps: the survivors' mean says 15,
-    # while the Kaplan-Meier median with the three censored at their budgets is "not by half"
-    fast = [fake_run([0, 10, 1000], [0, 480, 490], test=490.0), fake_run([0, 20, 1000], [0, 480, 500], test=480.0)]
-    slow = [fake_run([0, 500, 1000], [0, 100, 200], test=t) for t in (9.0, 9.0, 292.0)]
-    rows = nb05.comparison_rows({"ppo_default": fast + slow})
-    row = rows[0]
+    # two seeds solve fast, three never do within 100 steps: the Kaplan-Meier median with the three censored at
+    # their budgets is "not by half", where a mean over the two that did would say 25
     tests = [490.0, 480.0, 9.0, 9.0, 292.0]
-    want = stats.summarise(tests)
-    assert row["test_median"] == round(want["median"], 1) == 292.0
-    assert row["test_iqm"] == round(want["iqm"], 1)
-    assert (row["test_iqm_ci95_low"], row["test_iqm_ci95_high"]) == (round(want["iqm_lo"], 1),
-                                                                     round(want["iqm_hi"], 1))
-    assert row["test_per_seed"] == "490.0 480.0 9.0 9.0 292.0"
-    assert row["steps_to_475_mean_solved_only"] == 15  # the survivors' mean: misleading
-    km = stats.time_to_threshold([10, 20, None, None, None], [1000] * 5)
-    assert km["median"] is None and row["steps_to_475_km_median"] == "not by half"
+    ats = (0, 10, None, None, None)
+    runs = [solved_run(at, seed=i, test=t) for i, (at, t) in enumerate(zip(ats, tests, strict=True))]
+    row = nb05.comparison_rows({"ppo_default": runs})[0]
+    lo, hi, coverage = stats.median_ci(tests)
+    assert row["test_median"] == 292.0
+    assert (row["test_median_ci_low"], row["test_median_ci_high"]) == (9.0, 490.0) == (lo, hi)  # [min, max] at n = 5
+    assert row["test_median_ci_coverage"] == 0.9375 == coverage
+    km = stats.time_to_threshold([20, 30, None, None, None], [100] * 5)
+    assert km["median"] is None and row["steps_to_solve_km_median"] == "not by half"
     assert row["seeds_solved"] == "2/5"
     # three of five solved: the median is the third solved time, each unsolved seed censored at its own budget
-    runs = fast + [fake_run([0, 30, 400], [0, 480, 480]), fake_run([0, 500], [0, 10], total=600),
-                   fake_run([0, 900], [0, 10])]
+    runs = [solved_run(0), solved_run(10), solved_run(20, total=60), solved_run(None, total=70),
+            solved_run(None, total=90)]
     row = nb05.comparison_rows({"ppo_default": runs})[0]
-    want = stats.time_to_threshold([10, 20, 30, None, None], [1000, 1000, 400, 600, 900])
-    assert row["steps_to_475_km_median"] == round(want["median"]) == 30
-    secs = stats.time_to_threshold([r.solved_seconds for r in runs], [r.seconds for r in runs])
-    assert row["seconds_to_475_km_median"] == round(secs["median"], 1)
+    want = stats.time_to_threshold([20, 30, 40, None, None], [100, 100, 60, 70, 90])
+    assert row["steps_to_solve_km_median"] == round(want["median"]) == 40
+    secs = stats.time_to_threshold([nb05.solved_seconds(r) for r in runs], [r.seconds for r in runs])
+    assert row["seconds_to_solve_km_median"] == round(secs["median"], 1)
 
 
 def test_returns_at_rows_give_median_and_iqr():
@@ -193,14 +196,14 @@ def test_returns_at_rows_give_median_and_iqr():
 
 def test_time_to_solve_marks_each_unsolved_seed_at_its_own_budget():
     results = {
-        "ppo_default": [fake_run([0, 10, 80], [0, 480, 490]), fake_run([0, 40, 80], [0, 100, 200])],
+        "ppo_default": [solved_run(10, total=80), solved_run(None, total=80, seed=1)],
         "sac_default": [fake_run([0, 5, 15], [0, 100, 200], seconds=[0, 50, 150]),
-                        fake_run([0, 5, 16], [0, 100, 200], seconds=[0, 60, 170])],
+                        fake_run([0, 5, 16], [0, 100, 200], seconds=[0, 60, 170], seed=1)],
     }
     fig = nb05.time_to_solve_figure(results)
     steps_ax, seconds_ax = fig.axes
     for ax, field in ((steps_ax, "steps"), (seconds_ax, "seconds")):
-        marks = {c.get_gid(): c.get_offsets()[:, 1].tolist() for c in ax.collections if c.get_gid()}
+        marks = {c.get_gid(): c.get_offsets()[:, 0].tolist() for c in ax.collections if c.get_gid()}
         assert marks["censored:ppo_default"] == [getattr(results["ppo_default"][1], field)]
         assert marks["censored:sac_default"] == [getattr(r, field) for r in results["sac_default"]]
     assert "own budget" in fig.get_suptitle()
@@ -241,13 +244,17 @@ def test_experiment_rejects_a_default_value_and_an_unknown_setting():
     assert nb05.Experiment("sac", "tau", 0.02).label == "SAC, tau = 0.02"
 
 
-def test_experiment_seeds_are_fresh_for_sb3(monkeypatch):
+def test_experiment_seeds_are_fresh(monkeypatch):
+    """No other run of this notebook, and no tuning run, used the experiment's seeds; fast mode takes some of them."""
     from helpers.sb3.settings import TUNING
 
     tuned_on = {s for t in TUNING.values() for s in t.seeds}
     for mode in ("fast", "full"):
         monkeypatch.setenv("PG_MODE", mode)
-        assert not set(nb05.EXPERIMENT_SEEDS) & (tuned_on | set(nb05.default_budget().sb3_seeds))
+        b = nb05.default_budget()
+        assert not set(nb05.EXPERIMENT_SEEDS) & (tuned_on | set(b.sb3_seeds) | set(b.seeds))
+        assert set(nb05.experiment_seeds()) <= set(nb05.EXPERIMENT_SEEDS)
+    assert len(nb05.experiment_seeds()) == 5  # full mode, the last one set
 
 
 def test_experiment_rows_pair_by_seed():
@@ -255,7 +262,7 @@ def test_experiment_rows_pair_by_seed():
 
     def runs(tests):
         out = []
-        for seed, t in zip((3, 4), tests, strict=True):
+        for seed, t in zip((50, 51), tests, strict=True):
             r = fake_run([0, 10], [0, 100], test=t)
             out.append(TrainResult(**{**r.__dict__, "extras": {"seed": seed}}))
         return out
@@ -286,20 +293,20 @@ def test_legend_of_the_curves_sits_outside_the_axes():
     assert legend.x0 >= axes.x1
 
 
-def test_time_to_solve_tick_labels_do_not_overlap():
-    """Neighbouring tick labels, slanted and parallel, lie further apart across their direction than a line is high."""
-    runs = [fake_run([0, 10, 20], [0, 480, 490])] * 2
+def test_time_to_solve_tick_labels_are_horizontal_apart_and_inside_the_figure():
+    """Every arm's label is written horizontally, neighbouring labels further apart than a line is high, and none
+    is cut at the figure's edge."""
+    runs = [solved_run(10), solved_run(None, seed=1)]
     fig = nb05.time_to_solve_figure({k: runs for k in nb05.METHODS})
     fig.canvas.draw()
-    for ax in fig.axes:
-        labels = [t for t in ax.get_xticklabels() if t.get_text()]
-        assert len(labels) == len(nb05.METHODS) and all("\n" not in t.get_text() for t in labels)
-        angle = np.radians(labels[0].get_rotation())
-        across = np.array([-np.sin(angle), np.cos(angle)])
-        anchors = [ax.transData.transform((x, 0))[0] for x in ax.get_xticks()]
-        line_height = labels[0].get_fontsize() * fig.dpi / 72 * 1.2
-        gaps = [abs((b - a) * across[0]) for a, b in zip(anchors, anchors[1:], strict=False)]
-        assert min(gaps) > line_height, (min(gaps), line_height)
+    ax = fig.axes[0]
+    labels = [t for t in ax.get_yticklabels() if t.get_text()]
+    assert len(labels) == len(nb05.METHODS) and all(t.get_rotation() == 0 for t in labels)
+    boxes = [t.get_window_extent() for t in labels]
+    assert all(b.x0 >= 0 for b in boxes)
+    centres = sorted((b.y0 + b.y1) / 2 for b in boxes)
+    line_height = labels[0].get_fontsize() * fig.dpi / 72 * 1.2
+    assert min(np.diff(centres)) > line_height
 
 
 def test_every_table_a_prompt_of_notebook_05_names_is_displayed():
@@ -326,3 +333,110 @@ def test_experiment_runs_only_on_the_experiments_seeds():
     for bad in ((), (5,), (3, 9)):
         with pytest.raises(ValueError, match="experiment's seeds"):
             nb05.experiment_runs(exp, seeds=bad)
+
+
+def test_solved_needs_k_consecutive_evaluations():
+    k = nb05.SOLVED_EVALUATIONS
+    assert k == 3
+    # passes at 10 and 20, a dip at 30, then three in a row from 40: solved at the third of them, 60
+    r = fake_run([0, 10, 20, 30, 40, 50, 60, 70], [0, 480, 490, 300, 480, 480, 476, 480], seconds=list(range(8)))
+    assert nb05.solved_at(r) == (60, 6.0)
+    assert nb05.solved_at(r, k=1) == (10, 1.0)
+    # two passes in a row at the end of the budget are not enough: censored
+    assert nb05.solved_at(fake_run([0, 10, 20], [0, 480, 480])) is None
+    assert nb05.solved_step(fake_run([0, 10, 20], [0, 480, 480])) is None
+
+
+def test_run_probability_backs_the_choice_of_k():
+    p = 0.38
+    assert nb05.run_probability(p, 3, 3) == pytest.approx(p ** 3)
+    assert nb05.run_probability(p, 1, 5) == pytest.approx(1 - (1 - p) ** 5)  # one of five: 0.91
+    assert nb05.run_probability(p, 1, 5) == pytest.approx(0.91, abs=0.005)
+    rng = np.random.default_rng(0)
+    hits = rng.random((20_000, 10)) < p
+    runs = np.array([any(all(row[i:i + 3]) for i in range(8)) for row in hits])
+    assert nb05.run_probability(p, 3, 10) == pytest.approx(runs.mean(), abs=0.01)
+    assert nb05.run_probability(p, 3, 10) < nb05.run_probability(p, 2, 10)
+    with pytest.raises(ValueError, match="p="):
+        nb05.run_probability(1.5, 3, 10)
+
+
+def test_one_table_of_arms_gives_labels_orders_and_budgets(monkeypatch):
+    assert list(nb05.METHODS) == [a.key for a in nb05.ARMS if a.compared]
+    assert nb05.SB3_ORDER == [a.key for a in nb05.ARMS if a.sb3 is not None]
+    assert set(nb05.SHORT) == {a.key for a in nb05.ARMS}
+    for mode, i in (("fast", 0), ("full", 1)):
+        monkeypatch.setenv("PG_MODE", mode)
+        assert nb05.default_budget().steps == {a.key: a.steps[i] for a in nb05.ARMS}
+    with pytest.raises(KeyError, match="no arm"):
+        nb05.arm("ppo")
+
+
+def test_every_arm_trains_for_env_steps_on_the_same_grid(monkeypatch):
+    """No arm has a budget in episodes (which censors poor seeds early), and every arm is evaluated at the same
+    env steps with the same number of episodes."""
+    monkeypatch.setenv("PG_MODE", "full")
+    b = nb05.default_budget()
+    calls = []
+    monkeypatch.setattr(nb05, "run", lambda fn, configs, seeds, **kw: calls.append((configs, seeds)) or
+                        [[] for _ in configs])
+    nb05.actor_critic(b), nb05.reinforce(b), nb05.sb3(b)
+    jobs = [c for configs, _ in calls for c in configs]
+    assert len(jobs) == 2 + 3 + 4
+    for job in jobs:
+        if isinstance(job, ActorCriticConfig):
+            assert (job.total_steps, job.eval_every, job.eval_episodes) == (b.steps["ac"], b.eval_every, 10)
+        elif isinstance(job, nb05.ReinforceEval):
+            assert job.config.total_steps == 100_000 and job.config.episodes >= job.config.total_steps
+            assert (job.eval_every, job.eval_episodes) == (b.eval_every, 10)
+        else:
+            assert (job.eval_every, job.n_eval_episodes, job.eval_envs) == (b.eval_every, 10, 10)
+    # the truncation study has at least 10 paired seeds; SB3's seeds are among them
+    assert len(calls[0][1]) >= 10 and set(b.sb3_seeds) <= set(b.seeds)
+
+
+def test_seed_rows_are_long_and_censor_at_each_runs_budget():
+    results = {"ac": [solved_run(0, seed=5, test=500.0), solved_run(None, total=70, seed=6, test=300.0)]}
+    rows = nb05.seed_rows(results)
+    label = nb05.METHODS["ac"]
+    assert [(r["arm"], r["seed"], r["solved"]) for r in rows] == [(label, 5, 1), (label, 6, 0)]
+    assert rows[0]["steps to solve"] == 20 and rows[1]["steps to solve"] == 70  # censored at its own budget
+    assert rows[1]["test reward"] == 300.0 and "stochastic test reward" in rows[1]
+    with pytest.raises(ValueError, match="seed"):
+        no_seed = TrainResult(steps=10, seconds=1.0, evaluations=Evaluations([0], [0.0], [1.0], [0.0]))
+        nb05.seed_rows({"ac": [no_seed]})
+
+
+def test_family_rows_pair_test_rewards_and_logrank_the_censored_times():
+    ten = range(5, 15)
+    first = [solved_run(0, seed=s, test=500.0) for s in ten]
+    second = [solved_run(None, seed=s, test=300.0 + s) for s in ten]
+    rows = nb05.family_rows({"ac": first, "ac_fall": second},
+                            [nb05.Comparison("ac", "ac_fall", "test reward"),
+                             nb05.Comparison("ac", "ac_fall", "steps to solve")])
+    reward, times = rows
+    assert reward["first ahead"] == 10 and reward["p"] == round(2 / 2**10, 4)
+    assert "paired" in reward["design"] and "logrank" in times["design"] and "ignores" in times["design"]
+    want = stats_logrank([20] * 10, [], [], [100] * 10)
+    assert times["p"] == round(want, 4) and times["first ahead"] == 10
+    raw = [2 / 2**10, want]
+    assert [reward["Holm p"], times["Holm p"]] == [round(p, 4) for p in stats.holm(raw)]
+    assert reward["verdict"] == f"{nb05.METHODS['ac']} scores more"
+    assert times["verdict"] == f"{nb05.METHODS['ac']} is solved sooner"
+    # two seeds each way: not settled, whatever the direction
+    few = nb05.family_rows({"ac": first[:2], "ac_fall": second[:2]}, [nb05.Comparison("ac", "ac_fall", "test reward")])
+    assert few[0]["verdict"] == "not settled" and few[0]["p"] == 0.5
+
+
+def stats_logrank(solved_a, censored_a, solved_b, censored_b):
+    from scipy import stats as st
+
+    return float(st.logrank(st.CensoredData(uncensored=solved_a, right=censored_a),
+                            st.CensoredData(uncensored=solved_b, right=censored_b)).pvalue)
+
+
+def test_family_rows_order_pairs_only_when_censoring_allows():
+    a = [solved_run(50, seed=0), solved_run(None, total=30, seed=1), solved_run(None, seed=2)]
+    b = [solved_run(None, total=100, seed=0), solved_run(10, seed=1), solved_run(None, seed=2)]
+    # seed 0: a solved at 70, b not by its 100; seed 1: b solved at 30, when a stopped unsolved; seed 2: neither
+    assert nb05._ordered_pairs(a, b, "solved_step") == (1, 1, 1)

@@ -1,50 +1,42 @@
 """Notebook 05's studies: a one-step actor-critic, REINFORCE, and SB3's PPO and SAC on the same env.
 
-Every method is trained on ``ContinuousCartPole-v0`` and evaluated the same
-way during training: every ``eval_every`` env steps, 10 episodes of the
-deterministic policy (the Gaussian's mean) on a separate env (PPO and SAC: on
-10 copies at once, ``helpers.sb3.EVAL_ENVS``), with a clock that stops while it
-evaluates. So all curves are "mean deterministic return
-against env steps" and "against training seconds", and "solved" means the
-same thing for all: the first evaluation whose mean reaches 475. After
-training, the course's test: 100 deterministic episodes.
+Every arm is a row of ``ARMS`` (its label, short label, job and env-step budget). Every arm is trained on
+``ContinuousCartPole-v0`` for a budget in env steps and evaluated the same way during training: on one common grid
+(every ``eval_every`` env steps), 10 episodes of the deterministic policy (the Gaussian's mean) from the same start
+states for every method (10 copies of the env, seeded from ``helpers.seeds.evaluation``:
+``helpers.actor_critic.EvalCopies`` and ``helpers.sb3``), with a clock that stops while it evaluates. So all curves
+are "mean deterministic return against env steps" and "against training seconds", and "solved" means the same for
+all: ``SOLVED_EVALUATIONS`` (3) consecutive evaluations with a mean of at least 475 (``solved_at``: why 3). After
+training, the course's test (100 deterministic episodes) and the stochastic test on the same starts.
 
-* ``actor_critic``: ``helpers.actor_critic.train`` (the notebook's method), and
-  the same with the time limit treated as a fall (the slip it measures);
-* ``reinforce``: ``helpers.reinforce.train`` with notebook 02's settings
-  (the course template), b = 20 and the learned V(s) baseline, and a third
-  arm, ``reinforce_ac``, with the actor-critic's settings (its policy, gamma,
-  learning rates and env-step budget, the learned V(s) baseline): the only
-  difference left between it and the actor-critic is the advantage (the
-  Monte-Carlo return minus V(s), one update per episode, against the
-  one-step TD error over batches of 32 steps). All three are evaluated
-  through REINFORCE's ``on_update`` hook;
-* ``sb3``: ``helpers.sb3.train``, PPO and SAC with SB3's defaults and with
-  tuned settings (``helpers.sb3.SETTINGS``; tuned SAC uses 3-step returns).
-  The tuned settings were chosen on seeds 0-2 (``helpers.sb3.settings.TUNING``),
-  so every SB3 run here, defaults and tuned alike, is scored on seeds 5-9.
+* ``actor_critic``: ``helpers.actor_critic.train`` (the notebook's method), and the same with the time limit
+  treated as a fall (the slip it measures), on 10 paired seeds;
+* ``reinforce``: ``helpers.reinforce.train`` with notebook 02's settings (the course template), b = 20 and the
+  learned V(s) baseline, and a third arm, ``reinforce_ac``, with the actor-critic's settings (its policy, gamma,
+  learning rates, the learned V(s) baseline): the difference left between it and the actor-critic is the advantage
+  (the Monte-Carlo return minus V(s), one update per episode, against the one-step TD error over batches of 32
+  steps). All three are evaluated through REINFORCE's ``on_update`` hook;
+* ``sb3``: ``helpers.sb3.train``, PPO and SAC with SB3's defaults and with tuned settings (``helpers.sb3.SETTINGS``;
+  tuned SAC uses 3-step returns). The tuned settings were chosen on seeds 0-2 (``helpers.sb3.settings.TUNING``).
+* ``experiment_runs``: section 11's experiment of the student's own, one SB3 setting changed from SB3's defaults
+  (``Experiment``) against those defaults on the same fresh seeds (``EXPERIMENT_SEEDS``, 50-54), paired by seed
+  (``experiment_rows``, ``sign_flip_p``); its worked example is the table ``05_experiment``.
 
-* ``experiment_runs``: section 11's experiment of the student's own, one SB3
-  setting changed from SB3's defaults (``Experiment``) against those defaults on
-  the same fresh seeds (``EXPERIMENT_SEEDS``), paired by seed
-  (``experiment_rows``, ``sign_flip_p``); its worked example is the table
-  ``05_experiment``.
+Seeds (``default_budget``): every arm runs on some of seeds 5-14 (none of them an SB3 tuning seed; the
+actor-critic's settings have no tuning record: ``ac_config``), the first n of them, so that any two arms are paired
+on the seeds they share. Budgets: ``ARMS``.
 
-Budgets (``helpers.config.budget``): full mode 5 seeds each; actor-critic
-100k env steps, REINFORCE 1000 episodes (the course's; the actor-critic's arm:
-100k env steps), PPO 80k (defaults)
-and 30k (tuned), SAC 15k (defaults; the course used 25k, but at about 80 steps/s
-here 5 seeds of 15k already take about 950 s of training, over 40 % of the whole
-report's CPU time) and 15k (tuned). Fast mode: 2 seeds (1 for SB3, seed 5) and tiny budgets.
+Statistics over seeds (``helpers.stats``): the test reward's median with its order-statistic interval and that
+interval's exact coverage, counts (seeds at 500, seeds solved) with Clopper-Pearson intervals, every seed in the
+per-seed tables (``seed_rows``: ``05_comparison_seeds``, ``05_truncation_seeds``); steps and seconds to solve as
+Kaplan-Meier medians, the seeds never solved censored at their own budget; the family of tests the prose ranks
+(``COMPARISONS``: paired sign-flip for test rewards, the logrank for censored times, Holm over the family) in
+``05_tests``, whose verdict is "not settled" where the seeds cannot settle it (tuned SAC against tuned PPO on test
+reward needs about 50 seeds); evaluation returns at fixed points as median and interquartile range, as the curves
+draw them.
 
-Statistics over seeds (``helpers.stats``): the test reward's median, IQM with
-its 95% bootstrap interval and every seed; steps and seconds to 475 as
-Kaplan-Meier medians, the seeds that never got there censored at their own
-budget; evaluation returns at fixed points as median and interquartile range,
-as the curves draw them.
-
-Seconds are wall-clock seconds of training on the machine that ran the study,
-two runs at a time on two cores: compare them with each other, not across machines.
+Seconds are wall-clock seconds of training on the machine that ran the study, two runs at a time on two cores
+(one torch thread each): compare them with each other, not across machines.
 """
 
 from __future__ import annotations
@@ -52,66 +44,135 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from functools import partial
+from typing import Any, Literal
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from scipy import stats
 
-from helpers import plotting, seeds
+from helpers import plotting
 from helpers import sb3 as sb3_module
-from helpers.actor_critic import ActorCriticConfig
+from helpers.actor_critic import ActorCriticConfig, EvalCopies
 from helpers.actor_critic import train as train_actor_critic
 from helpers.config import budget
-from helpers.evaluation import SOLVED_RETURN, EvalEpisodes, Evaluator
+from helpers.evaluation import SOLVED_RETURN, Evaluator
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig
 from helpers.reinforce import train as reinforce_train
 from helpers.results import Evaluations, TrainResult
 from helpers.sb3.settings import Algo, SettingsName
-from helpers.stats import sign_flip_p, summarise, time_to_threshold
+from helpers.stats import holm, median_ci, paired, seeds_needed, share_ci, sign_flip_p, time_to_threshold
 from helpers.wrappers import make_env
 
 Runs = list[TrainResult]
 CACHE_NAME = "nb05"
 
-METHODS: dict[str, str] = {
-    "ac": "actor-critic (one-step TD)",
-    "reinforce_b20": "REINFORCE, b = 20",
-    "reinforce_value": "REINFORCE, learned V(s)",
-    "reinforce_ac": "REINFORCE, actor-critic's settings",
-    "ppo_default": "PPO, SB3 defaults",
-    "ppo_tuned": "PPO, tuned",
-    "sac_default": "SAC, SB3 defaults",
-    "sac_tuned": "SAC, tuned (3-step returns)",
-}
-"""Every method of the comparison, with its label in figures and tables."""
+Family = Literal["actor_critic", "reinforce", "sb3"]
 
-SHORT: dict[str, str] = {
-    "ac": "actor-critic", "reinforce_b20": "REINFORCE, b = 20", "reinforce_value": "REINFORCE, V(s)",
-    "reinforce_ac": "REINFORCE, AC's settings", "ppo_default": "PPO defaults", "ppo_tuned": "PPO tuned",
-    "sac_default": "SAC defaults", "sac_tuned": "SAC tuned (3-step)",
-}
-"""Labels under the ticks of the time-to-solve figure (slanted, one line each)."""
+
+@dataclass(frozen=True)
+class Arm:
+    """One arm of the notebook: a row of ``ARMS``, from which every label, order, group and budget is read."""
+
+    key: str
+    """Short name in code (``results[key]``)."""
+    label: str
+    """Label in figures and tables (the ``arm``/``method`` column)."""
+    short: str
+    """Label under the ticks of the time-to-solve figure."""
+    family: Family
+    """The job that trains it: ``helpers.actor_critic.train``, ``train_reinforce`` or ``train_sb3``."""
+    steps: tuple[int, int]
+    """Env-step budget (fast, full): every arm trains for env steps, none for a number of episodes."""
+    sb3: tuple[Algo, SettingsName] | None = None
+    """PPO's or SAC's settings (``helpers.sb3.SETTINGS``), for an SB3 arm."""
+    n_seeds: int | None = None
+    """In full mode, run only the first ``n_seeds`` of its family's seeds (None: all of them): a cost cut."""
+    compared: bool = True
+    """In the comparison of section 10 (False: the truncation study's slip only)."""
+
+
+ARMS: tuple[Arm, ...] = (
+    Arm("ac", "actor-critic (one-step TD)", "actor-critic", "actor_critic", (10_000, 100_000)),
+    Arm("ac_fall", "truncation as a fall", "AC, limit as a fall", "actor_critic", (10_000, 100_000), compared=False),
+    Arm("reinforce_b20", "REINFORCE, b = 20", "REINFORCE, b = 20", "reinforce", (10_000, 100_000)),
+    Arm("reinforce_value", "REINFORCE, learned V(s)", "REINFORCE, V(s)", "reinforce", (10_000, 100_000)),
+    Arm("reinforce_ac", "REINFORCE, actor-critic's settings", "REINFORCE, AC's settings", "reinforce",
+        (10_000, 100_000)),
+    Arm("ppo_default", "PPO, SB3 defaults", "PPO defaults", "sb3", (2048, 50_000), ("ppo", "default")),
+    Arm("ppo_tuned", "PPO, tuned", "PPO tuned", "sb3", (2048, 30_000), ("ppo", "tuned")),
+    Arm("sac_default", "SAC, SB3 defaults", "SAC defaults", "sb3", (150, 8_000), ("sac", "default"), n_seeds=4),
+    Arm("sac_tuned", "SAC, tuned (3-step returns)", "SAC tuned (3-step)", "sb3", (1200, 15_000), ("sac", "tuned")),
+)
+"""Every arm of the notebook, in the order of its figures and tables (SB3's longest runs are dispatched first:
+``sb3``).
+
+Budgets (full mode), chosen for the cost of the whole notebook (about 10 minutes on 2 cores): the actor-critic and
+REINFORCE 100k env steps; PPO's defaults 50k (the committed curve is flat at 500 from 50k on; the course used up
+to 100k), tuned PPO 30k; SAC about 60 env steps/s with SB3's defaults (one gradient step of three 256-256 networks
+per env step), so its defaults get 8k steps on 4 seeds (enough for "faster at first", at 2k and 5k steps; an even
+number of runs keeps both cores busy; the course used 25k) and tuned SAC 15k on all 5."""
+
+
+def arm(key: str) -> Arm:
+    """The arm of ``key``; a clear error for a key ``ARMS`` does not have."""
+    for a in ARMS:
+        if a.key == key:
+            return a
+    raise KeyError(f"notebook 05's study has no arm {key!r}; its arms: {[a.key for a in ARMS]}")
+
+
+METHODS: dict[str, str] = {a.key: a.label for a in ARMS if a.compared}
+"""Every arm of the comparison, with its label in figures and tables (from ``ARMS``)."""
+SHORT: dict[str, str] = {a.key: a.short for a in ARMS}
+"""Labels under the ticks of the time-to-solve figure (from ``ARMS``)."""
+SB3_METHODS: dict[str, tuple[Algo, SettingsName]] = {a.key: a.sb3 for a in ARMS if a.sb3 is not None}
+"""The SB3 arms and their settings (from ``ARMS``)."""
+SB3_ORDER: list[str] = list(SB3_METHODS)
+"""The order of the SB3 arms in figures and tables (from ``ARMS``)."""
 
 
 def style_index(key: str) -> int:
-    """The same line style, marker and colour for a method in every figure."""
-    return list(METHODS).index(key) if key in METHODS else len(METHODS)
+    """The same line style, marker and colour for an arm in every figure (its row of ``ARMS``)."""
+    keys = [a.key for a in ARMS]
+    return keys.index(key) if key in keys else len(keys)
 
-SB3_METHODS: dict[str, tuple[Algo, SettingsName]] = {
-    "sac_default": ("sac", "default"),  # the longest runs first: they are dispatched first
-    "sac_tuned": ("sac", "tuned"),
-    "ppo_default": ("ppo", "default"),
-    "ppo_tuned": ("ppo", "tuned"),
-}
-
-SB3_ORDER = ["ppo_default", "ppo_tuned", "sac_default", "sac_tuned"]
-"""The order of the SB3 methods in figures and tables."""
 
 EVAL_EPISODES = 10
-"""Deterministic episodes per evaluation during training (``helpers.sb3.train``'s default; SB3's EvalCallback: 5)."""
+"""Deterministic episodes per evaluation during training, the same for every arm (on 10 copies of the env,
+``helpers.actor_critic.EvalCopies`` and ``helpers.sb3``: the same start states for every method)."""
+
+SOLVED_EVALUATIONS = 3
+"""k: a run is solved at the k-th of k consecutive evaluations (on the common grid) whose mean is >= 475.
+
+Why 3. One evaluation is a mean of 10 episodes; a policy whose true mean return is 450 (not solved) passes one
+with probability about 0.38 (the per-episode returns of such policies: many 500s and a few early falls), so "the
+first evaluation >= 475" calls it solved by chance almost surely within a run (one of five evaluations: 0.91).
+Three in a row, if evaluations were independent, pass with 0.38^3 = 0.055, and somewhere within a run of 10
+evaluations with ``run_probability(0.38, 3, 10)`` = 0.28 (k = 2: 0.67; k = 4: 0.11), while a policy with a true
+mean of 490 (a pass probability near 0.9 per evaluation) passes three in a row with 0.73 at its first try. k = 3
+keeps the false "solved" rare at a cost of two grid steps (``EVAL_EVERY``) of delay, the same for every method;
+a 100-episode mean would cost ten times the evaluation time of k = 1."""
+
+
+def run_probability(p: float, k: int, n: int) -> float:
+    """The chance of at least one run of ``k`` consecutive passes in ``n`` independent evaluations, each a pass
+    with probability ``p`` (exact, by the chain over the length of the current run of passes)."""
+    if not 0 <= p <= 1 or k < 1 or n < 0:
+        raise ValueError(f"need 0 <= p <= 1, k >= 1, n >= 0; got p={p}, k={k}, n={n}")
+    state = np.zeros(k + 1)  # state[j]: current run of j passes (j < k), state[k]: a run of k seen
+    state[0] = 1.0
+    for _ in range(n):
+        nxt = np.zeros(k + 1)
+        nxt[k] = state[k]
+        nxt[0] = (1 - p) * state[:k].sum()
+        nxt[1:k + 1] += p * state[:k]
+        state = nxt
+    return float(state[k])
+
 
 COURSE_SB3: list[tuple[str, int, float, float]] = [
     ("ppo", 25_000, 168.0, 65.0), ("sac", 25_000, 431.0, 48.0),
@@ -128,41 +189,40 @@ class Budget:
     """How much every run of the notebook trains."""
 
     seeds: tuple[int, ...]
-    """Seeds of the actor-critic and REINFORCE runs."""
+    """Seeds of the actor-critic and REINFORCE runs (the truncation study's pairs)."""
     sb3_seeds: tuple[int, ...]
-    """Seeds of the PPO and SAC runs, defaults and tuned alike: none of the seeds the tuned settings were chosen on
-    (``helpers.sb3.settings.TUNING``: 0-2), so tuned settings are scored on seeds they never saw (full: 5-9)."""
-    ac_steps: int
-    """Env steps of an actor-critic run, and of the REINFORCE arm with the actor-critic's settings."""
-    reinforce_episodes: int
-    """Episodes of a REINFORCE run (the course's unit)."""
-    sb3_steps: dict[str, int]
-    """Env steps per SB3 method (keys of ``SB3_METHODS``)."""
-    sb3_eval_every: dict[str, int]
-    """Env steps between evaluations per SB3 method (PPO's policy changes once per rollout)."""
+    """Seeds of the PPO and SAC runs, defaults and tuned alike: some of ``seeds`` (so that every arm of the
+    comparison is paired with every other on them), none of the seeds the tuned settings were chosen on
+    (``helpers.sb3.settings.TUNING``: 0-2)."""
+    steps: dict[str, int]
+    """Env-step budget per arm (``ARMS``' ``steps``, this mode's)."""
+    n_seeds: dict[str, int]
+    """Seeds per arm: the first this many of its family's seeds (``ARMS``' ``n_seeds`` in full mode)."""
     eval_every: int
-    """Env steps between evaluations of the actor-critic and REINFORCE."""
+    """Env steps between two evaluations: the common grid of every arm."""
     test_episodes: int
     """Episodes of the final deterministic test (the course: 100)."""
 
 
 def default_budget() -> Budget:
-    """Full: 5 seeds (SB3: 5-9), the budgets of the module docstring. Fast: 2 seeds (SB3: seed 5), tiny budgets
-    (SAC: a few hundred gradient steps, its cost per env step being about 25 times PPO's), a smoke test."""
-    return budget(
-        fast=Budget(
-            seeds=(0, 1), sb3_seeds=(5,), ac_steps=10_000, reinforce_episodes=100,
-            sb3_steps={"sac_default": 150, "sac_tuned": 1200, "ppo_default": 2048, "ppo_tuned": 2048},
-            sb3_eval_every={"sac_default": 75, "sac_tuned": 400, "ppo_default": 2048, "ppo_tuned": 1024},
-            eval_every=2500, test_episodes=20,
-        ),
-        full=Budget(
-            seeds=(0, 1, 2, 3, 4), sb3_seeds=(5, 6, 7, 8, 9), ac_steps=100_000, reinforce_episodes=1000,
-            sb3_steps={"sac_default": 15_000, "sac_tuned": 15_000, "ppo_default": 80_000, "ppo_tuned": 30_000},
-            sb3_eval_every={"sac_default": 1000, "sac_tuned": 1000, "ppo_default": 4096, "ppo_tuned": 2048},
-            eval_every=2500, test_episodes=100,
-        ),
-    )
+    """Full: 10 seeds (5-14) for the actor-critic (the truncation study's pairs), 5 of them (5-9) for REINFORCE, PPO
+    and SAC (SAC's defaults: 5-8), the env steps of ``ARMS``, an evaluation every 2,000 env steps. Fast: seeds 5 and
+    6 (SB3: 5), tiny budgets (SAC: a few hundred gradient steps, its cost per env step being about 25 times PPO's),
+    a smoke test."""
+    fast = Budget(seeds=(5, 6), sb3_seeds=(5,), steps={a.key: a.steps[0] for a in ARMS},
+                  n_seeds={a.key: 1 if a.family == "sb3" else 2 for a in ARMS}, eval_every=500, test_episodes=20)
+    full_seeds = {"actor_critic": 10, "reinforce": 5, "sb3": 5}
+    full = Budget(seeds=tuple(range(5, 15)), sb3_seeds=tuple(range(5, 10)), steps={a.key: a.steps[1] for a in ARMS},
+                  n_seeds={a.key: a.n_seeds or full_seeds[a.family] for a in ARMS}, eval_every=2000,
+                  test_episodes=100)
+    return budget(fast=fast, full=full)
+
+
+def seeds_of(key: str, b: Budget | None = None) -> tuple[int, ...]:
+    """The run seeds of arm ``key``: the first ``b.n_seeds[key]`` of its family's (SB3: ``b.sb3_seeds``)."""
+    b = b or default_budget()
+    family = b.sb3_seeds if arm(key).family == "sb3" else b.seeds
+    return tuple(family[: b.n_seeds[key]])
 
 
 # ---------------------------------------------------------------- the job functions
@@ -172,27 +232,29 @@ class ReinforceEval:
 
     config: ReinforceConfig
     """The REINFORCE settings (notebook 02's, or the actor-critic's: ``reinforce_ac_config``)."""
-    eval_every: int = 2500
+    eval_every: int = 2000
     """Env steps between evaluations (at the end of the episode that crosses the mark)."""
     eval_episodes: int = EVAL_EPISODES
     """Deterministic episodes per evaluation."""
 
     def to_dict(self) -> dict[str, Any]:
-        return {"reinforce": self.config.to_dict(), "eval_every": self.eval_every, "eval_episodes": self.eval_episodes}
+        return {"reinforce": self.config.to_dict(), "eval_every": self.eval_every, "eval_episodes": self.eval_episodes,
+                "episodes": "copies"}
 
 
 def train_reinforce(job: ReinforceEval, seed: int) -> TrainResult:
     """``helpers.reinforce.train`` plus the evaluation curve (``evaluations``), as the other methods have.
 
-    The evaluator runs in the ``on_update`` hook (its time is left out of both
-    clocks) on its own env and random stream, so the training itself is the
-    one notebook 02 runs. The first point is after the first episode, the
-    last after the last one (the one that reaches ``config.total_steps``, if
-    set). ``extras`` gains ``episode_end_steps`` and ``episode_end_seconds``.
+    The evaluator runs in the ``on_update`` hook (its time is left out of both clocks) on the evaluation episodes
+    of every method (``helpers.actor_critic.EvalCopies``), so the training itself is the one notebook 02 runs.
+    REINFORCE's policy changes only at an episode's end, so its evaluation at a mark of the grid is the policy after
+    the episode that crosses the mark, recorded at that episode's last step (at most one episode late). The first
+    point is after the first episode, the last after the last one (the one that reaches ``config.total_steps``).
+    ``extras`` gains ``episode_end_steps`` and ``episode_end_seconds``.
     """
     cfg = job.config
-    eval_env = make_env(cfg.env_id, cfg.env_kwargs, cfg.wrappers)
-    ev = Evaluator(EvalEpisodes(eval_env, job.eval_episodes, seed=seeds.evaluation(seed)), job.eval_every)
+    episodes = EvalCopies(partial(make_env, cfg.env_id, cfg.env_kwargs, cfg.wrappers), job.eval_episodes, seed)
+    ev = Evaluator(episodes, job.eval_every)
     ends: dict[str, list[float]] = {"episode_end_steps": [], "episode_end_seconds": []}
     n = 0
 
@@ -205,8 +267,8 @@ def train_reinforce(job: ReinforceEval, seed: int) -> TrainResult:
 
     ev.start()
     out = reinforce_train(cfg, seed, on_update=on_update)
-    eval_env.close()
-    return replace(out, evaluations=ev.evaluations, extras={**out.extras, **ends})
+    episodes.close()
+    return replace(out, evaluations=ev.evaluations, extras={**out.extras, **ends, "seed": int(seed)})
 
 
 @dataclass(frozen=True)
@@ -252,18 +314,23 @@ def train_sb3(job: SB3Job, seed: int) -> TrainResult:
 
 # ------------------------------------------------------------------------ studies
 def ac_config(b: Budget | None = None, **changes: Any) -> ActorCriticConfig:
-    """The notebook's actor-critic (``ActorCriticConfig`` defaults) with the budget's steps and tests."""
+    """The notebook's actor-critic (``ActorCriticConfig`` defaults) with the budget's steps, grid and tests.
+
+    Provenance of its settings (n_steps 32, gamma 0.99, lr 1e-3, critic_lr 5e-3, a learned sigma from 1): set when
+    the trainer was written, with no record of a sweep; before this study moved to seeds 5-14 they were scored on
+    seeds 0-4, which they may have been chosen on. Read them as untuned settings that work, not as the best ones.
+    """
     b = b or default_budget()
-    return replace(ActorCriticConfig(), total_steps=b.ac_steps, eval_every=b.eval_every,
+    return replace(ActorCriticConfig(), total_steps=b.steps["ac"], eval_every=b.eval_every,
                    eval_episodes=EVAL_EPISODES, test_episodes=b.test_episodes, **changes)
 
 
 def actor_critic(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
-    """{"bootstrap": the actor-critic, "truncation as a fall": the slip}, runs over the seeds."""
+    """{"bootstrap": the actor-critic, "truncation as a fall": the slip}, runs over the same seeds (paired)."""
     b = b or default_budget()
-    cfgs = {"bootstrap": ac_config(b), "truncation as a fall": ac_config(b, bootstrap_truncation=False)}
-    res = run(train_actor_critic, list(cfgs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress,
-              parse=TrainResult.from_dict)
+    cfgs = {"bootstrap": ac_config(b), arm("ac_fall").label: ac_config(b, bootstrap_truncation=False)}
+    res = run(train_actor_critic, list(cfgs.values()), seeds=list(seeds_of("ac", b)), name=CACHE_NAME,
+              progress=progress, parse=TrainResult.from_dict)
     return dict(zip(cfgs, res, strict=True))
 
 
@@ -272,7 +339,7 @@ def reinforce_ac_config(b: Budget | None = None) -> ReinforceConfig:
 
     Taken from ``ActorCriticConfig``: the policy and its ``policy_kwargs`` (4-64-1, PyTorch's init, a learned
     sigma from sigma^2 = 1), ``gamma`` (0.99), the actor's ``lr`` (1e-3), the env, and the env-step budget
-    (``total_steps = b.ac_steps``; ``episodes`` is only a cap that this budget always reaches first, every episode
+    (``total_steps``; ``episodes`` is only a cap that this budget always reaches first, every episode
     taking at least one step). The baseline is the learned V(s) with the critic's learning rate
     (``value_lr = critic_lr``, 5e-3) and the critic's network: ``ValueBaseline``'s default hidden size, 64, is
     ``critic_hidden``, PyTorch's init in both. What is left different from the actor-critic, by design: the
@@ -282,48 +349,61 @@ def reinforce_ac_config(b: Budget | None = None) -> ReinforceConfig:
     """
     b = b or default_budget()
     ac = ac_config(b)
+    steps = b.steps["reinforce_ac"]
     return replace(ReinforceConfig(), baseline="value", gamma=ac.gamma, lr=ac.lr, value_lr=ac.critic_lr,
                    policy=ac.policy, policy_kwargs=dict(ac.policy_kwargs), env_id=ac.env_id,
-                   env_kwargs=dict(ac.env_kwargs), wrappers=ac.wrappers, episodes=ac.total_steps,
-                   total_steps=ac.total_steps, test_episodes=b.test_episodes)
+                   env_kwargs=dict(ac.env_kwargs), wrappers=ac.wrappers, episodes=steps,
+                   total_steps=steps, test_episodes=b.test_episodes)
 
 
 def reinforce(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
-    """{"reinforce_b20", "reinforce_value", "reinforce_ac"}: REINFORCE with evaluation.
+    """{"reinforce_b20", "reinforce_value", "reinforce_ac"}: REINFORCE with evaluation, each for its arm's env steps.
 
     The first two are notebook 02's REINFORCE (the course template: fixed sigma^2 = 5, N(0, 1) init, gamma 0.98,
-    lr 5e-3, 1000 episodes), so they differ from the actor-critic in these settings as well as in the advantage;
-    ``reinforce_ac`` (``reinforce_ac_config``) takes the actor-critic's settings and budget, so it differs in the
-    advantage only.
+    lr 5e-3, one update per episode), so they differ from the actor-critic in these settings as well as in the
+    advantage; ``reinforce_ac`` (``reinforce_ac_config``) takes the actor-critic's settings, so it differs in the
+    advantage only. Every arm trains for env steps (``ReinforceConfig.total_steps``), not for the course's 1000
+    episodes: a budget in episodes gives a seed whose episodes stay short fewer env steps, and so censors the poor
+    seeds early.
     """
     b = b or default_budget()
-    base = replace(ReinforceConfig(), episodes=b.reinforce_episodes, test_episodes=b.test_episodes)
+
+    def course(key: str, **changes: Any) -> ReinforceConfig:
+        return replace(ReinforceConfig(), episodes=b.steps[key], total_steps=b.steps[key],
+                       test_episodes=b.test_episodes, **changes)
+
     jobs = {
-        "reinforce_b20": ReinforceEval(replace(base, baseline="constant", baseline_value=20.0), b.eval_every),
-        "reinforce_value": ReinforceEval(replace(base, baseline="value"), b.eval_every),
+        "reinforce_b20": ReinforceEval(course("reinforce_b20", baseline="constant", baseline_value=20.0),
+                                       b.eval_every),
+        "reinforce_value": ReinforceEval(course("reinforce_value", baseline="value"), b.eval_every),
         "reinforce_ac": ReinforceEval(reinforce_ac_config(b), b.eval_every),
     }
-    res = run(train_reinforce, list(jobs.values()), seeds=list(b.seeds), name=CACHE_NAME, progress=progress,
-              parse=TrainResult.from_dict)
+    res = run(train_reinforce, list(jobs.values()), seeds=list(seeds_of("reinforce_b20", b)), name=CACHE_NAME,
+              progress=progress, parse=TrainResult.from_dict)
     return dict(zip(jobs, res, strict=True))
 
 
 def sb3(b: Budget | None = None, progress: bool = True, keys: Sequence[str] | None = None) -> dict[str, Runs]:
     """PPO and SAC, SB3 defaults and tuned: {"ppo_default", "ppo_tuned", "sac_default", "sac_tuned"}, or the
-    ``keys`` among them (so that a notebook cell trains only some)."""
+    ``keys`` among them (so that a notebook cell trains only some), in the order of ``ARMS``."""
     b = b or default_budget()
     unknown = sorted(set(keys or ()) - set(SB3_METHODS))
     if unknown:
         raise ValueError(f"unknown SB3 method(s) {unknown}; the methods are {list(SB3_METHODS)}")
-    jobs = {k: SB3Job(algo, settings, b.sb3_steps[k], b.sb3_eval_every[k], n_test_episodes=b.test_episodes)
-            for k, (algo, settings) in SB3_METHODS.items() if keys is None or k in keys}
-    res = run(train_sb3, list(jobs.values()), seeds=list(b.sb3_seeds), name=CACHE_NAME, progress=progress,
-              parse=TrainResult.from_dict)
-    return dict(zip(jobs, res, strict=True))
+    chosen = [k for k in SB3_METHODS if keys is None or k in keys]
+    dispatch = sorted(chosen, key=lambda k: SB3_METHODS[k][0] != "sac")  # SAC's long runs first
+    out: dict[str, Runs] = {}
+    for seeds_ in dict.fromkeys(seeds_of(k, b) for k in dispatch):  # one call per set of seeds, SAC's first
+        keys_ = [k for k in dispatch if seeds_of(k, b) == seeds_]
+        jobs = [SB3Job(*SB3_METHODS[k], b.steps[k], b.eval_every, n_test_episodes=b.test_episodes) for k in keys_]
+        res = run(train_sb3, jobs, seeds=list(seeds_), name=CACHE_NAME, progress=progress,
+                  parse=TrainResult.from_dict)
+        out.update(zip(keys_, res, strict=True))
+    return {k: out[k] for k in chosen}
 
 
 def all_methods(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]:
-    """Every method of ``METHODS``: {method: runs over the seeds}."""
+    """Every arm of ``METHODS``: {arm: runs over its seeds}."""
     out = {"ac": actor_critic(b, progress)["bootstrap"], **reinforce(b, progress), **sb3(b, progress)}
     return {k: out[k] for k in METHODS}
 
@@ -334,13 +414,45 @@ def _ordered(results: Mapping[str, Runs]) -> dict[str, Runs]:
     return {k: results[k] for k in sorted(results, key=style_index)}
 
 
+def solved_at(r: TrainResult, target: float = SOLVED_RETURN, k: int = SOLVED_EVALUATIONS
+              ) -> tuple[int, float] | None:
+    """(env steps, training seconds) at the k-th of the first ``k`` consecutive evaluations whose mean is >=
+    ``target`` (``SOLVED_EVALUATIONS``: why k = 3), or None if the run never had ``k`` in a row."""
+    ev = _evaluations(r)
+    streak = 0
+    for i, m in enumerate(ev.mean):
+        streak = streak + 1 if m >= target else 0
+        if streak == k:
+            return int(ev.steps[i]), float(ev.seconds[i])
+    return None
+
+
+def solved_step(r: TrainResult) -> int | None:
+    """Env steps to solve (``solved_at``), None if never solved."""
+    got = solved_at(r)
+    return None if got is None else got[0]
+
+
+def solved_seconds(r: TrainResult) -> float | None:
+    """Training seconds to solve (``solved_at``), None if never solved."""
+    got = solved_at(r)
+    return None if got is None else got[1]
+
+
+SOLVED_FIELDS: dict[str, Callable[[TrainResult], int | float | None]] = {
+    "solved_step": solved_step, "solved_seconds": solved_seconds}
+"""The two clocks of a time to solve: env steps and training seconds."""
+
+
 def stayed_solved(r: TrainResult, target: float = SOLVED_RETURN) -> float:
-    """Share of the evaluations after the first solved one that are still >= target (NaN if never solved)."""
-    if r.evaluations is None or r.solved_step is None:
+    """Share of the evaluations from the one that solved the run (``solved_at``) on that are still >= target (NaN
+    if never solved)."""
+    got = solved_at(r, target)
+    if got is None:
         return float("nan")
-    means = np.asarray(r.evaluations.mean)
-    i = int(np.argmax(means >= target))
-    return float(np.mean(means[i:] >= target))
+    ev = _evaluations(r)
+    i = ev.steps.index(got[0])
+    return float(np.mean(np.asarray(ev.mean[i:]) >= target))
 
 
 def _evaluations(r: TrainResult) -> Evaluations:
@@ -375,20 +487,30 @@ def _mean_sd(values: Sequence[float | None]) -> tuple[float, float]:
     return mean_and_spread(vals) if vals else (float("nan"), float("nan"))
 
 
+def _field(field: str) -> Callable[[TrainResult], int | float | None]:
+    if field not in SOLVED_FIELDS:
+        raise ValueError(f"field must be 'solved_step' or 'solved_seconds', got {field!r}")
+    return SOLVED_FIELDS[field]
+
+
 def budget_of(r: TrainResult, field: str) -> float:
     """A run's own budget in the unit of ``field`` ("solved_step": its env steps; "solved_seconds": its training
-    seconds), where a seed that never reached 475 is censored. A solved run's budget is never below its solved time
+    seconds), where a seed that was never solved is censored. A solved run's budget is never below its solved time
     (the evaluation clock and the training clock are read apart, so they may differ by a hair)."""
-    if field not in ("solved_step", "solved_seconds"):
-        raise ValueError(f"field must be 'solved_step' or 'solved_seconds', got {field!r}")
+    got = _field(field)(r)
     total = float(r.steps if field == "solved_step" else r.seconds)
-    got = getattr(r, field)
     return total if got is None else max(total, float(got))
 
 
+def time_to_solve(r: TrainResult, field: str) -> tuple[float, bool]:
+    """(time, solved): the time to solve in ``field``'s unit, or the run's own budget (censored) if never solved."""
+    got = _field(field)(r)
+    return (float(got), True) if got is not None else (budget_of(r, field), False)
+
+
 def time_to_475(runs: Runs, field: str) -> dict[str, Any]:
-    """``helpers.stats.time_to_threshold`` of the runs' ``field``, each unsolved seed censored at its own budget."""
-    return time_to_threshold([getattr(r, field) for r in runs], [budget_of(r, field) for r in runs])
+    """``helpers.stats.time_to_threshold`` of the runs' times to solve, each unsolved seed censored at its budget."""
+    return time_to_threshold([_field(field)(r) for r in runs], [budget_of(r, field) for r in runs])
 
 
 def _km(runs: Runs, field: str, digits: int | None) -> int | float | str:
@@ -398,27 +520,65 @@ def _km(runs: Runs, field: str, digits: int | None) -> int | float | str:
     return round(median) if digits is None else round(median, digits)
 
 
-def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str, Any]]:
-    """One row per method: test reward, steps and seconds to 475, how many seeds got there, stability.
+def _seed(r: TrainResult) -> int:
+    seed = r.extras.get("seed")
+    if seed is None:
+        raise ValueError("a run without its seed in extras (every trainer of this notebook records it)")
+    return int(seed)
 
-    Test reward over seeds: mean, std and minimum; median, IQM and its 95% percentile-bootstrap interval
-    (``helpers.stats.summarise``), and every seed's value in seed order (``test_per_seed``). Steps and seconds to
-    475: the Kaplan-Meier median (``helpers.stats.time_to_threshold``), a seed that never got there counted as
-    "later than its own budget" (its env steps, its training seconds), "not by half" when fewer than half the
-    seeds got there; the ``*_solved_only`` columns are the mean and std over the seeds that got there alone
-    (biased towards the fast seeds: read them with ``seeds_solved``).
+
+def seed_rows(results: Mapping[str, Runs] | None = None, labels: Mapping[str, str] | None = None
+              ) -> list[dict[str, Any]]:
+    """The per-seed long table: one row per arm and seed, with ``arm`` (its label), ``seed``, ``test reward``,
+    ``stochastic test reward``, ``steps to solve`` and ``seconds to solve`` (``solved_at``; a run never solved
+    gets its own budget, censored) and ``solved`` (1, or 0 for censored)."""
+    results = results if results is not None else all_methods(progress=False)
+    labels = labels or {}
+    rows = []
+    for key, runs in _ordered(results).items():
+        for r in runs:
+            steps, done = time_to_solve(r, "solved_step")
+            seconds, _ = time_to_solve(r, "solved_seconds")
+            rows.append({"arm": labels.get(key, METHODS.get(key, key)), "seed": _seed(r),
+                         "test reward": round(r.test_return, 2),
+                         "stochastic test reward": round(r.stochastic_test_return, 2),
+                         "steps to solve": int(steps), "seconds to solve": round(seconds, 2), "solved": int(done)})
+    return rows
+
+
+def _median_columns(values: Sequence[float], what: str) -> dict[str, Any]:
+    """``<what> median`` with its order-statistic interval and the interval's exact coverage (``median_ci``)."""
+    lo, hi, coverage = median_ci(values)
+    return {f"{what}_median": round(float(np.median(values)), 1), f"{what}_median_ci_low": round(lo, 1),
+            f"{what}_median_ci_high": round(hi, 1), f"{what}_median_ci_coverage": round(coverage, 4)}
+
+
+def _share_columns(k: int, n: int, what: str) -> dict[str, Any]:
+    """``<what>`` as "k/n" and its Clopper-Pearson 95% interval (``share_ci``)."""
+    lo, hi = share_ci(k, n)
+    return {what: f"{k}/{n}", f"{what}_ci_low": round(lo, 2), f"{what}_ci_high": round(hi, 2)}
+
+
+def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str, Any]]:
+    """One row per arm: test reward, steps and seconds to solve, how many seeds got there, stability.
+
+    Test reward over seeds: mean, std and minimum; the median with its distribution-free order-statistic 95%
+    interval and that interval's exact coverage (``helpers.stats.median_ci``: at 5 seeds [min, max], 93.75 %); the
+    seeds at 500 with a Clopper-Pearson interval (``share_ci``); the stochastic test's median. Every seed's value is
+    in the per-seed table (``seed_rows``). Steps and seconds to solve (``solved_at``: k consecutive evaluations >=
+    475): the Kaplan-Meier median (``helpers.stats.time_to_threshold``), a seed never solved counted as "later
+    than its own budget", "not by half" when fewer than half the seeds got there; the seeds solved with their
+    Clopper-Pearson interval.
     """
     results = results if results is not None else all_methods(progress=False)
     rows = []
     for key, runs in _ordered(results).items():
         tests = [r.test_return for r in runs]
-        solved = [r for r in runs if r.solved_step is not None]
+        solved = [r for r in runs if solved_at(r) is not None]
         t_m, t_s = _mean_sd(tests)
-        summary = summarise(tests)
-        st_m, st_s = _mean_sd([r.solved_step for r in solved])
-        se_m, se_s = _mean_sd([r.solved_seconds for r in solved])
         tr_m, _ = _mean_sd([r.seconds for r in runs])
         stay = [stayed_solved(r) for r in solved]
+        stochastic = [r.stochastic_test_return for r in runs]
         rows.append({
             "method": METHODS.get(key, key),
             "n_seeds": len(runs),
@@ -428,20 +588,134 @@ def comparison_rows(results: Mapping[str, Runs] | None = None) -> list[dict[str,
             "test_mean": round(t_m, 1),
             "test_std": round(t_s, 1),
             "test_min": round(float(np.min(tests)), 1),
-            "test_median": round(summary["median"], 1),
-            "test_iqm": round(summary["iqm"], 1),
-            "test_iqm_ci95_low": round(summary["iqm_lo"], 1),
-            "test_iqm_ci95_high": round(summary["iqm_hi"], 1),
-            "test_per_seed": " ".join(f"{v:.1f}" for v in summary["seeds"]),
-            "seeds_solved": f"{len(solved)}/{len(runs)}",
-            "steps_to_475_km_median": _km(runs, "solved_step", None),
-            "seconds_to_475_km_median": _km(runs, "solved_seconds", 1),
-            "steps_to_475_mean_solved_only": round(st_m) if np.isfinite(st_m) else "n/a",
-            "steps_to_475_std_solved_only": round(st_s) if np.isfinite(st_s) else "n/a",
-            "seconds_to_475_mean_solved_only": round(se_m, 1) if np.isfinite(se_m) else "n/a",
-            "seconds_to_475_std_solved_only": round(se_s, 1) if np.isfinite(se_s) else "n/a",
+            **_median_columns(tests, "test"),
+            **_share_columns(sum(t >= 500.0 for t in tests), len(runs), "seeds_at_500"),
+            "stochastic_test_median": (round(float(np.median(stochastic)), 1) if np.all(np.isfinite(stochastic))
+                                       else "n/a"),
+            **_share_columns(len(solved), len(runs), "seeds_solved"),
+            "steps_to_solve_km_median": _km(runs, "solved_step", None),
+            "seconds_to_solve_km_median": _km(runs, "solved_seconds", 1),
             "evals_still_solved": f"{100 * np.mean(stay):.0f}%" if stay else "n/a",
         })
+    return rows
+
+
+# ------------------------------------------------------------------ tests between arms
+Metric = Literal["test reward", "steps to solve", "seconds to solve"]
+_METRIC_FIELDS: dict[str, str] = {"steps to solve": "solved_step", "seconds to solve": "solved_seconds"}
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """A comparison the notebook's prose ranks: arm ``first`` against arm ``second`` on ``metric``.
+
+    Test reward: paired by seed, the exact sign-flip test (``helpers.stats.paired``) on the seeds both arms ran on.
+    A time to solve: censored (a seed never solved is "later than its budget"), the two-sided logrank test
+    (``scipy.stats.logrank`` on ``CensoredData``), which compares the two sets of times as independent samples and
+    so ignores the pairing by seed; beside it, the paired view: on the shared seeds, how often ``first`` was solved
+    earlier, later, or the pair cannot be ordered (both never solved, or one never solved within a budget shorter
+    than the other's time), and the exact sign test on the ordered pairs.
+    """
+
+    first: str
+    second: str
+    metric: Metric
+
+
+COMPARISONS: tuple[Comparison, ...] = (
+    Comparison("ac", "ac_fall", "test reward"),
+    Comparison("ac", "reinforce_ac", "test reward"),
+    Comparison("ac", "reinforce_ac", "steps to solve"),
+    Comparison("ac", "reinforce_value", "steps to solve"),
+    Comparison("ppo_tuned", "ppo_default", "steps to solve"),
+    Comparison("sac_tuned", "ppo_tuned", "test reward"),
+    Comparison("sac_tuned", "ppo_tuned", "steps to solve"),
+    Comparison("sac_tuned", "ppo_tuned", "seconds to solve"),
+)
+"""The family of notebook 05's tests (Holm over all of them): the truncation cost, the actor-critic against
+REINFORCE, and the rankings of the SB3 arms."""
+
+ALPHA = 0.05
+"""The family's level after Holm's adjustment."""
+
+
+def _by_seed(runs: Runs) -> dict[int, TrainResult]:
+    return {_seed(r): r for r in runs}
+
+
+def _ordered_pairs(a: Runs, b: Runs, field: str) -> tuple[int, int, int]:
+    """On the shared seeds: (first solved earlier, first solved later, pairs that cannot be ordered)."""
+    ra, rb = _by_seed(a), _by_seed(b)
+    earlier = later = undecided = 0
+    for s in sorted(set(ra) & set(rb)):
+        (ta, da), (tb, db) = time_to_solve(ra[s], field), time_to_solve(rb[s], field)
+        if da and (ta < tb or (not db and ta <= tb)):
+            earlier += 1
+        elif db and (tb < ta or (not da and tb <= ta)):
+            later += 1
+        else:
+            undecided += 1
+    return earlier, later, undecided
+
+
+def _test_reward_row(a: Runs, b: Runs) -> dict[str, Any]:
+    ra, rb = _by_seed(a), _by_seed(b)
+    shared = sorted(set(ra) & set(rb))
+    if not shared:
+        raise ValueError("a paired comparison needs seeds both arms ran on; these arms share none")
+    x, y = [ra[s].test_return for s in shared], [rb[s].test_return for s in shared]
+    res = paired(y, x)  # first - second, seed by seed
+    diffs = np.subtract(x, y)
+    needed = seeds_needed(diffs) if np.any(diffs != 0) else None
+    return {"design": f"paired on {len(shared)} shared seeds, exact sign-flip test", "n": len(shared),
+            "first ahead": res.ahead, "first behind": res.behind, "median difference": round(res.median_difference, 1),
+            "p": res.p, "direction": 1 if np.mean(diffs) > 0 else -1 if np.mean(diffs) < 0 else 0,
+            "seeds for 80% power": needed if needed is not None else "more than 100"}
+
+
+def _time_row(a: Runs, b: Runs, field: str) -> dict[str, Any]:
+    ta = [time_to_solve(r, field) for r in a]
+    tb = [time_to_solve(r, field) for r in b]
+
+    def data(ts: list[tuple[float, bool]]) -> stats.CensoredData:
+        return stats.CensoredData(uncensored=[t for t, d in ts if d], right=[t for t, d in ts if not d])
+
+    if not any(d for _, d in ta + tb):
+        p, z = 1.0, 0.0  # no seed of either arm solved: nothing to compare
+    else:
+        res = stats.logrank(data(ta), data(tb))
+        p, z = float(res.pvalue), float(res.statistic)  # statistic > 0: the first arm is solved sooner
+    earlier, later, undecided = _ordered_pairs(a, b, field)
+    sign_p = float(stats.binomtest(earlier, earlier + later).pvalue) if earlier + later else 1.0
+    return {"design": f"censored, logrank on {len(a)} and {len(b)} seeds (ignores the pairing by seed)",
+            "n": f"{len(a)}, {len(b)}", "first ahead": earlier, "first behind": later,
+            "pairs not ordered": undecided, "paired sign test p": round(sign_p, 4), "p": p,
+            "direction": 1 if z > 0 else -1 if z < 0 else 0}
+
+
+def family_rows(results: Mapping[str, Runs] | None = None,
+              comparisons: Sequence[Comparison] = COMPARISONS) -> list[dict[str, Any]]:
+    """One row per comparison of ``comparisons`` (a family: Holm over all of them), with its design, its counts, its
+    p-value and Holm's, and the verdict: which arm the family's test ranks first at ``ALPHA``, or "not settled".
+
+    "first ahead"/"first behind" count seeds (test reward: the first arm scored more/less; a time: solved
+    earlier/later); the direction of a time is the sooner one. Rows of arms absent from ``results`` are left out.
+    """
+    if results is None:
+        results = {**all_methods(progress=False), "ac_fall": actor_critic(progress=False)[arm("ac_fall").label]}
+    chosen = [c for c in comparisons if c.first in results and c.second in results]
+    rows = []
+    for c in chosen:
+        a, b = results[c.first], results[c.second]
+        body = _test_reward_row(a, b) if c.metric == "test reward" else _time_row(a, b, _METRIC_FIELDS[c.metric])
+        rows.append({"first": arm(c.first).label, "second": arm(c.second).label, "metric": c.metric, **body})
+    adjusted = holm([r["p"] for r in rows]) if rows else []
+    for r, p_holm in zip(rows, adjusted, strict=True):
+        word = "scores more" if r["metric"] == "test reward" else "is solved sooner"
+        direction = r.pop("direction")
+        r["p"], r["Holm p"] = round(r["p"], 4), round(p_holm, 4)
+        r["verdict"] = ("not settled" if p_holm >= ALPHA or direction == 0
+                        else f"{r['first'] if direction > 0 else r['second']} {word}")
     return rows
 
 
@@ -642,53 +916,58 @@ def truncation_figure(results: Mapping[str, Runs] | None = None) -> Figure:
     return fig
 
 
-def _censored(ax: Axes, xs: np.ndarray, caps: Sequence[float], s: dict[str, Any], gid: str) -> None:
-    """Seeds that never reached 475: open markers at their own budgets, each with an arrow up ("> budget")."""
-    dots = ax.scatter(xs, caps, facecolors="none", edgecolors=s["color"], marker=s["marker"], s=30, zorder=3)
+def _censored(ax: Axes, ys: np.ndarray, caps: Sequence[float], s: dict[str, Any], gid: str) -> None:
+    """Seeds never solved: open markers at their own budgets, each with an arrow to the right ("> budget")."""
+    dots = ax.scatter(caps, ys, facecolors="none", edgecolors=s["color"], marker=s["marker"], s=30, zorder=3)
     dots.set_gid(gid)
-    for x, cap in zip(xs, caps, strict=True):
-        ax.annotate("", xy=(x, cap * 1.9), xytext=(x, cap * 1.08),
+    for y, cap in zip(ys, caps, strict=True):
+        ax.annotate("", xy=(cap * 1.9, y), xytext=(cap * 1.08, y),
                     arrowprops={"arrowstyle": "->", "color": s["color"], "lw": 0.9})
 
 
 def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
-    """Env steps and seconds to the first evaluation >= 475, per seed, and the Kaplan-Meier median over the seeds.
+    """Env steps and seconds to solve (``solved_at``), per seed, and the Kaplan-Meier median over the seeds.
 
-    A seed that never got there is an open marker at its own run's budget (its env steps, its training seconds)
-    with an arrow up: its time is "more than its budget", not one common ceiling. The bar is the Kaplan-Meier
-    median of ``time_to_475`` (those seeds censored at their budgets), absent when fewer than half got there.
-    The censored markers carry the gid ``"censored:<method>"``.
+    One row per arm, its label written horizontally at the left (with the seeds solved / seeds), the times on a
+    log axis. A seed never solved is an open marker at its own run's budget (its env steps, its training seconds)
+    with an arrow to the right: its time is "more than its budget", not one common ceiling. The bar is the
+    Kaplan-Meier median of ``time_to_475`` (those seeds censored at their budgets), absent when fewer than half got
+    there. The censored markers carry the gid ``"censored:<method>"``.
     """
     results = _ordered(results if results is not None else all_methods(progress=False))
     keys = list(results)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5.4))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 0.55 * len(keys) + 1.9), sharey=True)
     for ax, (field, unit) in zip(axes, (("solved_step", "env steps"), ("solved_seconds", "training seconds")),
                                  strict=True):
         labels = []
         for i, k in enumerate(keys):
             s = plotting.style(style_index(k))
             runs = results[k]
-            got = np.array([getattr(r, field) for r in runs if getattr(r, field) is not None], dtype=float)
-            caps = [budget_of(r, field) for r in runs if getattr(r, field) is None]
+            times = [_field(field)(r) for r in runs]
+            got = np.array([t for t in times if t is not None], dtype=float)
+            caps = [budget_of(r, field) for r, t in zip(runs, times, strict=True) if t is None]
             jitter = np.linspace(-0.25, 0.25, len(runs)) if len(runs) > 1 else np.zeros(1)
             if len(got):
-                ax.scatter(i + jitter[: len(got)], got, color=s["color"], marker=s["marker"], s=22, alpha=0.8,
+                ax.scatter(got, i + jitter[: len(got)], color=s["color"], marker=s["marker"], s=22, alpha=0.8,
                            zorder=3)
             if caps:
                 _censored(ax, i + jitter[len(got):], caps, s, f"censored:{k}")
             km = time_to_475(runs, field)["median"]
             if km is not None:
-                ax.plot([i - 0.3, i + 0.3], [km] * 2, color=s["color"], lw=2)
+                ax.plot([km] * 2, [i - 0.35, i + 0.35], color=s["color"], lw=2)
             labels.append(f"{SHORT.get(k, k)} ({len(got)}/{len(runs)})")
-        ax.set_yscale("log")
+        ax.set_xscale("log")
         top = max(budget_of(r, field) for runs in results.values() for r in runs)
-        ax.set_ylim(top=top * 2.5)
-        ax.set_xticks(range(len(keys)), labels, fontsize=7, rotation=35, ha="right", rotation_mode="anchor")
-        ax.set_xlabel("method (seeds that reached 475 / seeds)", fontsize=8)
-        ax.set(ylabel=f"{unit} to a mean return of 475 (log scale)", title=f"{unit} to solve, per seed")
-        ax.title.set_fontsize(9)
-    fig.suptitle("open marker with an arrow up: not reached, drawn at that run's own budget (> budget); "
-                 "bar: Kaplan-Meier median over the seeds, the unsolved ones censored at their budgets", fontsize=9)
+        ax.set_xlim(right=top * 2.5)
+        ax.set_yticks(range(len(keys)), labels, fontsize=9)
+        ax.set_ylim(len(keys) - 0.5, -0.5)
+        ax.grid(axis="x", which="major", lw=0.4, alpha=0.5)
+        ax.set_xlabel(f"{unit} to solve (log scale)", fontsize=9)
+        ax.set_title(f"{unit} to solve, per seed", fontsize=10)
+    axes[0].set_ylabel("arm (seeds solved / seeds)", fontsize=9)
+    fig.suptitle(f"solved: {SOLVED_EVALUATIONS} consecutive evaluations with a mean >= {SOLVED_RETURN:.0f}; open "
+                 "marker with an arrow: never solved, drawn at that run's own budget (> budget); bar: Kaplan-Meier "
+                 "median, the unsolved seeds censored at their budgets", fontsize=8.5, wrap=True)
     fig.tight_layout()
     return fig
 
@@ -723,9 +1002,19 @@ def fig_time_to_solve() -> Figure:
 
 # ------------------------------------------------------------------------- tables
 def table_comparison() -> list[dict[str, Any]]:
-    """Every method: test reward (mean, std, min; median, IQM with its 95% interval; every seed), Kaplan-Meier
-    steps and seconds to 475 (unsolved seeds censored at their budgets), seeds solved, stability."""
+    """Every arm: test reward (mean, std, min; the median with its order-statistic interval and coverage; seeds at
+    500 with Clopper-Pearson), Kaplan-Meier steps and seconds to solve, seeds solved, stability (comparison_rows)."""
     return comparison_rows()
+
+
+def table_comparison_seeds() -> list[dict[str, Any]]:
+    """Every arm's every seed: test rewards, times to solve (censored at the run's budget) and solved 0/1."""
+    return seed_rows()
+
+
+def table_tests() -> list[dict[str, Any]]:
+    """The family of notebook 05's tests (``COMPARISONS``), each with its design, p-value, Holm's and a verdict."""
+    return family_rows()
 
 
 def table_settings() -> list[dict[str, Any]]:
@@ -733,13 +1022,13 @@ def table_settings() -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = [dict(r) for r in sb3_module.settings_table()]
     b = default_budget()
     for algo in ("ppo", "sac"):
-        d, t = b.sb3_steps[f"{algo}_default"], b.sb3_steps[f"{algo}_tuned"]
-        de, te = b.sb3_eval_every[f"{algo}_default"], b.sb3_eval_every[f"{algo}_tuned"]
+        d, t = b.steps[f"{algo}_default"], b.steps[f"{algo}_tuned"]
         rows.append({"algo": algo.upper(), "setting": "total_timesteps (this study)", "default": f"{d:,}",
                      "tuned": f"{t:,}", "changed": "*" if d != t else "", "meaning": "training budget in env steps"})
-        rows.append({"algo": algo.upper(), "setting": "eval_every (this study)", "default": f"{de:,}",
-                     "tuned": f"{te:,}", "changed": "*" if de != te else "",
-                     "meaning": f"env steps between evaluations ({EVAL_EPISODES} deterministic episodes)"})
+        rows.append({"algo": algo.upper(), "setting": "eval_every (this study)", "default": f"{b.eval_every:,}",
+                     "tuned": f"{b.eval_every:,}", "changed": "",
+                     "meaning": f"env steps between evaluations ({EVAL_EPISODES} deterministic episodes), the grid "
+                                "of every arm of this notebook"})
         tuned_on = ", ".join(map(str, sb3_module.settings.TUNING[algo].seeds))
         scored = seed_list(b.sb3_seeds)
         rows.append({"algo": algo.upper(), "setting": "seeds (this study)", "default": scored, "tuned": scored,
@@ -754,8 +1043,14 @@ def seed_list(seeds_: Sequence[int]) -> str:
 
 
 def table_truncation() -> list[dict[str, Any]]:
-    """The actor-critic bootstrapping at the time limit, and the same agent taking it for a fall (comparison_rows)."""
+    """The actor-critic bootstrapping at the time limit, and the same agent taking it for a fall (comparison_rows),
+    on the same seeds; the paired test of the two is the first row of ``05_tests``."""
     return comparison_rows(actor_critic(progress=False))
+
+
+def table_truncation_seeds() -> list[dict[str, Any]]:
+    """The truncation study's every seed (``seed_rows``), both agents on the same seeds."""
+    return seed_rows(actor_critic(progress=False))
 
 
 def table_claims() -> list[dict[str, Any]]:
@@ -764,16 +1059,22 @@ def table_claims() -> list[dict[str, Any]]:
 
 
 # ------------------------------------------------------------- your own experiment
-EXPERIMENT_SEEDS = (3, 4)
-"""Seeds of the student's experiment (section 11): no PPO or SAC run of this notebook used them (the comparison:
-5-9), and the tuned settings were not chosen on them (``helpers.sb3.settings.TUNING``: 0-2). The same in both modes:
-only the budget changes."""
+EXPERIMENT_SEEDS = (50, 51, 52, 53, 54)
+"""Seeds of the student's experiment (section 11), fresh: no other study of the collection runs them (the
+comparison of this notebook: 5-14), and the tuned settings were not chosen on them (``helpers.sb3.settings.TUNING``:
+0-2). Full mode uses all five, fast mode the first two (``experiment_seeds``)."""
+
+
+def experiment_seeds() -> tuple[int, ...]:
+    """This mode's seeds of the experiment: all of ``EXPERIMENT_SEEDS`` in full mode (five paired seeds: the
+    smallest sign-flip p-value is 2/2^5 = 0.0625), the first two in fast mode (a smoke test: 0.5)."""
+    return budget(fast=EXPERIMENT_SEEDS[:2], full=EXPERIMENT_SEEDS)
 
 
 @dataclass(frozen=True)
 class Experiment:
     """One setting of SB3's defaults changed: PPO's or SAC's ``setting`` (a field of ``PPOConfig``/``SACConfig``)
-    set to ``value``, against the same algorithm's defaults on the same seeds (``EXPERIMENT_SEEDS``)."""
+    set to ``value``, against the same algorithm's defaults on the same seeds (``experiment_seeds``)."""
 
     algo: Algo
     """"ppo" or "sac"."""
@@ -805,8 +1106,9 @@ WORKED_EXPERIMENT = Experiment("ppo", "n_steps", 256)
 def experiment_steps(algo: str) -> int:
     """Env steps per run of the experiment: fast, a few updates (PPO: two rollouts of SB3's default 2048 steps;
     SAC, about 25 times dearer per step, 300), each cell within half a minute on a loaded 2-core machine; full, PPO
-    30k (where the comparison's defaults are mid-way), SAC 15k."""
-    steps = {"ppo": budget(fast=4_096, full=30_000), "sac": budget(fast=300, full=15_000)}
+    15k (where the comparison's defaults are still low: the change has room to show), SAC 8k (SAC's defaults of
+    the comparison)."""
+    steps = {"ppo": budget(fast=4_096, full=15_000), "sac": budget(fast=300, full=8_000)}
     if algo not in steps:
         raise ValueError(f"algo must be 'ppo' or 'sac', got {algo!r}")
     return steps[algo]
@@ -814,13 +1116,13 @@ def experiment_steps(algo: str) -> int:
 
 def experiment_runs(exp: Experiment, changed: bool = True, progress: bool = True,
                     seeds: Sequence[int] | None = None) -> Runs:
-    """``exp``'s changed setting (``changed``) or the same algorithm's defaults, on ``seeds`` (default: all of
-    ``EXPERIMENT_SEEDS``; a notebook cell may train one seed at a time).
+    """``exp``'s changed setting (``changed``) or the same algorithm's defaults, on ``seeds`` (default: this mode's
+    ``experiment_seeds()``; a notebook cell may train one seed at a time).
 
     Each run is evaluated at its start and at its end only (the experiment compares the final test: 100 episodes in
     full mode, 20 in fast mode), through the cached runner.
     """
-    seeds = tuple(EXPERIMENT_SEEDS if seeds is None else seeds)
+    seeds = tuple(experiment_seeds() if seeds is None else seeds)
     if not seeds or not set(seeds) <= set(EXPERIMENT_SEEDS):
         raise ValueError(f"seeds must be some of the experiment's seeds {EXPERIMENT_SEEDS}, got {seeds}")
     steps = experiment_steps(exp.algo)
@@ -871,6 +1173,9 @@ TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "05_settings": table_settings,
     "05_claims": table_claims,
     "05_truncation": table_truncation,
+    "05_truncation_seeds": table_truncation_seeds,
+    "05_comparison_seeds": table_comparison_seeds,
+    "05_tests": table_tests,
     "05_experiment": table_experiment,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
