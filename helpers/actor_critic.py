@@ -134,8 +134,11 @@ class ActorCriticConfig:
             raise ValueError(f"lr and critic_lr must be positive, got {self.lr}, {self.critic_lr}")
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain data (the cache key), with the layout of the evaluation episodes (``EvalCopies``), which decides
+        the curve as much as the settings do."""
         d = asdict(self)
         d["wrappers"] = [list(w) if not isinstance(w, str) else w for w in self.wrappers]
+        d["evaluation"] = "copies"
         return d
 
 

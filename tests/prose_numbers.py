@@ -146,7 +146,7 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          ["(4-64-1 network", "SAC for 25k steps", "about 50k steps",
           "at 25k: SAC 431 ± 48, PPO 168 ± 65", "reported 434 ± 53 and 499 ± 5"]),
         ("the threshold of \"solved\" (helpers/sb3, the studies of nb05)",
-         ["reach 475", "reaches 475", "reached 475", "reaching 475", "475 after", "return of 475", "steps to 475",
+         ["reach 475", "reaches 475", "reached 475", "reaching 475", "475 after", "steps to 475",
           "seconds to 475", "To 475", "below 475", "Times to 475", "times to 475", "seeds at 475", "at 475 or more"]),
         (BUDGET + " (helpers/studies/nb05.py, helpers.sb3.SETTINGS)",
          ["5 seeds x 100k env steps", "Every 2,500 env steps", "(4 envs)", "(full mode: 5 seeds", "5 seeds of 15k",
@@ -161,8 +161,11 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          ["chosen on seeds 0-2", "on seeds 5-9", "seed 5 alone", "(full mode: 5 seeds, 5-9", "uses 3-step returns",
           "(3-step returns", "SAC tuned (3-step)"]),
         ("the critic's network (helpers.actor_critic.ActorCriticConfig.critic_hidden) and the confidence level of "
-         "helpers.stats.summarise's interval", ["critic's network (4-64-1)", "with a 95% bootstrap interval",
-                                                 "with its 95% bootstrap interval", "IQM [95% interval]"]),
+         "helpers.stats.summarise's interval", ["critic's network (4-64-1)", "IQM [95% interval]"]),
+        ("the design of notebook 05's study (helpers/studies/nb05.py: default_budget's eval_every, SOLVED_EVALUATIONS, "
+         "EXPERIMENT_SEEDS), helpers.stats.median_ci's coverage at 5 seeds (1 - 2/2^5) and the usual level",
+         ["at 5 seeds it is [min, max]", "93.75 %", "every 2,000 env steps", "a mean of 475", "seeds, 50-54",
+          "the usual 0.05"]),
         ("the exact two-sided Mann-Whitney p-value of five seeds against five that do not overlap: 2 of the "
          "C(10, 5) = 252 ways to split ten seeds are that extreme (helpers.stats.superiority computes it)",
          ["p-value of 2/252"]),

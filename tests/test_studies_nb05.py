@@ -440,3 +440,19 @@ def test_family_rows_order_pairs_only_when_censoring_allows():
     b = [solved_run(None, total=100, seed=0), solved_run(10, seed=1), solved_run(None, seed=2)]
     # seed 0: a solved at 70, b not by its 100; seed 1: b solved at 30, when a stopped unsolved; seed 2: neither
     assert nb05._ordered_pairs(a, b, "solved_step") == (1, 1, 1)
+
+
+def test_family_rows_with_one_shared_seed_do_not_test():
+    rows = nb05.family_rows({"sac_tuned": [solved_run(0, seed=5, test=500.0)],
+                             "ppo_tuned": [solved_run(None, seed=5, test=400.0)]},
+                            [nb05.Comparison("sac_tuned", "ppo_tuned", "test reward")])
+    assert rows[0]["p"] == 1.0 and rows[0]["first ahead"] == 1 and rows[0]["verdict"] == "not settled"
+
+
+def test_legend_of_the_actor_critic_figure_sits_below_both_panels():
+    runs = [solved_run(10), solved_run(None, seed=1)]
+    fig = nb05.ac_vs_reinforce_figure({"ac": runs, "reinforce_ac": runs})
+    fig.canvas.draw()
+    (legend,) = fig.legends
+    box = legend.get_window_extent()
+    assert all(box.y1 <= ax.get_window_extent().y0 for ax in fig.axes)

@@ -51,6 +51,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 from scipy import stats
 
 from helpers import plotting
@@ -90,7 +91,7 @@ class Arm:
     sb3: tuple[Algo, SettingsName] | None = None
     """PPO's or SAC's settings (``helpers.sb3.SETTINGS``), for an SB3 arm."""
     n_seeds: int | None = None
-    """In full mode, run only the first ``n_seeds`` of its family's seeds (None: all of them): a cost cut."""
+    """Seeds in full mode: the first ``n_seeds`` of its family's (None: the family's number, ``default_budget``)."""
     compared: bool = True
     """In the comparison of section 10 (False: the truncation study's slip only)."""
 
@@ -101,10 +102,10 @@ ARMS: tuple[Arm, ...] = (
     Arm("reinforce_b20", "REINFORCE, b = 20", "REINFORCE, b = 20", "reinforce", (10_000, 100_000)),
     Arm("reinforce_value", "REINFORCE, learned V(s)", "REINFORCE, V(s)", "reinforce", (10_000, 100_000)),
     Arm("reinforce_ac", "REINFORCE, actor-critic's settings", "REINFORCE, AC's settings", "reinforce",
-        (10_000, 100_000)),
+        (10_000, 100_000), n_seeds=10),
     Arm("ppo_default", "PPO, SB3 defaults", "PPO defaults", "sb3", (2048, 50_000), ("ppo", "default")),
     Arm("ppo_tuned", "PPO, tuned", "PPO tuned", "sb3", (2048, 30_000), ("ppo", "tuned")),
-    Arm("sac_default", "SAC, SB3 defaults", "SAC defaults", "sb3", (150, 8_000), ("sac", "default"), n_seeds=4),
+    Arm("sac_default", "SAC, SB3 defaults", "SAC defaults", "sb3", (150, 10_000), ("sac", "default"), n_seeds=2),
     Arm("sac_tuned", "SAC, tuned (3-step returns)", "SAC tuned (3-step)", "sb3", (1200, 15_000), ("sac", "tuned")),
 )
 """Every arm of the notebook, in the order of its figures and tables (SB3's longest runs are dispatched first:
@@ -113,8 +114,14 @@ ARMS: tuple[Arm, ...] = (
 Budgets (full mode), chosen for the cost of the whole notebook (about 10 minutes on 2 cores): the actor-critic and
 REINFORCE 100k env steps; PPO's defaults 50k (the committed curve is flat at 500 from 50k on; the course used up
 to 100k), tuned PPO 30k; SAC about 60 env steps/s with SB3's defaults (one gradient step of three 256-256 networks
-per env step), so its defaults get 8k steps on 4 seeds (enough for "faster at first", at 2k and 5k steps; an even
-number of runs keeps both cores busy; the course used 25k) and tuned SAC 15k on all 5."""
+per env step), so its defaults get 10k steps on 2 seeds (the curve up to where it is ahead of PPO's, for "faster
+at first"; no paired claim on them could be settled on 4 seeds either, the smallest sign-flip p-value being 2/2^4;
+an even number of runs keeps both cores busy; the course used 25k), tuned SAC 15k on 5.
+
+Seeds (full mode): the actor-critic pair of the truncation study and REINFORCE with the actor-critic's settings on
+10 (5-14): at 5 paired seeds the sign-flip test cannot go below 2/2^5 = 0.0625, so no paired claim could hold, and
+after Holm over ``COMPARISONS`` the smallest p-value must be below 0.05/8, which takes 9 seeds or more; the other
+arms on 5 (5-9)."""
 
 
 def arm(key: str) -> Arm:
@@ -205,10 +212,10 @@ class Budget:
 
 
 def default_budget() -> Budget:
-    """Full: 10 seeds (5-14) for the actor-critic (the truncation study's pairs), 5 of them (5-9) for REINFORCE, PPO
-    and SAC (SAC's defaults: 5-8), the env steps of ``ARMS``, an evaluation every 2,000 env steps. Fast: seeds 5 and
-    6 (SB3: 5), tiny budgets (SAC: a few hundred gradient steps, its cost per env step being about 25 times PPO's),
-    a smoke test."""
+    """Full: 10 seeds (5-14) for the actor-critic (the truncation study's pairs) and REINFORCE with its settings, 5
+    of them (5-9) for the other REINFORCE arms, PPO and SAC (SAC's defaults: 5-6), the env steps of ``ARMS``, an
+    evaluation every 2,000 env steps. Fast: seeds 5 and 6 (SB3: 5), tiny budgets (SAC: a few hundred gradient
+    steps, its cost per env step being about 25 times PPO's), a smoke test."""
     fast = Budget(seeds=(5, 6), sb3_seeds=(5,), steps={a.key: a.steps[0] for a in ARMS},
                   n_seeds={a.key: 1 if a.family == "sb3" else 2 for a in ARMS}, eval_every=500, test_episodes=20)
     full_seeds = {"actor_critic": 10, "reinforce": 5, "sb3": 5}
@@ -378,9 +385,13 @@ def reinforce(b: Budget | None = None, progress: bool = True) -> dict[str, Runs]
         "reinforce_value": ReinforceEval(course("reinforce_value", baseline="value"), b.eval_every),
         "reinforce_ac": ReinforceEval(reinforce_ac_config(b), b.eval_every),
     }
-    res = run(train_reinforce, list(jobs.values()), seeds=list(seeds_of("reinforce_b20", b)), name=CACHE_NAME,
-              progress=progress, parse=TrainResult.from_dict)
-    return dict(zip(jobs, res, strict=True))
+    out: dict[str, Runs] = {}
+    for seeds_ in dict.fromkeys(seeds_of(k, b) for k in jobs):  # one call per set of seeds
+        keys_ = [k for k in jobs if seeds_of(k, b) == seeds_]
+        res = run(train_reinforce, [jobs[k] for k in keys_], seeds=list(seeds_), name=CACHE_NAME, progress=progress,
+                  parse=TrainResult.from_dict)
+        out.update(zip(keys_, res, strict=True))
+    return {k: out[k] for k in jobs}
 
 
 def sb3(b: Budget | None = None, progress: bool = True, keys: Sequence[str] | None = None) -> dict[str, Runs]:
@@ -664,12 +675,14 @@ def _test_reward_row(a: Runs, b: Runs) -> dict[str, Any]:
     if not shared:
         raise ValueError("a paired comparison needs seeds both arms ran on; these arms share none")
     x, y = [ra[s].test_return for s in shared], [rb[s].test_return for s in shared]
-    res = paired(y, x)  # first - second, seed by seed
-    diffs = np.subtract(x, y)
+    diffs = np.subtract(x, y)  # first - second, seed by seed
+    one = len(shared) == 1  # one pair: no test (p = 1), the difference alone
+    p = 1.0 if one else paired(y, x).p
     needed = seeds_needed(diffs) if np.any(diffs != 0) else None
     return {"design": f"paired on {len(shared)} shared seeds, exact sign-flip test", "n": len(shared),
-            "first ahead": res.ahead, "first behind": res.behind, "median difference": round(res.median_difference, 1),
-            "p": res.p, "direction": 1 if np.mean(diffs) > 0 else -1 if np.mean(diffs) < 0 else 0,
+            "first ahead": int(np.sum(diffs > 0)), "first behind": int(np.sum(diffs < 0)),
+            "median difference": round(float(np.median(diffs)), 1), "p": p,
+            "direction": 1 if np.mean(diffs) > 0 else -1 if np.mean(diffs) < 0 else 0,
             "seeds for 80% power": needed if needed is not None else "more than 100"}
 
 
@@ -882,10 +895,11 @@ def ac_vs_reinforce_figure(results: Mapping[str, Runs] | None = None) -> Figure:
                ylabel=f"return of the deterministic policy\n(mean of {EVAL_EPISODES} episodes)",
                ylim=plotting.RETURN_YLIM)
         _solved_line(ax)
-        ax.legend(fontsize=7, loc="lower right")
     axes[0].set_title("against env steps", fontsize=10)
     axes[1].set_title("against wall-clock time", fontsize=10)
-    fig.tight_layout()
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, fontsize=8, loc="lower center", ncol=len(keys), frameon=False)  # below, off the curves
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     return fig
 
 
@@ -957,6 +971,7 @@ def time_to_solve_figure(results: Mapping[str, Runs] | None = None) -> Figure:
                 ax.plot([km] * 2, [i - 0.35, i + 0.35], color=s["color"], lw=2)
             labels.append(f"{SHORT.get(k, k)} ({len(got)}/{len(runs)})")
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: the minor labels run into one another
         top = max(budget_of(r, field) for runs in results.values() for r in runs)
         ax.set_xlim(right=top * 2.5)
         ax.set_yticks(range(len(keys)), labels, fontsize=9)
@@ -1106,9 +1121,9 @@ WORKED_EXPERIMENT = Experiment("ppo", "n_steps", 256)
 def experiment_steps(algo: str) -> int:
     """Env steps per run of the experiment: fast, a few updates (PPO: two rollouts of SB3's default 2048 steps;
     SAC, about 25 times dearer per step, 300), each cell within half a minute on a loaded 2-core machine; full, PPO
-    15k (where the comparison's defaults are still low: the change has room to show), SAC 8k (SAC's defaults of
+    15k (where the comparison's defaults are still low: the change has room to show), SAC 10k (SAC's defaults of
     the comparison)."""
-    steps = {"ppo": budget(fast=4_096, full=15_000), "sac": budget(fast=300, full=8_000)}
+    steps = {"ppo": budget(fast=4_096, full=15_000), "sac": budget(fast=300, full=10_000)}
     if algo not in steps:
         raise ValueError(f"algo must be 'ppo' or 'sac', got {algo!r}")
     return steps[algo]
