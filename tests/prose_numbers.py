@@ -149,7 +149,7 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          ["reach 475", "reaches 475", "reached 475", "reaching 475", "475 after", "steps to 475",
           "seconds to 475", "To 475", "below 475", "Times to 475", "times to 475", "seeds at 475", "at 475 or more"]),
         (BUDGET + " (helpers/studies/nb05.py, helpers.sb3.SETTINGS)",
-         ["5 seeds x 100k env steps", "Every 2,500 env steps", "(4 envs)", "(full mode: 5 seeds", "5 seeds of 15k",
+         ["(4 envs)",
           "on all 5 seeds", "all 5 seeds", "all 5 PPO seeds", "(5 seeds per method", "5 seeds: enough",
           "at 5k steps", "at 10k", "over the 5 seeds",
           "from 5k steps", "after 30 s of", "after 50k steps", "between 30k and 50k steps",
@@ -158,14 +158,15 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
           "10 copies", "10 deterministic episodes", "(100 deterministic episodes", "1000 episodes"]),
         ("the seeds the tuned settings were chosen on (helpers.sb3.settings.TUNING) and the seeds scored "
          "(helpers/studies/nb05.py: sb3_seeds); tuned SAC's n_steps (helpers.sb3.SETTINGS)",
-         ["chosen on seeds 0-2", "on seeds 5-9", "seed 5 alone", "(full mode: 5 seeds, 5-9", "uses 3-step returns",
+         ["chosen on seeds 0-2", "on seeds 5-9", "seed 5 alone", "uses 3-step returns",
           "(3-step returns", "SAC tuned (3-step)"]),
         ("the critic's network (helpers.actor_critic.ActorCriticConfig.critic_hidden) and the confidence level of "
          "helpers.stats.summarise's interval", ["critic's network (4-64-1)", "IQM [95% interval]"]),
         ("the design of notebook 05's study (helpers/studies/nb05.py: default_budget's eval_every, SOLVED_EVALUATIONS, "
          "EXPERIMENT_SEEDS), helpers.stats.median_ci's coverage at 5 seeds (1 - 2/2^5) and the usual level",
          ["at 5 seeds it is [min, max]", "93.75 %", "every 2,000 env steps", "a mean of 475", "seeds, 50-54",
-          "the usual 0.05"]),
+          "the usual 0.05", "seeds 5-14)", "Every 2,000 env steps", "(full mode: seeds 5-9",
+          "PPO 50k env steps", "SAC 10k with the defaults, on seeds 5 and 6 only", "every 2,000 steps"]),
         ("the exact two-sided Mann-Whitney p-value of five seeds against five that do not overlap: 2 of the "
          "C(10, 5) = 252 ways to split ten seeds are that extreme (helpers.stats.superiority computes it)",
          ["p-value of 2/252"]),
