@@ -166,7 +166,7 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          "EXPERIMENT_SEEDS), helpers.stats.median_ci's coverage at 5 seeds (1 - 2/2^5) and the usual level",
          ["at 5 seeds it is [min, max]", "93.75 %", "every 2,000 env steps", "a mean of 475", "seeds, 50-54",
           "the usual 0.05", "seeds 5-14)", "Every 2,000 env steps", "(full mode: seeds 5-9",
-          "PPO 50k env steps", "SAC 10k with the defaults, on seeds 5 and 6 only", "every 2,000 steps"]),
+          "PPO 50k env steps", "SAC 6k with the defaults, on seeds 5 and 6 only", "every 2,000 steps"]),
         ("the exact two-sided Mann-Whitney p-value of five seeds against five that do not overlap: 2 of the "
          "C(10, 5) = 252 ways to split ten seeds are that extreme (helpers.stats.superiority computes it)",
          ["p-value of 2/252"]),

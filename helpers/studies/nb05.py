@@ -105,7 +105,7 @@ ARMS: tuple[Arm, ...] = (
         (10_000, 100_000), n_seeds=10),
     Arm("ppo_default", "PPO, SB3 defaults", "PPO defaults", "sb3", (2048, 50_000), ("ppo", "default")),
     Arm("ppo_tuned", "PPO, tuned", "PPO tuned", "sb3", (2048, 30_000), ("ppo", "tuned")),
-    Arm("sac_default", "SAC, SB3 defaults", "SAC defaults", "sb3", (150, 10_000), ("sac", "default"), n_seeds=2),
+    Arm("sac_default", "SAC, SB3 defaults", "SAC defaults", "sb3", (150, 6_000), ("sac", "default"), n_seeds=2),
     Arm("sac_tuned", "SAC, tuned (3-step returns)", "SAC tuned (3-step)", "sb3", (1200, 15_000), ("sac", "tuned")),
 )
 """Every arm of the notebook, in the order of its figures and tables (SB3's longest runs are dispatched first:
@@ -114,9 +114,10 @@ ARMS: tuple[Arm, ...] = (
 Budgets (full mode), chosen for the cost of the whole notebook (about 10 minutes on 2 cores): the actor-critic and
 REINFORCE 100k env steps; PPO's defaults 50k (the committed curve is flat at 500 from 50k on; the course used up
 to 100k), tuned PPO 30k; SAC about 60 env steps/s with SB3's defaults (one gradient step of three 256-256 networks
-per env step), so its defaults get 10k steps on 2 seeds (the curve up to where it is ahead of PPO's, for "faster
-at first"; no paired claim on them could be settled on 4 seeds either, the smallest sign-flip p-value being 2/2^4;
-an even number of runs keeps both cores busy; the course used 25k), tuned SAC 15k on 5.
+per env step: about 17 ms of CPU here), so its defaults get 6k steps on 2 seeds (the curve up to where it is ahead
+of PPO's, for "faster at first"; no paired claim on them could be settled on 4 seeds either, the smallest
+sign-flip p-value being 2/2^4; an even number of runs keeps both cores busy; the course used 25k), tuned SAC 15k
+on 5.
 
 Seeds (full mode): the actor-critic pair of the truncation study and REINFORCE with the actor-critic's settings on
 10 (5-14): at 5 paired seeds the sign-flip test cannot go below 2/2^5 = 0.0625, so no paired claim could hold, and
@@ -757,7 +758,7 @@ def returns_at_rows(results: Mapping[str, Runs] | None = None, keys: Sequence[st
     """
     results = results if results is not None else all_methods(progress=False)
     keys = keys or [k for k in ("ppo_default", "sac_default", "ppo_tuned", "sac_tuned") if k in results]
-    steps = steps or budget(fast=(1000, 2000, 4000), full=(5000, 10_000, 15_000, 30_000, 50_000, 80_000))
+    steps = steps or budget(fast=(1000, 2000, 4000), full=(2000, 5000, 10_000, 15_000, 30_000, 50_000))
     seconds = seconds or budget(fast=(5.0, 10.0), full=(10.0, 30.0, 60.0, 120.0, 300.0))
     rows = []
     for k in keys:
@@ -1121,9 +1122,9 @@ WORKED_EXPERIMENT = Experiment("ppo", "n_steps", 256)
 def experiment_steps(algo: str) -> int:
     """Env steps per run of the experiment: fast, a few updates (PPO: two rollouts of SB3's default 2048 steps;
     SAC, about 25 times dearer per step, 300), each cell within half a minute on a loaded 2-core machine; full, PPO
-    15k (where the comparison's defaults are still low: the change has room to show), SAC 10k (SAC's defaults of
+    15k (where the comparison's defaults are still low: the change has room to show), SAC 6k (SAC's defaults of
     the comparison)."""
-    steps = {"ppo": budget(fast=4_096, full=15_000), "sac": budget(fast=300, full=10_000)}
+    steps = {"ppo": budget(fast=4_096, full=15_000), "sac": budget(fast=300, full=6_000)}
     if algo not in steps:
         raise ValueError(f"algo must be 'ppo' or 'sac', got {algo!r}")
     return steps[algo]
