@@ -171,9 +171,10 @@ def test_actor_critic_resets_from_the_three_streams(spied):
     from helpers.actor_critic import ActorCriticConfig, train
 
     train(ActorCriticConfig(total_steps=200, n_steps=32, eval_every=100, eval_episodes=2, test_episodes=2), seed=3)
-    training, evaluation, test, stochastic_test = spied
+    training, *evaluation, test, stochastic_test = spied
     assert seeded(training) == [3]
-    assert seeded(evaluation) == [203_000] and len(evaluation) > 2  # several evaluations, seeded at the first only
+    # one env copy per evaluation episode, each seeded at the first evaluation only, as SB3's evaluation copies
+    assert [seeded(copy) for copy in evaluation] == [[203_000], [203_001]] and len(evaluation[0]) > 2
     assert test == stochastic_test == [103_000, 103_001]
 
 
@@ -183,8 +184,9 @@ def test_reinforce_evaluations_of_notebook_05_and_the_probes_of_notebook_04(spie
     from helpers.studies import nb04, nb05
 
     nb05.train_reinforce(nb05.ReinforceEval(ReinforceConfig(episodes=2, test_episodes=1), eval_episodes=2), seed=1)
-    evaluation, training, test, stochastic_test = spied
-    assert seeded(evaluation) == [201_000] and seeded(training) == [1] and test == stochastic_test == [101_000]
+    *evaluation, training, test, stochastic_test = spied
+    assert [seeded(copy) for copy in evaluation] == [[201_000], [201_001]]
+    assert seeded(training) == [1] and test == stochastic_test == [101_000]
     spied.clear()
     nb04.episode_log_ratios(discrete.EpsilonGreedyPolicy(epsilon=0.1), episodes=3, seed=2)
     assert spied == [[302_000, 302_001, 302_002]]
