@@ -216,12 +216,19 @@ def make(**kwargs: Any) -> gym.Env:
 
 
 def register() -> None:
-    """Register ``ContinuousCartPole-v0`` with Gymnasium (idempotent)."""
+    """Register ``ContinuousCartPole-v0`` with Gymnasium (idempotent).
+
+    ``gymnasium.make`` then adds only the ``TimeLimit`` of 500 steps. Gymnasium's two other default layers would
+    redo on every step what this env does itself: ``OrderEnforcing`` (the env raises on a step before ``reset``)
+    and ``PassiveEnvChecker`` (the API checks; tests/test_envs.py runs Gymnasium's and SB3's full ``check_env``).
+    """
     if ENV_ID not in gym.registry:
         gym.register(
             id=ENV_ID,
             entry_point="helpers.envs:ContinuousCartPoleEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
+            order_enforce=False,
+            disable_env_checker=True,
         )
 
 

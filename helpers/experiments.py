@@ -4,7 +4,12 @@
   backend, so a Ray or Dask cluster can take over, see the README), with a
   progress bar over finished jobs. By default, full mode uses every core and
   fast mode runs the jobs one after another in this process: a fast-mode job
-  takes less time than starting a worker process (which imports torch). A job
+  takes less time than starting a worker process (which imports torch). Each
+  job runs with one torch thread, and each worker process with one BLAS and
+  OpenMP thread (joblib's loky backend sets ``OMP_NUM_THREADS`` and
+  ``OPENBLAS_NUM_THREADS`` to cores // workers): two runs side by side on two
+  cores then do not fight over them, which matters most for SB3's SAC, whose
+  many small updates a second thread only slows down. A job
   run in this process leaves its global state as it found it (the random
   generators of torch, numpy and ``random``, torch's thread count), so a
   notebook's later cells do not depend on whether a study was cached.
@@ -178,7 +183,10 @@ def isolated() -> Iterator[None]:
 
 def _run_and_store(job: Job, path: Path | None, replace: bool) -> dict[str, Any]:
     """The job's result as the plain data a cache file holds (stored there too, if ``path``)."""
+    import torch
+
     with isolated():
+        torch.set_num_threads(1)  # one thread per job, whatever the backend (module docstring)
         result = job.fn(job.config, job.seed)
     return store(path, job, result, replace) if path is not None else json.loads(_canonical(result))
 

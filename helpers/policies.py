@@ -69,8 +69,8 @@ class NumpyMLP:
         ]
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        for layer in self.layers:
-            x = layer[0] @ x + layer[1] if isinstance(layer, tuple) else layer(x)
+        for layer in self.layers:  # np.dot: for arrays this small, a fraction of what the @ operator costs per call
+            x = np.dot(layer[0], x) + layer[1] if isinstance(layer, tuple) else layer(x)
         return x
 
 

@@ -174,6 +174,29 @@ def test_fast_mode_runs_jobs_in_this_process_and_full_mode_in_workers(mode, in_p
     assert [r["pid"] == os.getpid() for r in res[0]] == [in_process] * 2
 
 
+def threads_of_the_job(config: dict, seed: int) -> dict:
+    """The threads the job was given: torch's, and the BLAS/OpenMP limits of its process (it sets none itself)."""
+    import os
+
+    import torch
+
+    return {"pid": os.getpid(), "torch": torch.get_num_threads(),
+            **{var: os.environ.get(var) for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}}
+
+
+@pytest.mark.parametrize("mode", ["fast", "full"])
+def test_every_job_runs_with_one_torch_thread_and_workers_with_one_blas_thread(mode, tmp_path, monkeypatch):
+    """Two runs side by side on two cores must not each start a thread per core (SB3's SAC slows down then)."""
+    import os
+
+    monkeypatch.setenv("PG_MODE", mode)
+    res = run(threads_of_the_job, [{"a": 0}], seeds=[0, 1, 2], root=tmp_path, cache=False, progress=False)
+    assert [r["torch"] for r in res[0]] == [1, 1, 1]
+    for r in res[0]:
+        if r["pid"] != os.getpid() and (os.cpu_count() or 1) > 1:  # a worker process of several
+            assert (r["OMP_NUM_THREADS"], r["OPENBLAS_NUM_THREADS"]) == ("1", "1"), r
+
+
 def test_a_job_in_this_process_leaves_the_global_generators_and_threads_as_they_were(tmp_path, monkeypatch):
     import random
 
