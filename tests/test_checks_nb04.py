@@ -161,21 +161,22 @@ def test_log_softmax_right_answers_pass(fn):
         (temperature_after, "after normalising"),
         (probabilities, "probabilities pi, not their log"),
         (shift_only, "not normalised"),
-        (lambda h, temperature=1.0: None, "forget to return"),
+        (lambda h, temperature=1.0: None, "no return statement"),
         (lambda h, temperature=1.0: stable(h, temperature)[..., :1], "shape"),
         (global_max, "the max of each row"),
         (column_max, "max of each column"),
         (sum_over_axis_0, "sum in log sum exp runs over axis 0"),
         (sum_over_everything, "runs over the whole array"),
         (axis_1, "use axis=-1"),
-        (in_place, "changed the h it was given"),
+        (in_place, "changes the h it was given"),
         (as_list, "returned a list"),
         (log10, "np.log10"),
         (lambda h, temperature=1.0: -stable(h, temperature), "sign is flipped"),
+        (lambda h, temperature=1.0: float(stable(h, temperature).sum()), "gives back one number"),
     ],
     ids=["no-max", "log-of-softmax", "wrong-axis", "no-keepdims", "no-T", "times-T", "T-after", "probs", "shift-only",
          "none", "shape", "global-max", "column-max", "sum-axis-0", "sum-all", "axis-1", "in-place", "list", "log10",
-         "sign"],
+         "sign", "one-number"],
 )
 def test_log_softmax_wrong_answers_get_the_right_hint(wrong, expected):
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -254,6 +255,12 @@ def categorical_in_place(h, actions, temperature=1.0):
     return stable(h)[np.arange(len(actions)), actions]
 
 
+def actions_in_place(h, actions, temperature=1.0):
+    out = stable(h, temperature)[np.arange(len(actions)), actions]
+    actions[:] = 0
+    return out
+
+
 @pytest.mark.parametrize(
     "wrong, expected",
     [
@@ -261,10 +268,12 @@ def categorical_in_place(h, actions, temperature=1.0):
         (lambda h, a, t=1.0: stable(h, t).max(-1), "most likely action"),
         (lambda h, a, t=1.0: np.take_along_axis(stable(h, t), np.asarray(a)[:, None], axis=1), "drop the last axis"),
         (lambda h, a, t=1.0: cat(h, a, t).sum(), "do not sum"),
-        (categorical_in_place, "changed the h it was given"),
-        (lambda h, a, t=1.0: None, "forget to return"),
+        (categorical_in_place, "changes the h it was given"),
+        (lambda h, a, t=1.0: None, "no return statement"),
+        (actions_in_place, "changes the actions it was given"),
+        (lambda h, a, t=1.0: str(cat(h, a, t)), "gives back text"),
     ],
-    ids=["sign", "greedy", "take-along-axis-2d", "summed", "in-place", "none"],
+    ids=["sign", "greedy", "take-along-axis-2d", "summed", "in-place", "none", "actions-in-place", "text"],
 )
 def test_more_categorical_slips_get_their_hint(wrong, expected):
     msg = cat_hint(wrong)
@@ -497,14 +506,15 @@ def ent_in_place(h, temperature=1.0):
         (log_pi_is_h_over_t, "log pi is not h / T:"),
         (log_pi_is_shifted_h, "shifted but not normalised"),
         (unnormalised, "probabilities are not normalised"),
-        (ent_in_place, "changed the h it was given"),
-        (lambda h, temperature=1.0: None, "forget to return"),
-        (lambda h, temperature=1.0: print(ent(h, temperature)), "forget to return"),
+        (ent_in_place, "changes the h it was given"),
+        (lambda h, temperature=1.0: None, "no return statement"),
+        (lambda h, temperature=1.0: print(ent(h, temperature)), "no return statement"),
+        (lambda h, temperature=1.0: np.asarray(ent(h, temperature)).astype(int), "rounds its results"),
     ],
     ids=["log2", "log10", "sign", "sum-axis-0", "sum-all", "no-T", "times-T", "0log0", "naive", "naive-nansum",
          "naive-nan_to_num", "naive-logsumexp", "per-action", "probs", "log-probs", "softmax-axis-0", "batch-max",
          "batch-max-nansum", "axis-1", "keepdims", "softmax-no-keepdims", "mean", "log-pi-h/T", "log-pi-shifted",
-         "unnormalised", "in-place", "none", "printed"],
+         "unnormalised", "in-place", "none", "printed", "integers"],
 )
 def test_softmax_entropy_wrong_answers_get_the_right_hint(wrong, expected):
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):

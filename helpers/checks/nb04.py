@@ -24,13 +24,17 @@ with the unstable slips by where it is infinite.
 
 Every hint is a ``helpers.checks.Hint`` in three steps: the symptom and the idea
 of the notebook to revisit in words, then where in the answer the mistake is
-(with the values the case computed), then the fix. A generic difference that no
-slip explains gets the same three steps (``_stepped``).
+(with the values the case computed), then the fix.
 
-``log_softmax`` must return an array (or a tensor): the solution of the next
-exercise indexes it by rows and actions. ``softmax_entropy`` may return any
-numbers of the right shape (the cell after it takes ``float`` of one state's and
-``np.asarray`` of a batch's). No function may change ``h``.
+What each answer must be before its values are compared is one ``Form`` per
+exercise (``LOG_SOFTMAX_FORM``, ``CATEGORICAL_FORM``, ``ENTROPY_FORM``), read by
+``diagnose``: ``log_softmax`` returns an array (or a tensor), since the solution
+of the next exercise indexes it by rows and actions; ``categorical_log_prob``
+any container of one number per state (the next cell takes ``np.asarray`` of
+it); ``softmax_entropy`` any numbers of the right shape (the cell after it takes
+``float`` of one state's and ``np.asarray`` of a batch's). No function may
+change ``h``. The shapes a usual slip gives (one value per action, a kept axis,
+one number for a batch) are named before the form's generic shape hint.
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ import numpy as np
 
 from helpers.checks import Case, Hint
 from helpers.checks import as_array as _array
-from helpers.checks.diagnose import diagnose, first_slip
+from helpers.checks.diagnose import Form, diagnose, first_slip, form_hint
 from helpers.discrete import categorical_log_prob as reference_categorical_log_prob
 from helpers.discrete import entropy as reference_softmax_entropy
 from helpers.discrete import log_softmax as reference_log_softmax
@@ -67,24 +71,13 @@ Slips = list[tuple[Hint, np.ndarray]]
 Said = str | Hint | None
 
 
-def _stepped(said: Said, name: str, symptom: str, fix: str) -> Hint | None:
-    """``said`` as a hint in three steps: a ``Hint`` as it is; a line of ``compare`` (the answer's form or a
-    difference no slip explains) becomes the ``where`` under a symptom in words, with ``fix`` as the last step."""
-    if said is None or isinstance(said, Hint):
-        return said
-    if " is None" in said:
-        return Hint(f"{name} gives nothing back: a function hands its result to the caller with a return statement",
-                    f"{said} (printing a value does not return it)", "end the function with return and the array")
-    if "should be an array of numbers" in said:
-        return Hint(f"{name} gives back something that is not numbers: the later cells compute with its result",
-                    said, "return a numpy array of floats")
-    if " has shape " in said:
-        return Hint(f"{name} gives back an array of the wrong size: check which axis holds the actions and which "
-                    "the states", said, fix)
-    if "NaN or infinity" in said:
-        return Hint(f"{name} is not finite everywhere: section 3 shows how the shifted form avoids overflow and "
-                    "underflow", said, fix)
-    return Hint(symptom, said, fix)
+SECTION_3 = "section 3 shows how the shifted form avoids overflow and underflow"
+
+
+def _not_finite(form: Form, label: str) -> Hint:
+    """The hint for NaN or infinity that none of the unstable slips explains."""
+    return Hint(f"{form.name} is not finite everywhere: {SECTION_3}", f"{label} contains NaN or infinity",
+                form.formula)
 
 
 def _same_breakdown(arr: np.ndarray, value: np.ndarray) -> bool:
@@ -94,7 +87,7 @@ def _same_breakdown(arr: np.ndarray, value: np.ndarray) -> bool:
             and bool(np.allclose(arr[~bad], value[~bad], atol=1e-6, rtol=1e-5)))
 
 
-def _breakdown(want: np.ndarray, breakdowns: Slips, otherwise: Hint | None) -> Callable[[np.ndarray], Said]:
+def _breakdown(want: np.ndarray, breakdowns: Slips, otherwise: Hint) -> Callable[[np.ndarray], Said]:
     """The hint for an answer with NaN or infinity: the unstable slip that breaks down where it does, else
     ``otherwise``."""
 
@@ -102,13 +95,6 @@ def _breakdown(want: np.ndarray, breakdowns: Slips, otherwise: Hint | None) -> C
         return first_slip(arr, want, breakdowns, _same_breakdown) or otherwise
 
     return hint
-
-
-def _in_place(name: str) -> Hint:
-    return Hint(f"{name} changed the preferences it was given: the caller's array must stay as it was, since the "
-                "trainer uses it again",
-                f"{name} changed the h it was given: an in-place operation (h -= ... or h /= ...) writes into the "
-                "caller's array", "compute new arrays and leave h as it was: x = h / temperature, not h /= temperature")
 
 
 def _axis_error(name: str, what: str, exc: Exception) -> Hint:
@@ -226,17 +212,20 @@ def _log_softmax_breakdowns(h: np.ndarray, t: float) -> Slips:
         ]
 
 
-def _call_log_softmax(fn: Callable[..., object], h: np.ndarray, t: float, what: str) -> tuple[object, Hint | None]:
-    """``(fn(h[, t]), None)``, or ``(None, hint)`` when numpy refused an axis or a broadcast."""
+def _call(form: Form, fn: Callable[..., object], *args: object, what: str, reduced: str,
+          default_t: bool = True) -> tuple[object, tuple[str, ...], Hint | None]:
+    """``form.call`` of ``fn`` on ``args``, the temperature last (left out when it is 1 and ``default_t``: the
+    default): the answer, the inputs it changed and None; or a hint when numpy refused an axis or a broadcast."""
+    run = (lambda *a: fn(*a[:-1])) if default_t and args[-1] == 1.0 else fn
     try:
         with np.errstate(all="ignore"):
-            return (fn(h, t) if t != 1.0 else fn(h)), None
+            return (*form.call(run, *args), None)
     except np.exceptions.AxisError as exc:
-        return None, _axis_error("log_softmax", what, exc)
+        return None, (), _axis_error(form.name, what, exc)
     except ValueError as exc:
         if "broadcast" not in str(exc):
             raise
-        return None, _broadcast_error("log_softmax", what, exc, "h.max(axis=-1, keepdims=True)")
+        return None, (), _broadcast_error(form.name, what, exc, reduced)
 
 
 def _rows_not_normalised(arr: np.ndarray, label: str) -> Hint | None:
@@ -248,29 +237,30 @@ def _rows_not_normalised(arr: np.ndarray, label: str) -> Hint | None:
     return None
 
 
+LOG_SOFTMAX_FORM = Form(
+    "log_softmax", ("array", "tensor"), result="the log-probabilities of the actions of each state",
+    why="the next exercise picks the entries of the result by row and by action",
+    shape="one log-probability per action of each state, the shape of the preferences", args=("h", "temperature"),
+    unchanged=("h",), reversed_view=True, formula=LOG_SOFTMAX_FIX,
+    revisit="go through the stable form of section 3 step by step",
+    kind_fix="return a numpy array of h's shape (drop the .tolist() or the conversion)")
+"""What log_softmax must return (an array or a tensor of h's shape), leaving h as it was."""
+
+
 def _log_softmax_case(h: list, t: float, what: str, nonfinite: Hint | None = None) -> Case:
     """A case on preferences ``h`` at temperature ``t`` (called without ``t`` when it is 1: the default)."""
     h_arr = np.asarray(h, dtype=np.float64)
 
-    def case(fn: Callable[..., object]) -> Hint | None:
-        given = h_arr.copy()
-        got, hint = _call_log_softmax(fn, given, t, what)
+    def case(fn: Callable[..., object]) -> str | Hint | None:
+        got, changed, hint = _call(LOG_SOFTMAX_FORM, fn, h_arr, t, what=what, reduced="h.max(axis=-1, keepdims=True)")
         if hint:
             return hint
-        if not np.array_equal(given, h_arr):
-            return _in_place("log_softmax")
-        if got is not None and not isinstance(got, np.ndarray | np.generic) and not hasattr(got, "detach"):
-            kind = type(got).__name__
-            return Hint(f"log_softmax gives back a {kind}, not an array: the next exercise picks entries of the "
-                        "result by row and by action", f"log_softmax returned a {kind}",
-                        "return a numpy array of h's shape (drop the .tolist() or the conversion)")
         label = f"log_softmax(h, T={t:g}) {what}"
         want = reference_log_softmax(h_arr, t)
-        said = diagnose(got, want, _log_softmax_slips(h_arr, t), label,
-                        nonfinite=_breakdown(want, _log_softmax_breakdowns(h_arr, t), nonfinite),
+        return diagnose(got, want, _log_softmax_slips(h_arr, t), label, form=LOG_SOFTMAX_FORM, changed=changed,
+                        nonfinite=_breakdown(want, _log_softmax_breakdowns(h_arr, t),
+                                             nonfinite or _not_finite(LOG_SOFTMAX_FORM, label)),
                         otherwise=lambda arr: _rows_not_normalised(arr, label))
-        return _stepped(said, "log_softmax", "log_softmax gives other numbers than the log-softmax, and none of the "
-                        "usual slips: go through the stable form of section 3 step by step", LOG_SOFTMAX_FIX)
 
     case.__doc__ = f"log_softmax {what}"
     return case
@@ -341,24 +331,30 @@ def _categorical_shape_hint(arr: np.ndarray | None, b: int, n_actions: int, labe
     return None
 
 
+CATEGORICAL_FIX = "lp = log_softmax(h, temperature); return lp[np.arange(len(actions)), actions]"
+CATEGORICAL_FORM = Form(
+    "categorical_log_prob", ("array", "tensor", "list"), result="the log-probabilities of the actions taken",
+    why="REINFORCE's loss weights each step's log-probability by that step's return, one per step",
+    shape="one log-probability per state, at the action taken there", args=("h", "actions", "temperature"),
+    unchanged=("h", "actions"), reversed_view=True, formula=CATEGORICAL_FIX,
+    revisit="check your log-softmax of the scaled preferences, then which entry of each row you read")
+"""What categorical_log_prob must return (one number per state, in an array, a tensor or a list), leaving h and
+the actions as they were."""
+
+
 def _categorical_case(h: list, a: list[int], t: float, what: str, nonfinite: Hint | None = None) -> Case:
     h_arr = np.asarray(h, dtype=np.float64)
     a_arr = np.asarray(a, dtype=np.int64)
 
-    def case(fn: Callable[..., object]) -> Hint | None:
-        given = h_arr.copy()
-        with np.errstate(all="ignore"):
-            got = fn(given, a_arr.copy(), t) if t != 1.0 else fn(given, a_arr.copy())
-        if not np.array_equal(given, h_arr):
-            return _in_place("categorical_log_prob")
+    def case(fn: Callable[..., object]) -> str | Hint | None:
+        got, changed, hint = _call(CATEGORICAL_FORM, fn, h_arr, a_arr, t, what=what,
+                                   reduced="h.max(axis=-1, keepdims=True)")
         label = f"categorical_log_prob {what}"
-        hint = None if got is None else _categorical_shape_hint(_array(got), len(a_arr), h_arr.shape[1], label)
-        said = hint or diagnose(got, reference_categorical_log_prob(h_arr, a_arr, t),
-                                _categorical_slips(h_arr, a_arr, t), label, nonfinite=nonfinite)
-        return _stepped(said, "categorical_log_prob", "categorical_log_prob gives other numbers than the "
-                        "log-probabilities of the actions taken, and none of the usual slips: check your "
-                        "log-softmax of the scaled preferences, then which entry of each row you read",
-                        "lp = log_softmax(h, temperature); return lp[np.arange(len(actions)), actions]")
+        # an input changed or nothing returned first; then the shapes the usual slips give (one number for the batch)
+        hint = hint or (form_hint(CATEGORICAL_FORM, got, None, changed) if changed or got is None else None)
+        return hint or _categorical_shape_hint(_array(got), len(a_arr), h_arr.shape[1], label) or diagnose(
+            got, reference_categorical_log_prob(h_arr, a_arr, t), _categorical_slips(h_arr, a_arr, t), label,
+            form=CATEGORICAL_FORM, nonfinite=nonfinite or _not_finite(CATEGORICAL_FORM, label))
 
     case.__doc__ = f"categorical_log_prob {what}"
     return case
@@ -582,43 +578,34 @@ def _infinite_temperature_hint(arr: np.ndarray | None, h: np.ndarray) -> Hint | 
     return None
 
 
-def _call_entropy(fn: Callable[..., object], h: np.ndarray, t: float, what: str) -> tuple[object, Hint | None]:
-    """``(fn(h, t), None)``, or ``(None, hint)`` when numpy refused an axis or a broadcast."""
-    try:
-        with np.errstate(all="ignore"):
-            return fn(h, t), None
-    except np.exceptions.AxisError as exc:
-        return None, _axis_error("softmax_entropy", what, exc)
-    except ValueError as exc:
-        if "broadcast" not in str(exc):
-            raise
-        return None, _broadcast_error("softmax_entropy", what, exc, "x.max(axis=-1, keepdims=True) and the sum you "
-                                      "normalise with")
+ENTROPY_FORM = Form(
+    "softmax_entropy", ("array", "tensor", "number", "list"), result="the entropy of each state's policy, in nats",
+    why="the next cell takes float of one state's entropy and np.asarray of a batch's",
+    shape="one entropy per state: one number for one state, one per row for a batch", args=("h", "temperature"),
+    unchanged=("h",), reversed_view=True, one_element=False, formula=ENTROPY_FIX,
+    revisit="check the probabilities and their logarithms you build it from, then the total over the actions")
+"""What softmax_entropy must return (one number per state, of any kind float and np.asarray take), leaving h as it
+was."""
 
 
 def _entropy_case(h: list, t: float, what: str, nonfinite: Hint | None = None) -> Case:
     """A case on preferences ``h`` at temperature ``t`` (always passed, even when it is 1)."""
     h_arr = np.asarray(h, dtype=np.float64)
 
-    def case(fn: Callable[..., object]) -> Hint | None:
-        given = h_arr.copy()
-        got, hint = _call_entropy(fn, given, t, what)
-        if hint:
-            return hint
-        if not np.array_equal(given, h_arr):
-            return _in_place("softmax_entropy")
+    def case(fn: Callable[..., object]) -> str | Hint | None:
+        got, changed, hint = _call(ENTROPY_FORM, fn, h_arr, t, what=what, default_t=False,
+                                   reduced="x.max(axis=-1, keepdims=True) and the sum you normalise with")
         label = f"softmax_entropy(h, T={t:g}) {what}"
-        arr = None if got is None else _array(got)
-        hint = (_infinite_temperature_hint(arr, h_arr) if np.isinf(t) and h_arr.ndim == 2 else None) or (
-            None if got is None else _entropy_shape_hint(arr, h_arr, t, label))
+        hint = hint or form_hint(ENTROPY_FORM, got, None, changed)
         if hint:
             return hint
+        arr = _array(got)
+        hint = (_infinite_temperature_hint(arr, h_arr) if np.isinf(t) and h_arr.ndim == 2 else None) or (
+            _entropy_shape_hint(arr, h_arr, t, label))
         want = reference_softmax_entropy(h_arr, t)
-        said = diagnose(got, want, _entropy_slips(h_arr, t), label,
-                        nonfinite=_breakdown(want, _entropy_breakdowns(h_arr, t), nonfinite))
-        return _stepped(said, "softmax_entropy", "softmax_entropy gives other numbers than the entropy of the "
-                        "softmax, and none of the usual slips: check the probabilities and their logarithms you "
-                        "build it from, then the total over the actions", ENTROPY_FIX)
+        return hint or diagnose(got, want, _entropy_slips(h_arr, t), label, form=ENTROPY_FORM,
+                                nonfinite=_breakdown(want, _entropy_breakdowns(h_arr, t),
+                                                     nonfinite or _not_finite(ENTROPY_FORM, label)))
 
     case.__doc__ = f"softmax_entropy {what}"
     return case
