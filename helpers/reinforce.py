@@ -282,12 +282,13 @@ def train(config: ReinforceConfig, seed: int = 0, progress: bool = False,
     env.action_space.seed(seed)
     n_obs = int(np.prod(env.observation_space.shape or ()))
     policy = make_policy(config.policy, n_obs=n_obs, **config.policy_kwargs)
-    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    # foreach=True: torch's multi-tensor Adam (its default on a GPU), the same update in fewer calls on a CPU
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr, foreach=True)
     value: ValueBaseline | None = None
     value_opt: torch.optim.Optimizer | None = None
     if config.baseline == "value":
         value = ValueBaseline(n_obs)
-        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr)
+        value_opt = torch.optim.Adam(value.parameters(), lr=config.value_lr, foreach=True)
 
     log: dict[str, list[float]] = {key: [] for key in RECORDS}
     clock, steps = Stopwatch(), 0

@@ -398,7 +398,7 @@ def summarise(runs: Runs) -> dict[str, float | int]:
         "median CI low": lo, "median CI high": hi, "median CI coverage": coverage, "seeds at 500": top,
         "share at 500 CI low": share_lo, "share at 500 CI high": share_hi}
     if len(t) >= IQM_SEEDS:
-        row["iqm"] = stats.iqm(t)
+        row["iqm"] = float(stats.iqm(t))
         row["iqm seeds"] = len(t) - 2 * int(0.25 * len(t))  # trim_mean(0.25) drops int(n / 4) at each end
     row["stochastic median"] = float(np.median(stochastic_test_rewards(runs)))
     return row

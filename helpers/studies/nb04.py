@@ -176,7 +176,7 @@ def train_off_policy(config: ReinforceConfig, seed: int, correction: str = "impo
     policy = make_policy(config.policy, n_obs=int(np.prod(env.observation_space.shape or ())), **config.policy_kwargs)
     if not isinstance(policy, D.EpsilonGreedyPolicy):
         raise ValueError(f"train_off_policy trains an epsilon-greedy behaviour ('egreedy'), got {config.policy!r}")
-    opt = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    opt = torch.optim.Adam(policy.parameters(), lr=config.lr, foreach=True)
     log: dict[str, list[float]] = {key: [] for key in RECORDS}
     t0, steps = time.perf_counter(), 0
     for episode in range(config.episodes):
@@ -390,7 +390,10 @@ def own_job(temperature: float | None = None, epsilon: float | None = None, b: B
     if epsilon is not None and not 0 < epsilon <= 1:
         raise ValueError(f"epsilon must be in (0, 1], got {epsilon!r}")
     own = dataclasses.replace(b or default_budget(), episodes=(b or default_budget()).own_episodes, probe_episodes=0)
-    return softmax_job(temperature, own) if temperature is not None else egreedy_job(epsilon, "importance", own)
+    if temperature is not None:
+        return softmax_job(temperature, own)
+    assert epsilon is not None  # one of the two, checked above
+    return egreedy_job(epsilon, "importance", own)
 
 
 @dataclass(frozen=True)
@@ -430,7 +433,7 @@ def own_experiment(temperature: float | None = None, epsilon: float | None = Non
     runs, under other seeds)."""
     mine = own_job(temperature, epsilon)
     reference = own_job(temperature=1.0)
-    label = softmax_label(temperature) if temperature is not None else egreedy_label(float(epsilon), "importance")
+    label = softmax_label(temperature) if temperature is not None else egreedy_label(float(epsilon or 0), "importance")
     seeds = own_seeds()
     ours, ref = run(run_job, [mine, reference], seeds, name=CACHE_NAME, progress=progress,
                     parse=TrainResult.from_dict)
