@@ -200,7 +200,8 @@ def recorded_platform(results_md: str) -> str | None:
 
 
 def commit() -> str:
-    """The repository's commit (short), marked when the work tree has changes; "unknown" outside git."""
+    """The repository's commit (short), marked when the work tree has changes outside figures/ (which the run itself
+    writes); "unknown" outside git."""
     from helpers.config import REPO_ROOT
 
     def git(*cmd: str) -> str:
@@ -209,7 +210,8 @@ def commit() -> str:
 
     try:
         head = git("rev-parse", "--short", "HEAD")
-        return head + (" with uncommitted changes" if git("status", "--porcelain", "--untracked-files=no") else "")
+        changed = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)figures")
+        return head + (" with uncommitted changes" if changed else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
