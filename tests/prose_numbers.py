@@ -255,7 +255,8 @@ UNTIED: dict[str, list[tuple[str, list[str]]]] = {}
 MAX_UNTIED = 3
 """The untied numbers may not grow: a new result goes into a table."""
 
-QUOTED_PLATFORM: str | None = 'AMD EPYC (x86_64); torch 2.13.0+cpu, SIMD AVX512; numpy 2.4.6, SIMD baseline X86_V2, found X86_V3 X86_V4 AVX512_ICL; Python 3.11.7'
+QUOTED_PLATFORM: str | None = ("AMD EPYC (x86_64); torch 2.13.0+cpu, SIMD AVX512; numpy 2.4.6, SIMD baseline X86_V2, "
+                                 "found X86_V3 X86_V4 AVX512_ICL; Python 3.11.7")
 """The platform of the run whose tables the prose quotes: the ``Platform:`` line of ``figures/results.md`` as
 ``python -m helpers.report`` wrote it (CPU, torch's and numpy's SIMD level, the versions), or None for the run that
 recorded no platform. The same code and seeds give other per-seed values on another platform; when figures/ holds
