@@ -14,8 +14,6 @@ Interface (shapes for one episode of T steps, observation size n):
 * ``log_prob(obs (T, n), z (T, d)) -> (T,)``: log pi(z_t | s_t), with grad;
 * ``deterministic(obs (n,)) -> action``: the course's test action (the mean);
 * ``sync()``: refresh the numpy copy after an optimiser step;
-* ``importance_weights(obs (T, n), z (T, d)) -> (T,) or None``: rho_t of an
-  off-policy behaviour, which the trainer multiplies into w_t (None: on-policy);
 * ``diagnostics(obs (T, n), z (T, d)) -> dict``: per-episode records (none by default).
 """
 
@@ -105,11 +103,6 @@ class Policy(nn.Module):
 
     def sync(self) -> None:
         """Refresh the numpy copy of the weights (call after every optimiser step)."""
-
-    def importance_weights(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor | None:
-        """rho_t = pi(z_t|s_t) / b(z_t|s_t), ``(T,)``, for a policy that acts with another behaviour b than the pi
-        it trains; None for one that acts with pi itself (on-policy: rho_t = 1, nothing to multiply)."""
-        return None
 
     def diagnostics(self, obs: torch.Tensor, z: torch.Tensor) -> dict[str, float]:
         """Per-episode records of the policy that acted (e.g. its entropy), for the trainer's log; none here."""

@@ -116,10 +116,9 @@ def test_sync_makes_the_numpy_copy_act_as_the_trained_network(name):
     np.testing.assert_allclose(after, NumpyMLP(net)(x), rtol=1e-12)
 
 
-def test_policy_defaults_are_on_policy_and_record_nothing():
+def test_policy_defaults_record_nothing_and_only_epsilon_greedy_weighs_its_steps():
     obs, z = torch.zeros(3, 4), torch.zeros(3, 2)
-    for p in (Policy(), GaussianPolicy(), SoftmaxPolicy()):
-        assert p.importance_weights(obs, z[:, :1] if isinstance(p, GaussianPolicy) else z) is None
+    assert not any(hasattr(p, "importance_weights") for p in (Policy(), GaussianPolicy(), SoftmaxPolicy()))
     assert Policy().diagnostics(obs, z) == {} and GaussianPolicy().diagnostics(obs, z[:, :1]) == {}
     assert SoftmaxPolicy().diagnostics(obs, z).keys() == {"entropy"}  # the discrete policies override both
     eg = EpsilonGreedyPolicy(epsilon=0.5)
