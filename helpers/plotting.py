@@ -259,18 +259,18 @@ def order_note(fast: Mapping[str, float], full: Mapping[str, float], name: str, 
     column ``value`` for the same labels), for a table whose rows a single column does not key."""
     fast = {k: float(v) for k, v in fast.items()}  # numpy scalars, ints: compared as numbers
     full = {k: float(full[k]) for k in fast}
-    here, there = ranking(fast), ranking(full)
+    here = ranking(fast)
     pairs = [(a, b) for i, a in enumerate(fast) for b in list(fast)[i + 1:]]
+    table = f"`figures/{name}.csv`, column {value}"
     if any(_sign(fast[a] - fast[b]) * _sign(full[a] - full[b]) < 0 for a, b in pairs):
-        text = (f"**Careful: this fast run orders the {what} differently from the committed full run.** "
-                f"Here: {here}. Full run (`figures/{name}.csv`, {value}): {there}. "
-                "A fast run is a smoke test with a small budget; answer from the full run.")
+        text = (f"**Careful: this fast run orders the {what} differently from the committed full run** ({table}). "
+                f"Here: {here}. A fast run is a smoke test with a small budget; answer from the full run's table.")
     elif any((fast[a] == fast[b]) != (full[a] == full[b]) for a, b in pairs):
-        text = (f"*This run does not order the {what} as the committed full run does: here {here}, in the full run "
-                f"{there} (by {value}; = is a tie). A fast run is a smoke test; answer from the full run.*")
+        text = (f"*This run's ties are not the committed full run's ({table}): here {here} (= is a tie). A fast run is "
+                "a smoke test; answer from the full run's table.*")
     else:
-        text = (f"*This run orders the {what} as the committed full run does ({there}, by {value}); the full run's "
-                "seeds, not this one's, are the evidence.*")
+        text = (f"*This run orders the {what} as the committed full run does ({table}); an order is not yet a "
+                "result: the full run's seeds and its tests are the evidence.*")
     return Markdown(text)
 
 

@@ -70,7 +70,9 @@ def test_fast_vs_full_says_when_a_fast_run_orders_or_ties_arms_otherwise():
     assert "as the committed full run does" in note(50, 40)
     assert note(40, 50).startswith("**Careful") and f"Here: {lo} > {hi}" in note(40, 50)
     tied = note(42, 42)
-    assert "does not order" in tied and f"{hi} = {lo}" in tied and "Careful" not in tied
+    assert "ties are not the committed full run's" in tied and f"{hi} = {lo}" in tied and "Careful" not in tied
+    for text in (note(50, 40), note(40, 50), tied):  # the full run's order is the student's to read, never stated
+        assert f"{hi} > {lo}" not in text and "figures/05_truncation.csv" in text
     with pytest.raises(KeyError, match="no row with method"):
         fast_vs_full({"no such arm": 1.0}, "05_truncation", "method", "test_mean")
 

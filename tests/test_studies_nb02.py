@@ -243,7 +243,8 @@ def test_notes_and_columns_read_the_committed_tables(monkeypatch):
                for v, m in zip(study.VARIANTS, (1.0, 3.0, 4.0, 2.0), strict=True)}
     notes = study.lr_sweep_fast_vs_full(swapped)
     assert len(notes) == 2 and all("differently" in n.data for n in notes)
-    assert "lr = 0.005" in notes[0].data and "(b) constant b = 20 > (c) normalised returns" in notes[0].data
+    assert "lr = 0.005" in notes[0].data and "(c) normalised returns > (b) constant b = 20" in notes[0].data
+    assert "(b) constant b = 20 > (c)" not in notes[0].data  # the full run's order is for the student to read
     # a table whose rows name their cell in one column (``arm``, as the table writer adds it) reads the same
     cells = [(lr, v) for lr in (5e-3, 2e-2) for v in study.VARIANTS]  # the order of ``full``'s rows
     by_arm = [{**r, "arm": study.lr_arm(v, lr), "variant": "?"} for r, (lr, v) in zip(full, cells, strict=True)]
