@@ -182,6 +182,9 @@ def sign_flip_p(differences: Sequence[float] | np.ndarray) -> float:
     2^n sign patterns is equally likely: p is the share of patterns whose mean is at least as far from zero as the
     observed one (``scipy.stats.permutation_test`` with ``permutation_type="samples"`` on one sample). With n seeds
     it is never below 2 / 2^n (every difference of one sign: 0.0625 at n = 5), and it is 1 when all are zero.
+    Exact (every pattern) up to ``EXACT_SIGN_FLIPS`` seeds; above, estimated from ``SIGN_FLIP_DRAWS`` patterns drawn
+    with a fixed seed, so it is never below 2 / (SIGN_FLIP_DRAWS + 1), about 2e-5: a p-value at that floor reads
+    "at most about 2e-5".
     """
     d = _values(differences, "differences")
     if np.all(d == 0):

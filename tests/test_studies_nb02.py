@@ -190,9 +190,9 @@ def test_comparison_rows_are_paired_and_holm_corrected_over_the_family():
     row = study.b_choice_row(choice, (30, 31))
     assert row["comparison"] == "b = 30 (the b sweep's pick) vs b = 20" and row["seeds"] == "30-31"
     corrected = study.with_holm(rows)
-    assert [r["Holm p (over the family)"] for r in corrected] == stats.holm([r["sign-flip p (exact, paired)"]
+    assert [r["Holm p (over the family)"] for r in corrected] == stats.holm([r["sign-flip p (paired)"]
                                                                            for r in rows])
-    assert all(r["Holm p (over the family)"] >= r["sign-flip p (exact, paired)"] for r in corrected)
+    assert all(r["Holm p (over the family)"] >= r["sign-flip p (paired)"] for r in corrected)
     assert corrected[0]["family"].endswith(f"{len(rows)} tests")
     assert set(study.PAIR_COLUMNS) <= corrected[0].keys()
 
@@ -213,7 +213,7 @@ def test_own_baseline_rows_compare_on_the_same_seeds():
     rows = study.own_baseline_rows(yours, reference)
     assert [r["arm"] for r in rows] == ["your baseline", "(b) constant b = 20"]
     assert rows[0]["median"] == 30.0 and rows[0]["mean"] == 30.0 and rows[0]["seeds ahead of (b)"] == 2
-    assert rows[0]["paired p (sign-flip, exact)"] == study.paired_comparison([30, 10, 50], [20, 20, 20])["p"]
+    assert rows[0]["paired p (sign-flip)"] == study.paired_comparison([30, 10, 50], [20, 20, 20])["p"]
     assert rows[1]["seeds ahead of (b)"] == "-"
     seeds = study.own_seed_rows(yours, reference, seeds=(5, 6, 7))
     assert [(r["arm"], r["seed"], r["test reward"]) for r in seeds[:2]] == [("your baseline", 5, 30.0),
@@ -369,7 +369,7 @@ def test_the_comparison_table(tiny_cache):
     assert len({r["comparison"] for r in rows}) == len(rows)  # a key for the prose and the notes
     assert all(r["n seeds"] == len(TINY.seeds) for r in rows)
     assert rows[-1]["seeds"] == f"{min(TINY.pick_seeds)}-{max(TINY.pick_seeds)}"
-    adjusted = stats.holm([r["sign-flip p (exact, paired)"] for r in rows])
+    adjusted = stats.holm([r["sign-flip p (paired)"] for r in rows])
     assert [r["Holm p (over the family)"] for r in rows] == adjusted
     own = nb02.TABLES["02_own_baseline"]()
     assert [r["arm"] for r in own] == ["worked example: b = 30", "(b) constant b = 20"]

@@ -465,7 +465,7 @@ def comparison_row(section: str, first: str, second: str, x: np.ndarray, y: np.n
     row = {"comparison": f"{first} vs {second}", "section": section, "design": PAIRED_DESIGN,
            "n seeds": pair["seeds"], "seeds where the first is ahead": pair["first ahead"],
            "tied seeds": pair["ties"], "median difference": pair["median difference"],
-           "sign-flip p (exact, paired)": pair["p"]}
+           "sign-flip p (paired)": pair["p"]}
     if seeds is not None:
         row["seeds"] = f"{min(seeds)}-{max(seeds)}"
     return row
@@ -473,7 +473,7 @@ def comparison_row(section: str, first: str, second: str, x: np.ndarray, y: np.n
 
 def with_holm(rows: list[dict[str, Any]], family: str = FAMILY) -> list[dict[str, Any]]:
     """The rows with Holm's adjusted p-value over all of them (``stats.holm``) and the family's name."""
-    adjusted = stats.holm([r["sign-flip p (exact, paired)"] for r in rows])
+    adjusted = stats.holm([r["sign-flip p (paired)"] for r in rows])
     return [{**r, "Holm p (over the family)": p, "family": f"{family}, {len(rows)} tests"}
             for r, p in zip(rows, adjusted, strict=True)]
 
@@ -481,7 +481,7 @@ def with_holm(rows: list[dict[str, Any]], family: str = FAMILY) -> list[dict[str
 PAIR_COLUMNS: dict[str, str] = {
     "comparison": "comparison", "n seeds": "n seeds", "seeds where the first is ahead": "first ahead (seeds)",
     "tied seeds": "tied", "median difference": "median difference",
-    "sign-flip p (exact, paired)": "paired p (sign-flip, exact)", "Holm p (over the family)": "Holm p"}
+    "sign-flip p (paired)": "paired p (sign-flip)", "Holm p (over the family)": "Holm p"}
 """The columns of ``02_seed_pairs`` the notebook shows, with shorter names."""
 
 SUMMARY_COLUMNS: list[str] = ["variant", "n", "median", "median CI low", "median CI high", "median CI coverage",
@@ -560,7 +560,7 @@ def own_baseline_rows(yours: Runs, reference: Runs, label: str = "your baseline"
         rows.append({"arm": arm, **summarise(runs), "seeds ahead of (b)": c["first ahead"] if mine else "-",
                      "tied seeds": c["ties"] if mine else "-",
                      "median difference to (b)": c["median difference"] if mine else "-",
-                     "paired p (sign-flip, exact)": c["p"] if mine else "-"})
+                     "paired p (sign-flip)": c["p"] if mine else "-"})
     return rows
 
 

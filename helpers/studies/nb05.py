@@ -703,8 +703,14 @@ def _time_row(a: Runs, b: Runs, field: str) -> dict[str, Any]:
     sign_p = float(stats.binomtest(earlier, earlier + later).pvalue) if earlier + later else 1.0
     return {"design": f"censored, logrank on {len(a)} and {len(b)} seeds (ignores the pairing by seed)",
             "n": f"{len(a)}, {len(b)}", "first ahead": earlier, "first behind": later,
-            "pairs not ordered": undecided, "paired sign test p": round(sign_p, 4), "p": p,
+            "pairs not ordered": undecided, "paired sign test p": _p_value(sign_p), "p": p,
             "direction": 1 if z > 0 else -1 if z < 0 else 0}
+
+
+
+def _p_value(p: float) -> float:
+    """A p-value to 3 significant digits for the tables (a small p stays readable: 3.2e-06, never 0)."""
+    return float(f"{p:.3g}")
 
 
 def family_rows(results: Mapping[str, Runs] | None = None,
@@ -727,7 +733,7 @@ def family_rows(results: Mapping[str, Runs] | None = None,
     for r, p_holm in zip(rows, adjusted, strict=True):
         word = "scores more" if r["metric"] == "test reward" else "is solved sooner"
         direction = r.pop("direction")
-        r["p"], r["Holm p"] = round(r["p"], 4), round(p_holm, 4)
+        r["p"], r["Holm p"] = _p_value(r["p"]), _p_value(p_holm)
         r["verdict"] = ("not settled" if p_holm >= ALPHA or direction == 0
                         else f"{r['first'] if direction > 0 else r['second']} {word}")
     return rows
