@@ -144,14 +144,15 @@ def save(fig: Figure, name: str, out: str | Path = "figures") -> list[Path]:
 def markdown_table(rows: Sequence[Mapping[str, object]], floatfmt: str = ".1f",
                    columns: Sequence[str] | None = None) -> str:
     """A markdown table of ``rows`` (dicts; ``columns`` picks and orders the keys, default every key of any row, in
-    the order they first appear: a summary row may add its own), floats formatted with ``floatfmt``: the one writer
+    the order they first appear: a summary row may add its own), floats formatted with ``floatfmt`` unless that
+    would change them (``_shown``: whole numbers whole, 4e-05 not 0.00): the one writer
     of the notebooks' tables (``table``), the report's results.md and the SB3 settings table."""
     if not rows:
         raise ValueError("a markdown table needs at least one row")
     cols = tuple(dict.fromkeys(k for r in rows for k in r)) if columns is None else tuple(columns)
 
-    def cell(v: object) -> str:
-        return format(v, floatfmt) if isinstance(v, float) else str(v)
+    def cell(v: object) -> str:  # a float as a reader should see it (``_shown``: 4e-05, not 0.00)
+        return _shown(repr(v), floatfmt) if isinstance(v, float) else str(v)
 
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     lines += ["| " + " | ".join(cell(r.get(c, "")) for c in cols) + " |" for r in rows]

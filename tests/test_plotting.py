@@ -42,11 +42,13 @@ def test_an_unknown_centre_is_refused():
 
 
 def test_one_markdown_table_writer():
-    """Columns in the first row's order (or as asked), floats in the format asked, a missing key left blank;
-    no rows: an error for the writer, "(no rows)" for the notebook's display."""
+    """Columns in the first row's order (or as asked), floats in the format asked unless it changes them, a missing
+    key left blank; no rows: an error for the writer, "(no rows)" for the notebook's display."""
     rows = [{"variant": "b = 20", "test": 179.25, "n": 10}, {"variant": "normalised", "test": 105.0}]
     assert markdown_table(rows).splitlines() == [
-        "| variant | test | n |", "|---|---|---|", "| b = 20 | 179.2 | 10 |", "| normalised | 105.0 |  |"]
+        "| variant | test | n |", "|---|---|---|", "| b = 20 | 179.2 | 10 |", "| normalised | 105 |  |"]
+    small = markdown_table([{"p": 4e-05, "q": 0.25}], floatfmt=".2f").splitlines()[2]
+    assert small == "| 4e-05 | 0.25 |"  # a value the format would turn into 0.00 keeps 3 significant digits
     assert markdown_table(rows, floatfmt=".2f", columns=("test", "variant")).splitlines()[2] == "| 179.25 | b = 20 |"
     with pytest.raises(ValueError, match="at least one row"):
         markdown_table([])

@@ -65,6 +65,9 @@ def test_every_table_parses(report):
         assert all(len(r) == len(rows[0]) for r in rows)
         assert f"## {name}" in md
         section = md.split(f"## {name}", 1)[1].split("\n## ", 1)[0]
+        if name.endswith("_seeds"):  # every seed's values: the CSV only, results.md says where
+            assert f"{len(rows)} rows" in section and f"`{name}.csv`" in section, f"{name}: no pointer to its CSV"
+            continue
         lines = [ln for ln in section.splitlines() if ln.startswith("|")]
         assert len(lines) == len(rows) + 2, f"{name}: markdown table does not match the CSV"
         assert len({ln.count("|") for ln in lines}) == 1, f"{name}: ragged markdown table"
@@ -147,5 +150,5 @@ def test_results_md_shows_a_summary_table_and_points_at_a_per_seed_table():
             {"arm": "b", "seed": 0, "test reward": 2.0}]
     assert _section("02_x_seeds", rows) == "Every seed's values, 3 rows (2 arms): `02_x_seeds.csv`."
     summary = _section("02_x", rows)
-    assert "| arm |" in summary and "3.00" in summary  # a summary table is shown in full
+    assert "| arm |" in summary and "| a | 1 | 3 |" in summary  # a summary table is shown in full
     assert _section("02_x", []) == "(no rows)"
