@@ -372,3 +372,26 @@ def test_the_comparison_table(tiny_cache):
     assert [r["Holm p (over the family)"] for r in rows] == adjusted
     own = nb02.TABLES["02_own_baseline"]()
     assert [r["arm"] for r in own] == ["worked example: b = 30", "(b) constant b = 20"]
+
+
+def test_every_claim_evaluates_on_the_committed_tables():
+    """Each claim of ``CLAIMS`` names arms, a metric and seeds its committed per-seed table has (strict: a missing
+    arm or seed raises); whether it holds is what ``python -m helpers.report --claims`` prints."""
+    from helpers import claims
+    from helpers.config import REPO_ROOT
+
+    assert study.CLAIMS and all(c.notebook == "02" for c in study.CLAIMS)
+    tables = claims.read_tables([c.table for c in study.CLAIMS], REPO_ROOT / "figures")
+    verdicts = claims.evaluate(study.CLAIMS, tables, strict=True)
+    assert [v.claim for v in verdicts] == list(study.CLAIMS)
+    assert all(v.test is not None and v.error is None for v in verdicts)
+    assert all(v.test.ahead is not None for v in verdicts), "every claim of notebook 02 is paired"
+
+
+def test_claims_are_the_per_seed_rows_of_the_seed_pairs_family():
+    """Every claim compares two arms that one row of ``02_seed_pairs`` compares, the same way round (the prose reads
+    the table's Holm family; the claims are its rows whose arms a per-seed table holds)."""
+    rows = plotting.read_full_run("02_seed_pairs")
+    compared = {r["comparison"] for r in rows}
+    for c in study.CLAIMS:
+        assert any(c.first in comp.split(" vs ")[0] and c.second in comp.split(" vs ")[1] for comp in compared), c

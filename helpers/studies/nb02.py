@@ -41,6 +41,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from helpers import plotting, stats
+from helpers.claims import Claim
 from helpers.config import budget
 from helpers.experiments import mean_and_spread, run
 from helpers.reinforce import ReinforceConfig, episode_weights, train
@@ -1060,3 +1061,46 @@ TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "02_own_baseline_seeds": table_own_baseline_seeds,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(id="constant_beats_normalised", notebook="02",
+          statement="(b) b = 20 tests higher than (c) normalised returns (section 5)",
+          table="02_test_rewards_seeds", metric="test reward",
+          first="(b) constant b = 20", second="(c) normalised returns"),
+    Claim(id="constant_beats_none", notebook="02",
+          statement="(b) b = 20 tests higher than (a) no baseline (section 5)",
+          table="02_test_rewards_seeds", metric="test reward",
+          first="(b) constant b = 20", second="(a) no baseline"),
+    Claim(id="value_beats_constant", notebook="02",
+          statement="(d) the learned V(s) baseline tests higher than (b) b = 20 (section 5)",
+          table="02_test_rewards_seeds", metric="test reward",
+          first="(d) learned V(s)", second="(b) constant b = 20"),
+    Claim(id="none_vs_normalised_unsettled", notebook="02",
+          statement="the seeds do not settle (a) no baseline against (c) normalised returns (section 5)",
+          table="02_test_rewards_seeds", metric="test reward",
+          first="(a) no baseline", second="(c) normalised returns", unsettled=True),
+    Claim(id="scaled_b20_beats_normalised", notebook="02",
+          statement="(G - 20) / std G tests higher than normalised returns, (G - mean G) / std G: with the same "
+                    "per-episode scale, the centre b = 20 beats the episode's mean (section 6.3)",
+          table="02_centre_scale_seeds", metric="test reward",
+          first="centre b = 20, / std G", second="centre episode mean, / std G"),
+    Claim(id="b20_scale_unsettled", notebook="02",
+          statement="the seeds do not settle G - 20 against (G - 20) / std G: dividing by the episode's std makes "
+                    "no difference they can tell (section 6.3)",
+          table="02_centre_scale_seeds", metric="test reward",
+          first="centre b = 20", second="centre b = 20, / std G", unsettled=True),
+    Claim(id="b20_beats_centred", notebook="02",
+          statement="G - 20 tests higher than G - mean G, unscaled: the centre b = 20 beats the episode's mean "
+                    "(section 6.3)",
+          table="02_centre_scale_seeds", metric="test reward",
+          first="centre b = 20", second="centre episode mean"),
+    Claim(id="b_pick_unsettled", notebook="02",
+          statement="on the fresh seeds 30-39 the seeds do not settle the b sweep's pick, b = 30, against b = 20 "
+                    "(section 6.4)",
+          table="02_b_choice_seeds", metric="test reward",
+          first="b = 30", second="b = 20", unsettled=True),
+)
+"""The comparisons the notebook's prose ranks or says are not settled, each paired on the seeds its arms share: the
+rows of ``02_seed_pairs`` whose arms are rows of a per-seed table (its two pooled comparisons average cells seed by
+seed, which no per-seed table holds; the prose reads them from ``02_seed_pairs``, Holm over its ten tests)."""
