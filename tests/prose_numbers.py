@@ -77,29 +77,39 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
                   "1000 episodes, and a test on 100 episodes", "course's 1000 episodes", "the 100-episode running",
                   "the course's test of 100 deterministic episodes", "After 1000 episodes", "at most ±1 N",
                   "× 1000 training episodes", "Each variant, every seed: 1000 training episodes", "±1 std band"]),
-        (BUDGET, ["× 1000 episodes per variant (the two sweeps of section 6 use the first 3 and 5 of them), "
-                  "the fast mode 2 seeds", "seeds 0-2 in the full mode (3 of", "40 episodes on 2 seeds",
-                  "seeds 0-4 and 5-9",
-                  "(5 seeds, the figure of section 6.4)", "(3 seeds each)", "10 seeds", "80 episodes",
-                  "Its 3 seeds are the first three",
-                  "with 5 seeds too few", "from seed 0 to seed 9"]),
+        (COURSE + "; the protocols of the students' reports (COURSE_FACTS: what students reported)",
+         ["(1000 training episodes, the last policy tested on 100 episodes: the course report and the 2024 report's "
+          "1000-episode runs)", "10k training episodes", "best checkpoint over 10k episodes"]),
+        (BUDGET, ["× 1000 episodes per variant (the learning-rate sweep and the sweep over ⟨m⟩ of section 6 use the "
+                  "first 5 of them, and section 6.4 judges the sweep's pick on 10 fresh seeds), the fast mode 2 seeds",
+                  "seeds 0-2 in the full mode (3 of", "40 episodes on 2 seeds", "(in the full mode: seeds 0-14 and",
+                  "from seed 0 to seed 29", "half of the seeds (0-14 and 15-29)", "on the first 5 seeds of the main runs",
+                  "to ⟨m⟩ on the first 5 seeds", "on its 5 seeds)", "(5 seeds, section 6.4)",
+                  "with 5 seeds too few to rank them", "5 seeds each)", "By the pilot (seeds 0-9)",
+                  "1000 episodes on seeds 40-44)", "80 episodes"]),
         (ILLUSTRATION, ["mean is exactly 0", "The reward is 1 on every step", "falls to 1 on the last step",
-                        "shrinks towards 1 as if a fall",
-                        "a 0-d tensor", "(0.5: no difference; 1: every seed", "three centres (0,",
-                        "a 20-step failure and a 400-step success"]),
+                        "a 0-d tensor", "three centres (0,", "a 20-step failure and a 400-step success"]),
         ("closed form: 1/(1 - gamma) = 50 for gamma = 0.98", ["nears 50 on most steps"]),
-        ("the 5 % level of a test and Bonferroni's correction for nine tests, 0.05 / 9 = 0.0056",
-         ["falls below 0.05 is far above 5 %", "near 0.05 as a hint", "below 0.05 / 9, about 0.006"]),
         ("closed form: G_t < 20 once fewer than 25 steps remain, (1 - 0.98^k)/0.02 < 20 for k < 25.3",
-         ["last 25 steps", "about 25 steps", "shorter than 25 steps"]),
+         ["last 25 steps", "about 25 steps", "shorter than 25 steps", "the last 25 actions"]),
         (BUDGET + "; section 7's own experiment (OWN_SEEDS, own_episodes; run seeds are 0-99, helpers/seeds.py; "
          "the main runs' seeds 0-29 and the b pick's 30-39, helpers/studies/nb02.py default_budget)",
          ["on the first 5 seeds, section 6.3", "seeds 40-44, each trained for 300 episodes in the fast mode (1000 in",
           "Run seeds go from 0 to 99", "(the main runs use seeds 0-29, the check of section 6.4's pick seeds 30-39)",
-          "with its 5 seeds too few to separate", "seeds 40-44 are fresh"]),
-        ("the IQM's definition (helpers.stats.iqm, trim_mean(x, 0.25)): of 10 values it drops 2 at each end, and the "
-         "confidence level of its bootstrap interval", ["it averages the middle 6), with its 95 %"]),
-        ("the 5 % level of a test", ["far above the 5 % level", "significant at the 5 % level", "reach the 5 % level"]),
+          "seeds 40-44 are fresh"]),
+        ("the 5 % level of a test, and the usual 80 % power a claim's seeds should reach (helpers/studies/"
+         "nb02_design.py: ALPHA, POWER)",
+         ["falls below 0.05 is far above 5 %", "far above the 5 % level", "significant at the 5 % level",
+          "reach the 5 % level", "at the 5 % level of the paired test", "above 0.05", "below 0.05)",
+          "for 80 % power at 0.05"]),
+        ("computed in every mode by the design cells of section 5 from the committed per-seed table "
+         "figures/02_test_rewards_seeds.csv (helpers/studies/nb02_design.py: design_rows, and power_rows with its "
+         "fixed simulation seed)",
+         ["the per-seed differences spread by 128.7", "(128.7 against", "Mann-Whitney p = 0.00010",
+          "needs 30 seeds for 80 % power at 0.05 and 40 at", "(median difference 63.0 on seeds 0-9",
+          "about 40 seeds for 80 % power at 0.05, 50 at"]),
+        ("the smallest p-value of the sign-flip test when it draws 10^5 of the 2^n sign patterns (above 16 seeds: "
+         "helpers.stats.SIGN_FLIP_DRAWS), about 2/10^5", ["drawn patterns give is about 0.00002"]),
         ("the points of a written answer and of each part of its rubric (the answer cell's nbgrader points)",
          ["**Rubric** (2 points)", "**Rubric** (3 points)", "**Rubric** (4 points)", "1 point:"]),
     ],
@@ -214,6 +224,22 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
                      " / theory.quadratic_gaussian_variance([14.0], **P, param='log_sigma')[0]"),
     ],
     "02": [
+        ("would differ by 127.9", "math.hypot(t('02_test_rewards', '(b) constant b = 20', 'std'), "
+                                  "t('02_test_rewards', '(c) normalised returns', 'std'))"),
+        ("against 127.9:", "math.hypot(t('02_test_rewards', '(b) constant b = 20', 'std'), "
+                           "t('02_test_rewards', '(c) normalised returns', 'std'))"),
+        ("paired p = 0.000040", "t('02_seed_pairs', '(b) constant b = 20 vs (c) normalised returns', "
+                                "'sign-flip p (exact, paired)')"),
+        ("Its paired p-value, 0.000040", "t('02_seed_pairs', '(b) constant b = 20 vs (c) normalised returns', "
+                                         "'sign-flip p (exact, paired)')"),
+        ("sign-flip p = 0.000020", "t('02_seed_pairs', '(d) learned V(s) vs (b) constant b = 20', "
+                                   "'sign-flip p (exact, paired)')"),
+        ("ahead on 6 of", "t('02_seed_pairs', \"b = 30 (the b sweep's pick) vs b = 20\", "
+                             "'seeds where the first is ahead')"),
+        ("is ahead on 17 of", "t('02_seed_pairs', '(a) no baseline vs (c) normalised returns', 'n seeds') - "
+                                     "t('02_seed_pairs', '(a) no baseline vs (c) normalised returns', "
+                                     "'seeds where the first is ahead') - "
+                                     "t('02_seed_pairs', '(a) no baseline vs (c) normalised returns', 'tied seeds')"),
         ("about 8 times", "t('02_lr_sweep', {'variant': '(b) constant b = 20', 'lr': '0.005'}, 'median grad norm') / "
                           "t('02_lr_sweep', {'variant': '(c) normalised returns', 'lr': '0.005'}, 'median grad norm')"),
     ],
