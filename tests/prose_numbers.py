@@ -83,7 +83,8 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         (BUDGET, ["× 1000 episodes per variant (the learning-rate sweep and the sweep over ⟨m⟩ of section 6 use the "
                   "first 5 of them, and section 6.4 judges the sweep's pick on 10 fresh seeds), the fast mode 2 seeds",
                   "seeds 0-2 in the full mode (3 of", "40 episodes on 2 seeds", "(in the full mode: seeds 0-14 and",
-                  "from seed 0 to seed 29", "half of the seeds (0-14 and 15-29)", "on the first 5 seeds of the main runs",
+                  "from seed 0 to seed 29", "half of the seeds (0-14 and 15-29)",
+                  "on the first 5 seeds of the main runs",
                   "to ⟨m⟩ on the first 5 seeds", "on its 5 seeds)", "(5 seeds, section 6.4)",
                   "with 5 seeds too few to rank them", "5 seeds each)", "By the pilot (seeds 0-9)",
                   "1000 episodes on seeds 40-44)", "80 episodes"]),
