@@ -220,3 +220,32 @@ def test_the_legends_sit_below_the_panels_not_over_the_curves(draw):
             assert not box.overlaps(ax.get_window_extent(renderer)), ax.get_title()
     finally:
         plt.close(fig)
+
+
+# ------------------------------------------------------------------ the prose's claims
+def test_every_claim_evaluates_on_the_committed_tables():
+    """Each claim of CLAIMS names arms of ARMS and a column of the per-seed table, and its paired test runs on the
+    committed 04_discrete_seeds (every seed of both arms); what the verdict is, is the report's to print."""
+    from helpers.claims import evaluate, read_tables
+    from helpers.config import REPO_ROOT
+
+    assert nb04.CLAIMS and all(c.notebook == "04" and c.design == "paired" for c in nb04.CLAIMS)
+    assert {a for c in nb04.CLAIMS for a in (c.first, c.second)} <= set(nb04.labels())
+    tables = read_tables([c.table for c in nb04.CLAIMS], REPO_ROOT / "figures")
+    verdicts = evaluate(nb04.CLAIMS, tables, strict=True)
+    n_seeds = len(nb04.FULL.seeds)
+    for v in verdicts:
+        assert v.test is not None and v.test.n_first == n_seeds, v.line()
+        assert 0.0 < v.test.p <= v.p_adjusted <= 1.0, v.line()
+
+
+def test_the_claims_read_columns_the_seed_rows_write():
+    """A claim's metric is a column that seed_row writes for both of its arms (an epsilon-greedy metric only on
+    epsilon-greedy arms), so a new full run's table can be checked too."""
+    def columns(egreedy: bool) -> set[str]:
+        result = _result(500.0, 480.0, [20.0] * 60, [0.6] * 60, egreedy=egreedy)
+        return set(nb04.seed_row("any", 0, result, nb04.FULL.window))
+
+    egreedy_arms = set(nb04.comparison_labels()[1:])
+    for c in nb04.CLAIMS:
+        assert c.metric in columns(egreedy={c.first, c.second} <= egreedy_arms), c.where

@@ -36,6 +36,7 @@ from matplotlib.figure import Figure
 
 from helpers import discrete as D
 from helpers import seeds as seed_streams
+from helpers.claims import Claim
 from helpers.config import budget
 from helpers.evaluation import course_test, run_episode
 from helpers.experiments import mean_and_spread, run
@@ -749,3 +750,33 @@ TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "04_discrete_seeds": table_discrete_seeds,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
+
+_SEEDS_TABLE = "04_discrete_seeds"
+_TEST = "test reward"
+CLAIMS: tuple[Claim, ...] = (
+    Claim(id="t1_beats_t01", notebook="04", table=_SEEDS_TABLE, metric=_TEST,
+          statement="the softmax at T = 1 tests higher than at T = 0.1, where most seeds collapse to one push",
+          first=softmax_label(1.0), second=softmax_label(0.1)),
+    Claim(id="t1_vs_t10", notebook="04", table=_SEEDS_TABLE, metric=_TEST, unsettled=True,
+          statement="the seeds do not settle whether the softmax at T = 1 tests higher than at T = 10",
+          first=softmax_label(1.0), second=softmax_label(10.0)),
+    Claim(id="t1_vs_egreedy_005", notebook="04", table=_SEEDS_TABLE, metric=_TEST, unsettled=True,
+          statement="the seeds do not settle whether the softmax at T = 1 tests higher than rho-weighted "
+                    "epsilon-greedy at eps = 0.05",
+          first=softmax_label(1.0), second=egreedy_label(0.05, "importance")),
+    Claim(id="t1_vs_egreedy_02", notebook="04", table=_SEEDS_TABLE, metric=_TEST, unsettled=True,
+          statement="the seeds do not settle whether the softmax at T = 1 tests higher than rho-weighted "
+                    "epsilon-greedy at eps = 0.2",
+          first=softmax_label(1.0), second=egreedy_label(0.2, "importance")),
+    Claim(id="rho_beats_uncorrected", notebook="04", table=_SEEDS_TABLE, metric=_TEST,
+          statement="epsilon-greedy at eps = 0.2 tests higher with the importance weights rho than without them",
+          first=egreedy_label(0.2, "importance"), second=egreedy_label(0.2, "none")),
+    Claim(id="rho_spread_small_eps", notebook="04", table=_SEEDS_TABLE,
+          metric=f"ESS share of rho, last {FULL.window} ep.", direction="less", unsettled=True,
+          statement="the seeds do not settle whether the per-step weights rho use a smaller effective share of an "
+                    "episode's steps at eps = 0.05 than at eps = 0.2",
+          first=egreedy_label(0.05, "importance"), second=egreedy_label(0.2, "importance")),
+)
+"""The comparative claims of notebook 04's prose, one family (Holm over these six), each on every seed of
+``04_discrete_seeds`` and paired (every arm trains on the same seeds): sections 6 (the temperatures) and 8 (softmax
+against epsilon-greedy, with and without rho; how the per-step weights spread)."""
