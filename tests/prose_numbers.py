@@ -127,17 +127,21 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
                                                           "reaches exactly 500",
                                                           "Its 10 N pushes", "+-1 N force", "(10 N)"]),
         ("the network of the course, with two outputs", ["a 4-64-2 network"]),
-        (BUDGET + " (helpers/studies/nb04.py)", ["500 episodes x 5 seeds", "(5 seeds, 500 episodes)",
-                                                  "(500 episodes, 5 seeds)",
-                                                  "100 episodes in full mode", "over the last 50 episodes",
-                                                  "T = 1**", "T = 0.1**", "T = 10**", "after 500 episodes",
+        (BUDGET + " (helpers/studies/nb04.py)", ["100 episodes in full mode", "over the last 50 episodes",
+                                                  "T = 1**", "T = 0.1**", "T = 10**",
                                                   "same 500 episodes",
                                                   "eps = 0.2, rho-weighted", "eps = 0.05, rho-weighted",
-                                                  "eps = 0.2, uncorrected", "at eps = 0.05", "at eps = 0.2"]),
+                                                  "eps = 0.2, uncorrected", "at eps = 0.05", "at eps = 0.2",
+                                                  "eps = 0.05 arm", "of eps = 0.2 on", "eps = 0.2 tests higher",
+                                                  "trained eps = 0.05"]),
         (ILLUSTRATION, ["0 for deterministic", "rounds to 0", "exercises 1 and 2"]),
-        ("the seeds of the committed run (0-4) and of the own experiment (5-9, 150 episodes in fast mode)",
-         ["seeds 0 and 4 start", "seeds 1, 2 and 3 near", "Seed 4 tests", "seed 1 at", "seed 0 started",
-          "seed 4 started", "seeds 2 and 3 started", "seeds 5-7, 150 episodes", "seeds 5-9", "stop after 150"]),
+        ("the seeds of the committed run (0-9) and of the own experiment (10-14; 10-12 and 150 episodes in fast "
+         "mode)", ["seeds 0, 4, 5 and 9 start", "seeds 1, 2, 3, 6, 7 and 8 near", "Seeds 1 and 4 test",
+                   "seed 8 at 375", "(seeds 1 and 4, both", "behind on seeds 0 and 9, tied on seed 3",
+                   "collapsed (0, 5, 9)", "collapsed (2, 3, 6, 7)", "learnt (1 at", ", 8 at 375)",
+                   "out seed 8,", "behind on seed 0, tied on seed 3",
+                   "behind on seed 9, tied on seeds 5 and 7", "seeds 10-12, 150 episodes", "seeds 10-14",
+                   "stop after 150"]),
         ("the points of a rubric (the cell's nbgrader points)", ["1 point:", "(2 points)", "(3 points)", "(4 points)"]),
     ],
     "05": [
@@ -229,10 +233,27 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
         ("± 0.01 N)", "t('03_bounding', 'Gaussian, 10 N, r - 0.02 F^2', 'mean abs(F) std')"),
     ],
     "04": [
-        ("all 5 seeds test", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
-        ("all 5 seeds at the maximum", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
-        ("test at 9:", "t('04_discrete', 'softmax, T = 0.1', 'test reward median')"),
+        ("collapsed. 7 of the", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
+        ("]), 7 of the", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
+        ("⟨c⟩, on 7 of", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
+        ("]), 2 seeds of", "t('04_discrete', 'softmax, T = 0.1', 'seeds at 500')"),
         ("only 1 seed reaches", "t('04_discrete', 'softmax, T = 10', 'seeds at 500')"),
+        (", 2 seeds at", "t('04_discrete', 'eps-greedy, eps = 0.2, rho-weighted', 'seeds at 500')"),
+        (", 1 seed at", "t('04_discrete', 'eps-greedy, eps = 0.05, rho-weighted', 'seeds at 500')"),
+        ("tests higher than ⟨m⟩ on 8", "claim('04', 't1_beats_t01', 'ahead')"),
+        ("p = 0.0078", "claim('04', 't1_beats_t01', 'p')"),
+        ("0.039 after Holm", "claim('04', 't1_beats_t01', 'p adjusted')"),
+        ("ahead on 7 of", "claim('04', 't1_vs_t10', 'ahead')"),
+        ("p = 0.27", "claim('04', 't1_vs_t10', 'p')"),
+        ("arm on 8 of", "claim('04', 't1_vs_egreedy_005', 'ahead')"),
+        ("on 7 (behind", "claim('04', 't1_vs_egreedy_02', 'ahead')"),
+        ("p = 0.016 for each", "claim('04', 't1_vs_egreedy_005', 'p')"),
+        ("0.0625 after Holm", "claim('04', 't1_vs_egreedy_005', 'p adjusted')"),
+        ("p = 0.002", "claim('04', 'rho_beats_uncorrected', 'p')"),
+        ("0.012 after Holm", "claim('04', 'rho_beats_uncorrected', 'p adjusted')"),
+        ("lower on 8 of", "claim('04', 'rho_spread_small_eps', 'ahead')"),
+        ("p = 0.037", "claim('04', 'rho_spread_small_eps', 'p')"),
+        ("but 0.074 after Holm", "claim('04', 'rho_spread_small_eps', 'p adjusted')"),
         ("0.12 nats", "H(0.05)"),
         ("0.33 at", "H(0.2)"),
     ],
@@ -248,7 +269,8 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
 }
 """Results computed from the tables (``t``) or from closed forms: ``theory`` is ``helpers.theory``, ``P`` notebook
 01's one-step problem, ``H(eps)`` the entropy (nats) of epsilon-greedy over two actions, ``record(pattern)`` a number
-of the run's record in ``figures/results.md``."""
+of the run's record in ``figures/results.md``, ``claim(notebook, id, what)`` a number of a claim's test (its p-value,
+Holm-adjusted or raw, its seeds ahead) on the tables."""
 
 UNTIED: dict[str, list[tuple[str, list[str]]]] = {}
 
@@ -298,4 +320,20 @@ def evaluate(expression: str, figures: Path) -> float:
             raise KeyError(f"results.md: no {pattern!r}")
         return float(match[1].replace(",", ""))
 
-    return float(eval(expression, {"t": t, "theory": theory, "math": math, "P": P, "H": H, "record": record}))
+    def claim(notebook: str, claim_id: str, what: str = "p") -> float:
+        """A number of the test of a claim of ``helpers.studies`` on these tables (``helpers.claims.check`` over the
+        notebook's family): ``p`` (raw), ``p adjusted`` (Holm), ``ahead`` (seeds where the first arm is ahead in
+        the claim's direction), ``n`` (the seeds of the first arm)."""
+        from helpers.claims import check
+        from helpers.studies import claims
+
+        verdicts = {v.claim.id: v for v in check([c for c in claims() if c.notebook == notebook], figures)}
+        v = verdicts[claim_id]
+        if v.test is None:
+            raise KeyError(f"claim {notebook}/{claim_id}: {v.error}")
+        values = {"p": v.test.p, "p adjusted": v.p_adjusted, "n": v.test.n_first,
+                  "ahead": len(v.test.ahead) if v.test.ahead is not None else math.nan}
+        return float(values[what])
+
+    return float(eval(expression, {"t": t, "theory": theory, "math": math, "P": P, "H": H, "record": record,
+                                   "claim": claim}))
