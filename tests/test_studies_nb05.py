@@ -456,3 +456,20 @@ def test_legend_of_the_actor_critic_figure_sits_below_both_panels():
     (legend,) = fig.legends
     box = legend.get_window_extent()
     assert all(box.y1 <= ax.get_window_extent().y0 for ax in fig.axes)
+
+
+def test_every_claim_evaluates_on_the_committed_tables_and_matches_the_family_of_tests():
+    from pathlib import Path
+
+    from helpers import claims
+
+    folder = Path(__file__).resolve().parents[1] / "figures"
+    verdicts = claims.check(nb05.CLAIMS, folder)
+    assert [v.verdict for v in verdicts if v.verdict == claims.ERROR] == []
+    assert len(nb05.CLAIMS) == len(nb05.COMPARISONS)  # the same family, so the same Holm adjustment
+    truncation_labels = {"ac": "bootstrap", "ac_fall": "truncation as a fall"}  # 05_truncation_seeds' arms
+    for claim, comp in zip(nb05.CLAIMS, nb05.COMPARISONS, strict=True):
+        labels = truncation_labels if claim.table == "05_truncation_seeds" else {}
+        assert claim.metric == comp.metric, claim.id
+        assert {claim.first, claim.second} == {labels.get(k, nb05.arm(k).label) for k in (comp.first, comp.second)}
+        assert claim.design == ("paired" if comp.metric == "test reward" else "censored")

@@ -58,6 +58,7 @@ from helpers import plotting
 from helpers import sb3 as sb3_module
 from helpers.actor_critic import ActorCriticConfig, EvalCopies
 from helpers.actor_critic import train as train_actor_critic
+from helpers.claims import Claim
 from helpers.config import budget
 from helpers.evaluation import SOLVED_RETURN, Evaluator
 from helpers.experiments import mean_and_spread, run
@@ -1195,3 +1196,40 @@ TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "05_experiment": table_experiment,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
+
+_AC, _RF_AC, _RF_V = "actor-critic (one-step TD)", "REINFORCE, actor-critic's settings", "REINFORCE, learned V(s)"
+_PPO, _PPO_T, _SAC_T = "PPO, SB3 defaults", "PPO, tuned", "SAC, tuned (3-step returns)"
+CLAIMS: tuple[Claim, ...] = (
+    Claim(id="truncation_cost_unsettled", notebook="05",
+          statement="the seeds do not settle whether treating the time limit as a fall lowers the test reward",
+          table="05_truncation_seeds", metric="test reward", first="bootstrap", second="truncation as a fall",
+          unsettled=True),
+    Claim(id="ac_beats_reinforce_same_settings", notebook="05",
+          statement="the actor-critic tests higher than REINFORCE with the actor-critic's settings",
+          table="05_comparison_seeds", metric="test reward", first=_AC, second=_RF_AC),
+    Claim(id="ac_solves_sooner_than_reinforce_same_settings", notebook="05",
+          statement="the actor-critic is solved in fewer env steps than REINFORCE with the actor-critic's settings",
+          table="05_comparison_seeds", metric="steps to solve", first=_AC, second=_RF_AC,
+          design="censored", direction="less", censor="solved"),
+    Claim(id="ac_solves_sooner_than_reinforce_value", notebook="05",
+          statement="the actor-critic is solved in fewer env steps than REINFORCE with the learned V(s)",
+          table="05_comparison_seeds", metric="steps to solve", first=_AC, second=_RF_V,
+          design="censored", direction="less", censor="solved"),
+    Claim(id="tuned_ppo_solves_sooner_than_defaults", notebook="05",
+          statement="tuned PPO is solved in fewer env steps than PPO with SB3's defaults",
+          table="05_comparison_seeds", metric="steps to solve", first=_PPO_T, second=_PPO,
+          design="censored", direction="less", censor="solved"),
+    Claim(id="tuned_sac_vs_ppo_reward_unsettled", notebook="05",
+          statement="the seeds do not settle whether tuned SAC or tuned PPO tests higher",
+          table="05_comparison_seeds", metric="test reward", first=_SAC_T, second=_PPO_T, unsettled=True),
+    Claim(id="tuned_sac_solves_in_fewer_steps", notebook="05",
+          statement="tuned SAC is solved in fewer env steps than tuned PPO",
+          table="05_comparison_seeds", metric="steps to solve", first=_SAC_T, second=_PPO_T,
+          design="censored", direction="less", censor="solved"),
+    Claim(id="tuned_ppo_solves_in_fewer_seconds", notebook="05",
+          statement="tuned PPO is solved in fewer training seconds than tuned SAC",
+          table="05_comparison_seeds", metric="seconds to solve", first=_PPO_T, second=_SAC_T,
+          design="censored", direction="less", censor="solved"),
+)
+"""The comparative claims of notebook 05's prose: the family of ``COMPARISONS`` (table ``05_tests``), checked on the
+per-seed tables (paired sign-flip on test rewards, logrank on the censored times to solve, Holm over the eight)."""
