@@ -148,33 +148,31 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          ["(4-64-1 network", "SAC for 25k steps", "about 50k steps",
           "at 25k: SAC 431 ± 48, PPO 168 ± 65", "reported 434 ± 53 and 499 ± 5"]),
         ("the threshold of \"solved\" (helpers/sb3, the studies of nb05)",
-         ["reach 475", "reaches 475", "reached 475", "reaching 475", "475 after", "steps to 475",
-          "seconds to 475", "To 475", "below 475", "Times to 475", "times to 475", "seeds at 475", "at 475 or more"]),
+         ["reach 475", "below 475", "at 475 or more"]),
         (BUDGET + " (helpers/studies/nb05.py, helpers.sb3.SETTINGS)",
          ["(4 envs)",
-          "on all 5 seeds", "all 5 seeds", "all 5 PPO seeds", "(5 seeds per method", "5 seeds: enough",
-          "at 5k steps", "at 10k", "over the 5 seeds",
-          "from 5k steps", "after 30 s of", "after 50k steps", "between 30k and 50k steps",
-          "at 50k", "to 50k steps", "before 50k steps", "on 3 seeds of 5",
-          "starting at 1", "this 2-core machine", "32 steps", "batch of 32", "10 episodes",
+          "on all 5 seeds", "all 5 PPO seeds", "after 30 s of", "after 50k steps", "at 50k", "to 50k steps",
+          "before 50k steps", "starting at 1", "this 2-core machine", "32 steps", "batch of 32", "10 episodes",
           "10 copies", "10 deterministic episodes", "(100 deterministic episodes", "1000 episodes"]),
         ("the seeds the tuned settings were chosen on (helpers.sb3.settings.TUNING) and the seeds scored "
          "(helpers/studies/nb05.py: sb3_seeds); tuned SAC's n_steps (helpers.sb3.SETTINGS)",
          ["chosen on seeds 0-2", "on seeds 5-9", "seed 5 alone", "uses 3-step returns",
-          "(3-step returns", "SAC tuned (3-step)"]),
-        ("the critic's network (helpers.actor_critic.ActorCriticConfig.critic_hidden) and the confidence level of "
-         "helpers.stats.summarise's interval", ["critic's network (4-64-1)", "IQM [95% interval]"]),
+          "(3-step returns", "SAC tuned (3-step)", "on seeds 5 and 6 only", "only seeds 5-9;", "its seeds, 5-14",
+          "on runs of seeds 0-4"]),
+        ("the size of notebook 05's family of tests (helpers/studies/nb05.py: COMPARISONS and CLAIMS, Holm over all "
+         "of them) and the seeds per arm of its full run (helpers/studies/nb05.py: default_budget's seeds, ARMS)",
+         ["the family's 8 tests", "Seeds: 10 for the actor-critic and for REINFORCE with its settings, 2 for SAC's "
+          "defaults, 5 for every other arm"]),
+        (BUDGET + " (helpers/studies/nb05.py: ARMS, the budget of SAC's defaults; EVAL_EVERY, the grid of 05_claims)",
+         ["its 6k-step budget", "at 2k steps", "at 5k (the", "stop at 6k steps", "beyond 6k steps",
+          "the 6k steps we could afford"]),
+        ("the critic's network (helpers.actor_critic.ActorCriticConfig.critic_hidden)", ["critic's network (4-64-1)"]),
         ("the design of notebook 05's study (helpers/studies/nb05.py: default_budget's eval_every, SOLVED_EVALUATIONS, "
          "EXPERIMENT_SEEDS), helpers.stats.median_ci's coverage at 5 seeds (1 - 2/2^5) and the usual level",
          ["at 5 seeds it is [min, max]", "93.75 %", "every 2,000 env steps", "a mean of 475", "seeds, 50-54",
           "the usual 0.05", "seeds 5-14)", "Every 2,000 env steps", "(full mode: seeds 5-9",
           "PPO 50k env steps", "SAC 6k with the defaults, on seeds 5 and 6 only", "every 2,000 steps"]),
-        ("the exact two-sided Mann-Whitney p-value of five seeds against five that do not overlap: 2 of the "
-         "C(10, 5) = 252 ways to split ten seeds are that extreme (helpers.stats.superiority computes it)",
-         ["p-value of 2/252"]),
-        ("the seeds of section 11's experiment (helpers/studies/nb05.py: EXPERIMENT_SEEDS) and the points of the "
-         "rubrics (nbgrader's points of each answer cell)", ["seed 3:", "seed 4:", "on seed 3", "on seed 4",
-                                                              "(1 point)", "(2 points)", "(3 points)", "(4 points)",
+        (RUBRIC, ["(1 point)", "(2 points)", "(3 points)", "(4 points)",
                                                               "1 point:"]),
     ],
     README: [
@@ -195,6 +193,11 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
           "500-step time limit", "> 12 degrees", "at 500 steps"]),
     ],
 }
+
+def _t05(first: str, second: str, column: str) -> str:
+    """The expression reading ``column`` of the test-reward row of ``first`` against ``second`` in ``05_tests``."""
+    return f"t('05_tests', {{'first': {first!r}, 'second': {second!r}, 'metric': 'test reward'}}, {column!r})"
+
 
 DERIVED: dict[str, list[tuple[str, str]]] = {
     README: [
@@ -237,13 +240,23 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
         ("0.33 at", "H(0.2)"),
     ],
     "05": [
-        ("4.4x longer", "t('05_comparison', 'SAC, SB3 defaults', 'train_seconds')"
-                      " / t('05_comparison', 'PPO, SB3 defaults', 'train_seconds')"),
-        ("24x slower", "t('05_comparison', 'PPO, SB3 defaults', 'steps_per_second')"
-                       " / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second')"),
-        ("about 11 minutes", "50_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
-        ("by ±0.0 to", "t('05_comparison', 'PPO, SB3 defaults', 'test_std')"),
-        ("about 21 minutes", "100_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
+        ("4.6x longer", "t('05_comparison', 'SAC, SB3 defaults', 'train_seconds')"
+                        " / t('05_comparison', 'PPO, SB3 defaults', 'train_seconds')"),
+        ("39.5x slower", "t('05_comparison', 'PPO, SB3 defaults', 'steps_per_second')"
+                         " / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second')"),
+        ("about 24 minutes", "50_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
+        ("about 48 minutes", "100_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
+        ("(std 0.1 and", "t('05_comparison', 'PPO, SB3 defaults', 'test_std')"),
+        ("and 0.0, a spread", "t('05_comparison', 'PPO, tuned', 'test_std')"),
+        ("sign-flip p = 0.5; a power", _t05("SAC, tuned (3-step returns)", "PPO, tuned", "p")),
+        ("ahead on 5 seeds", _t05("actor-critic (one-step TD)", "truncation as a fall", "first ahead")),
+        ("behind on 1 (equal", _t05("actor-critic (one-step TD)", "truncation as a fall", "first behind")),
+        ("0.5 after Holm", _t05("actor-critic (one-step TD)", "truncation as a fall", "Holm p")),
+        ("p = 0.002, the smallest", _t05("actor-critic (one-step TD)", "REINFORCE, actor-critic's settings", "p")),
+        ("(sign-flip p = 0.002,", _t05("actor-critic (one-step TD)", "REINFORCE, actor-critic's settings", "p")),
+        ("paired on 5 seeds: SAC", _t05("SAC, tuned (3-step returns)", "PPO, tuned", "n")),
+        ("SAC ahead on 0,", _t05("SAC, tuned (3-step returns)", "PPO, tuned", "first ahead")),
+        ("behind on 2, sign-flip", _t05("SAC, tuned (3-step returns)", "PPO, tuned", "first behind")),
     ],
 }
 """Results computed from the tables (``t``) or from closed forms: ``theory`` is ``helpers.theory``, ``P`` notebook
