@@ -6,12 +6,13 @@ README.md is one of:
 
 * a **result**: it equals, at the precision it is written with, a value of the tables of its own notebook
   (``figures/NN_*.csv`` for notebook NN; README.md may quote every table and the run's record in
-  ``figures/results.md``). Forms: ``343``, ``52,512``, ``55.0k`` (thousands), ``98%`` (a cell written so),
-  ``3/5`` (a cell written so), ``A ± B`` / ``A +- B`` (a mean and the standard deviation beside it in one row, or a
-  cell written so); the numbers of a cell ``A [B, C]`` (a median and its interquartile range) and of a cell of
-  every seed's values (``402 / 81 / 324``) tie one by one. A lone number of one significant digit (``1``,
-  ``0.2``) does not tie by its value alone, nor does a share quoted as a percentage or a ratio (``27x``): they are
-  DERIVED;
+  ``figures/results.md``), the per-seed tables (``*_seeds.csv``) left out: among their hundreds of values almost any
+  number would find one by chance, so a single seed's value is DERIVED. Forms: ``343``, ``52,512``, ``55.0k``
+  (thousands), ``98%`` (a cell written so), ``3/5`` (a cell written so), ``A ± B`` / ``A +- B`` (a mean and the standard
+  deviation beside it in one row, or a cell written so); the numbers of a cell ``A [B, C]`` (a median and its
+  interquartile range) and of a cell of every seed's values (``402 / 81 / 324``) tie one by one. A lone number of one
+  significant digit (``1``, ``0.2``) does not tie by its value alone, nor does a share quoted as a percentage or a ratio
+  (``27x``): they are DERIVED;
 * a **derived result**: listed in ``DERIVED`` of ``tests/prose_numbers.py`` with the expression over the tables
   (or over ``helpers.theory``'s closed forms) that gives it;
 * a **given** number: listed in ``GIVEN`` by the words around it, with a reason (the course's constants and
@@ -240,10 +241,21 @@ class Tables:
             yield from (v for v in row if v is not None)
 
 
+SEEDS_TABLE = "_seeds.csv"
+"""The ending of a per-seed table (every seed's values, ``helpers.report.SEEDS_SUFFIX``): not tied by value."""
+
+
 def tables(source: str, figures: Path = FIGURES) -> Tables:
+    """The values ``source``'s prose may tie to by value: its summary tables, not the per-seed ones.
+
+    A per-seed table holds hundreds of values with two decimals, so nearly every number of three digits would tie
+    to some seed's value by chance, and a stale number would pass; a single seed's value is quoted through
+    ``DERIVED`` (``t('02_test_rewards_seeds', {'arm': ..., 'seed': '0'}, 'test reward')``).
+    """
     t = Tables()
     for path in sorted(figures.glob("*.csv" if source == README else f"{source}_*.csv")):
-        t.add_csv(path)
+        if not path.name.endswith(SEEDS_TABLE):
+            t.add_csv(path)
     if source == README and (figures / "results.md").exists():
         record = (figures / "results.md").read_text().split("\n## ")[0]  # the run's record, before the tables
         t.loose = [_value(m[0])[0] for m in re.finditer(rf"{_LEFT}(?:{_N}){_RIGHT}", record)]
@@ -347,7 +359,12 @@ def classify(source: str, root: Path = REPO_ROOT, figures: Path = FIGURES, claim
             hit = next(((s, expr) for s, expr, sp in found_derived if covered(q, sp)), None)
             if hit is not None:
                 hits.add(hit[0])
-                value = claims.evaluate(hit[1], figures)
+                try:
+                    value = claims.evaluate(hit[1], figures)
+                except (KeyError, OSError, ValueError) as error:  # a table, row or column the tables no longer have
+                    verdict.wrong.append(f"{q}: {hit[1]} cannot be evaluated on the tables: {error!r}")
+                    verdict.derived.append(q)
+                    continue
                 if not rounds_to(value, q.values[0], q.decimals[0], q.scales[0]):
                     verdict.wrong.append(f"{q}: {hit[1]} gives {value:.6g}")
                 verdict.derived.append(q)
@@ -548,6 +565,32 @@ def test_median_iqr_and_per_seed_cells_tie_number_by_number(tmp_path: Path):
                        ("at 40.2 or 41.4", False), ("a seed at 403", False)):
         numbers = [q for q in quotes(_cell(text, "05")) if q.kind == "plain"]
         assert numbers and all(ties(q, t) == tied for q in numbers), text
+
+
+def test_a_seeds_value_ties_only_through_derived(tmp_path: Path):
+    """A value found only in a per-seed table does not tie by value; a DERIVED entry on that table gives it."""
+    (tmp_path / "05_x.csv").write_text("arm,n,test reward median\nPPO,2,403.25\n")
+    (tmp_path / "05_x_seeds.csv").write_text("arm,seed,test reward\nPPO,5,306.04\nPPO,6,500.0\n")
+    seed, median = [q for q in quotes(_cell("seed 5 tests at 306.0, the median at 403.2", "05"))
+                    if q.written in ("306.0", "403.2")]
+    assert not ties(seed, tables("05", tmp_path)) and ties(median, tables("05", tmp_path))
+    assert not ties(seed, tables(README, tmp_path))
+    value = CLAIMS.evaluate("t('05_x_seeds', {'arm': 'PPO', 'seed': '5'}, 'test reward')", tmp_path)
+    assert rounds_to(value, 306.0, 1) and not rounds_to(value, 306.1, 1)
+
+
+def test_a_derived_entry_on_a_missing_column_is_named_not_raised(tmp_path: Path):
+    class Claims:
+        REFERENCES, GIVEN, UNTIED, evaluate = CLAIMS.REFERENCES, {}, {}, staticmethod(CLAIMS.evaluate)
+        DERIVED = {README: [("The new result: 0.731", "t('05_x', 'PPO', 'no such column')")]}
+
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "05_x.csv").write_text("arm,n\nPPO,5\n")
+    (tmp_path / "README.md").write_text("The new result: 0.731 of the seeds.\n")
+    verdict = classify(README, root=tmp_path, figures=tmp_path / "figures", claims=Claims())
+    assert [q.written for q in verdict.derived] == ["0.731"]
+    (wrong,) = verdict.wrong
+    assert "cannot be evaluated" in wrong and "no such column" in wrong
 
 
 def test_tables_of_another_platform_skip_the_prose_and_point_at_the_claims(tmp_path: Path):
