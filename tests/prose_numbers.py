@@ -252,11 +252,11 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
         ("against 127.9:", "math.hypot(t('02_test_rewards', '(b) constant b = 20', 'std'), "
                            "t('02_test_rewards', '(c) normalised returns', 'std'))"),
         ("paired p = 0.000040", "t('02_seed_pairs', '(b) constant b = 20 vs (c) normalised returns', "
-                                "'sign-flip p (exact, paired)')"),
+                                "'sign-flip p (paired)')"),
         ("Its paired p-value, 0.000040", "t('02_seed_pairs', '(b) constant b = 20 vs (c) normalised returns', "
-                                         "'sign-flip p (exact, paired)')"),
+                                         "'sign-flip p (paired)')"),
         ("sign-flip p = 0.000020", "t('02_seed_pairs', '(d) learned V(s) vs (b) constant b = 20', "
-                                   "'sign-flip p (exact, paired)')"),
+                                   "'sign-flip p (paired)')"),
         ("ahead on 6 of", "t('02_seed_pairs', \"b = 30 (the b sweep's pick) vs b = 20\", "
                              "'seeds where the first is ahead')"),
         ("is ahead on 17 of", "t('02_seed_pairs', '(a) no baseline vs (c) normalised returns', 'n seeds') - "

@@ -210,6 +210,7 @@ class Tables:
     percents: list[float] = field(default_factory=list)
     fractions: set[tuple[int, int]] = field(default_factory=set)
     loose: list[float] = field(default_factory=list)  # numbers of the run's record in results.md (README only)
+    seed_values: list[float] = field(default_factory=list)  # the per-seed tables' values (``SEED_WORDS``)
 
     def add_csv(self, path: Path) -> None:
         with path.open(newline="") as f:
@@ -249,13 +250,16 @@ def tables(source: str, figures: Path = FIGURES) -> Tables:
     """The values ``source``'s prose may tie to by value: its summary tables, not the per-seed ones.
 
     A per-seed table holds hundreds of values with two decimals, so nearly every number of three digits would tie
-    to some seed's value by chance, and a stale number would pass; a single seed's value is quoted through
-    ``DERIVED`` (``t('02_test_rewards_seeds', {'arm': ..., 'seed': '0'}, 'test reward')``).
+    to some seed's value by chance, and a stale number would pass: its values tie only a number whose own paragraph
+    speaks of seeds (``SEED_WORDS``: "seed by seed 140 / 226 / ...", "seeds 0, 4 and 9 start at 0.24, ..."); any
+    other single seed's value is quoted through ``DERIVED``
+    (``t('02_test_rewards_seeds', {'arm': ..., 'seed': '0'}, 'test reward')``).
     """
-    t = Tables()
+    t, per_seed = Tables(), Tables()
     for path in sorted(figures.glob("*.csv" if source == README else f"{source}_*.csv")):
-        if not path.name.endswith(SEEDS_TABLE):
-            t.add_csv(path)
+        (per_seed if path.name.endswith(SEEDS_TABLE) else t).add_csv(path)
+    if source != README:  # the README quotes no seed's value
+        t.seed_values = list(per_seed.numbers())
     if source == README and (figures / "results.md").exists():
         record = (figures / "results.md").read_text().split("\n## ")[0]  # the run's record, before the tables
         t.loose = [_value(m[0])[0] for m in re.finditer(rf"{_LEFT}(?:{_N}){_RIGHT}", record)]
@@ -293,7 +297,20 @@ def ties(q: Quote, t: Tables) -> bool:
     (v,), (d,), (s,) = q.values, q.decimals, q.scales
     if significant_digits(q.written.rstrip("k")) < 2:
         return False
-    return any(rounds_to(x, v, d, s) for x in [*t.numbers(), *t.loose])
+    if any(rounds_to(x, v, d, s) for x in [*t.numbers(), *t.loose]):
+        return True
+    return speaks_of_seeds(q) and any(rounds_to(x, v, d, s) for x in t.seed_values)
+
+
+SEED_WORDS = re.compile(r"\bseeds?\b", re.I)
+"""A paragraph that quotes per-seed values names them as seeds."""
+
+
+def speaks_of_seeds(q: Quote) -> bool:
+    """The paragraph (line) of the prose around ``q`` names seeds."""
+    text = q.cell.text
+    start, end = text.rfind("\n", 0, q.start), text.find("\n", q.end)
+    return bool(SEED_WORDS.search(text[start + 1:end if end >= 0 else len(text)]))
 
 
 # --- the lists of tests/prose_numbers.py --------------------------------------------------------------------------
@@ -567,14 +584,20 @@ def test_median_iqr_and_per_seed_cells_tie_number_by_number(tmp_path: Path):
         assert numbers and all(ties(q, t) == tied for q in numbers), text
 
 
-def test_a_seeds_value_ties_only_through_derived(tmp_path: Path):
-    """A value found only in a per-seed table does not tie by value; a DERIVED entry on that table gives it."""
+def test_a_seeds_value_ties_only_in_a_sentence_about_seeds_or_through_derived(tmp_path: Path):
+    """A value found only in a per-seed table ties by value only in a sentence that speaks of seeds; elsewhere a
+    DERIVED entry on that table gives it."""
     (tmp_path / "05_x.csv").write_text("arm,n,test reward median\nPPO,2,403.25\n")
     (tmp_path / "05_x_seeds.csv").write_text("arm,seed,test reward\nPPO,5,306.04\nPPO,6,500.0\n")
-    seed, median = [q for q in quotes(_cell("seed 5 tests at 306.0, the median at 403.2", "05"))
+    t = tables("05", tmp_path)
+    (about_seeds,) = [q for q in quotes(_cell("seed 5 tests at 306.0.\nThe median is 403.2", "05"))
+                      if q.written == "306.0"]
+    lone, median = [q for q in quotes(_cell("PPO tests at 306.0.\nThe median of the seeds is 403.2", "05"))
                     if q.written in ("306.0", "403.2")]
-    assert not ties(seed, tables("05", tmp_path)) and ties(median, tables("05", tmp_path))
-    assert not ties(seed, tables(README, tmp_path))
+    assert ties(about_seeds, t) and not ties(lone, t) and ties(median, t)
+    (stale,) = [q for q in quotes(_cell("seed 5 tests at 307.0", "05")) if q.written == "307.0"]
+    assert not ties(stale, t)  # a seed's value must still be one of the table's
+    assert not ties(about_seeds, tables(README, tmp_path))
     value = CLAIMS.evaluate("t('05_x_seeds', {'arm': 'PPO', 'seed': '5'}, 'test reward')", tmp_path)
     assert rounds_to(value, 306.0, 1) and not rounds_to(value, 306.1, 1)
 
