@@ -58,6 +58,7 @@ from matplotlib.figure import Figure
 from helpers import plotting
 from helpers import seeds as seed_streams
 from helpers.bounds import PENALTY_KINDS, episode_forces, evaluate_forces
+from helpers.claims import Claim
 from helpers.config import budget
 from helpers.distributions import scaled_beta_density, squashed_density
 from helpers.envs import MAX_EPISODE_STEPS
@@ -843,3 +844,56 @@ TABLES: dict[str, Callable[[], list[dict[str, Any]]]] = {
     "03_bounding_seeds": table_bounding_seeds,
 }
 """The report's tables of this notebook: name -> function returning its rows."""
+
+
+_SEEDS_TABLE = "03_bounding_seeds"
+_COURSE = "Gaussian, clipped at 1 N, b = 20 (course)"
+_CLIP = "Gaussian, clipped at 1 N, with V(s)"
+_CLIP_SIGMA = "Gaussian, clipped at 1 N, with V(s), learned sigma"
+_TANH = "tanh-squashed Gaussian, 1 N"
+_TANH_SIGMA = "tanh-squashed Gaussian, 1 N, learned sigma"
+_BETA = "scaled Beta, 1 N"
+_CLIP_10 = "Gaussian, clipped at 10 N"
+_PENALTY_002 = "Gaussian, 10 N, r - 0.02 F^2"
+_POWER = "Gaussian, 10 N, r - 0.1 abs(F x_dot)"
+_CURRICULUM = "Gaussian, bound 1 -> 10 N (curriculum)"
+_NO_LIMIT = "Gaussian, no limit"
+_PENALTY_02 = "Gaussian, 10 N, r - 0.2 F^2"
+_UNTRAINED_10 = "Gaussian, clipped at 10 N, untrained (1 update)"
+
+
+def _claim(id: str, statement: str, first: str, second: str, metric: str = "test reward", **kw: Any) -> Claim:
+    return Claim(id=id, notebook="03", statement=statement, table=_SEEDS_TABLE, metric=metric, first=first,
+                 second=second, **kw)
+
+
+CLAIMS: tuple[Claim, ...] = (
+    # the 1 N arms: 20 paired seeds
+    _claim("value_beats_b20", "at 1 N, the clipped Gaussian with V(s) tests higher than the course's b = 20",
+           _CLIP, _COURSE),
+    _claim("clip_beats_beta", "at 1 N, the clipped Gaussian with V(s) tests higher than the scaled Beta", _CLIP, _BETA),
+    _claim("tanh_beats_beta", "at 1 N, the tanh-squashed Gaussian tests higher than the scaled Beta", _TANH, _BETA),
+    _claim("clip_vs_tanh", "the seeds do not settle whether clipping or tanh-squashing tests higher at 1 N",
+           _CLIP, _TANH, unsettled=True),
+    _claim("learned_sigma_clip", "the seeds do not settle whether learning sigma changes the clipped arm's test",
+           _CLIP_SIGMA, _CLIP, unsettled=True),
+    _claim("learned_sigma_tanh", "the seeds do not settle whether learning sigma changes the tanh arm's test",
+           _TANH_SIGMA, _TANH, unsettled=True),
+    _claim("learned_sigma_clips_less", "learning sigma lowers the share of training steps the env clips",
+           _CLIP_SIGMA, _CLIP, metric="clipped share of training steps", direction="less"),
+    # the 10 N arms: 5 paired seeds, never below p = 0.0625, so none of their comparisons can be settled
+    _claim("penalty_force", "the seeds do not settle whether r - 0.02 F^2 lowers the test's mean force at 10 N",
+           _PENALTY_002, _CLIP_10, metric="mean abs(F) in test (N)", direction="less", unsettled=True),
+    _claim("power_penalty_power", "the seeds do not settle whether r - 0.1 |F x_dot| lowers the test's mean power",
+           _POWER, _CLIP_10, metric="mean power in test (W)", direction="less", unsettled=True),
+    _claim("no_limit_force", "the seeds do not settle whether the unlimited Gaussian tests with less force than 10 N",
+           _NO_LIMIT, _CLIP_10, metric="mean abs(F) in test (N)", direction="less", unsettled=True),
+    _claim("curriculum_vs_10N", "the seeds do not settle whether the curriculum tests differently from plain 10 N",
+           _CURRICULUM, _CLIP_10, unsettled=True),
+    _claim("penalty_02_below_10N", "the seeds do not settle that r - 0.2 F^2 tests below plain 10 N",
+           _PENALTY_02, _CLIP_10, direction="less", unsettled=True),
+    _claim("penalty_02_vs_untrained", "the seeds do not settle whether r - 0.2 F^2 tests above the untrained policy",
+           _PENALTY_02, _UNTRAINED_10, unsettled=True),
+)
+"""The comparisons the notebook's prose makes, one family (Holm over all of them): the 1 N arms on 20 paired
+seeds, the 10 N arms on 5 (whose smallest two-sided sign-flip p, 0.0625, can never reach the 5 % level)."""
