@@ -107,16 +107,16 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         (COURSE + "; the bounds of this notebook's methods (helpers/studies/nb03.py)",
          ["1 N", "10 N", "1 → 10 N", "from 1 to 10 N", "+1 per step", "+1-for-survival", "N(0, 1) weights",
           "within 1000 episodes", "(1000 episodes, several seeds)", "(100 deterministic episodes",
-          "(1000 episodes, 5 seeds", "(5 seeds, 1000 episodes)"]),
-        ("the confidence level of the bootstrap intervals (helpers.stats.summarise)", ["IQM [95 % interval]"]),
+          "(1000 episodes per seed"]),
         (ILLUSTRATION, ["Requests of 1.2 N and 6 N", "rounds to exactly 1", "a request of 25 N"]),
         ("the exercise check's inputs (helpers/checks)", ["up to 50 in float32 and 400 in float64"]),
         ("a rubric's points (the grading convention)", ["**Rubric** (1 point)", "**Rubric** (2 points)",
                                                         "**Rubric** (4 points)", "1 point:"]),
         (BUDGET + ": the study's seeds and penalty coefficients",
-         ["sweep (0.02, 0.05, 0.2)", "force at 0.02, survival lost at 0.05 and 0.2"]),
+         ["sweep (0.02, 0.05, 0.2)"]),
         ("closed form: the exact sign-flip test's smallest two-sided p on n pairs is 2/2^n, against the 5 % level",
-         ["is 0.25 (all three", "five, 0.0625: neither can reach the 5 % level", "cannot go below 0.25"]),
+         ["is 0.25 (all three", "five, 0.0625: neither can reach the 5 % level", "cannot go below 0.25",
+          "cannot give a p below 0.0625", "can show, p = 0.0625"]),
         (PRINTED + " (the quadrature and the comparison of section 2)",
          ["integrates to 1.0000 by quadrature (the uncorrected one to 1.124 or 0.324)",
           "the difference printed above is 0"]),
@@ -196,6 +196,34 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
     ],
 }
 
+_ARMS03 = {"course": "Gaussian, clipped at 1 N, b = 20 (course)", "clip": "Gaussian, clipped at 1 N, with V(s)",
+           "clip sigma": "Gaussian, clipped at 1 N, with V(s), learned sigma", "tanh": "tanh-squashed Gaussian, 1 N",
+           "tanh sigma": "tanh-squashed Gaussian, 1 N, learned sigma", "beta": "scaled Beta, 1 N",
+           "10N": "Gaussian, clipped at 10 N", "c0.02": "Gaussian, 10 N, r - 0.02 F^2",
+           "power": "Gaussian, 10 N, r - 0.1 abs(F x_dot)", "curriculum": "Gaussian, bound 1 -> 10 N (curriculum)",
+           "no limit": "Gaussian, no limit", "c0.2": "Gaussian, 10 N, r - 0.2 F^2",
+           "untrained 10N": "Gaussian, clipped at 10 N, untrained (1 update)"}
+"""Notebook 03's arms (labels of figures/03_bounding_seeds.csv), for the expressions of its per-seed comparisons."""
+
+
+def _diffs03(first: str, second: str, metric: str) -> str:
+    """An expression: the per-seed differences first - second of ``metric`` in 03_bounding_seeds (the shared seeds)."""
+    n = 20 if "1 N" in _ARMS03[first] and "1 N" in _ARMS03[second] else 5
+    cell = "t('03_bounding_seeds', {{'arm': {!r}, 'seed': str(s)}}, {!r})"
+    return (f"[{cell.format(_ARMS03[first], metric)} - {cell.format(_ARMS03[second], metric)} "
+            f"for s in range({n})]")
+
+
+def _ahead03(first: str, second: str, metric: str = "test reward", less: bool = False) -> str:
+    """An expression: on how many seeds ``first`` is ahead of ``second`` (above it, or below it with ``less``)."""
+    return f"sum(({'-' if less else ''}d) > 0 for d in {_diffs03(first, second, metric)})"
+
+
+def _p03(first: str, second: str, metric: str = "test reward") -> str:
+    """An expression: the two-sided sign-flip p of first against second on their shared seeds."""
+    return f"__import__('helpers.stats', fromlist=['sign_flip_p']).sign_flip_p({_diffs03(first, second, metric)})"
+
+
 DERIVED: dict[str, list[tuple[str, str]]] = {
     README: [
         ("18 min", "record(r'\\*\\*(\\d+) min \\d+ s\\*\\*')"),
@@ -218,15 +246,47 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
                           "t('02_lr_sweep', {'variant': '(c) normalised returns', 'lr': '0.005'}, 'median grad norm')"),
     ],
     "03": [
-        ("clipped 76 %", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s)', 'clipped steps in training')"),
-        ("course's baseline, 77 %)", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, b = 20 (course)', "
-                                     "'clipped steps in training')"),
-        ("still had 72 % of an", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s), learned sigma', "
-                                  "'clipped steps in training')"),
-        ("(on average 10 % of an episode's steps", "100 * t('03_bounding', 'Gaussian, bound 1 -> 10 N (curriculum)', "
-                                        "'clipped steps in training')"),
-        ("/ 0.02", "t('03_bounding', 'Gaussian, 10 N, r - 0.2 F^2', 'work per episode (J)')"),
-        ("± 0.01 N)", "t('03_bounding', 'Gaussian, 10 N, r - 0.02 F^2', 'mean abs(F) std')"),
+        ("(75 % of all the training", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s)', "
+                                                          "'clipped share of training steps')"),
+        ("the env clipped 75 %", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s)', "
+                                 "'clipped share of training steps')"),
+        ("course's baseline, 76 %)", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, b = 20 (course)', "
+                                     "'clipped share of training steps')"),
+        ("had 71 % of its", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s), learned sigma', "
+                            "'clipped share of training steps')"),
+        ("fixed one (75 %)", "100 * t('03_bounding', 'Gaussian, clipped at 1 N, with V(s)', "
+                             "'clipped share of training steps')"),
+        ("(1.9 % of all", "100 * t('03_bounding', 'Gaussian, bound 1 -> 10 N (curriculum)', "
+                          "'clipped share of training steps')"),
+        ("against 0.22 % at", "100 * t('03_bounding', 'Gaussian, clipped at 10 N', 'clipped share of training steps')"),
+        ("probability 95.9 % at", "100 * t('03_bounding', 'scaled Beta, 1 N', 'median CI coverage')"),
+        ("probability 93.75 %.", "100 * t('03_bounding', 'Gaussian, clipped at 10 N', 'median CI coverage')"),
+        ("reaches up to 17 %)", "100 * t('03_bounding', 'scaled Beta, 1 N', 'share at 500 CI high')"),
+        ("family of 13 comparisons", "len(__import__('helpers.studies.nb03', fromlist=['CLAIMS']).CLAIMS)"),
+        ("higher on 17 of", _ahead03("clip", "course")),
+        ("p = 0.0012;", _p03("clip", "course")),
+        ("ahead on 12 of the", _ahead03("clip", "tanh")),
+        ("others, p = 0.94.", _p03("clip", "tanh")),
+        ("clipping on 15 of", _ahead03("clip", "beta")),
+        ("(p = 0.0006)", _p03("clip", "beta")),
+        ("tanh on 17 (", _ahead03("tanh", "beta")),
+        ("(p = 0.0003)", _p03("tanh", "beta")),
+        ("N; on 2 of", "sum(t('03_bounding_seeds', {'arm': 'tanh-squashed Gaussian, 1 N, learned sigma', "
+                                  "'seed': str(s)}, 'sigma at the end of training (N)') > math.sqrt(5) "
+                                  "for s in range(20))"),
+        ("on 16 of the", _ahead03("clip sigma", "clip", "clipped share of training steps", less=True)),
+        ("(p = 0.0008,", _p03("clip sigma", "clip", "clipped share of training steps")),
+        ("ahead on 7 of", _ahead03("clip sigma", "clip")),
+        ("p = 0.076 before", _p03("clip sigma", "clip")),
+        ("(ahead on 11,", _ahead03("tanh sigma", "tanh")),
+        ("p = 0.93).", _p03("tanh sigma", "tanh")),
+        ("but p = 0.375:", _p03("no limit", "10N", "mean abs(F) in test (N)")),
+        ("seeds, sign-flip p = 0.94;", _p03("c0.02", "10N", "mean abs(F) in test (N)")),
+        ("three of the five seeds, p = 0.94)", _p03("c0.02", "10N", "mean abs(F) in test (N)")),
+        ("two of the five seeds, p = 0.5)", _p03("power", "10N", "mean power in test (W)")),
+        ("all five seeds (p = 0.0625,", _p03("c0.2", "10N")),
+        ("of the five seeds, p = 1)", _p03("c0.2", "untrained 10N")),
+        ("p = 0.875)", _p03("curriculum", "10N")),
     ],
     "04": [
         ("all 5 seeds test", "t('04_discrete', 'softmax, T = 1', 'seeds at 500')"),
