@@ -307,10 +307,11 @@ SEED_WORDS = re.compile(r"\bseeds?\b", re.I)
 
 
 def speaks_of_seeds(q: Quote) -> bool:
-    """The paragraph (line) of the prose around ``q`` names seeds."""
+    """The paragraph of the prose around ``q`` (between blank lines, or a list item) names seeds."""
     text = q.cell.text
-    start, end = text.rfind("\n", 0, q.start), text.find("\n", q.end)
-    return bool(SEED_WORDS.search(text[start + 1:end if end >= 0 else len(text)]))
+    start = max(text.rfind("\n\n", 0, q.start), text.rfind("\n- ", 0, q.start))
+    ends = [i for i in (text.find("\n\n", q.end), text.find("\n- ", q.end)) if i >= 0]
+    return bool(SEED_WORDS.search(text[start + 1:min(ends, default=len(text))]))
 
 
 # --- the lists of tests/prose_numbers.py --------------------------------------------------------------------------
@@ -590,9 +591,9 @@ def test_a_seeds_value_ties_only_in_a_sentence_about_seeds_or_through_derived(tm
     (tmp_path / "05_x.csv").write_text("arm,n,test reward median\nPPO,2,403.25\n")
     (tmp_path / "05_x_seeds.csv").write_text("arm,seed,test reward\nPPO,5,306.04\nPPO,6,500.0\n")
     t = tables("05", tmp_path)
-    (about_seeds,) = [q for q in quotes(_cell("seed 5 tests at 306.0.\nThe median is 403.2", "05"))
+    (about_seeds,) = [q for q in quotes(_cell("seed 5 tests at 306.0.\n\nThe median is 403.2", "05"))
                       if q.written == "306.0"]
-    lone, median = [q for q in quotes(_cell("PPO tests at 306.0.\nThe median of the seeds is 403.2", "05"))
+    lone, median = [q for q in quotes(_cell("PPO tests at 306.0.\n\nThe median of the seeds is 403.2", "05"))
                     if q.written in ("306.0", "403.2")]
     assert ties(about_seeds, t) and not ties(lone, t) and ties(median, t)
     (stale,) = [q for q in quotes(_cell("seed 5 tests at 307.0", "05")) if q.written == "307.0"]
