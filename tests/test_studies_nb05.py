@@ -158,7 +158,10 @@ def test_sb3_seeds_were_never_used_for_tuning(monkeypatch, mode):
     if mode == "full":
         assert b.sb3_seeds == (5, 6, 7, 8, 9)
     rows = [r for r in nb05.table_settings() if r["setting"] == "seeds (this study)"]
-    assert len(rows) == 2 and all(r["default"] == r["tuned"] for r in rows)
+    assert len(rows) == 2  # each arm's own seeds: the first ones of the SB3 family (SAC's defaults: fewer)
+    for r in rows:
+        for kind in ("default", "tuned"):
+            assert r[kind] == nb05.seed_list(nb05.seeds_of(f"{r['algo'].lower()}_{kind}", b))
 
 
 def test_comparison_columns_are_helpers_stats_and_not_the_survivors_mean():
@@ -415,12 +418,12 @@ def test_family_rows_pair_test_rewards_and_logrank_the_censored_times():
                             [nb05.Comparison("ac", "ac_fall", "test reward"),
                              nb05.Comparison("ac", "ac_fall", "steps to solve")])
     reward, times = rows
-    assert reward["first ahead"] == 10 and reward["p"] == round(2 / 2**10, 4)
+    assert reward["first ahead"] == 10 and reward["p"] == float(f"{2 / 2**10:.3g}")
     assert "paired" in reward["design"] and "logrank" in times["design"] and "ignores" in times["design"]
     want = stats_logrank([20] * 10, [], [], [100] * 10)
-    assert times["p"] == round(want, 4) and times["first ahead"] == 10
+    assert times["p"] == float(f"{want:.3g}") > 0 and times["first ahead"] == 10  # 3 significant digits, never 0
     raw = [2 / 2**10, want]
-    assert [reward["Holm p"], times["Holm p"]] == [round(p, 4) for p in stats.holm(raw)]
+    assert [reward["Holm p"], times["Holm p"]] == [float(f"{p:.3g}") for p in stats.holm(raw)]
     assert reward["verdict"] == f"{nb05.METHODS['ac']} scores more"
     assert times["verdict"] == f"{nb05.METHODS['ac']} is solved sooner"
     # two seeds each way: not settled, whatever the direction

@@ -1053,8 +1053,9 @@ def table_settings() -> list[dict[str, Any]]:
                      "meaning": f"env steps between evaluations ({EVAL_EPISODES} deterministic episodes), the grid "
                                 "of every arm of this notebook"})
         tuned_on = ", ".join(map(str, sb3_module.settings.TUNING[algo].seeds))
-        scored = seed_list(b.sb3_seeds)
-        rows.append({"algo": algo.upper(), "setting": "seeds (this study)", "default": scored, "tuned": scored,
+        scored = {kind: seed_list(seeds_of(f"{algo}_{kind}", b)) for kind in ("default", "tuned")}
+        rows.append({"algo": algo.upper(), "setting": "seeds (this study)", "default": scored["default"],
+                     "tuned": scored["tuned"],
                      "changed": "", "meaning": f"seeds scored here; the tuned settings were chosen on seeds "
                                                f"{tuned_on}, none of them scored"})
     return rows
