@@ -73,6 +73,8 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         (RUBRIC, ["**Rubric** (2 points)", "**Rubric** (3 points)", "1 point:"]),
     ],
     "02": [
+        ("the definition of Holm's adjusted p-values and of the level they are read at",
+         ["(capped at 1, and never", "adjusted p is below 0.05"]),
         (COURSE, ["(1000 training episodes, then 100 deterministic test episodes)", "a 4-64-1 ReLU network",
                   "1000 episodes, and a test on 100 episodes", "course's 1000 episodes", "the 100-episode running",
                   "the course's test of 100 deterministic episodes", "After 1000 episodes", "at most ±1 N",
