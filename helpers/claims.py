@@ -9,7 +9,7 @@ design of the comparison and its direction. Each notebook's claims are one famil
   (``helpers.stats.sign_flip_p``);
 * ``unpaired`` (disjoint seeds): the two-sided Mann-Whitney test (``helpers.stats.superiority``);
 * ``censored`` (a time to an event that some seeds never reach, e.g. env steps to solve, with a 0/1 column saying
-  whether the event happened): the logrank test (``scipy.stats.logrank``), the seeds without the event
+  whether the event happened): the logrank test (``helpers.stats.logrank``), the seeds without the event
   right-censored at their value.
 
 The p-values of a notebook's family are adjusted by Holm's method (``helpers.stats.holm``), and each claim gets a
@@ -29,9 +29,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from scipy import stats
 
-from helpers.stats import holm, sign_flip_p, superiority
+from helpers.stats import holm, logrank, sign_flip_p, superiority
 
 Design = Literal["paired", "unpaired", "censored"]
 Direction = Literal["greater", "less"]
@@ -209,11 +208,10 @@ def compare(claim: Claim, rows: Rows) -> Comparison:
         if set(event.values()) - {0.0, 1.0}:
             raise ClaimError(f"{claim.where}: censor column {claim.censor!r} of arm {arm!r} must be 0 or 1, got "
                              f"{sorted(set(event.values()))}")
-        samples.append(stats.CensoredData(uncensored=[t for s, t in times.items() if event[s] == 1],
-                                          right=[t for s, t in times.items() if event[s] == 0]))
-    res = stats.logrank(samples[0], samples[1])
+        samples.append([(t, event[s] == 1) for s, t in times.items()])
+    p, statistic = logrank(samples[0], samples[1])
     # A positive statistic: more events in the first arm than expected, so its times are shorter ("less").
-    return Comparison(len(first), len(second), float(res.pvalue), _observed(-float(res.statistic)), None)
+    return Comparison(len(first), len(second), p, _observed(-statistic), None)
 
 
 def verdict_of(claim: Claim, observed: Direction | None, p_adjusted: float) -> str:

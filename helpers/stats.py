@@ -319,3 +319,27 @@ def seeds_needed(differences: Sequence[float] | np.ndarray, power: float = 0.8, 
         if paired_power(differences, n, alpha, simulations, seed) >= power:
             return int(n)
     return None
+
+
+def logrank(a: Sequence[tuple[float, bool]], b: Sequence[tuple[float, bool]]) -> tuple[float, float]:
+    """The two-sided logrank test of two sets of right-censored times, each ``(time, the event happened)``: ``(p,
+    statistic)``, a statistic above 0 when ``a`` has more events than expected (its times are shorter).
+
+    ``scipy.stats.logrank`` on ``scipy.stats.CensoredData`` (a time without the event is "later than this"); it
+    treats the two sets as independent samples. With no event in either set there is nothing to compare: (1, 0).
+    """
+    if not any(event for _, event in [*a, *b]):
+        return 1.0, 0.0
+
+    def data(times: Sequence[tuple[float, bool]]) -> stats.CensoredData:
+        return stats.CensoredData(uncensored=[t for t, e in times if e], right=[t for t, e in times if not e])
+
+    res = stats.logrank(data(a), data(b))
+    return float(res.pvalue), float(res.statistic)
+
+
+def sign_test_p(ahead: int, behind: int) -> float:
+    """The exact two-sided sign test of ``ahead`` pairs against ``behind`` (ties left out): ``scipy.stats.binomtest``
+    at 1/2; 1 when no pair is ordered. At 5 of 5 it is 2 / 2^5 = 0.0625."""
+    n = ahead + behind
+    return float(stats.binomtest(ahead, n).pvalue) if n else 1.0

@@ -237,3 +237,29 @@ def test_seeds_needed_grows_as_the_effect_shrinks():
     assert stats.seeds_needed(noise - noise.mean(), simulations=200, candidates=(5, 10, 20)) is None
     assert stats.paired_power(noise + 3.0, 10, simulations=200) > 0.8 > stats.paired_power(noise + 0.5, 10,
                                                                                              simulations=200)
+
+
+def test_logrank_orders_censored_times_and_refuses_nothing_to_compare():
+    from scipy import stats as scipy_stats
+
+    from helpers.stats import logrank
+
+    fast = [(1.0, True), (2.0, True), (3.0, True), (4.0, True), (5.0, True)]
+    slow = [(6.0, True), (7.0, True), (8.0, False), (9.0, False), (9.0, False)]  # three never solved
+    p, statistic = logrank(fast, slow)
+    want = scipy_stats.logrank(scipy_stats.CensoredData(uncensored=[1, 2, 3, 4, 5]),
+                               scipy_stats.CensoredData(uncensored=[6, 7], right=[8, 9, 9]))
+    assert p == pytest.approx(want.pvalue) and p < 0.01 and statistic > 0  # the first is solved sooner
+    p_back, statistic_back = logrank(slow, fast)
+    assert p_back == pytest.approx(p) and statistic_back == pytest.approx(-statistic)
+    never = [(10.0, False)] * 5  # never solved within a budget of 10: later than every time of the others
+    assert logrank(slow, never)[1] > 0 and logrank(never, slow)[1] < 0
+    assert logrank([(1.0, False)], [(2.0, False)]) == (1.0, 0.0)
+
+
+def test_sign_test_p_is_the_exact_binomial_at_one_half():
+    from helpers.stats import sign_test_p
+
+    assert sign_test_p(5, 0) == pytest.approx(2 / 2**5) and sign_test_p(0, 5) == pytest.approx(2 / 2**5)
+    assert sign_test_p(3, 2) == pytest.approx(1.0) and sign_test_p(0, 0) == 1.0
+    assert sign_test_p(9, 1) == pytest.approx(2 * 11 / 2**10)

@@ -52,7 +52,6 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
-from scipy import stats
 
 from helpers import plotting
 from helpers import sb3 as sb3_module
@@ -66,7 +65,17 @@ from helpers.reinforce import ReinforceConfig
 from helpers.reinforce import train as reinforce_train
 from helpers.results import Evaluations, TrainResult
 from helpers.sb3.settings import Algo, SettingsName
-from helpers.stats import holm, median_ci, paired, seeds_needed, share_ci, sign_flip_p, time_to_threshold
+from helpers.stats import (
+    holm,
+    logrank,
+    median_ci,
+    paired,
+    seeds_needed,
+    share_ci,
+    sign_flip_p,
+    sign_test_p,
+    time_to_threshold,
+)
 from helpers.wrappers import make_env
 
 Runs = list[TrainResult]
@@ -692,16 +701,9 @@ def _time_row(a: Runs, b: Runs, field: str) -> dict[str, Any]:
     ta = [time_to_solve(r, field) for r in a]
     tb = [time_to_solve(r, field) for r in b]
 
-    def data(ts: list[tuple[float, bool]]) -> stats.CensoredData:
-        return stats.CensoredData(uncensored=[t for t, d in ts if d], right=[t for t, d in ts if not d])
-
-    if not any(d for _, d in ta + tb):
-        p, z = 1.0, 0.0  # no seed of either arm solved: nothing to compare
-    else:
-        res = stats.logrank(data(ta), data(tb))
-        p, z = float(res.pvalue), float(res.statistic)  # statistic > 0: the first arm is solved sooner
+    p, z = logrank(ta, tb)  # z > 0: the first arm is solved sooner
     earlier, later, undecided = _ordered_pairs(a, b, field)
-    sign_p = float(stats.binomtest(earlier, earlier + later).pvalue) if earlier + later else 1.0
+    sign_p = sign_test_p(earlier, later)
     return {"design": f"censored, logrank on {len(a)} and {len(b)} seeds (ignores the pairing by seed)",
             "n": f"{len(a)}, {len(b)}", "first ahead": earlier, "first behind": later,
             "pairs not ordered": undecided, "paired sign test p": _p_value(sign_p), "p": p,
