@@ -326,7 +326,8 @@ def logrank(a: Sequence[tuple[float, bool]], b: Sequence[tuple[float, bool]]) ->
     statistic)``, a statistic above 0 when ``a`` has more events than expected (its times are shorter).
 
     ``scipy.stats.logrank`` on ``scipy.stats.CensoredData`` (a time without the event is "later than this"); it
-    treats the two sets as independent samples. With no event in either set there is nothing to compare: (1, 0).
+    treats the two sets as independent samples. With nothing to compare (no event in either set, or no event at a
+    time when both sets were still at risk, where scipy's statistic is undefined) it is (1, 0).
     """
     if not any(event for _, event in [*a, *b]):
         return 1.0, 0.0
@@ -335,6 +336,8 @@ def logrank(a: Sequence[tuple[float, bool]], b: Sequence[tuple[float, bool]]) ->
         return stats.CensoredData(uncensored=[t for t, e in times if e], right=[t for t, e in times if not e])
 
     res = stats.logrank(data(a), data(b))
+    if not np.isfinite(res.pvalue):  # e.g. one time each, tied, or the only event after the other set left
+        return 1.0, 0.0
     return float(res.pvalue), float(res.statistic)
 
 

@@ -255,6 +255,8 @@ def test_logrank_orders_censored_times_and_refuses_nothing_to_compare():
     never = [(10.0, False)] * 5  # never solved within a budget of 10: later than every time of the others
     assert logrank(slow, never)[1] > 0 and logrank(never, slow)[1] < 0
     assert logrank([(1.0, False)], [(2.0, False)]) == (1.0, 0.0)
+    assert logrank([(1.0, True)], [(1.0, True)]) == (1.0, 0.0)  # scipy's statistic is undefined (nan) there
+    assert logrank([(5.0, True)], [(1.0, False)]) == (1.0, 0.0)
 
 
 def test_sign_test_p_is_the_exact_binomial_at_one_half():
