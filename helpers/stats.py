@@ -2,9 +2,6 @@
 
 * ``iqm``: the interquartile mean, the mean of the middle half of the seeds (Agarwal et al., 2021,
   "Deep RL at the edge of the statistical precipice"): robust to one seed that fails or shines;
-* ``bootstrap_ci``: a percentile bootstrap interval of any of these statistics (``scipy.stats.bootstrap``);
-* ``summarise``: median, IQM with its interval, and every seed, for one method's outcomes (``summary_columns``:
-  the same as a table's columns);
 * ``superiority``: P(a seed of A beats a seed of B) and the exact Mann-Whitney p-value
   (``scipy.stats.mannwhitneyu`` with every permutation of the seeds), for *independent* samples only;
 * ``time_to_threshold``: the Kaplan-Meier median of a time to a threshold when some seeds never get there
@@ -13,7 +10,9 @@
 * for a few seeds (below 10, where a percentile bootstrap does not cover): ``paired`` (arms on the same seeds:
   the seeds where each is ahead and the exact sign-flip test, ``sign_flip_p``), ``holm`` (a family of tests),
   ``median_ci`` (the order-statistic interval for the median, with its exact coverage), ``share_ci``
-  (Clopper-Pearson, for the share of seeds at the ceiling) and ``seeds_needed`` (a power estimate).
+  (Clopper-Pearson, for the share of seeds at the ceiling) and ``seeds_needed`` (a power estimate);
+* for times to a threshold with censored seeds: ``logrank`` (two sets of times) and ``sign_test_p`` (the pairs
+  of shared seeds that can be ordered).
 """
 
 from __future__ import annotations
@@ -43,58 +42,6 @@ def iqm(x: Sequence[float] | np.ndarray, axis: int | None = None) -> float | np.
     if axis is None:
         return float(stats.trim_mean(_values(x), 0.25))
     return stats.trim_mean(np.asarray(x, dtype=np.float64), 0.25, axis=axis)
-
-
-def bootstrap_ci(
-    x: Sequence[float] | np.ndarray,
-    statistic: Statistic = iqm,
-    confidence: float = 0.95,
-    n_resamples: int = 10_000,
-    seed: int = 0,
-) -> tuple[float, float]:
-    """A percentile bootstrap interval of ``statistic`` over the seeds (resampled with replacement).
-
-    ``statistic(x, axis=...)`` must reduce along ``axis`` (``iqm``, ``np.mean``, ``np.median`` do).
-
-    With few seeds the interval is wide, as it should be; with one seed, or all seeds equal, it is a point.
-    """
-    arr = _values(x)
-    if not 0 < confidence < 1:
-        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
-    if arr.size == 1 or np.all(arr == arr[0]):
-        value = float(statistic(arr, axis=0))
-        return value, value
-
-    def stat(sample: np.ndarray, axis: int = -1) -> np.ndarray:
-        return statistic(sample, axis=axis)
-
-    res = stats.bootstrap(
-        (arr,), stat, confidence_level=confidence, n_resamples=n_resamples, method="percentile",
-        vectorized=True, rng=np.random.default_rng(seed),
-    )
-    return float(res.confidence_interval.low), float(res.confidence_interval.high)
-
-
-def summarise(x: Sequence[float] | np.ndarray, confidence: float = 0.95, seed: int = 0) -> dict[str, Any]:
-    """Median, IQM and its bootstrap interval, and every seed's value, in seed order."""
-    arr = _values(x)
-    lo, hi = bootstrap_ci(arr, iqm, confidence=confidence, seed=seed)
-    return {
-        "n": int(arr.size),
-        "median": float(np.median(arr)),
-        "iqm": iqm(arr),
-        "iqm_lo": lo,
-        "iqm_hi": hi,
-        "seeds": arr.tolist(),
-    }
-
-
-def summary_columns(x: Sequence[float] | np.ndarray, what: str = "test reward") -> dict[str, Any]:
-    """``summarise`` as a table's columns: ``"<what> median"``, ``"<what> IQM"``, ``"IQM 95% CI low"``, ``"IQM 95%
-    CI high"`` and ``"<what> per seed"`` (every seed's value in seed order, rounded to whole units, " / " between)."""
-    s = summarise(x)
-    return {f"{what} median": s["median"], f"{what} IQM": s["iqm"], "IQM 95% CI low": s["iqm_lo"],
-            "IQM 95% CI high": s["iqm_hi"], f"{what} per seed": " / ".join(f"{v:.0f}" for v in s["seeds"])}
 
 
 def superiority(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> tuple[float, float]:

@@ -1,4 +1,4 @@
-"""helpers.stats: IQM, bootstrap intervals, Mann-Whitney, censored times, effective sample size."""
+"""helpers.stats: IQM, Mann-Whitney, censored times, effective sample size, paired tests, Holm, small-n intervals."""
 
 from __future__ import annotations
 
@@ -20,26 +20,6 @@ def test_iqm_is_the_mean_of_the_middle_half():
         stats.iqm([])
     with pytest.raises(ValueError, match="NaN"):
         stats.iqm([1.0, float("nan")])
-
-
-def test_bootstrap_interval_covers_the_truth_and_is_a_point_for_equal_seeds():
-    rng = np.random.default_rng(1)
-    inside = 0
-    for _ in range(200):
-        x = rng.normal(10.0, 2.0, size=20)
-        lo, hi = stats.bootstrap_ci(x, np.mean, n_resamples=2000, seed=int(rng.integers(1 << 30)))
-        inside += lo <= 10.0 <= hi
-    assert 0.88 <= inside / 200 <= 0.99  # about 95 % (percentile intervals run a little short)
-    assert stats.bootstrap_ci([500.0] * 5) == (500.0, 500.0)
-    lo, hi = stats.bootstrap_ci([9, 9, 9, 292, 500])
-    assert 9.0 <= lo < hi <= 500.0  # bimodal seeds: a wide interval, inside the data's range
-    assert stats.bootstrap_ci([9, 9, 9, 292, 500], seed=3) == stats.bootstrap_ci([9, 9, 9, 292, 500], seed=3)
-
-
-def test_summarise_reports_median_iqm_interval_and_every_seed():
-    s = stats.summarise([500.0, 9.0, 292.0, 9.0, 9.0])
-    assert s["n"] == 5 and s["median"] == 9.0 and s["seeds"] == [500.0, 9.0, 292.0, 9.0, 9.0]
-    assert s["iqm_lo"] <= s["iqm"] <= s["iqm_hi"]
 
 
 def _brute_force_p(x, y) -> float:
@@ -91,15 +71,6 @@ def test_time_to_threshold_counts_the_seeds_that_never_got_there():
 def test_effective_sample_size():
     assert stats.effective_sample_size(np.zeros(10)) == pytest.approx(10.0)
     assert stats.effective_sample_size(np.array([0.0, -50.0, -50.0])) == pytest.approx(1.0)
-
-
-def test_summary_columns_are_summarise_under_a_table_s_names():
-    values = [9.0, 9.0, 9.0, 292.0, 500.0]  # a bimodal outcome: three seeds fail, two learn
-    cols = stats.summary_columns(values, what="return")
-    s = stats.summarise(values)
-    assert cols == {"return median": s["median"], "return IQM": s["iqm"], "IQM 95% CI low": s["iqm_lo"],
-                    "IQM 95% CI high": s["iqm_hi"], "return per seed": "9 / 9 / 9 / 292 / 500"}
-    assert cols["return median"] == 9.0 and cols["return IQM"] == (9.0 + 9.0 + 292.0) / 3
 
 
 # ------------------------------------------------------------------------------- paired tests, Holm, small-n intervals

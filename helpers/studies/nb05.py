@@ -633,7 +633,7 @@ class Comparison:
 
     Test reward: paired by seed, the exact sign-flip test (``helpers.stats.paired``) on the seeds both arms ran on.
     A time to solve: censored (a seed never solved is "later than its budget"), the two-sided logrank test
-    (``scipy.stats.logrank`` on ``CensoredData``), which compares the two sets of times as independent samples and
+    (``helpers.stats.logrank``), which compares the two sets of times as independent samples and
     so ignores the pairing by seed; beside it, the paired view: on the shared seeds, how often ``first`` was solved
     earlier, later, or the pair cannot be ordered (both never solved, or one never solved within a budget shorter
     than the other's time), and the exact sign test on the ordered pairs.
