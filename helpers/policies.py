@@ -65,11 +65,25 @@ class NumpyMLP:
             else self.ACTIVATIONS[type(layer)]
             for layer in self.net
         ]
+        self._forward = self._compiled()
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
+    def _compiled(self) -> Callable[[np.ndarray], np.ndarray]:
+        """The forward pass of ``layers``; for the collection's Linear - ReLU - Linear, one expression, the same
+        operations in the same order as the loop (so the same numbers) without its per-layer Python overhead."""
+        match self.layers:
+            case [(W1, b1), act, (W2, b2)] if act is _relu:
+                dot, maximum = np.dot, np.maximum
+                return lambda x: dot(W2, maximum(dot(W1, x) + b1, 0.0)) + b2
+            case _:
+                return self._loop
+
+    def _loop(self, x: np.ndarray) -> np.ndarray:
         for layer in self.layers:  # np.dot: for arrays this small, a fraction of what the @ operator costs per call
             x = np.dot(layer[0], x) + layer[1] if isinstance(layer, tuple) else layer(x)
         return x
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self._forward(x)
 
 
 def mlp(n_in: int, hidden: int, n_out: int, init: str = "normal") -> nn.Sequential:

@@ -314,6 +314,28 @@ def test_numpy_forward_is_the_networks(net):
             np.testing.assert_array_equal(x, x0)
 
 
+def test_numpy_forward_one_expression_is_the_loop_bit_for_bit():
+    """The one-expression forward of Linear - ReLU - Linear gives the loop's numbers exactly (every trainer acts
+    with it, so a cached run and a fresh one agree), and follows the weights after a refresh."""
+    torch.manual_seed(5)
+    net = mlp(4, 64, 1)
+    m = NumpyMLP(net)
+    assert m._forward != m._loop  # the compiled expression, not the loop
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        x = rng.normal(size=4) * rng.choice([0.01, 1.0, 50.0])
+        np.testing.assert_array_equal(m(x), m._loop(x))
+    with torch.no_grad():
+        net[0].weight.mul_(-2.0)
+    x = rng.normal(size=4)
+    before = m(x)
+    m.refresh()
+    assert not np.array_equal(m(x), before)
+    np.testing.assert_array_equal(m(x), m._loop(x))
+    tanh_net = NumpyMLP(torch.nn.Sequential(torch.nn.Linear(4, 8), torch.nn.Tanh(), torch.nn.Linear(8, 2)))
+    assert tanh_net._forward == tanh_net._loop  # any other stack runs the loop
+
+
 def test_numpy_copy_refuses_what_it_cannot_copy():
     with pytest.raises(TypeError, match="cannot copy a Sigmoid"):
         NumpyMLP(torch.nn.Sequential(torch.nn.Linear(2, 2), torch.nn.Sigmoid()))
