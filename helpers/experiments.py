@@ -22,7 +22,9 @@
   notebooks, the test suite's workers), the first file written wins: the
   second process drops its own result and returns the stored one, so whatever
   reads the cache later sees the numbers its first reader saw. Before it
-  computes a job, a process claims it (a ``.lock`` file beside the result); a
+  computes a job, a process claims it (a ``.lock`` file beside the result; in
+  this process, each job just before it starts, so that two processes share a
+  sweep; through joblib, all of a sweep's at once); a
   job claimed by another live process of the machine is waited for and read
   instead of computed twice, and the claim of a process that died is taken over.
 * A cache file is trusted only if it parses, names the same job, and its
@@ -56,6 +58,11 @@ from helpers.config import budget, cache_dir
 CACHE_VERSION = 3
 """Bump to invalidate every cached result (e.g. after a change of the trainers). 2: ``helpers.results.TrainResult``.
 3: env seeds from ``helpers.seeds`` (evaluation, probe and SB3 env-copy seeds changed, the keys did not)."""
+
+DEFAULT_JOBS: int | None = None
+"""The ``n_jobs`` of a :func:`run` that passes none: None is every core in full mode and this process in fast mode;
+1 computes in this process, one job at a time (``python -m helpers.report`` sets it: each of its processes
+computes its own share, see its docstring)."""
 
 JobFn = Callable[..., Any]
 """``fn(config, seed)``: a dict of plain data, or a record with ``to_dict()`` (a ``helpers.results.TrainResult``)."""
@@ -270,9 +277,9 @@ def run(
     in parallel. A missing one that another process of this machine is
     computing (``claim``) is waited for and read, not computed twice.
     ``configs`` may be a single config (then the outer list has one element).
-    ``n_jobs`` is joblib's; None means every core in full mode and this process
-    in fast mode (module docstring). Every result, computed or cached, is the
-    plain data of the cache file; ``parse`` turns each into what the caller
+    ``n_jobs`` is joblib's; None means ``DEFAULT_JOBS`` (unless set: every core in full mode, this process
+    in fast mode; module docstring); 1 computes in this process (``_run_here``). Every result, computed or
+    cached, is the plain data of the cache file; ``parse`` turns each into what the caller
     reads (the studies pass ``TrainResult.from_dict``).
     """
     single = not isinstance(configs, (list, tuple))
@@ -281,21 +288,14 @@ def run(
     paths = [cache_path(job, name, root) if cache else None for job in jobs]
     results, damaged = _cached(jobs, paths)
     bar = tqdm(total=len(jobs), initial=len(results), desc=name, disable=not progress)
+    n_jobs = DEFAULT_JOBS if n_jobs is None else n_jobs
+    workers = budget(fast=1, full=-1) if n_jobs is None else n_jobs
     while len(results) < len(jobs):
         todo = [i for i in range(len(jobs)) if i not in results]
-        mine = [i for i in todo if (path := paths[i]) is None or claim(path)]
-        SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in mine)
-        try:
-            workers = 1 if len(mine) == 1 else (budget(fast=1, full=-1) if n_jobs is None else n_jobs)
-            parallel = Parallel(n_jobs=workers, backend=backend, return_as="generator")
-            outputs = parallel(delayed(_run_and_store)(jobs[i], paths[i], i in damaged) for i in mine)
-            for i, out in zip(mine, outputs, strict=True):
-                results[i] = out
-                bar.update(1)
-        finally:
-            for i in mine:
-                if (path := paths[i]) is not None:
-                    release(path)
+        if workers == 1:
+            _run_here(jobs, paths, todo, damaged, results, name, bar)
+        else:
+            _run_parallel(jobs, paths, todo, damaged, results, name, bar, workers, backend)
         theirs = [i for i in todo if i not in results]
         if theirs:
             print(f"{name}: waiting for {len(theirs)} runs another process is computing", file=sys.stderr, flush=True)
@@ -306,6 +306,51 @@ def run(
     n = len(seeds)
     grid = [[results[k * n + j] for j in range(n)] for k in range(len(configs))]
     return grid if parse is None else [[parse(r) for r in row] for row in grid]
+
+
+def _run_here(jobs: list[Job], paths: list[Path | None], todo: list[int], damaged: set[int],
+              results: dict[int, dict[str, Any]], name: str, bar: Any) -> None:
+    """Compute ``todo`` in this process, one job at a time, each claimed just before it starts.
+
+    Claiming one job at a time lets other processes computing the same sweep (another notebook, the report's
+    second process) take the jobs this one has not reached: they share the sweep instead of one waiting for the
+    other. A job whose result appeared after the sweep started (another process finished it) is read, not
+    recomputed; one another process holds is left for the caller to wait for.
+    """
+    for i in todo:
+        path = paths[i]
+        if path is not None and not claim(path):
+            continue
+        try:
+            if path is not None and path.exists() and i not in damaged:
+                try:
+                    results[i] = load(path, jobs[i])
+                except DamagedCache:
+                    damaged.add(i)
+            if i not in results:
+                SEEN["computed"].add(f"{name}/{jobs[i].key()}")
+                results[i] = _run_and_store(jobs[i], path, i in damaged)
+            bar.update(1)
+        finally:
+            if path is not None:
+                release(path)
+
+
+def _run_parallel(jobs: list[Job], paths: list[Path | None], todo: list[int], damaged: set[int],
+                  results: dict[int, dict[str, Any]], name: str, bar: Any, workers: int, backend: str | None) -> None:
+    """Compute the jobs of ``todo`` that no other process holds through joblib, all claimed first."""
+    mine = [i for i in todo if (path := paths[i]) is None or claim(path)]
+    SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in mine)
+    try:
+        parallel = Parallel(n_jobs=1 if len(mine) == 1 else workers, backend=backend, return_as="generator")
+        outputs = parallel(delayed(_run_and_store)(jobs[i], paths[i], i in damaged) for i in mine)
+        for i, out in zip(mine, outputs, strict=True):
+            results[i] = out
+            bar.update(1)
+    finally:
+        for i in mine:
+            if (path := paths[i]) is not None:
+                release(path)
 
 
 def _cached(jobs: list[Job], paths: list[Path | None]) -> tuple[dict[int, dict[str, Any]], set[int]]:

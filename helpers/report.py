@@ -5,10 +5,15 @@
     python -m helpers.report --out DIR  # somewhere else
     python -m helpers.report --only 02_variants 03_bounding   # a subset
     python -m helpers.report --claims   # which claims of the prose hold on the tables of figures/ (runs nothing)
+    python -m helpers.report --jobs 1   # in one process (default: one per core in full mode, 1 in fast mode)
 
 Every figure and table comes from the studies the notebooks run
 (``helpers.studies``), through the cached multi-seed runner: a second run
-re-plots from the cache in seconds and an interrupted run resumes. Figures are
+re-plots from the cache in seconds and an interrupted run resumes. The runs are
+computed by ``--jobs`` processes, one run at a time each: this one walks the
+figures and tables from the first, the others from the last (``Assistants``),
+so both cores stay busy while this one draws and at the end of every sweep, and
+every run is computed once, by whichever process reaches it first. Figures are
 written as PNG (README) and SVG (report); tables as ``results.md`` and one CSV
 each, with the command, the wall time and the platform of the run (CPU, the SIMD
 level torch's and numpy's kernels use, the versions): the same code and seeds
@@ -59,9 +64,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="*", default=None, help="names of figures/tables to make")
     parser.add_argument("--claims", action="store_true",
                         help="only check the prose's claims on the tables already in the output folder")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="processes that compute the runs (default: every core in full mode, 1 in fast mode)")
+    parser.add_argument("--assist", type=Path, default=None, help=argparse.SUPPRESS)  # a second process (_assist)
     args = parser.parse_args(argv)
     if args.claims:
         return print_claims(args.out)
+    if args.jobs is not None and args.jobs < 1:
+        parser.error(f"--jobs must be a positive number of processes, got {args.jobs}")
 
     import matplotlib
     import matplotlib.pyplot as plt
@@ -72,11 +82,16 @@ def main(argv: list[str] | None = None) -> int:
     # matplotlib settings come back afterwards.
     mode, backend = os.environ.get("PG_MODE"), matplotlib.get_backend()
     os.environ["PG_MODE"] = "fast" if args.fast else "full"
+    import helpers.experiments as experiments
+
+    jobs = experiments.DEFAULT_JOBS
+    experiments.DEFAULT_JOBS = 1  # every process of the report computes its own share, one run at a time
     try:
         plt.switch_backend("Agg")
         with plt.rc_context(STYLE):
             return _make(parser, args)
     finally:
+        experiments.DEFAULT_JOBS = jobs
         if mode is None:
             os.environ.pop("PG_MODE", None)
         else:
@@ -89,48 +104,53 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from helpers.config import REPO_ROOT
-    from helpers.experiments import counts
+    from helpers.experiments import SEEN
     from helpers.plotting import save
 
-    out = args.out or (REPO_ROOT / "figures")
-    out.mkdir(parents=True, exist_ok=True)
     figures, tables = load_studies()
     wanted = set(args.only) if args.only else None
     unknown = (wanted or set()) - set(figures) - set(tables)
     if unknown:
         parser.error(f"unknown figure or table: {sorted(unknown)}; known: {sorted(set(figures) | set(tables))}")
+    if args.assist is not None:
+        return _assist(figures, tables, wanted, args.assist)
+    out = args.out or (REPO_ROOT / "figures")
+    out.mkdir(parents=True, exist_ok=True)
+    processes = args.jobs or (1 if args.fast else (os.cpu_count() or 1))
 
     t_start = time.perf_counter()
     timings: list[tuple[str, float]] = []
-    for name, make in figures.items():
-        if wanted and name not in wanted:
-            continue
-        t0 = time.perf_counter()
-        fig = make()
-        save(fig, name, out)
-        plt.close(fig)
-        timings.append((name, time.perf_counter() - t0))
-        print(f"figure {name}: {timings[-1][1]:.1f} s", flush=True)
-
     sections = []
-    for name, make in tables.items():
-        if wanted and name not in wanted:
-            continue
-        t0 = time.perf_counter()
-        rows = make()
-        write_csv(out / f"{name}.csv", rows)
-        sections.append(f"## {name}\n\n{_section(name, rows)}\n")
-        timings.append((name, time.perf_counter() - t0))
-        print(f"table {name}: {timings[-1][1]:.1f} s", flush=True)
+    with Assistants(processes - 1, args) as assistants:
+        for name, make in figures.items():
+            if wanted and name not in wanted:
+                continue
+            t0 = time.perf_counter()
+            fig = make()
+            save(fig, name, out)
+            plt.close(fig)
+            timings.append((name, time.perf_counter() - t0))
+            print(f"figure {name}: {timings[-1][1]:.1f} s", flush=True)
+
+        for name, make in tables.items():
+            if wanted and name not in wanted:
+                continue
+            t0 = time.perf_counter()
+            rows = make()
+            write_csv(out / f"{name}.csv", rows)
+            sections.append(f"## {name}\n\n{_section(name, rows)}\n")
+            timings.append((name, time.perf_counter() - t0))
+            print(f"table {name}: {timings[-1][1]:.1f} s", flush=True)
     total = time.perf_counter() - t_start
-    n = counts()
+    computed = SEEN["computed"] | assistants.computed
+    n = {"computed": len(computed), "cached": len(SEEN["cached"] - computed)}
 
     command = "python -m helpers.report" + (" --fast" if args.fast else "") + (
         f" --only {' '.join(args.only)}" if args.only else "")
     header = [
         "# Results",
         "",
-        f"Generated by `{command}` in {total:.0f} s of wall time "
+        f"Generated by `{command}` in {total:.0f} s of wall time, in {_processes(processes)}, "
         f"on {os.cpu_count()} cores ({platform.machine()}, Python {platform.python_version()}): "
         f"{n['computed']} runs computed, {n['cached']} read from the cache.",
         "",
@@ -149,11 +169,118 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     ]
     if sections and not wanted:  # a subset (--only) leaves the whole report's results.md alone
         (out / "results.md").write_text("\n".join(header + sections))
-    print(f"done: {len(timings)} items in {total:.1f} s -> {out} "
+    print(f"done: {len(timings)} items in {total:.1f} s, in {_processes(processes)} -> {out} "
           f"({n['computed']} runs computed, {n['cached']} read from the cache)")
     if not wanted:  # a subset's folder may lack the tables the claims read
         claims_lines(out, f"on the tables this run wrote ({PLATFORM_LABEL.lower()} {platform_line()})",
                      markdown_to=out / "claims.md")
+    return 0
+
+
+def _processes(n: int) -> str:
+    return "1 process" if n == 1 else f"{n} processes"
+
+
+class Assistants:
+    """The report's other processes (``--jobs``): each walks the same figures and tables from the end, computing
+    their runs, while this process walks them from the start and writes them.
+
+    Every process computes one run at a time and claims it just before it starts (``helpers.experiments.run``),
+    so no run is computed twice and no core waits at the end of a sweep while another sweep is left: the
+    processes meet somewhere in the middle, and this one then draws the rest from the cache. The others draw
+    their figures too (a study draws as it goes) but write nothing. Their output goes to a log, shown if one
+    fails; a failed one costs time, not results (this process computes what it left). ``computed`` is the keys
+    of the runs they computed, once they have stopped.
+    """
+
+    def __init__(self, n: int, args: argparse.Namespace) -> None:
+        self.n, self.args = n, args
+        self.computed: set[str] = set()
+        self.procs: list[tuple[subprocess.Popen[bytes], Path]] = []
+        self.folder: Path | None = None
+
+    def __enter__(self) -> Assistants:
+        import tempfile
+
+        from helpers.config import REPO_ROOT
+
+        if self.n < 1:
+            return self
+        self.folder = Path(tempfile.mkdtemp(prefix="report-assist-"))
+        path = os.pathsep.join(filter(None, [str(REPO_ROOT), os.environ.get("PYTHONPATH")]))
+        env = {**os.environ, "PYTHONPATH": path,
+               # one BLAS and OpenMP thread per process, as joblib gives its workers
+               "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+        for k in range(self.n):
+            folder = self.folder / str(k)
+            folder.mkdir()
+            cmd = [sys.executable, "-m", "helpers.report", "--assist", str(folder)]
+            cmd += ["--fast"] if self.args.fast else []
+            cmd += ["--only", *self.args.only] if self.args.only else []
+            log = (folder / "log.txt").open("wb")
+            self.procs.append((subprocess.Popen(cmd, cwd=REPO_ROOT, env=env, stdout=log, stderr=subprocess.STDOUT),
+                               folder))
+            log.close()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import shutil
+        import signal
+
+        for proc, _ in self.procs:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGTERM)  # it writes what it computed, then stops
+        for proc, folder in self.procs:
+            try:
+                code = proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                code = proc.wait()
+            keys = folder / KEYS_FILE
+            if keys.exists():
+                self.computed |= set(keys.read_text().split())
+            if code not in (0, -signal.SIGTERM):
+                tail = (folder / "log.txt").read_text(errors="replace").splitlines()[-15:]
+                print(f"warning: the report's process {folder.name} stopped with exit code {code}; this process "
+                      "computed what it left. The end of its log:\n  " + "\n  ".join(tail), file=sys.stderr)
+        if self.folder is not None:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+
+KEYS_FILE = "computed.txt"
+"""Where an assisting process (``--assist FOLDER``) writes the keys of the runs it computed."""
+
+
+def _assist(figures: dict[str, Any], tables: dict[str, Any], wanted: set[str] | None, folder: Path) -> int:
+    """An assisting process of ``Assistants``: make every figure and table from the last, writing nothing but the
+    keys of the runs it computed (``KEYS_FILE`` in ``folder``), after each item and when it is stopped."""
+    import signal
+
+    import matplotlib.pyplot as plt
+
+    from helpers.experiments import SEEN
+
+    def stop(*_: object) -> None:
+        raise SystemExit(0)
+
+    def write_keys() -> None:
+        tmp = folder / (KEYS_FILE + ".tmp")
+        tmp.write_text("\n".join(sorted(SEEN["computed"])))
+        os.replace(tmp, folder / KEYS_FILE)
+
+    signal.signal(signal.SIGTERM, stop)
+    items = [(name, make, True) for name, make in figures.items()] + [(n, m, False) for n, m in tables.items()]
+    try:
+        for name, make, is_figure in reversed(items):
+            if wanted and name not in wanted:
+                continue
+            made = make()
+            if is_figure:
+                plt.close(made)
+            write_keys()
+            print(f"{name}: done", flush=True)
+    finally:
+        write_keys()
     return 0
 
 

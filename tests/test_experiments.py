@@ -250,12 +250,22 @@ def test_store_replaces_by_default_and_keeps_a_sound_file_when_asked(tmp_path: P
     assert store(p, job, {"v": 4}) == {"v": 4} and load(p, job) == {"v": 4}
 
 
+START_WITH_SEED_0: dict = {}
+
+
+def starting_train(config: dict, seed: int) -> dict:
+    """``counting_train`` that calls ``START_WITH_SEED_0["then"]()`` as seed 0 starts."""
+    if seed == 0:
+        START_WITH_SEED_0.pop("then")()
+    return counting_train(config, seed)
+
+
 def test_a_run_another_process_is_computing_is_waited_for_not_computed(tmp_path: Path, capsys):
     import os
     import socket
     import threading
 
-    job = Job(counting_train, {"a": 7}, 1)
+    job = Job(starting_train, {"a": 7}, 1)
     path = cache_path(job, "runs", tmp_path)
     path.parent.mkdir(parents=True)
     path.with_suffix(".lock").write_text(f"{socket.gethostname()} {os.getpid()}")  # a live process's claim
@@ -266,8 +276,8 @@ def test_a_run_another_process_is_computing_is_waited_for_not_computed(tmp_path:
 
     CALLS.clear()
     timer = threading.Timer(0.3, the_other_process)
-    timer.start()
-    res = run(counting_train, [{"a": 7}], seeds=[0, 1], root=tmp_path, n_jobs=1, progress=False)
+    START_WITH_SEED_0["then"] = timer.start  # the other process finishes 0.3 s after seed 0 starts here
+    res = run(starting_train, [{"a": 7}], seeds=[0, 1], root=tmp_path, n_jobs=1, progress=False)
     timer.join()
     assert res[0][1]["returns"] == [42] and CALLS == [(7, 0)], "seed 1 should have been read, not computed"
     assert "waiting for 1 runs another process is computing" in capsys.readouterr().err
@@ -287,3 +297,29 @@ def test_the_claim_of_a_process_that_died_is_taken_over(tmp_path: Path):
     CALLS.clear()
     res = run(counting_train, [{"a": 8}], seeds=[0], root=tmp_path, n_jobs=1, progress=False)
     assert CALLS == [(8, 0)] and res[0][0]["seed"] == 0 and not lock.exists()
+
+
+SHARED: dict = {}
+
+
+def sharing_train(config: dict, seed: int) -> dict:
+    """Seed 0 sees which of the sweep's jobs are claimed while it runs, and finishes seed 1 as another process
+    would (its file appears); seed 2 is computed here."""
+    CALLS.append((config["a"], seed))
+    root = SHARED["root"]
+    if seed == 0:
+        SHARED["locks"] = sorted(p.name for p in root.rglob("*.lock"))
+        other = Job(sharing_train, config, 1)
+        store(cache_path(other, "runs", root), other, {"returns": [-1.0], "seed": 1})
+    return fake_train(config, seed)
+
+
+def test_in_this_process_each_job_is_claimed_as_it_starts_and_one_finished_meanwhile_is_read(tmp_path: Path):
+    SHARED["root"] = tmp_path
+    CALLS.clear()
+    res = run(sharing_train, [{"a": 3}], seeds=[0, 1, 2], root=tmp_path, n_jobs=1, progress=False)
+    first = cache_path(Job(sharing_train, {"a": 3}, 0), "runs", tmp_path).with_suffix(".lock").name
+    assert SHARED["locks"] == [first], "only the running job is claimed: another process may take the others"
+    assert CALLS == [(3, 0), (3, 2)], "seed 1, stored by another process meanwhile, is read, not computed"
+    assert res[0][1]["returns"] == [-1.0]
+    assert not list(tmp_path.rglob("*.lock")), "a claim was left behind"

@@ -13,6 +13,7 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import matplotlib.image as mpimg
@@ -100,6 +101,39 @@ def test_unknown_name_is_a_clear_error(tmp_path: Path):
         capture_output=True, text=True, timeout=120,
     )
     assert proc.returncode == 2 and "unknown figure or table" in proc.stderr
+
+
+def test_a_bad_number_of_processes_is_a_clear_error(tmp_path: Path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "helpers.report", "--fast", "--out", str(tmp_path), "--jobs", "0"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 2 and "--jobs must be a positive number of processes, got 0" in proc.stderr
+    assert not list(tmp_path.iterdir()), "nothing is written"
+
+
+def test_two_processes_share_the_runs_and_write_the_tables_of_one(tmp_path: Path):
+    """``--jobs 2``: a second process computes from the other end; no run is computed twice, the count covers both
+    processes' runs, and the tables are those of one process (each from an empty cache of its own)."""
+    only = ["04_discrete_seeds"]
+    done = {}
+    for jobs in (1, 2):
+        env = {**os.environ, "PG_CACHE_DIR": str(tmp_path / f"cache{jobs}")}
+        proc = subprocess.run(
+            [sys.executable, "-m", "helpers.report", "--fast", "--jobs", str(jobs),
+             "--out", str(tmp_path / f"out{jobs}"), "--only", *only],
+            capture_output=True, text=True, timeout=600, env=env,
+        )
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+        assert f"in {jobs} process{'es' if jobs > 1 else ''}" in proc.stdout
+        done[jobs] = tuple(map(int, COUNTS.search(proc.stdout).groups()))
+        files = list((tmp_path / f"cache{jobs}").rglob("*.json"))
+        assert done[jobs] == (len(files), 0), f"--jobs {jobs}: every run counted once as computed"
+        assert not list((tmp_path / f"cache{jobs}").rglob("*.lock")), "a claim was left behind"
+    assert done[1] == done[2] and done[1][0] > 2
+    assert (tmp_path / "out1" / "04_discrete_seeds.csv").read_text() == \
+        (tmp_path / "out2" / "04_discrete_seeds.csv").read_text()
+    assert not list(Path(tempfile.gettempdir()).glob("report-assist-*")), "the second process's folder was left"
 
 
 def test_figures_use_distinct_line_styles():
