@@ -162,7 +162,8 @@ class RequestLog(gym.Wrapper):
         if not self.peaks:
             raise RuntimeError("call reset() before step()")
         obs, reward, terminated, truncated, info = self.env.step(action)
-        requested = info.get("requested_force", np.asarray(action, dtype=np.float64).reshape(-1)[0])
+        requested = info["requested_force"] if "requested_force" in info else \
+            np.asarray(action, dtype=np.float64).reshape(-1)[0]
         self.peaks[-1] = max(self.peaks[-1], abs(float(requested)))
         return obs, reward, terminated, truncated, info
 
