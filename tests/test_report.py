@@ -13,7 +13,6 @@ import os
 import re
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import matplotlib.image as mpimg
@@ -118,7 +117,8 @@ def test_two_processes_share_the_runs_and_write_the_tables_of_one(tmp_path: Path
     only = ["04_discrete_seeds"]
     done = {}
     for jobs in (1, 2):
-        env = {**os.environ, "PG_CACHE_DIR": str(tmp_path / f"cache{jobs}")}
+        (tmp_path / "tmp").mkdir(exist_ok=True)
+        env = {**os.environ, "PG_CACHE_DIR": str(tmp_path / f"cache{jobs}"), "TMPDIR": str(tmp_path / "tmp")}
         proc = subprocess.run(
             [sys.executable, "-m", "helpers.report", "--fast", "--jobs", str(jobs),
              "--out", str(tmp_path / f"out{jobs}"), "--only", *only],
@@ -133,7 +133,7 @@ def test_two_processes_share_the_runs_and_write_the_tables_of_one(tmp_path: Path
     assert done[1] == done[2] and done[1][0] > 2
     assert (tmp_path / "out1" / "04_discrete_seeds.csv").read_text() == \
         (tmp_path / "out2" / "04_discrete_seeds.csv").read_text()
-    assert not list(Path(tempfile.gettempdir()).glob("report-assist-*")), "the second process's folder was left"
+    assert not list((tmp_path / "tmp").glob("report-assist-*")), "the second process's folder was left"
 
 
 def test_figures_use_distinct_line_styles():
