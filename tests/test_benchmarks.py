@@ -62,3 +62,13 @@ def test_reinforce_instructions_child_runs_each_loop_and_the_counts_are_parsed()
     assert module.collected("==12== Events : Ir\n==12== Collected : 5453719639\n==12==\n") == 5453719639
     with pytest.raises(RuntimeError, match="no instruction count"):
         module.collected("==12== error\n")
+
+
+def test_report_processes_compares_both_ways_on_a_tiny_subset():
+    proc = run(str(BENCHMARKS / "report_processes.py"), "--fast", "--rounds", "1", "--only", "02_baseline_sweep_seeds")
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "joblib" in proc.stdout and "processes" in proc.stdout
+    assert "the tables (clocks left out) are the same" in proc.stdout
+    assert "median of the 1 rounds' ratios" in proc.stdout
+    proc = run(str(BENCHMARKS / "report_processes.py"), "--rounds", "0")
+    assert proc.returncode == 2 and "--rounds and --jobs must be >= 1, got 0" in proc.stderr
