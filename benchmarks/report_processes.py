@@ -4,10 +4,10 @@ A subset of the report (``--only``; by default notebook 02's baseline sweep, its
 seeds and the worked example of the student's own baseline: four sweeps of 10 to 45 runs, with figures drawn
 between them) is made in full mode (``--fast``: fast mode), each time from an empty cache of its own:
 
-* ``joblib``: one process walks the items, and each sweep computes its runs through joblib's workers, one per
-  core, as a notebook in full mode does (``helpers.experiments.DEFAULT_JOBS = None``; in fast mode, this
-  process alone, as a notebook's fast default); the process waits at the end of every sweep for its last run,
-  and the workers wait while it draws;
+* ``joblib``: ``python -m helpers.report --joblib``: one process walks the items, and each sweep computes its
+  runs through joblib's workers, one per core, as a notebook in full mode does (in fast mode, in this process
+  alone, as a notebook's fast default); the process waits at the end of every sweep for its last run, and the
+  workers wait while it draws;
 * ``processes``: ``python -m helpers.report --jobs N`` (N = ``--jobs``, default every core): this process walks
   the items from the first, the others from the last, each computing one run at a time.
 
@@ -53,32 +53,6 @@ def cpu_seconds() -> float | None:
     return (user + nice + system + irq + softirq) / os.sysconf("SC_CLK_TCK")
 
 
-def child_joblib(only: list[str], out: Path) -> int:
-    """The ``joblib`` arm, in this process: every item of ``only``, its sweeps through joblib's workers."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    import helpers.experiments as experiments
-    from helpers.plotting import STYLE, save
-    from helpers.report import load_studies, write_csv
-
-    experiments.DEFAULT_JOBS = None  # a notebook's default: every core in full mode, through joblib
-    figures, tables = load_studies()
-    with plt.rc_context(STYLE):
-        for name, make in figures.items():
-            if name in only:
-                fig = make()
-                save(fig, name, out)
-                plt.close(fig)
-        for name, make in tables.items():
-            if name in only:
-                write_csv(out / f"{name}.csv", make())
-    print(f"{len(experiments.SEEN['computed'])} runs computed")
-    return 0
-
-
 @dataclass(frozen=True)
 class Run:
     """One run of an arm: its wall time and the machine's CPU time over it (s), the load average before it, the
@@ -98,11 +72,9 @@ def run_arm(arm: str, only: list[str], jobs: int, fast: bool, folder: Path) -> R
     out.mkdir(parents=True)
     env = {**os.environ, "PG_CACHE_DIR": str(cache), "PG_MODE": "fast" if fast else "full",
            "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
-    if arm == "joblib":
-        cmd = [sys.executable, __file__, "--child-joblib", str(out), "--only", *only]
-    else:
-        cmd = [sys.executable, "-m", "helpers.report", "--jobs", str(jobs), "--out", str(out), "--only", *only]
-        cmd += ["--fast"] if fast else []
+    how = ["--joblib"] if arm == "joblib" else ["--jobs", str(jobs)]
+    cmd = [sys.executable, "-m", "helpers.report", *how, "--out", str(out), "--only", *only]
+    cmd += ["--fast"] if fast else []
     load = os.getloadavg()[0]
     cpu0, t0 = cpu_seconds(), time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
@@ -129,10 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="processes of the report's way")
     parser.add_argument("--only", nargs="+", default=list(DEFAULT_ONLY), help="the report's items to make")
     parser.add_argument("--fast", action="store_true", help="fast mode (a smoke test of this script)")
-    parser.add_argument("--child-joblib", type=Path, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    if args.child_joblib is not None:
-        return child_joblib(args.only, args.child_joblib)
     if args.rounds < 1 or args.jobs < 1:
         parser.error(f"--rounds and --jobs must be >= 1, got {args.rounds} and {args.jobs}")
 

@@ -237,7 +237,7 @@ def evaluate(claims: Sequence[Claim], tables: Mapping[str, Rows], strict: bool =
     for c in claims:
         try:
             if c.table not in tables:
-                raise ClaimError(f"{c.where}: no table {c.table!r} (figures/{c.table}.csv)")
+                raise ClaimError(f"{c.where}: no table {c.table!r} ({c.table}.csv)")
             tested.append(compare(c, tables[c.table]))
         except ClaimError as e:
             if strict:

@@ -6,6 +6,7 @@
     python -m helpers.report --only 02_variants 03_bounding   # a subset
     python -m helpers.report --claims   # which claims of the prose hold on the tables of figures/ (runs nothing)
     python -m helpers.report --jobs 1   # in one process (default: one per core in full mode, 1 in fast mode)
+    python -m helpers.report --joblib   # every sweep through joblib's workers (or another joblib backend)
 
 Every figure and table comes from the studies the notebooks run
 (``helpers.studies``), through the cached multi-seed runner: a second run
@@ -61,17 +62,22 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Regenerate the report's figures and tables.")
     parser.add_argument("--fast", action="store_true", help="fast mode (small budgets)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default: figures/)")
-    parser.add_argument("--only", nargs="*", default=None, help="names of figures/tables to make")
+    parser.add_argument("--only", nargs="+", default=None, metavar="NAME", help="names of figures/tables to make")
     parser.add_argument("--claims", action="store_true",
                         help="only check the prose's claims on the tables already in the output folder")
     parser.add_argument("--jobs", type=int, default=None,
                         help="processes that compute the runs (default: every core in full mode, 1 in fast mode)")
+    parser.add_argument("--joblib", action="store_true",
+                        help="compute every sweep through joblib's workers, as the notebooks do (one process; the "
+                             "way to another joblib backend, e.g. a Dask cluster)")
     parser.add_argument("--assist", type=Path, default=None, help=argparse.SUPPRESS)  # a second process (_assist)
     args = parser.parse_args(argv)
     if args.claims:
         return print_claims(args.out)
     if args.jobs is not None and args.jobs < 1:
         parser.error(f"--jobs must be a positive number of processes, got {args.jobs}")
+    if args.joblib and args.jobs not in (None, 1):
+        parser.error("--joblib computes in one process (through joblib's workers): leave out --jobs")
 
     import matplotlib
     import matplotlib.pyplot as plt
@@ -85,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     import helpers.experiments as experiments
 
     jobs = experiments.DEFAULT_JOBS
-    experiments.DEFAULT_JOBS = 1  # every process of the report computes its own share, one run at a time
+    # every process of the report computes its own share, one run at a time; --joblib: joblib's default (cores)
+    experiments.DEFAULT_JOBS = None if args.joblib else 1
     try:
         plt.switch_backend("Agg")
         with plt.rc_context(STYLE):
@@ -116,7 +123,7 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         return _assist(figures, tables, wanted, args.assist)
     out = args.out or (REPO_ROOT / "figures")
     out.mkdir(parents=True, exist_ok=True)
-    processes = args.jobs or (1 if args.fast else (os.cpu_count() or 1))
+    processes = args.jobs or (1 if args.fast or args.joblib else (os.cpu_count() or 1))
 
     t_start = time.perf_counter()
     timings: list[tuple[str, float]] = []
@@ -366,6 +373,9 @@ def print_claims(out: Path | None) -> int:
     from helpers.config import REPO_ROOT
 
     folder = out or (REPO_ROOT / "figures")
+    if not folder.is_dir():
+        print(f"error: no folder {folder}: --claims reads the tables a run of the report wrote there", file=sys.stderr)
+        return 2
     results = folder / "results.md"
     recorded = recorded_platform(results.read_text()) if results.exists() else None
     verdicts = claims_lines(folder, f"on the tables of {folder} (run on {recorded or 'a platform it did not record'})")

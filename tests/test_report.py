@@ -111,6 +111,19 @@ def test_a_bad_number_of_processes_is_a_clear_error(tmp_path: Path):
     assert not list(tmp_path.iterdir()), "nothing is written"
 
 
+@pytest.mark.parametrize(("args", "words"), [
+    (["--only"], "--only: expected at least one argument"),
+    (["--joblib", "--jobs", "2"], "--joblib computes in one process (through joblib's workers): leave out --jobs"),
+    (["--claims", "--out", "NO_SUCH_FOLDER"], "no folder"),
+])
+def test_bad_options_are_clear_errors_and_run_nothing(tmp_path: Path, args: list[str], words: str):
+    args = [str(tmp_path / "missing") if a == "NO_SUCH_FOLDER" else a for a in args]
+    proc = subprocess.run([sys.executable, "-m", "helpers.report", "--fast", *args], capture_output=True, text=True,
+                          timeout=120, env={**os.environ, "PG_CACHE_DIR": str(tmp_path / "cache")})
+    assert proc.returncode == 2 and words in proc.stderr, proc.stderr[-2000:]
+    assert not (tmp_path / "cache").exists(), "nothing was computed"
+
+
 def test_two_processes_share_the_runs_and_write_the_tables_of_one(tmp_path: Path):
     """``--jobs 2``: a second process computes from the other end; no run is computed twice, the count covers both
     processes' runs, and the tables are those of one process (each from an empty cache of its own)."""

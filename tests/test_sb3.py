@@ -379,3 +379,14 @@ def test_bad_arguments_raise_clear_errors(kwargs, match):
 def test_bad_config_values(cls, kwargs, match):
     with pytest.raises(ValueError, match=match):
         cls(**kwargs)
+
+
+def test_training_leaves_no_folder_in_the_temporary_directory(tmp_path, monkeypatch):
+    """SB3's default logger makes an empty ``SB3-<time>`` folder in the temporary directory at every ``learn``;
+    the models of ``helpers.sb3`` log to the standard output (verbose) or nowhere."""
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    train("ppo", "tuned", seed=0, total_timesteps=64, eval_every=64, n_eval_episodes=1, n_test_episodes=1,
+          overrides={"n_steps": 16, "batch_size": 16, "n_epochs": 1})
+    assert not list(tmp_path.iterdir()), f"left in the temporary directory: {list(tmp_path.iterdir())}"

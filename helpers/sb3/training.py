@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -28,6 +29,7 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
@@ -170,12 +172,16 @@ def make_model(algo: Algo, config: Config, seed: int, verbose: int = 0) -> BaseA
     """The SB3 model of ``algo`` with ``config`` on Monitor-wrapped ``ContinuousCartPole-v0``, on the CPU.
 
     ``seed`` seeds SB3 (python, numpy, torch, the action space); copy i of the training env
-    starts from ``helpers.seeds.training(seed, i)`` (copy 0: ``seed`` itself).
+    starts from ``helpers.seeds.training(seed, i)`` (copy 0: ``seed`` itself). Its logger writes to the
+    standard output with ``verbose`` >= 1 and nowhere otherwise; SB3's own would make an empty folder in the
+    temporary directory at every ``learn`` (``stable_baselines3.common.logger.configure``).
     """
     algo = _check_algo(algo)
     n_envs = config.n_envs if isinstance(config, PPOConfig) else 1
     env = seeded_copies(seeds.first("training", seed, n_envs))
-    return _ALGO_CLASSES[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=verbose, **config.sb3_kwargs())
+    model = _ALGO_CLASSES[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=verbose, **config.sb3_kwargs())
+    model.set_logger(Logger(folder=None, output_formats=[HumanOutputFormat(sys.stdout)] if verbose else []))
+    return model
 
 
 # ----------------------------------------------------------------------------- train
