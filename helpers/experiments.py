@@ -73,9 +73,12 @@ SEEN: dict[str, set[str]] = {"computed": set(), "cached": set()}
 """Keys of the jobs :func:`run` computed, and read from a cache it did not write, in this process."""
 
 
-def counts() -> dict[str, int]:
-    """How many different jobs this process computed, and how many it only read from the cache."""
-    return {"computed": len(SEEN["computed"]), "cached": len(SEEN["cached"] - SEEN["computed"])}
+def counts(others: Collection[str] = ()) -> dict[str, int]:
+    """How many different jobs this process computed, and how many it only read from the cache; ``others``, the
+    keys of the jobs other processes computed for it (the report's, ``helpers.report.Assistants``), count as
+    computed, not as read."""
+    computed = SEEN["computed"] | set(others)
+    return {"computed": len(computed), "cached": len(SEEN["cached"] - computed)}
 
 
 @dataclass(frozen=True)

@@ -111,7 +111,7 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from helpers.config import REPO_ROOT
-    from helpers.experiments import SEEN
+    from helpers.experiments import counts
     from helpers.plotting import save
 
     figures, tables = load_studies()
@@ -119,8 +119,9 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     unknown = (wanted or set()) - set(figures) - set(tables)
     if unknown:
         parser.error(f"unknown figure or table: {sorted(unknown)}; known: {sorted(set(figures) | set(tables))}")
+    items = _items(figures, tables, wanted)
     if args.assist is not None:
-        return _assist(figures, tables, wanted, args.assist)
+        return _assist(items, args.assist)
     out = args.out or (REPO_ROOT / "figures")
     out.mkdir(parents=True, exist_ok=True)
     processes = args.jobs or (1 if args.fast or args.joblib else (os.cpu_count() or 1))
@@ -129,28 +130,20 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     timings: list[tuple[str, float]] = []
     sections = []
     with Assistants(processes - 1, args) as assistants:
-        for name, make in figures.items():
-            if wanted and name not in wanted:
-                continue
+        for name, make, is_figure in items:
             t0 = time.perf_counter()
-            fig = make()
-            save(fig, name, out)
-            plt.close(fig)
+            if is_figure:
+                fig = make()
+                save(fig, name, out)
+                plt.close(fig)
+            else:
+                rows = make()
+                write_csv(out / f"{name}.csv", rows)
+                sections.append(f"## {name}\n\n{_section(name, rows)}\n")
             timings.append((name, time.perf_counter() - t0))
-            print(f"figure {name}: {timings[-1][1]:.1f} s", flush=True)
-
-        for name, make in tables.items():
-            if wanted and name not in wanted:
-                continue
-            t0 = time.perf_counter()
-            rows = make()
-            write_csv(out / f"{name}.csv", rows)
-            sections.append(f"## {name}\n\n{_section(name, rows)}\n")
-            timings.append((name, time.perf_counter() - t0))
-            print(f"table {name}: {timings[-1][1]:.1f} s", flush=True)
+            print(f"{'figure' if is_figure else 'table'} {name}: {timings[-1][1]:.1f} s", flush=True)
     total = time.perf_counter() - t_start
-    computed = SEEN["computed"] | assistants.computed
-    n = {"computed": len(computed), "cached": len(SEEN["cached"] - computed)}
+    n = counts(assistants.computed)
 
     command = "python -m helpers.report" + (" --fast" if args.fast else "") + (
         f" --only {' '.join(args.only)}" if args.only else "")
@@ -182,6 +175,12 @@ def _make(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         claims_lines(out, f"on the tables this run wrote ({PLATFORM_LABEL.lower()} {platform_line()})",
                      markdown_to=out / "claims.md")
     return 0
+
+
+def _items(figures: dict[str, Any], tables: dict[str, Any], wanted: set[str] | None) -> list[tuple[str, Any, bool]]:
+    """(name, make, is_figure) of every figure, then every table, that ``wanted`` names (every one if None)."""
+    every = [(name, make, True) for name, make in figures.items()] + [(n, m, False) for n, m in tables.items()]
+    return [item for item in every if not wanted or item[0] in wanted]
 
 
 def _processes(n: int) -> str:
@@ -258,9 +257,10 @@ KEYS_FILE = "computed.txt"
 """Where an assisting process (``--assist FOLDER``) writes the keys of the runs it computed."""
 
 
-def _assist(figures: dict[str, Any], tables: dict[str, Any], wanted: set[str] | None, folder: Path) -> int:
-    """An assisting process of ``Assistants``: make every figure and table from the last, writing nothing but the
-    keys of the runs it computed (``KEYS_FILE`` in ``folder``), after each item and when it is stopped."""
+def _assist(items: list[tuple[str, Any, bool]], folder: Path) -> int:
+    """An assisting process of ``Assistants``: make every one of ``items`` (``_items``) from the last, writing
+    nothing but the keys of the runs it computed (``KEYS_FILE`` in ``folder``), after each item and when it is
+    stopped."""
     import signal
 
     import matplotlib.pyplot as plt
@@ -276,11 +276,8 @@ def _assist(figures: dict[str, Any], tables: dict[str, Any], wanted: set[str] | 
         os.replace(tmp, folder / KEYS_FILE)
 
     signal.signal(signal.SIGTERM, stop)
-    items = [(name, make, True) for name, make in figures.items()] + [(n, m, False) for n, m in tables.items()]
     try:
         for name, make, is_figure in reversed(items):
-            if wanted and name not in wanted:
-                continue
             made = make()
             if is_figure:
                 plt.close(made)
