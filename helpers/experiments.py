@@ -13,6 +13,10 @@
   run in this process leaves its global state as it found it (the random
   generators of torch, numpy and ``random``, torch's thread count), so a
   notebook's later cells do not depend on whether a study was cached.
+* Runs of REINFORCE's ``train`` whose configs ``helpers.side_by_side`` supports (notebook 02's: the Gaussian
+  policy with a fixed sigma, no wrappers) are computed up to ``SIDE_BY_SIDE`` at a time in one process, side by
+  side (``train_many``): every number as ``train`` gives it (tested bit for bit), in less time. Their
+  ``seconds`` are then each run's share of the group's training seconds.
 * Each result is cached in its own file ``<cache>/<name>/<key>.json``, where
   the key is the SHA-256 of the job's full description (the function's name,
   the config as plain data, the seed and ``CACHE_VERSION``). Files are written
@@ -58,6 +62,10 @@ from helpers.config import budget, cache_dir
 CACHE_VERSION = 3
 """Bump to invalidate every cached result (e.g. after a change of the trainers). 2: ``helpers.results.TrainResult``.
 3: env seeds from ``helpers.seeds`` (evaluation, probe and SB3 env-copy seeds changed, the keys did not)."""
+
+SIDE_BY_SIDE = 16
+"""At most this many of a sweep's runs are computed together when ``helpers.side_by_side`` can (REINFORCE's
+``train`` on the configs it supports: the same numbers, faster; module docstring); 1 computes every run alone."""
 
 DEFAULT_JOBS: int | None = None
 """The ``n_jobs`` of a :func:`run` that passes none: None is every core in full mode and this process in fast mode;
@@ -296,9 +304,10 @@ def run(
     while len(results) < len(jobs):
         todo = [i for i in range(len(jobs)) if i not in results]
         if workers == 1:
-            _run_here(jobs, paths, todo, damaged, results, name, bar)
+            _run_here(jobs, paths, _tasks(jobs, todo, SIDE_BY_SIDE), damaged, results, name, bar)
         else:
-            _run_parallel(jobs, paths, todo, damaged, results, name, bar, workers, backend)
+            per_task = max(1, min(SIDE_BY_SIDE, -(-len(todo) // (workers if workers > 0 else os.cpu_count() or 1))))
+            _run_parallel(jobs, paths, _tasks(jobs, todo, per_task), damaged, results, name, bar, workers, backend)
         theirs = [i for i in todo if i not in results]
         if theirs:
             print(f"{name}: waiting for {len(theirs)} runs another process is computing", file=sys.stderr, flush=True)
@@ -311,49 +320,107 @@ def run(
     return grid if parse is None else [[parse(r) for r in row] for row in grid]
 
 
-def _run_here(jobs: list[Job], paths: list[Path | None], todo: list[int], damaged: set[int],
+def _run_here(jobs: list[Job], paths: list[Path | None], tasks: list[list[int]], damaged: set[int],
               results: dict[int, dict[str, Any]], name: str, bar: Any) -> None:
-    """Compute ``todo`` in this process, one job at a time, each claimed just before it starts.
+    """Compute ``tasks`` (lists of job indices, ``_tasks``) in this process, one task at a time, each task's jobs
+    claimed just before it starts.
 
-    Claiming one job at a time lets other processes computing the same sweep (another notebook, the report's
+    Claiming one task at a time lets other processes computing the same sweep (another notebook, the report's
     second process) take the jobs this one has not reached: they share the sweep instead of one waiting for the
     other. A job whose result appeared after the sweep started (another process finished it) is read, not
     recomputed; one another process holds is left for the caller to wait for.
     """
-    for i in todo:
-        path = paths[i]
-        if path is not None and not claim(path):
-            continue
+    for task in tasks:
+        mine = [i for i in task if (path := paths[i]) is None or claim(path)]
         try:
-            if path is not None and path.exists() and i not in damaged:
-                try:
-                    results[i] = load(path, jobs[i])
-                except DamagedCache:
-                    damaged.add(i)
-            if i not in results:
-                SEEN["computed"].add(f"{name}/{jobs[i].key()}")
-                results[i] = _run_and_store(jobs[i], path, i in damaged)
-            bar.update(1)
+            for i in mine:
+                path = paths[i]
+                if path is not None and path.exists() and i not in damaged:
+                    try:
+                        results[i] = load(path, jobs[i])
+                        bar.update(1)
+                    except DamagedCache:
+                        damaged.add(i)
+            compute = [i for i in mine if i not in results]
+            SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in compute)
+            if len(compute) == 1:
+                results[compute[0]] = _run_and_store(jobs[compute[0]], paths[compute[0]], compute[0] in damaged)
+            elif compute:
+                outs = _run_side_by_side([jobs[i] for i in compute], [paths[i] for i in compute],
+                                         [i in damaged for i in compute])
+                results.update(zip(compute, outs, strict=True))
+            bar.update(len(compute))
         finally:
-            if path is not None:
-                release(path)
+            for i in mine:
+                if (path := paths[i]) is not None:
+                    release(path)
 
 
-def _run_parallel(jobs: list[Job], paths: list[Path | None], todo: list[int], damaged: set[int],
+def _run_parallel(jobs: list[Job], paths: list[Path | None], tasks: list[list[int]], damaged: set[int],
                   results: dict[int, dict[str, Any]], name: str, bar: Any, workers: int, backend: str | None) -> None:
-    """Compute the jobs of ``todo`` that no other process holds through joblib, all claimed first."""
-    mine = [i for i in todo if (path := paths[i]) is None or claim(path)]
-    SEEN["computed"].update(f"{name}/{jobs[i].key()}" for i in mine)
+    """Compute the jobs of ``tasks`` that no other process holds through joblib, one task per call, all claimed
+    first."""
+    mine = [[i for i in task if (path := paths[i]) is None or claim(path)] for task in tasks]
+    mine = [task for task in mine if task]
+    SEEN["computed"].update(f"{name}/{jobs[i].key()}" for task in mine for i in task)
+
+    def call(task: list[int]) -> Any:
+        if len(task) == 1:
+            return delayed(_run_and_store)(jobs[task[0]], paths[task[0]], task[0] in damaged)
+        return delayed(_run_side_by_side)([jobs[i] for i in task], [paths[i] for i in task],
+                                          [i in damaged for i in task])
+
     try:
         parallel = Parallel(n_jobs=1 if len(mine) == 1 else workers, backend=backend, return_as="generator")
-        outputs = parallel(delayed(_run_and_store)(jobs[i], paths[i], i in damaged) for i in mine)
-        for i, out in zip(mine, outputs, strict=True):
-            results[i] = out
-            bar.update(1)
+        for task, out in zip(mine, parallel(call(task) for task in mine), strict=True):
+            results.update(zip(task, [out] if len(task) == 1 else out, strict=True))
+            bar.update(len(task))
     finally:
-        for i in mine:
-            if (path := paths[i]) is not None:
-                release(path)
+        for task in mine:
+            for i in task:
+                if (path := paths[i]) is not None:
+                    release(path)
+
+
+def _side_by_side(job: Job) -> tuple[Any, ...] | None:
+    """The key of the jobs this job can be computed with side by side (``helpers.side_by_side``: REINFORCE's
+    ``train`` on a config it supports, the same numbers), or None."""
+    from helpers import reinforce, side_by_side  # on first use: importing this module imports no torch
+
+    if job.fn is reinforce.train and side_by_side.supports(job.config):
+        return side_by_side.batch_key(job.config)
+    return None
+
+
+def _tasks(jobs: list[Job], todo: list[int], per_task: int) -> list[list[int]]:
+    """``todo`` in tasks: the jobs that can be computed side by side (``_side_by_side``) in groups of at most
+    ``per_task``, each group where its first job was; every other job alone."""
+    tasks: list[list[int]] = []
+    open_: dict[tuple[Any, ...], list[int]] = {}
+    for i in todo:
+        key = _side_by_side(jobs[i]) if per_task > 1 else None
+        if key is None:
+            tasks.append([i])
+            continue
+        task = open_.get(key)
+        if task is None or len(task) >= per_task:
+            task = open_[key] = []
+            tasks.append(task)
+        task.append(i)
+    return tasks
+
+
+def _run_side_by_side(jobs: list[Job], paths: list[Path | None], replace: list[bool]) -> list[dict[str, Any]]:
+    """``_run_and_store`` for jobs computed together by ``helpers.side_by_side.train_many`` (``_tasks``)."""
+    import torch
+
+    from helpers import side_by_side
+
+    with isolated():
+        torch.set_num_threads(1)
+        outs = side_by_side.train_many([(job.config, job.seed) for job in jobs])
+    return [store(path, job, out, again) if path is not None else json.loads(_canonical(out))
+            for job, path, out, again in zip(jobs, paths, outs, replace, strict=True)]
 
 
 def _cached(jobs: list[Job], paths: list[Path | None]) -> tuple[dict[int, dict[str, Any]], set[int]]:

@@ -72,3 +72,13 @@ def test_report_processes_compares_both_ways_on_a_tiny_subset():
     assert "median of the 1 rounds' ratios" in proc.stdout
     proc = run(str(BENCHMARKS / "report_processes.py"), "--rounds", "0")
     assert proc.returncode == 2 and "--rounds and --jobs must be >= 1, got 0" in proc.stderr
+
+
+def test_side_by_side_times_both_ways_and_checks_they_agree_on_a_tiny_budget():
+    proc = run(str(BENCHMARKS / "side_by_side.py"), "--seeds", "2", "--rounds", "2", "--episodes", "5",
+               "--test-episodes", "2", "--baselines", "none", "value")
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert proc.stdout.count("every result the same, bit for bit") == 2
+    assert "(side by side first" in proc.stdout and "median of the 2 rounds' ratios" in proc.stdout
+    proc = run(str(BENCHMARKS / "side_by_side.py"), "--seeds", "0")
+    assert proc.returncode == 2 and "--seeds must be >= 1, got 0" in proc.stderr

@@ -1,0 +1,80 @@
+"""Notebook 02's runs two ways in one process: ``train`` one run at a time, and ``train_many`` side by side.
+
+The jobs are a slice of notebook 02's sweeps at its full budget (1000 episodes, the 100-episode test and the
+stochastic test): ``--seeds`` seeds of each of ``--baselines`` (default: the four variants (a)-(d)). Each round
+times both ways on all the jobs, alternating which goes first; per round the wall time of each, their ratio
+(one at a time / side by side) and whether every result came out the same, bit for bit, training seconds left
+out. Last, the median of the rounds' ratios. One core: the process runs alone; the load average before each
+round is printed, since the machine may be shared.
+
+Speed is printed, never asserted.
+
+    python benchmarks/side_by_side.py [--seeds 8] [--rounds 2] [--episodes 1000] [--baselines none constant ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from dataclasses import replace
+
+from helpers.reinforce import BASELINES, ReinforceConfig, train
+from helpers.side_by_side import WIDTH, train_many
+
+DEFAULT_BASELINES = ("none", "constant", "normalised", "value")
+
+
+def same(a: dict, b: dict) -> bool:
+    """Whether two results are the same but for their training seconds."""
+    return {k: v for k, v in a.items() if k != "seconds"} == {k: v for k, v in b.items() if k != "seconds"}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=8, help="seeds per baseline (run seeds 0, 1, ...)")
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--episodes", type=int, default=1000)
+    parser.add_argument("--test-episodes", type=int, default=100)
+    parser.add_argument("--width", type=int, default=WIDTH, help="runs side by side")
+    parser.add_argument("--baselines", nargs="+", default=list(DEFAULT_BASELINES), choices=BASELINES)
+    args = parser.parse_args(argv)
+    for name in ("seeds", "rounds", "episodes", "width"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
+    if args.seeds > 100:
+        parser.error(f"--seeds must be at most 100 (run seeds 0-99), got {args.seeds}")
+    base = ReinforceConfig(episodes=args.episodes, test_episodes=args.test_episodes)
+    jobs = [(replace(base, baseline=b), s) for b in args.baselines for s in range(args.seeds)]
+    print(f"{len(jobs)} runs ({', '.join(args.baselines)}; seeds 0-{args.seeds - 1}), {args.episodes} episodes "
+          f"and a {args.test_episodes}-episode test each; side by side: at most {args.width} at once")
+    ratios = []
+    for k in range(args.rounds):
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+        times: dict[str, float] = {}
+        results: dict[str, list[dict]] = {}
+        order = ("one at a time", "side by side") if k % 2 == 0 else ("side by side", "one at a time")
+        for way in order:
+            t0 = time.perf_counter()
+            if way == "one at a time":
+                out = [train(config, seed) for config, seed in jobs]
+            else:
+                out = train_many(jobs, width=args.width)
+            times[way] = time.perf_counter() - t0
+            results[way] = [r.to_dict() for r in out]
+        identical = all(same(a, b) for a, b in zip(results["one at a time"], results["side by side"], strict=True))
+        ratio = times["one at a time"] / times["side by side"]
+        ratios.append(ratio)
+        print(f"round {k + 1} ({order[0]} first, load {load:.2f}): one at a time {times['one at a time']:.1f} s, "
+              f"side by side {times['side by side']:.1f} s, ratio {ratio:.2f}; "
+              + ("every result the same, bit for bit" if identical else "RESULTS DIFFER"), flush=True)
+        if not identical:
+            return 1
+    print(f"median of the {len(ratios)} rounds' ratios (one at a time / side by side): {statistics.median(ratios):.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
