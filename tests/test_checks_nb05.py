@@ -11,6 +11,7 @@ from hint_levels import code_free, fix_in_where
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import Logger
 
 from helpers.checks import ExerciseFailed, Verdict, evaluate, exercise
 from helpers.checks.nb05 import (
@@ -390,6 +391,7 @@ def test_fake_driver_matches_sb3_on_a_real_run():
     torch.set_num_threads(1)
     env = make_vec_env(make, n_envs=2, seed=0)
     model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's own would leave a folder in the temp dir
     cb = ReferenceStopAtMeanReturn(threshold=15.0, window=3)
     model.learn(total_timesteps=4096, callback=cb)
     assert len(cb.returns) >= 3 and np.mean(cb.returns[-3:]) >= 15.0
