@@ -168,7 +168,7 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
          ["reach 475", "below 475", "at 475 or more"]),
         (BUDGET + " (helpers/studies/nb05.py, helpers.sb3.SETTINGS)",
          ["(4 envs)",
-          "on all 5 seeds", "all 5 PPO seeds", "after 30 s of", "after 50k steps", "at 50k", "to 50k steps",
+          "on all 5 seeds", "all 5 PPO seeds", "after 10 s of", "after 50k steps", "at 50k", "to 50k steps",
           "before 50k steps", "starting at 1", "this 2-core machine", "32 steps", "batch of 32", "10 episodes",
           "10 copies", "10 deterministic episodes", "(100 deterministic episodes", "1000 episodes"]),
         ("the seeds the tuned settings were chosen on (helpers.sb3.settings.TUNING) and the seeds scored "
@@ -206,7 +206,8 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         ("an illustration of the order-statistic interval (the number of seeds it is stated for)",
          ["on 5 seeds it is the range"]),
         ("the machine of the run (figures/results.md)", ["2-core machine (an AMD EPYC with AVX-512)"]),
-        ("the report's processes (helpers/report.py: --jobs, one per core)", ["In 2 processes the same"]),
+        ("the report's processes (helpers/report.py: --jobs, one per core)", ["(in 2 processes)"]),
+        ("the runner's group of runs side by side (helpers/experiments.py: SIDE_BY_SIDE)", ["up to 16 at a time"]),
         ("what a re-plot's record says (helpers/report.py)", ["where it says 0 runs computed"]),
         ("nbmake's per-cell timeout in fast mode (conftest.py, tests/test_repo.py checks it)",
          ["60 s in fast mode", "instead of 60 s"]),
@@ -253,14 +254,16 @@ def _p03(first: str, second: str, metric: str = "test reward") -> str:
 
 DERIVED: dict[str, list[tuple[str, str]]] = {
     README: [
-        ("27 min", "record(r'\\*\\*(\\d+) min \\d+ s\\*\\*')"),
-        ("min 23 s", "record(r'\\*\\*\\d+ min (\\d+) s\\*\\*')"),
-        ("for 652 runs", "record(r'CPU-seconds, ([\\d,]+) runs computed')"),
-        ("at 188 % CPU: the run", "record(r'(\\d+) % CPU, 3,092 CPU-seconds')"),
-        ("s at 196 % CPU, on a day", "record(r'(\\d+) % CPU, 3,372 CPU-seconds')"),
-        ("PPO and SAC (601 s)", "record(r'05_ppo_sac_steps (\\d+) s')"),
-        ("bounding methods (307 s)", "record(r'03_bounding_methods (\\d+) s')"),
-        ("four variants (145 s)", "record(r'02_no_baseline (\\d+) s')"),
+        ("empty cache, 23 min", "record(r'\\*\\*(\\d+) min \\d+ s\\*\\*')"),
+        ("min 8 s for", "record(r'\\*\\*\\d+ min (\\d+) s\\*\\*')"),
+        ("s for 652 runs", "record(r'CPU-seconds, ([\\d,]+) runs computed')"),
+        ("at 197 % CPU: the run", "record(r'(\\d+) % CPU, 2,745 CPU-seconds')"),
+        ("took 27 min", "record(r\"through joblib's workers, (\\d+) min\")"),
+        ("min 23 s (through", "record(r\"through joblib's workers, \\d+ min (\\d+) s\")"),
+        ("and 28 min", "record(r'computing one run at a time, (\\d+) min')"),
+        ("min 35 s", "record(r'computing one run at a time, \\d+ min (\\d+) s')"),
+        ("took 0.54 to", "record(r'took ([\\d.]+) to [\\d.]+ times their training seconds')"),
+        ("to 1.09 times as long", "record(r'took [\\d.]+ to ([\\d.]+) times their training seconds')"),
         ("5 seeds each: every seed", "t('02_baseline_sweep', {'arm': 'b = 20'}, 'n')"),
         ("(5 seeds per rate", "t('02_lr_sweep', {'arm': '(b) constant b = 20, lr 0.005'}, 'n')"),
         ("row, 5 seeds each", "t('03_bounding', 'Gaussian, clipped at 10 N', 'n seeds')"),
@@ -369,12 +372,12 @@ DERIVED: dict[str, list[tuple[str, str]]] = {
         ("0.33 at", "H(0.2)"),
     ],
     "05": [
-        ("4.6x longer", "t('05_comparison', 'SAC, SB3 defaults', 'train_seconds')"
+        ("4.2x longer", "t('05_comparison', 'SAC, SB3 defaults', 'train_seconds')"
                         " / t('05_comparison', 'PPO, SB3 defaults', 'train_seconds')"),
-        ("39.5x slower", "t('05_comparison', 'PPO, SB3 defaults', 'steps_per_second')"
+        ("36.0x slower", "t('05_comparison', 'PPO, SB3 defaults', 'steps_per_second')"
                          " / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second')"),
-        ("about 24 minutes", "50_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
-        ("about 48 minutes", "100_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
+        ("about 16 minutes", "50_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
+        ("about 31 minutes", "100_000 / t('05_comparison', 'SAC, SB3 defaults', 'steps_per_second') / 60"),
         ("(std 0.1 and", "t('05_comparison', 'PPO, SB3 defaults', 'test_std')"),
         ("and 0.0, a spread", "t('05_comparison', 'PPO, tuned', 'test_std')"),
         ("sign-flip p = 0.5; a power", _t05("SAC, tuned (3-step returns)", "PPO, tuned", "p")),
