@@ -1,11 +1,13 @@
-"""Notebook 02's runs two ways in one process: ``train`` one run at a time, and ``train_many`` side by side.
+"""Notebook 02's runs two ways in one process: train one run at a time, and train_many side by side.
 
 The jobs are a slice of notebook 02's sweeps at its full budget (1000 episodes, the 100-episode test and the
-stochastic test): ``--seeds`` seeds of each of ``--baselines`` (default: the four variants (a)-(d)). Each round
-times both ways on all the jobs, alternating which goes first; per round the wall time of each, their ratio
-(one at a time / side by side) and whether every result came out the same, bit for bit, training seconds left
-out. Last, the median of the rounds' ratios. One core: the process runs alone; the load average before each
-round is printed, since the machine may be shared.
+stochastic test): ``--seeds`` seeds of each of ``--baselines`` (default: the four variants (a)-(d)), side by side
+in groups of ``--width`` (default: the report's, ``helpers.experiments.SIDE_BY_SIDE``). Both ways first run a
+short warm-up (torch imports part of itself at a first optimiser step), then each round times both ways on all
+the jobs, alternating which goes first; per round the wall time of each, their ratio (one at a time / side by
+side) and whether every result came out the same, bit for bit, training seconds left out. Last, the median of
+the rounds' ratios. One core: the process runs alone; the load average before each round is printed, since the
+machine may be shared.
 
 Speed is printed, never asserted.
 
@@ -21,8 +23,9 @@ import sys
 import time
 from dataclasses import replace
 
+from helpers.experiments import SIDE_BY_SIDE
 from helpers.reinforce import BASELINES, ReinforceConfig, train
-from helpers.side_by_side import WIDTH, train_many
+from helpers.side_by_side import train_many
 
 DEFAULT_BASELINES = ("none", "constant", "normalised", "value")
 
@@ -35,21 +38,30 @@ def same(a: dict, b: dict) -> bool:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=8, help="seeds per baseline (run seeds 0, 1, ...)")
-    parser.add_argument("--rounds", type=int, default=2)
-    parser.add_argument("--episodes", type=int, default=1000)
-    parser.add_argument("--test-episodes", type=int, default=100)
-    parser.add_argument("--width", type=int, default=WIDTH, help="runs side by side")
+    parser.add_argument("--rounds", type=int, default=2, help="rounds of both ways, alternating which goes first")
+    parser.add_argument("--episodes", type=int, default=1000, help="training episodes per run")
+    parser.add_argument("--test-episodes", type=int, default=100, help="test episodes per run (0: no test)")
+    parser.add_argument("--width", type=int, default=SIDE_BY_SIDE,
+                        help="runs side by side in a group (default: the report's, %(default)s)")
     parser.add_argument("--baselines", nargs="+", default=list(DEFAULT_BASELINES), choices=BASELINES)
     args = parser.parse_args(argv)
     for name in ("seeds", "rounds", "episodes", "width"):
         if getattr(args, name) < 1:
             parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
+    if args.test_episodes < 0:
+        parser.error(f"--test-episodes must be >= 0, got {args.test_episodes}")
     if args.seeds > 100:
         parser.error(f"--seeds must be at most 100 (run seeds 0-99), got {args.seeds}")
     base = ReinforceConfig(episodes=args.episodes, test_episodes=args.test_episodes)
     jobs = [(replace(base, baseline=b), s) for b in args.baselines for s in range(args.seeds)]
     print(f"{len(jobs)} runs ({', '.join(args.baselines)}; seeds 0-{args.seeds - 1}), {args.episodes} episodes "
-          f"and a {args.test_episodes}-episode test each; side by side: at most {args.width} at once")
+          f"and a {args.test_episodes}-episode test each; side by side: in groups of {args.width}"
+          + (" (the report's)" if args.width == SIDE_BY_SIDE else ""))
+    warm = [(replace(config, episodes=5, test_episodes=min(config.test_episodes, 2)), seed)
+            for config, seed in jobs[:2]]
+    for config, seed in warm:
+        train(config, seed)
+    train_many(warm, width=args.width)
     ratios = []
     for k in range(args.rounds):
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -61,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
             if way == "one at a time":
                 out = [train(config, seed) for config, seed in jobs]
             else:
-                out = train_many(jobs, width=args.width)
+                out = [r for start in range(0, len(jobs), args.width)
+                       for r in train_many(jobs[start:start + args.width], width=args.width)]
             times[way] = time.perf_counter() - t0
             results[way] = [r.to_dict() for r in out]
         identical = all(same(a, b) for a, b in zip(results["one at a time"], results["side by side"], strict=True))

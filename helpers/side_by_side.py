@@ -1,14 +1,18 @@
-"""Several seeds of one REINFORCE config trained side by side in one process, with ``train``'s exact numbers.
+"""Several REINFORCE runs trained side by side in one process, with ``train``'s exact numbers.
 
-``helpers.reinforce.train`` is the loop students read: one env, one step at a time. Most of its time goes to
+``helpers.reinforce.train`` is the loop students read: one env, one step at a time. Much of its time goes to
 what Python pays per step (a forward pass on a ``(4,)`` array, an env step of a few float operations), not to
-arithmetic. :func:`train_seeds` runs the same loop for several seeds at once: at every step, all seeds' states
-go through one stacked forward pass and one vectorised env step, and each seed's updates are ``train``'s own
-calls, on its own policy, optimiser and random streams, at the end of each of its episodes.
+arithmetic. :func:`train_many` runs the same loop for several runs (seeds, or configs on the same env) at once:
+at every step, all their states go through one stacked forward pass and one vectorised env step, and each run's
+updates are ``train``'s own calls, on its own policy, optimiser and random streams, at the end of each of its
+episodes; a run that finishes hands its row to the next. :func:`train_seeds` is the same for the seeds of one
+config. The updates themselves cost what they cost in ``train``, so the gain is the per-step part
+(``benchmarks/side_by_side.py`` measures it).
 
-The operations of each seed are ``train``'s, in ``train``'s order, so every number comes out the same (tests
-check it bit for bit against ``train`` for every baseline; on a machine where a test found a difference, the
-sweeps would give other numbers than ``train``, not wrong ones):
+The operations of each run are ``train``'s, in ``train``'s order, so every number comes out the same. The tests
+check it bit for bit against ``train`` for every baseline, on whatever machine the suite runs; should one fail on
+some machine, the sweeps there would give other numbers than ``train`` does (as another CPU does), not wrong ones.
+Why the numbers are the same:
 
 * the forward pass is ``numpy.matmul`` on the stacked weights, which computes each seed's slice as ``np.dot``
   computes it alone;
@@ -22,10 +26,11 @@ sweeps would give other numbers than ``train``, not wrong ones):
 
 What it covers: :func:`supports` says which configs (the Gaussian policy with a fixed sigma, on
 ``ContinuousCartPole-v0`` with no wrappers, every baseline, an episode or env-step budget: notebook 02's
-runs). ``helpers.experiments.run`` computes such jobs this way, a few seeds per batch.
+runs). ``helpers.experiments.run`` computes such jobs this way, up to ``helpers.experiments.SIDE_BY_SIDE`` in a
+group.
 
-The clock: ``seconds`` of each result is its share of the batch's training seconds, in proportion to its env
-steps (the seeds train at once, so none has a clock of its own).
+The clock: ``seconds`` of each result is its share of the group's training seconds, in proportion to its env
+steps (the runs train at once, so none has a clock of its own).
 """
 
 from __future__ import annotations
@@ -347,11 +352,14 @@ def train_many(jobs: Sequence[tuple[ReinforceConfig, int]], width: int = WIDTH) 
     for config, seed in jobs:
         if not supports(config):
             raise ValueError(
-                "train_many trains the Gaussian policy with a fixed sigma on ContinuousCartPole-v0 (force_bound "
-                f"only) with no wrappers; use helpers.reinforce.train for this config: {config!r}")
+                "side by side (train_many, train_seeds) trains only the Gaussian policy with a fixed sigma on "
+                "ContinuousCartPole-v0 (force_bound only) with no wrappers (see supports()); use "
+                f"helpers.reinforce.train for this config: {config!r}")
         seed_streams.training(seed)  # a run seed of the streams' range, or a ValueError saying so
-    if len({batch_key(config) for config, _ in jobs}) > 1:
-        raise ValueError("train_many: every config needs the same force bound and network size (batch_key)")
+    keys = sorted({batch_key(config) for config, _ in jobs}, key=repr)
+    if len(keys) > 1:
+        raise ValueError("side by side, every config needs the same force bound and hidden size; these jobs have "
+                         f"(force bound, hidden) = {', '.join(map(str, keys))}: group them by batch_key(config)")
     if isinstance(width, bool) or not isinstance(width, int) or width < 1:
         raise ValueError(f"width must be a positive integer (runs side by side), got {width!r}")
     torch.set_num_threads(1)

@@ -208,7 +208,7 @@ GIVEN: dict[str, list[tuple[str, list[str]]]] = {
         ("the machine of the run (figures/results.md)", ["2-core machine (an AMD EPYC with AVX-512)"]),
         ("the report's processes (helpers/report.py: --jobs, one per core)", ["(in 2 processes)"]),
         ("the runner's group of runs side by side (helpers/experiments.py: SIDE_BY_SIDE)", ["up to 16 at a time"]),
-        ("what a re-plot's record says (helpers/report.py)", ["where it says 0 runs computed"]),
+        ("what a re-plot's record says (helpers/report.py)", ["they say 0 runs"]),
         ("nbmake's per-cell timeout in fast mode (conftest.py, tests/test_repo.py checks it)",
          ["60 s in fast mode", "instead of 60 s"]),
         ("the licence's version", ["Attribution 4.0", "CC BY 4.0"]),

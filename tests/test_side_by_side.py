@@ -74,7 +74,7 @@ def test_which_configs_it_takes():
 def test_bad_input_gets_a_clear_error():
     with pytest.raises(ValueError, match="use helpers.reinforce.train for this config"):
         train_many([(replace(SHORT, wrappers=(("action_penalty", {"coef": 0.1}),)), 0)])
-    with pytest.raises(ValueError, match="same force bound and network size"):
+    with pytest.raises(ValueError, match=r"same force bound and hidden size.*\(1\.0, 64\), \(10\.0, 64\)"):
         train_many([(SHORT, 0), (replace(SHORT, env_kwargs={"force_bound": 10.0}), 1)])
     with pytest.raises(ValueError, match="at least one"):
         train_many([])
