@@ -54,9 +54,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--seeds must be at most 100 (run seeds 0-99), got {args.seeds}")
     base = ReinforceConfig(episodes=args.episodes, test_episodes=args.test_episodes)
     jobs = [(replace(base, baseline=b), s) for b in args.baselines for s in range(args.seeds)]
-    print(f"{len(jobs)} runs ({', '.join(args.baselines)}; seeds 0-{args.seeds - 1}), {args.episodes} episodes "
-          f"and a {args.test_episodes}-episode test each; side by side: in groups of {args.width}"
-          + (" (the report's)" if args.width == SIDE_BY_SIDE else ""))
+    theirs = " (the report's)" if args.width == SIDE_BY_SIDE else ""
+    print(f"{len(jobs)} runs ({', '.join(args.baselines)}; run seeds 0 to {args.seeds} exclusive), {args.episodes} "
+          f"episodes and a {args.test_episodes}-episode test each; side by side: in groups of {args.width}{theirs}")
     warm = [(replace(config, episodes=5, test_episodes=min(config.test_episodes, 2)), seed)
             for config, seed in jobs[:2]]
     for config, seed in warm:
