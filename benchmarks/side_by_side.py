@@ -7,7 +7,8 @@ short warm-up (torch imports part of itself at a first optimiser step), then eac
 the jobs, alternating which goes first; per round the wall time of each, their ratio (one at a time / side by
 side) and whether every result came out the same, bit for bit, training seconds left out. Last, the median of
 the rounds' ratios. One core: the process runs alone; the load average before each round is printed, since the
-machine may be shared.
+machine may be shared, and the ratio in the process's CPU time beside the one in wall time (blind to the time
+spent waiting for a CPU, not to a slower one).
 
 Speed is printed, never asserted.
 
@@ -62,30 +63,35 @@ def main(argv: list[str] | None = None) -> int:
     for config, seed in warm:
         train(config, seed)
     train_many(warm, width=args.width)
-    ratios = []
+    ratios: list[float] = []
+    cpu_ratios: list[float] = []
     for k in range(args.rounds):
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
         times: dict[str, float] = {}
+        cpu: dict[str, float] = {}
         results: dict[str, list[dict]] = {}
         order = ("one at a time", "side by side") if k % 2 == 0 else ("side by side", "one at a time")
         for way in order:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             if way == "one at a time":
                 out = [train(config, seed) for config, seed in jobs]
             else:
                 out = [r for start in range(0, len(jobs), args.width)
                        for r in train_many(jobs[start:start + args.width], width=args.width)]
-            times[way] = time.perf_counter() - t0
+            times[way], cpu[way] = time.perf_counter() - t0, time.process_time() - c0
             results[way] = [r.to_dict() for r in out]
         identical = all(same(a, b) for a, b in zip(results["one at a time"], results["side by side"], strict=True))
         ratio = times["one at a time"] / times["side by side"]
+        cpu_ratio = cpu["one at a time"] / cpu["side by side"]
         ratios.append(ratio)
+        cpu_ratios.append(cpu_ratio)
         print(f"round {k + 1} ({order[0]} first, load {load:.2f}): one at a time {times['one at a time']:.1f} s, "
-              f"side by side {times['side by side']:.1f} s, ratio {ratio:.2f}; "
+              f"side by side {times['side by side']:.1f} s, ratio {ratio:.2f} (in CPU time {cpu_ratio:.2f}); "
               + ("every result the same, bit for bit" if identical else "RESULTS DIFFER"), flush=True)
         if not identical:
             return 1
-    print(f"median of the {len(ratios)} rounds' ratios (one at a time / side by side): {statistics.median(ratios):.2f}")
+    print(f"median of the {len(ratios)} rounds' ratios (one at a time / side by side): {statistics.median(ratios):.2f} "
+          f"in wall time, {statistics.median(cpu_ratios):.2f} in CPU time")
     return 0
 
 
