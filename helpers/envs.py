@@ -107,6 +107,23 @@ class ContinuousCartPoleEnv(gym.Env[np.ndarray, np.ndarray]):
         return force
 
     # -------------------------------------------------------------------- step
+    @classmethod
+    def dynamics(cls, x: Any, x_dot: Any, theta: Any, theta_dot: Any, force: Any, costheta: Any, sintheta: Any
+                 ) -> tuple[Any, Any, Any, Any]:
+        """One step of the cart-pole's equations of motion, explicit Euler: the next (x, x_dot, theta, theta_dot).
+
+        Floats here; ``helpers.side_by_side`` passes arrays of many states, and the same operations in the same
+        order give each the numbers this env gives it alone.
+        """
+        temp = (force + cls.polemass_length * theta_dot * theta_dot * sintheta) / cls.total_mass
+        thetaacc = (cls.gravity * sintheta - costheta * temp) / (
+            cls.length * (4.0 / 3.0 - cls.masspole * costheta * costheta / cls.total_mass)
+        )
+        xacc = temp - cls.polemass_length * thetaacc * costheta / cls.total_mass
+        # positions move with the old velocities
+        return (x + cls.tau * x_dot, x_dot + cls.tau * xacc, theta + cls.tau * theta_dot,
+                theta_dot + cls.tau * thetaacc)
+
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.state is None:
             raise RuntimeError("call reset() before step()")
@@ -124,18 +141,7 @@ class ContinuousCartPoleEnv(gym.Env[np.ndarray, np.ndarray]):
             force = bound if force > 0 else -bound
 
         x, x_dot, theta, theta_dot = self.state
-        costheta = math.cos(theta)
-        sintheta = math.sin(theta)
-        temp = (force + self.polemass_length * theta_dot * theta_dot * sintheta) / self.total_mass
-        thetaacc = (self.gravity * sintheta - costheta * temp) / (
-            self.length * (4.0 / 3.0 - self.masspole * costheta * costheta / self.total_mass)
-        )
-        xacc = temp - self.polemass_length * thetaacc * costheta / self.total_mass
-        # explicit Euler: positions move with the old velocities
-        x = x + self.tau * x_dot
-        x_dot = x_dot + self.tau * xacc
-        theta = theta + self.tau * theta_dot
-        theta_dot = theta_dot + self.tau * thetaacc
+        x, x_dot, theta, theta_dot = self.dynamics(x, x_dot, theta, theta_dot, force, math.cos(theta), math.sin(theta))
         self.state = (x, x_dot, theta, theta_dot)
 
         terminated = (

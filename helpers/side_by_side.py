@@ -16,7 +16,7 @@ Why the numbers are the same:
 
 * the forward pass is ``numpy.matmul`` on the stacked weights, which computes each seed's slice as ``np.dot``
   computes it alone;
-* the env step is ``ContinuousCartPoleEnv.step``'s formula on arrays (the same IEEE operations, elementwise),
+* the env step is ``ContinuousCartPoleEnv.dynamics`` on arrays (the same IEEE operations, elementwise),
   with ``math.cos`` and ``math.sin`` per seed; starts come from each seed's own env (``env.reset``), so its
   random stream is ``train``'s;
 * each seed's noise is drawn from its own ``numpy.random.Generator`` in blocks, the same values in the same
@@ -36,6 +36,7 @@ steps (the runs train at once, so none has a clock of its own).
 from __future__ import annotations
 
 import collections
+import inspect
 import math
 import time
 from collections.abc import Sequence
@@ -55,11 +56,12 @@ from helpers.results import TrainResult
 from helpers.returns import discounted_returns
 from helpers.wrappers import make_env
 
+_DEFAULTS = {"force_bound": inspect.signature(ContinuousCartPoleEnv).parameters["force_bound"].default,
+             "hidden": inspect.signature(GaussianPolicy).parameters["hidden"].default}
+"""The defaults ``batch_key`` fills in: the env's bound and the policy's hidden size."""
+
 _NOISE_BLOCK = 512
 """Normal draws taken from each run's generator at a time."""
-
-WIDTH = 32
-"""Runs acting side by side by default: enough to spread what each step costs Python, few enough for the caches."""
 
 
 def supports(config: Any) -> bool:
@@ -76,8 +78,10 @@ def supports(config: Any) -> bool:
 
 
 def batch_key(config: ReinforceConfig) -> tuple[Any, ...]:
-    """Runs whose configs share this key can be trained side by side: the same env and the same network size."""
-    return (config.env_kwargs.get("force_bound", 1.0), config.policy_kwargs.get("hidden", 64))
+    """Runs whose configs share this key can be trained side by side: the same force bound and the same hidden size
+    (what a config leaves out is the env's and the policy's default)."""
+    return (config.env_kwargs.get("force_bound", _DEFAULTS["force_bound"]),
+            config.policy_kwargs.get("hidden", _DEFAULTS["hidden"]))
 
 
 @dataclass
@@ -109,7 +113,7 @@ class _Rows:
     ``forward(X)`` is each row's ``NumpyMLP`` mean at its state (``numpy.matmul`` on the stacked weights);
     ``noise()`` one standard normal draw per row from the row's own generator, taken ``_NOISE_BLOCK`` at a time
     (every row draws once a step, so one position serves all; a row that joins later gets its first draws at that
-    position). ``put(row, run, rng)`` puts a run in a row, ``keep(rows)`` drops the other rows.
+    position). ``put(row, run, rng)`` puts a run in a row, ``drop(rows, ...)`` stops rows.
     """
 
     def __init__(self, runs: list[_Run], rngs: list[np.random.Generator] | None) -> None:
@@ -156,19 +160,22 @@ class _Rows:
         self.position += 1
         return self.block[:, self.position - 1]
 
-    def keep(self, rows: np.ndarray) -> None:
-        """Only ``rows`` (indices, in order) act from now on."""
-        self.runs = [self.runs[i] for i in rows]
-        self.W1, self.b1, self.W2, self.b2, self.sigma = (a[rows] for a in (self.W1, self.b1, self.W2, self.b2,
+    def drop(self, rows: list[int], *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Stop ``rows`` (their runs finished); the others keep their order. Returns ``arrays`` (one row per row of
+        this) without those rows."""
+        keep = np.setdiff1d(self.index, rows)
+        self.runs = [self.runs[i] for i in keep]
+        self.W1, self.b1, self.W2, self.b2, self.sigma = (a[keep] for a in (self.W1, self.b1, self.W2, self.b2,
                                                                               self.sigma))
         if self.rngs is not None:
-            self.rngs = [self.rngs[i] for i in rows]
-            self.block = self.block[rows]
+            self.rngs = [self.rngs[i] for i in keep]
+            self.block = self.block[keep]
         self.index = np.arange(len(self.runs))
+        return tuple(a[keep] for a in arrays)
 
 
 class _Physics:
-    """``ContinuousCartPoleEnv.step``'s formula on ``(k,)`` arrays of states and forces."""
+    """``ContinuousCartPoleEnv.step`` on ``(k,)`` arrays of states and forces (its ``dynamics``, its bound, its end)."""
 
     def __init__(self, env: ContinuousCartPoleEnv) -> None:
         if env.on_out_of_bound != "clip":
@@ -190,15 +197,8 @@ class _Physics:
         x, x_dot, theta, theta_dot = X.T
         costheta = np.fromiter(map(math.cos, theta.tolist()), np.float64, len(theta))
         sintheta = np.fromiter(map(math.sin, theta.tolist()), np.float64, len(theta))
-        temp = (force + e.polemass_length * theta_dot * theta_dot * sintheta) / e.total_mass
-        thetaacc = (e.gravity * sintheta - costheta * temp) / (
-            e.length * (4.0 / 3.0 - e.masspole * costheta * costheta / e.total_mass)
-        )
-        xacc = temp - e.polemass_length * thetaacc * costheta / e.total_mass
-        x = x + e.tau * x_dot
-        theta = theta + e.tau * theta_dot
-        new = np.stack((x, x_dot + e.tau * xacc, theta, theta_dot + e.tau * thetaacc), axis=1)
-        terminated = (np.abs(x) > e.x_threshold) | (np.abs(theta) > e.theta_threshold_radians)
+        new = np.stack(e.dynamics(x, x_dot, theta, theta_dot, force, costheta, sintheta), axis=1)
+        terminated = (np.abs(new[:, 0]) > e.x_threshold) | (np.abs(new[:, 2]) > e.theta_threshold_radians)
         return new, terminated
 
 
@@ -293,9 +293,7 @@ def _train(jobs: list[tuple[ReinforceConfig, int]], width: int) -> list[_Run]:
             else:
                 finished.append(row)
         if finished:
-            keep = np.setdiff1d(rows.index, finished)
-            rows.keep(keep)
-            X, t, buf_s, buf_z, buf_f = X[keep], t[keep], buf_s[keep], buf_z[keep], buf_f[keep]
+            X, t, buf_s, buf_z, buf_f = rows.drop(finished, X, t, buf_s, buf_z, buf_f)
     for run in done_runs:
         run.policy.sync()  # its numpy copy, for the test and whoever reads the policy
     return done_runs
@@ -333,19 +331,17 @@ def _test(runs: list[_Run], deterministic: bool) -> dict[int, list[float]]:
             else:
                 finished.append(row)
         if finished:
-            keep = np.setdiff1d(rows.index, finished)
-            rows.keep(keep)
-            X, t = X[keep], t[keep]
+            X, t = rows.drop(finished, X, t)
     for env in envs.values():
         env.close()
     return returns
 
 
-def train_many(jobs: Sequence[tuple[ReinforceConfig, int]], width: int = WIDTH) -> list[TrainResult]:
+def train_many(jobs: Sequence[tuple[ReinforceConfig, int]], width: int | None = None) -> list[TrainResult]:
     """``[helpers.reinforce.train(config, seed) for config, seed in jobs]``, computed side by side: the same numbers
     (module docstring) but for ``seconds``, each run's share of the batch's training seconds in proportion to its
     env steps. Every config must be one :func:`supports`, all with one :func:`batch_key`; at most ``width`` runs
-    act at once."""
+    act at once (None: all of them; ``helpers.experiments.run`` passes groups of ``SIDE_BY_SIDE``)."""
     jobs = [(config, int(seed)) for config, seed in jobs]
     if not jobs:
         raise ValueError("train_many needs at least one (config, seed) job")
@@ -360,11 +356,11 @@ def train_many(jobs: Sequence[tuple[ReinforceConfig, int]], width: int = WIDTH) 
     if len(keys) > 1:
         raise ValueError("side by side, every config needs the same force bound and hidden size; these jobs have "
                          f"(force bound, hidden) = {', '.join(map(str, keys))}: group them by batch_key(config)")
-    if isinstance(width, bool) or not isinstance(width, int) or width < 1:
-        raise ValueError(f"width must be a positive integer (runs side by side), got {width!r}")
+    if width is not None and (isinstance(width, bool) or not isinstance(width, int) or width < 1):
+        raise ValueError(f"width must be a positive integer (runs side by side) or None, got {width!r}")
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    runs = _train(jobs, width)
+    runs = _train(jobs, len(jobs) if width is None else width)
     seconds = time.perf_counter() - t0
     tests, sampled = _test(runs, True), _test(runs, False)
     total = sum(r.steps for r in runs)
@@ -379,6 +375,6 @@ def train_many(jobs: Sequence[tuple[ReinforceConfig, int]], width: int = WIDTH) 
     return results
 
 
-def train_seeds(config: ReinforceConfig, seeds: Sequence[int], width: int = WIDTH) -> list[TrainResult]:
+def train_seeds(config: ReinforceConfig, seeds: Sequence[int], width: int | None = None) -> list[TrainResult]:
     """``[helpers.reinforce.train(config, s) for s in seeds]`` side by side (:func:`train_many`)."""
     return train_many([(config, s) for s in seeds], width)
